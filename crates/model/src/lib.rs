@@ -1,0 +1,406 @@
+//! The typed TSC model: the one input of the monitor, the analysis and the renderer.
+//!
+//! [`load`] parses a `.tsc` file, resolves every name, checks types and linearity, and
+//! derives the formula of every node, each clause remembering the element and span it
+//! came from. [`eval`] is the reference evaluator: a simple, tree-walking reading of the
+//! semantics in DESIGN.md that the compiled monitors are tested against.
+
+pub mod check;
+pub mod eval;
+pub mod formula;
+pub mod frame;
+pub mod units;
+
+use formula::{Formula, Region, Term};
+pub use tscx_reporting::{Diagnostic, Severity, SourceFile, Span};
+use tscx_syntax::ast::{OrderRel, SpeedRel};
+
+macro_rules! id {
+    ($($name:ident),*) => {$(
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+        pub struct $name(pub usize);
+    )*};
+}
+id!(
+    ClassId,
+    AttrId,
+    RoleId,
+    ParamId,
+    NodeId,
+    SituationId,
+    ManoeuvreId,
+    ExplanationId
+);
+
+/// The role every spec has: the automated vehicle.
+pub const EGO: RoleId = RoleId(0);
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Type {
+    Real,
+    Int,
+    Bool,
+    Vec2,
+}
+
+impl Type {
+    pub fn name(self) -> &'static str {
+        match self {
+            Type::Real => "real",
+            Type::Int => "int",
+            Type::Bool => "bool",
+            Type::Vec2 => "vec2",
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Attribute {
+    pub name: String,
+    pub ty: Type,
+    pub unit: Option<String>,
+    pub span: Span,
+}
+
+/// A lane of a road class: the band between two line anchors.
+#[derive(Clone, Debug)]
+pub struct Lane {
+    pub name: String,
+    /// The line anchor on the lane's right (smaller y).
+    pub lo: AttrId,
+    /// The line anchor on the lane's left (larger y).
+    pub hi: AttrId,
+    pub span: Span,
+}
+
+/// A counting function of a class, such as `inRange(side)`: how many objects of a class
+/// are in a lane (chosen by the argument) within a range of this object.
+#[derive(Clone, Debug)]
+pub struct Function {
+    pub name: String,
+    pub params: Vec<String>,
+    pub counted: ClassId,
+    pub road: RoleId,
+    /// The lane, or the parameter that chooses it.
+    pub from: String,
+    pub to: Option<String>,
+    pub within: Option<Term>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Class {
+    pub name: String,
+    pub attrs: Vec<Attribute>,
+    pub lanes: Vec<Lane>,
+    pub functions: Vec<Function>,
+    /// Hold in every situation, for every object of the class.
+    pub invariants: Vec<(Formula, Span)>,
+    pub span: Span,
+}
+
+impl Class {
+    pub fn attr(&self, name: &str) -> Option<AttrId> {
+        self.attrs.iter().position(|a| a.name == name).map(AttrId)
+    }
+
+    pub fn lane(&self, name: &str) -> Option<&Lane> {
+        self.lanes.iter().find(|l| l.name == name)
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Role {
+    pub name: String,
+    pub class: ClassId,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Param {
+    pub name: String,
+    /// In SI units.
+    pub value: f64,
+    pub default: f64,
+    pub unit: Option<String>,
+    pub span: Span,
+}
+
+/// How a class is drawn: everything a picture needs, from the spec alone.
+#[derive(Clone, Debug, Default)]
+pub struct Symbol {
+    pub shape: String,
+    pub colour: String,
+    /// Point anchors: name and the `vec2` attribute they are bound to.
+    pub anchors: Vec<(String, AttrId)>,
+    /// Line anchors: the real attribute and the line style (`solid`, `dashed`).
+    pub lines: Vec<(AttrId, String)>,
+    /// Visual features bound to boolean attributes: attribute, position, colour.
+    pub blobs: Vec<(AttrId, String, String)>,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct SymbolDictionary {
+    /// Indexed by class.
+    pub classes: Vec<Symbol>,
+    /// Indexed by role: a colour overriding the class colour (ego blue, other red).
+    pub role_colours: Vec<Option<String>>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum ElementKind {
+    /// Somewhere-box: the object anywhere laterally between the lanes' line anchors.
+    In {
+        object: RoleId,
+        road: RoleId,
+        from: String,
+        to: String,
+    },
+    Order {
+        a: RoleId,
+        rel: OrderRel,
+        b: RoleId,
+    },
+    /// Distance line along x from `a` to `b`.
+    Distance {
+        a: RoleId,
+        b: RoleId,
+        op: formula::CmpOp,
+        bound: Term,
+    },
+    Nowhere(Region),
+    Speed {
+        a: RoleId,
+        rel: SpeedRel,
+        b: RoleId,
+    },
+    /// A constraint on attributes that a picture shows (indicator blobs) or lists.
+    Attribute,
+    /// Any other formula: listed under the canvas.
+    Raw,
+}
+
+impl ElementKind {
+    pub fn name(&self) -> &'static str {
+        match self {
+            ElementKind::In { .. } => "somewhere-box",
+            ElementKind::Order { .. } => "ordering",
+            ElementKind::Distance { .. } => "distance line",
+            ElementKind::Nowhere(_) => "nowhere-box",
+            ElementKind::Speed { .. } => "velocity relation",
+            ElementKind::Attribute => "attribute constraint",
+            ElementKind::Raw => "raw clause",
+        }
+    }
+}
+
+/// One element of a spatial view and the clause of the node formula it derives.
+#[derive(Clone, Debug)]
+pub struct Element {
+    pub kind: ElementKind,
+    pub clause: Formula,
+    pub span: Span,
+}
+
+/// An invariant node: a spatial view whose formula is the conjunction of its elements'
+/// clauses, holding over a block of frames of at least `min_duration` seconds.
+#[derive(Clone, Debug)]
+pub struct Node {
+    pub name: Option<String>,
+    pub description: Option<String>,
+    pub elements: Vec<Element>,
+    pub min_duration: f64,
+    pub span: Span,
+}
+
+impl Node {
+    pub fn formula(&self) -> Formula {
+        Formula::and(self.elements.iter().map(|e| e.clause.clone()).collect())
+    }
+
+    pub fn roles(&self) -> Vec<RoleId> {
+        let mut out = Vec::new();
+        for e in &self.elements {
+            e.clause.roles(&mut out);
+        }
+        out.sort();
+        out.dedup();
+        out
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Chart {
+    Node(NodeId),
+    Seq(Vec<Chart>),
+    Alt(Vec<Chart>),
+    Par(Vec<Chart>),
+    Not(Box<Chart>),
+}
+
+impl Chart {
+    pub fn nodes(&self, out: &mut Vec<NodeId>) {
+        match self {
+            Chart::Node(n) => out.push(*n),
+            Chart::Seq(cs) | Chart::Alt(cs) | Chart::Par(cs) => cs.iter().for_each(|c| c.nodes(out)),
+            Chart::Not(c) => c.nodes(out),
+        }
+    }
+}
+
+/// An abstract traffic situation S_i: a one-node chart used as an explanation context.
+#[derive(Clone, Debug)]
+pub struct Situation {
+    pub name: String,
+    pub description: Option<String>,
+    pub node: NodeId,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Manoeuvre {
+    pub name: String,
+    pub description: Option<String>,
+    pub chart: Chart,
+    pub span: Span,
+}
+
+/// E = (S, F_E, F_V).
+#[derive(Clone, Debug)]
+pub struct Explanation {
+    pub name: String,
+    pub description: Option<String>,
+    pub context: SituationId,
+    pub expectable: Vec<ManoeuvreId>,
+    pub unexpectable: Vec<ManoeuvreId>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct Model {
+    pub classes: Vec<Class>,
+    /// `roles[0]` is ego.
+    pub roles: Vec<Role>,
+    pub params: Vec<Param>,
+    pub symbols: SymbolDictionary,
+    pub nodes: Vec<Node>,
+    pub situations: Vec<Situation>,
+    pub manoeuvres: Vec<Manoeuvre>,
+    pub explanations: Vec<Explanation>,
+    /// The operational design domain, if declared.
+    pub domain: Option<NodeId>,
+    /// The spec declares that no two contexts overlap.
+    pub wellformed: bool,
+}
+
+/// The result of loading a spec: the model when there was no error, and every diagnostic.
+#[derive(Debug)]
+pub struct Checked {
+    pub model: Option<Model>,
+    pub diagnostics: Vec<Diagnostic>,
+}
+
+/// Parse and check a spec.
+pub fn load(file: &SourceFile) -> Checked {
+    let (ast, mut diagnostics) = tscx_syntax::parse(file.text());
+    let (model, more) = check::check(&ast);
+    diagnostics.extend(more);
+    diagnostics.sort_by_key(|d| (d.span.start, d.span.end));
+    let ok = !diagnostics.iter().any(Diagnostic::is_error);
+    Checked {
+        model: if ok { Some(model) } else { None },
+        diagnostics,
+    }
+}
+
+/// A parameter override that does not fit the spec.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ParamError {
+    Unknown { name: String, help: String },
+    NotANumber { name: String, value: String },
+}
+
+impl std::fmt::Display for ParamError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ParamError::Unknown { name, help } => write!(f, "unknown parameter `{name}`: {help}"),
+            ParamError::NotANumber { name, value } => {
+                write!(f, "parameter `{name}`: `{value}` is not a number")
+            }
+        }
+    }
+}
+
+impl std::error::Error for ParamError {}
+
+impl Model {
+    pub fn role(&self, name: &str) -> Option<RoleId> {
+        self.roles.iter().position(|r| r.name == name).map(RoleId)
+    }
+
+    pub fn class(&self, name: &str) -> Option<ClassId> {
+        self.classes.iter().position(|c| c.name == name).map(ClassId)
+    }
+
+    pub fn situation(&self, name: &str) -> Option<SituationId> {
+        self.situations.iter().position(|s| s.name == name).map(SituationId)
+    }
+
+    pub fn manoeuvre(&self, name: &str) -> Option<ManoeuvreId> {
+        self.manoeuvres.iter().position(|m| m.name == name).map(ManoeuvreId)
+    }
+
+    pub fn param_values(&self) -> Vec<f64> {
+        self.params.iter().map(|p| p.value).collect()
+    }
+
+    /// Override a parameter: `--param safe_dist=30` (in the parameter's SI unit).
+    pub fn set_param(&mut self, name: &str, value: &str) -> Result<(), ParamError> {
+        let Some(p) = self.params.iter_mut().find(|p| p.name == name) else {
+            let names: Vec<&str> = self.params.iter().map(|p| p.name.as_str()).collect();
+            return Err(ParamError::Unknown {
+                name: name.into(),
+                help: tscx_reporting::suggestion("parameter", name, names.iter().copied()),
+            });
+        };
+        match value.trim().parse::<f64>() {
+            Ok(v) if v.is_finite() => {
+                p.value = v;
+                Ok(())
+            }
+            _ => Err(ParamError::NotANumber {
+                name: name.into(),
+                value: value.into(),
+            }),
+        }
+    }
+
+    /// The roles a chart binds: every role its nodes mention, ego first.
+    pub fn chart_roles(&self, chart: &Chart) -> Vec<RoleId> {
+        let mut nodes = Vec::new();
+        chart.nodes(&mut nodes);
+        let mut roles: Vec<RoleId> = nodes
+            .iter()
+            .flat_map(|n| self.nodes[n.0].roles())
+            .collect();
+        roles.sort();
+        roles.dedup();
+        roles
+    }
+
+    /// The roles an explanation binds: those of its context and of all its manoeuvres,
+    /// since manoeuvres inherit the binding of the context that triggered them.
+    pub fn explanation_roles(&self, e: &Explanation) -> Vec<RoleId> {
+        let mut roles = self.nodes[self.situations[e.context.0].node.0].roles();
+        for m in e.expectable.iter().chain(&e.unexpectable) {
+            roles.extend(self.chart_roles(&self.manoeuvres[m.0].chart));
+        }
+        roles.sort();
+        roles.dedup();
+        roles
+    }
+
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+}

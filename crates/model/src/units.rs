@@ -1,0 +1,97 @@
+//! Units of quantities. Attributes hold SI values (m, s, m/s, rad); a literal such as
+//! `50 km/h` is converted to SI when the spec is checked, and its dimension is checked
+//! against what it is compared with.
+
+/// Exponents of length and time; angles are dimensionless (radians).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Dim {
+    pub length: i8,
+    pub time: i8,
+}
+
+impl Dim {
+    pub const NONE: Dim = Dim { length: 0, time: 0 };
+    pub const LENGTH: Dim = Dim { length: 1, time: 0 };
+    pub const TIME: Dim = Dim { length: 0, time: 1 };
+
+    pub fn mul(self, o: Dim) -> Dim {
+        Dim {
+            length: self.length + o.length,
+            time: self.time + o.time,
+        }
+    }
+
+    pub fn div(self, o: Dim) -> Dim {
+        Dim {
+            length: self.length - o.length,
+            time: self.time - o.time,
+        }
+    }
+
+    pub fn describe(self) -> String {
+        match (self.length, self.time) {
+            (0, 0) => "a plain number".into(),
+            (1, 0) => "a length".into(),
+            (0, 1) => "a time".into(),
+            (1, -1) => "a speed".into(),
+            (1, -2) => "an acceleration".into(),
+            (l, t) => format!("m^{l}·s^{t}"),
+        }
+    }
+}
+
+/// The known simple units: name, factor to SI, dimension.
+const UNITS: &[(&str, f64, Dim)] = &[
+    ("m", 1.0, Dim::LENGTH),
+    ("km", 1000.0, Dim::LENGTH),
+    ("cm", 0.01, Dim::LENGTH),
+    ("mm", 0.001, Dim::LENGTH),
+    ("s", 1.0, Dim::TIME),
+    ("ms", 0.001, Dim::TIME),
+    ("min", 60.0, Dim::TIME),
+    ("h", 3600.0, Dim::TIME),
+    ("rad", 1.0, Dim::NONE),
+    ("deg", std::f64::consts::PI / 180.0, Dim::NONE),
+];
+
+pub fn unit_names() -> impl Iterator<Item = &'static str> + Clone {
+    UNITS.iter().map(|u| u.0)
+}
+
+fn simple(name: &str) -> Option<(f64, Dim)> {
+    UNITS.iter().find(|u| u.0 == name).map(|u| (u.1, u.2))
+}
+
+/// Factor to SI and dimension of `num[/den]`, or the part that is unknown.
+pub fn parse(num: &str, den: Option<&str>) -> Result<(f64, Dim), String> {
+    let (f, d) = simple(num).ok_or_else(|| num.to_string())?;
+    match den {
+        None => Ok((f, d)),
+        Some(den) => {
+            let (g, e) = simple(den).ok_or_else(|| den.to_string())?;
+            Ok((f / g, d.div(e)))
+        }
+    }
+}
+
+/// Whether a declared attribute unit is the SI unit the data must be in.
+pub fn is_si(num: &str, den: Option<&str>) -> bool {
+    matches!(
+        (num, den),
+        ("m", None) | ("s", None) | ("rad", None) | ("m", Some("s"))
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn converts_to_si() {
+        let (f, d) = parse("km", Some("h")).unwrap();
+        assert!((f - 1.0 / 3.6).abs() < 1e-12);
+        assert_eq!(d, Dim { length: 1, time: -1 });
+        assert_eq!(parse("furlong", None), Err("furlong".to_string()));
+        assert!(is_si("m", Some("s")) && !is_si("km", Some("h")));
+    }
+}

@@ -1,0 +1,198 @@
+//! Argument parsing and the commands.
+
+use std::ffi::OsString;
+use std::io::Write;
+
+use crate::spec::{self, Loaded};
+
+pub const EXIT_OK: u8 = 0;
+pub const EXIT_SPEC: u8 = 1;
+pub const EXIT_USAGE: u8 = 2;
+
+const USAGE: &str = "\
+tscx — context-aware, ante-hoc explanations of driving behaviour from Traffic Sequence Charts
+
+Usage:
+  tscx check SPEC [--param NAME=VALUE]... [--format text|json]
+      Check a spec: names, types, linearity, explanations. Exit 0 clean, 1 spec errors,
+      2 usage or I/O error.
+  tscx formulas SPEC [--param NAME=VALUE]... [--format text|json]
+      Print every context and every manoeuvre as a formula in the paper's notation.
+
+SPEC is a .tsc file; `builtin:overtaking` is the paper's case study built into tscx.
+";
+
+#[derive(Clone, Copy, PartialEq)]
+enum Format {
+    Text,
+    Json,
+}
+
+struct Common {
+    spec: Option<String>,
+    params: Vec<(String, String)>,
+    format: Format,
+}
+
+pub fn run(args: Vec<OsString>) -> Result<u8, String> {
+    let mut parser = lexopt::Parser::from_args(args);
+    use lexopt::prelude::*;
+    let cmd = match parser.next().map_err(|e| e.to_string())? {
+        Some(Value(v)) => v.string().map_err(|e| e.to_string())?,
+        Some(Long("help")) | Some(Short('h')) | None => {
+            print!("{USAGE}");
+            return Ok(EXIT_OK);
+        }
+        Some(Long("version")) => {
+            println!("tscx {}", env!("CARGO_PKG_VERSION"));
+            return Ok(EXIT_OK);
+        }
+        Some(other) => return Err(format!("{}\n\n{USAGE}", other.unexpected())),
+    };
+    let mut common = Common {
+        spec: None,
+        params: Vec::new(),
+        format: Format::Text,
+    };
+    while let Some(arg) = parser.next().map_err(|e| e.to_string())? {
+        match arg {
+            Long("param") => {
+                let v = parser.value().map_err(|e| e.to_string())?.string().map_err(|e| e.to_string())?;
+                let (k, val) = v
+                    .split_once('=')
+                    .ok_or_else(|| format!("--param takes NAME=VALUE, not `{v}`"))?;
+                common.params.push((k.trim().to_string(), val.trim().to_string()));
+            }
+            Long("format") => {
+                let v = parser.value().map_err(|e| e.to_string())?.string().map_err(|e| e.to_string())?;
+                common.format = match v.as_str() {
+                    "text" => Format::Text,
+                    "json" | "jsonl" => Format::Json,
+                    other => return Err(format!("unknown format `{other}`: use text or json")),
+                };
+            }
+            Long("help") | Short('h') => {
+                print!("{USAGE}");
+                return Ok(EXIT_OK);
+            }
+            Value(v) if common.spec.is_none() => {
+                common.spec = Some(v.string().map_err(|e| e.to_string())?);
+            }
+            other => return Err(other.unexpected().to_string()),
+        }
+    }
+    match cmd.as_str() {
+        "check" => check(&common),
+        "formulas" => formulas(&common),
+        other => Err(format!("unknown command `{other}`\n\n{USAGE}")),
+    }
+}
+
+fn spec_path(c: &Common) -> Result<&str, String> {
+    c.spec
+        .as_deref()
+        .ok_or_else(|| format!("missing SPEC, the .tsc file\n\n{USAGE}"))
+}
+
+fn check(c: &Common) -> Result<u8, String> {
+    let path = spec_path(c)?;
+    if c.format == Format::Json {
+        let file = match spec::read(path) {
+            Ok(f) => f,
+            Err(e) if e.contains("error[not-utf8]") => {
+                println!("{}", serde_json::json!({"kind": "not-utf8", "severity": "error", "message": e}));
+                return Ok(EXIT_SPEC);
+            }
+            Err(e) => return Err(e),
+        };
+        let checked = tscx_model::load(&file);
+        let mut out = std::io::stdout().lock();
+        for d in &checked.diagnostics {
+            let lc = file.line_col(d.span.start);
+            let end = file.line_col(d.span.end);
+            let line = serde_json::json!({
+                "kind": d.code,
+                "severity": d.severity.to_string(),
+                "message": d.message,
+                "help": d.help,
+                "file": file.name(),
+                "clauses": [{"line": lc.line, "col": lc.col, "end_line": end.line, "end_col": end.col}],
+            });
+            writeln!(out, "{line}").map_err(|e| e.to_string())?;
+        }
+        return Ok(if checked.model.is_some() { EXIT_OK } else { EXIT_SPEC });
+    }
+    match spec::load(path, &c.params, false)? {
+        Loaded::SpecErrors => Ok(EXIT_SPEC),
+        Loaded::Model(model, file, diags) => {
+            let warnings = diags.len();
+            let mut line = format!(
+                "{}: ok: {} explanations, {} manoeuvres, {} nodes",
+                file.name(),
+                model.explanations.len(),
+                model.manoeuvres.len(),
+                model.node_count()
+            );
+            if warnings > 0 {
+                line.push_str(&format!(", {warnings} warning(s)"));
+            }
+            println!("{line}");
+            Ok(EXIT_OK)
+        }
+    }
+}
+
+fn formulas(c: &Common) -> Result<u8, String> {
+    let path = spec_path(c)?;
+    let (model, file) = match spec::load(path, &c.params, true)? {
+        Loaded::SpecErrors => return Ok(EXIT_SPEC),
+        Loaded::Model(m, f, _) => (m, f),
+    };
+    let mut out = std::io::stdout().lock();
+    let w = |out: &mut std::io::StdoutLock, s: String| writeln!(out, "{s}").map_err(|e| e.to_string());
+    if c.format == Format::Json {
+        w(&mut out, model.formulas_json(&file).to_string())?;
+        return Ok(EXIT_OK);
+    }
+    let block = |out: &mut std::io::StdoutLock, head: String, lines: Vec<String>| -> Result<(), String> {
+        let indent = " ".repeat(head.chars().count() + 1);
+        for (i, l) in lines.iter().enumerate() {
+            if i == 0 {
+                writeln!(out, "{head} {l}").map_err(|e| e.to_string())?;
+            } else {
+                writeln!(out, "{indent}{l}").map_err(|e| e.to_string())?;
+            }
+        }
+        Ok(())
+    };
+    let mut listed_m = vec![false; model.manoeuvres.len()];
+    let mut listed_s = vec![false; model.situations.len()];
+    for e in &model.explanations {
+        w(
+            &mut out,
+            format!("// explanation {}{}", e.name, e.description.as_ref().map(|d| format!(": {d}")).unwrap_or_default()),
+        )?;
+        let s = &model.situations[e.context.0];
+        listed_s[e.context.0] = true;
+        block(&mut out, format!("{} =", s.name), model.node_to_lines(s.node))?;
+        for (kind, set) in [("F_E", &e.expectable), ("F_V", &e.unexpectable)] {
+            for m in set.iter() {
+                listed_m[m.0] = true;
+                let man = &model.manoeuvres[m.0];
+                block(&mut out, format!("{kind} {} =", man.name), model.chart_to_lines(&man.chart))?;
+            }
+        }
+        w(&mut out, String::new())?;
+    }
+    for (i, s) in model.situations.iter().enumerate().filter(|(i, _)| !listed_s[*i]) {
+        let _ = i;
+        w(&mut out, "// situation in no explanation".into())?;
+        block(&mut out, format!("{} =", s.name), model.node_to_lines(s.node))?;
+    }
+    for (i, m) in model.manoeuvres.iter().enumerate().filter(|(i, _)| !listed_m[*i]) {
+        let _ = i;
+        w(&mut out, "// manoeuvre in no explanation".into())?;
+        block(&mut out, format!("{} =", m.name), model.chart_to_lines(&m.chart))?;
+    }
+    Ok(EXIT_OK)
+}

@@ -1,0 +1,18 @@
+//! `tscx`: context-aware, ante-hoc explanations of driving behaviour from Traffic
+//! Sequence Charts. A thin command line over the library crates; it is the only place
+//! where errors become reports and exit codes.
+
+mod cli;
+mod spec;
+
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    match cli::run(std::env::args_os().skip(1).collect()) {
+        Ok(code) => ExitCode::from(code),
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(cli::EXIT_USAGE)
+        }
+    }
+}
