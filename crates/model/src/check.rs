@@ -143,7 +143,9 @@ impl<'a> Checker<'a> {
                 span: cd.name.span,
             };
             for m in &cd.members {
-                let ast::ClassMember::Attr { names, ty, unit } = m else { continue };
+                let ast::ClassMember::Attr { names, ty, unit } = m else {
+                    continue;
+                };
                 let t = match ty.name.as_str() {
                     "real" => Some(Type::Real),
                     "int" => Some(Type::Int),
@@ -202,7 +204,9 @@ impl<'a> Checker<'a> {
                 }
             }
             for m in &cd.members {
-                let ast::ClassMember::Lane { name, lo, hi } = m else { continue };
+                let ast::ClassMember::Lane { name, lo, hi } = m else {
+                    continue;
+                };
                 if let Some(prev) = class.lanes.iter().find(|l| l.name == name.name) {
                     let first = prev.span;
                     self.duplicate("lane", name, first);
@@ -233,7 +237,10 @@ impl<'a> Checker<'a> {
                                 Diagnostic::error(
                                     "unknown-attribute",
                                     id.span,
-                                    format!("class `{}` has no attribute `{}`", class.name, id.name),
+                                    format!(
+                                        "class `{}` has no attribute `{}`",
+                                        class.name, id.name
+                                    ),
                                 )
                                 .with_help(help),
                             );
@@ -310,8 +317,12 @@ impl<'a> Checker<'a> {
             }
             None => {
                 self.err(
-                    Diagnostic::error("no-ego", Span::new(0, 0), "the spec does not say which class the ego vehicle has")
-                        .with_help("declare it, e.g. `ego: Car`"),
+                    Diagnostic::error(
+                        "no-ego",
+                        Span::new(0, 0),
+                        "the spec does not say which class the ego vehicle has",
+                    )
+                    .with_help("declare it, e.g. `ego: Car`"),
                 );
                 let c = self.poison("?", Span::new(0, 0));
                 self.model.roles.push(Role {
@@ -329,7 +340,9 @@ impl<'a> Checker<'a> {
             );
         }
         for item in &file.items {
-            let ast::Item::Role { name, class, span } = item else { continue };
+            let ast::Item::Role { name, class, span } = item else {
+                continue;
+            };
             if let Some(prev) = self.model.roles.iter().find(|r| r.name == name.name) {
                 let first = prev.span;
                 self.duplicate("role", name, first);
@@ -347,7 +360,9 @@ impl<'a> Checker<'a> {
 
     fn params(&mut self, file: &ast::SpecFile) {
         for item in &file.items {
-            let ast::Item::Param { name, value, .. } = item else { continue };
+            let ast::Item::Param { name, value, .. } = item else {
+                continue;
+            };
             if let Some(prev) = self.model.params.iter().find(|p| p.name == name.name) {
                 let first = prev.span;
                 self.duplicate("parameter", name, first);
@@ -392,7 +407,9 @@ impl<'a> Checker<'a> {
     fn class_bodies(&mut self, file: &ast::SpecFile) {
         for item in &file.items {
             let ast::Item::Class(cd) = item else { continue };
-            let Some(cid) = self.model.class(&cd.name.name) else { continue };
+            let Some(cid) = self.model.class(&cd.name.name) else {
+                continue;
+            };
             if self.model.classes[cid.0].span != cd.name.span {
                 continue; // a duplicate, already reported
             }
@@ -467,7 +484,9 @@ impl<'a> Checker<'a> {
         let n = self.model.classes.len();
         let mut dict: Vec<Option<Symbol>> = vec![None; n];
         for item in &file.items {
-            let ast::Item::Symbols(entries) = item else { continue };
+            let ast::Item::Symbols(entries) = item else {
+                continue;
+            };
             for e in entries {
                 match e {
                     ast::SymbolEntry::RoleColour { role, colour } => {
@@ -499,8 +518,8 @@ impl<'a> Checker<'a> {
 
     fn colour(&mut self, c: &ast::Ident) -> String {
         const NAMES: &[&str] = &[
-            "blue", "red", "green", "yellow", "orange", "grey", "gray", "black", "white",
-            "purple", "brown", "cyan", "magenta",
+            "blue", "red", "green", "yellow", "orange", "grey", "gray", "black", "white", "purple",
+            "brown", "cyan", "magenta",
         ];
         let ok = NAMES.contains(&c.name.as_str())
             || (c.name.starts_with('#')
@@ -509,8 +528,12 @@ impl<'a> Checker<'a> {
         if !ok {
             let help = suggestion("colour", &c.name, NAMES.iter().copied());
             self.err(
-                Diagnostic::error("unknown-colour", c.span, format!("unknown colour `{}`", c.name))
-                    .with_help(format!("{help} (or a hex colour such as \"#1f77b4\")")),
+                Diagnostic::error(
+                    "unknown-colour",
+                    c.span,
+                    format!("unknown colour `{}`", c.name),
+                )
+                .with_help(format!("{help} (or a hex colour such as \"#1f77b4\")")),
             );
         }
         c.name.clone()
@@ -524,19 +547,26 @@ impl<'a> Checker<'a> {
         for f in features {
             match f {
                 ast::SymbolFeature::Shape(s) => {
-                    const SHAPES: &[&str] = &["car", "truck", "van", "road", "box", "ship", "person"];
+                    const SHAPES: &[&str] =
+                        &["car", "truck", "van", "road", "box", "ship", "person"];
                     if !SHAPES.contains(&s.name.as_str()) {
                         let help = suggestion("shape", &s.name, SHAPES.iter().copied());
                         self.err(
-                            Diagnostic::error("unknown-shape", s.span, format!("unknown shape `{}`", s.name))
-                                .with_help(help),
+                            Diagnostic::error(
+                                "unknown-shape",
+                                s.span,
+                                format!("unknown shape `{}`", s.name),
+                            )
+                            .with_help(help),
                         );
                     }
                     sym.shape = s.name.clone();
                 }
                 ast::SymbolFeature::Colour(c) => sym.colour = self.colour(c),
                 ast::SymbolFeature::Anchor { name, attr } => {
-                    if let Some(a) = self.class_attr_of_type(cid, attr, Type::Vec2, "a point anchor") {
+                    if let Some(a) =
+                        self.class_attr_of_type(cid, attr, Type::Vec2, "a point anchor")
+                    {
                         sym.anchors.push((name.name.clone(), a));
                     }
                 }
@@ -544,28 +574,49 @@ impl<'a> Checker<'a> {
                     if !["solid", "dashed"].contains(&style.name.as_str()) {
                         let help = suggestion("line style", &style.name, ["solid", "dashed"]);
                         self.err(
-                            Diagnostic::error("unknown-style", style.span, format!("unknown line style `{}`", style.name))
-                                .with_help(help),
+                            Diagnostic::error(
+                                "unknown-style",
+                                style.span,
+                                format!("unknown line style `{}`", style.name),
+                            )
+                            .with_help(help),
                         );
                     }
-                    if let Some(a) = self.class_attr_of_type(cid, attr, Type::Real, "a line anchor") {
+                    if let Some(a) = self.class_attr_of_type(cid, attr, Type::Real, "a line anchor")
+                    {
                         sym.lines.push((a, style.name.clone()));
                     }
                 }
                 ast::SymbolFeature::Blob { attr, at, colour } => {
                     const PLACES: &[&str] = &[
-                        "front-left", "front-right", "rear-left", "rear-right", "front", "rear",
-                        "left", "right", "centre", "center",
+                        "front-left",
+                        "front-right",
+                        "rear-left",
+                        "rear-right",
+                        "front",
+                        "rear",
+                        "left",
+                        "right",
+                        "centre",
+                        "center",
                     ];
                     if !PLACES.contains(&at.name.as_str()) {
                         let help = suggestion("position", &at.name, PLACES.iter().copied());
                         self.err(
-                            Diagnostic::error("unknown-position", at.span, format!("unknown position `{}`", at.name))
-                                .with_help(help),
+                            Diagnostic::error(
+                                "unknown-position",
+                                at.span,
+                                format!("unknown position `{}`", at.name),
+                            )
+                            .with_help(help),
                         );
                     }
-                    let col = colour.as_ref().map_or_else(|| "yellow".to_string(), |c| self.colour(c));
-                    if let Some(a) = self.class_attr_of_type(cid, attr, Type::Bool, "a visual feature") {
+                    let col = colour
+                        .as_ref()
+                        .map_or_else(|| "yellow".to_string(), |c| self.colour(c));
+                    if let Some(a) =
+                        self.class_attr_of_type(cid, attr, Type::Bool, "a visual feature")
+                    {
                         sym.blobs.push((a, at.name.clone(), col));
                     }
                 }
@@ -574,7 +625,13 @@ impl<'a> Checker<'a> {
         sym
     }
 
-    fn class_attr_of_type(&mut self, cid: ClassId, id: &ast::Ident, ty: Type, what: &str) -> Option<AttrId> {
+    fn class_attr_of_type(
+        &mut self,
+        cid: ClassId,
+        id: &ast::Ident,
+        ty: Type,
+        what: &str,
+    ) -> Option<AttrId> {
         let class = &self.model.classes[cid.0];
         match class.attr(&id.name) {
             Some(a) if class.attrs[a.0].ty == ty => Some(a),
@@ -589,7 +646,11 @@ impl<'a> Checker<'a> {
                 None
             }
             None => {
-                let help = suggestion("attribute", &id.name, class.attrs.iter().map(|a| a.name.as_str()));
+                let help = suggestion(
+                    "attribute",
+                    &id.name,
+                    class.attrs.iter().map(|a| a.name.as_str()),
+                );
                 let msg = format!("class `{}` has no attribute `{}`", class.name, id.name);
                 self.err(Diagnostic::error("unknown-attribute", id.span, msg).with_help(help));
                 None
@@ -603,10 +664,21 @@ impl<'a> Checker<'a> {
         if let Some(r) = self.model.role(&id.name) {
             return Some(r);
         }
-        let help = suggestion("role", &id.name, self.model.roles.iter().map(|r| r.name.as_str()));
+        let help = suggestion(
+            "role",
+            &id.name,
+            self.model.roles.iter().map(|r| r.name.as_str()),
+        );
         self.err(
-            Diagnostic::error("unknown-role", id.span, format!("unknown role `{}`", id.name))
-                .with_help(format!("{help}; roles are declared with `role {}: Class`", id.name)),
+            Diagnostic::error(
+                "unknown-role",
+                id.span,
+                format!("unknown role `{}`", id.name),
+            )
+            .with_help(format!(
+                "{help}; roles are declared with `role {}: Class`",
+                id.name
+            )),
         );
         None
     }
@@ -629,9 +701,16 @@ impl<'a> Checker<'a> {
             format!("`{}` has no lane `{}`", class.name, lane.name)
         };
         let help = if class.lanes.is_empty() {
-            format!("declare lanes in class `{}`, e.g. `lane right = yR .. yM`", class.name)
+            format!(
+                "declare lanes in class `{}`, e.g. `lane right = yR .. yM`",
+                class.name
+            )
         } else {
-            suggestion("lane", &lane.name, class.lanes.iter().map(|l| l.name.as_str()))
+            suggestion(
+                "lane",
+                &lane.name,
+                class.lanes.iter().map(|l| l.name.as_str()),
+            )
         };
         self.err(Diagnostic::error("unknown-lane", lane.span, msg).with_help(help));
         None
@@ -656,10 +735,12 @@ impl<'a> Checker<'a> {
                     "role `{}` is a `{}`, which has no position for {what}",
                     self.model.roles[role.0].name, class.name
                 );
-                self.err(Diagnostic::error("attribute-not-in-class", span, msg).with_help(format!(
+                self.err(
+                    Diagnostic::error("attribute-not-in-class", span, msg).with_help(format!(
                     "give `{}` an attribute `pos: vec2` or a point anchor in the symbol dictionary",
                     class.name
-                )));
+                )),
+                );
                 None
             }
         }
@@ -672,13 +753,15 @@ impl<'a> Checker<'a> {
         }
         let class = &self.model.classes[cid.0];
         match class.attr("v") {
-            Some(a) if matches!(class.attrs[a.0].ty, Type::Real | Type::Int) => Some(Term::Var(Var::Role(
-                role,
-                Field {
-                    attr: a,
-                    comp: Comp::Whole,
-                },
-            ))),
+            Some(a) if matches!(class.attrs[a.0].ty, Type::Real | Type::Int) => {
+                Some(Term::Var(Var::Role(
+                    role,
+                    Field {
+                        attr: a,
+                        comp: Comp::Whole,
+                    },
+                )))
+            }
             _ => {
                 let msg = format!(
                     "role `{}` is a `{}`, which has no speed attribute `v` to compare",
@@ -706,7 +789,10 @@ impl<'a> Checker<'a> {
                     if self.chart_name_free(&m.name) {
                         let idx = self.manoeuvre_decls.len();
                         self.manoeuvre_decls.insert(idx, m);
-                        self.charts.insert(m.name.name.clone(), (ChartName::Manoeuvre(idx), m.name.span));
+                        self.charts.insert(
+                            m.name.name.clone(),
+                            (ChartName::Manoeuvre(idx), m.name.span),
+                        );
                     }
                     continue;
                 }
@@ -728,7 +814,8 @@ impl<'a> Checker<'a> {
             } else {
                 ChartName::Node(node)
             };
-            self.charts.insert(nn.name.name.clone(), (name, nn.name.span));
+            self.charts
+                .insert(nn.name.name.clone(), (name, nn.name.span));
         }
     }
 
@@ -739,17 +826,25 @@ impl<'a> Checker<'a> {
             return false;
         }
         if self.model.role(&name.name).is_some() || self.model.class(&name.name).is_some() {
-            self.err(Diagnostic::error(
-                "duplicate",
-                name.span,
-                format!("`{}` already names a role or class", name.name),
-            ).with_help("give the chart its own name"));
+            self.err(
+                Diagnostic::error(
+                    "duplicate",
+                    name.span,
+                    format!("`{}` already names a role or class", name.name),
+                )
+                .with_help("give the chart its own name"),
+            );
             return false;
         }
         true
     }
 
-    fn node(&mut self, body: &ast::NodeBody, name: Option<String>, description: Option<String>) -> NodeId {
+    fn node(
+        &mut self,
+        body: &ast::NodeBody,
+        name: Option<String>,
+        description: Option<String>,
+    ) -> NodeId {
         let mut elements = Vec::new();
         for e in &body.elements {
             if let Some(el) = self.element(e) {
@@ -761,8 +856,12 @@ impl<'a> Checker<'a> {
             let (v, dim) = self.quantity(q);
             if dim.is_some_and(|d| d != Dim::TIME) || v < 0.0 {
                 self.err(
-                    Diagnostic::error("type-mismatch", q.span, "a minimum duration is a non-negative time")
-                        .with_help("write it in seconds, e.g. `for at least 1 s`"),
+                    Diagnostic::error(
+                        "type-mismatch",
+                        q.span,
+                        "a minimum duration is a non-negative time",
+                    )
+                    .with_help("write it in seconds, e.g. `for at least 1 s`"),
                 );
             } else {
                 min_duration = v;
@@ -782,7 +881,12 @@ impl<'a> Checker<'a> {
     fn element(&mut self, e: &ast::Element) -> Option<Element> {
         use ast::ElementKind as K;
         let (kind, clause) = match &e.kind {
-            K::In { object, road, from, to } => {
+            K::In {
+                object,
+                road,
+                from,
+                to,
+            } => {
                 let (o, r) = (self.role_id(object), self.role_id(road));
                 let (o, r) = (o?, r?);
                 let a = self.anchor(o, object.span, "a somewhere-box");
@@ -803,12 +907,23 @@ impl<'a> Checker<'a> {
                     Formula::Cmp(y.clone(), CmpOp::Gt, Self::pos(r, lo, Comp::Whole)),
                     Formula::Cmp(y, CmpOp::Lt, Self::pos(r, hi, Comp::Whole)),
                 ]);
-                (ElementKind::In { object: o, road: r, from: fname, to: tname }, clause)
+                (
+                    ElementKind::In {
+                        object: o,
+                        road: r,
+                        from: fname,
+                        to: tname,
+                    },
+                    clause,
+                )
             }
             K::Order { a, rel, b } => {
                 let (ra, rb) = (self.role_id(a), self.role_id(b));
                 let (ra, rb) = (ra?, rb?);
-                let (pa, pb) = (self.anchor(ra, a.span, "an ordering"), self.anchor(rb, b.span, "an ordering"));
+                let (pa, pb) = (
+                    self.anchor(ra, a.span, "an ordering"),
+                    self.anchor(rb, b.span, "an ordering"),
+                );
                 let (pa, pb) = (pa?, pb?);
                 let op = match rel {
                     OrderRel::Behind => CmpOp::Lt,
@@ -816,26 +931,51 @@ impl<'a> Checker<'a> {
                     OrderRel::NotBehind => CmpOp::Ge,
                     OrderRel::NotAhead => CmpOp::Le,
                 };
-                let clause = Formula::Cmp(Self::pos(ra, pa, Comp::X), op, Self::pos(rb, pb, Comp::X));
-                (ElementKind::Order { a: ra, rel: *rel, b: rb }, clause)
+                let clause =
+                    Formula::Cmp(Self::pos(ra, pa, Comp::X), op, Self::pos(rb, pb, Comp::X));
+                (
+                    ElementKind::Order {
+                        a: ra,
+                        rel: *rel,
+                        b: rb,
+                    },
+                    clause,
+                )
             }
             K::Distance { a, b, op, bound } => {
                 let (ra, rb) = (self.role_id(a), self.role_id(b));
                 let bound = self.range_term(bound);
                 let (ra, rb) = (ra?, rb?);
-                let (pa, pb) = (self.anchor(ra, a.span, "a distance line"), self.anchor(rb, b.span, "a distance line"));
+                let (pa, pb) = (
+                    self.anchor(ra, a.span, "a distance line"),
+                    self.anchor(rb, b.span, "a distance line"),
+                );
                 let (pa, pb, bound) = (pa?, pb?, bound?);
                 // distance(a → b) op d  ⟺  a.x + d op' b.x, as the paper writes it.
                 let clause = Formula::Cmp(
-                    Term::Add(Box::new(Self::pos(ra, pa, Comp::X)), Box::new(bound.clone())),
+                    Term::Add(
+                        Box::new(Self::pos(ra, pa, Comp::X)),
+                        Box::new(bound.clone()),
+                    ),
                     op.flip(),
                     Self::pos(rb, pb, Comp::X),
                 );
-                (ElementKind::Distance { a: ra, b: rb, op: *op, bound }, clause)
+                (
+                    ElementKind::Distance {
+                        a: ra,
+                        b: rb,
+                        op: *op,
+                        bound,
+                    },
+                    clause,
+                )
             }
             K::Nowhere(region) => {
                 let r = self.region(region)?;
-                (ElementKind::Nowhere(r.clone()), Formula::Count(Box::new(r), CmpOp::Eq, 0))
+                (
+                    ElementKind::Nowhere(r.clone()),
+                    Formula::Count(Box::new(r), CmpOp::Eq, 0),
+                )
             }
             K::Speed { a, rel, b } => {
                 let (ra, rb) = (self.role_id(a), self.role_id(b));
@@ -848,7 +988,14 @@ impl<'a> Checker<'a> {
                     SpeedRel::NotFaster => CmpOp::Le,
                     SpeedRel::NotSlower => CmpOp::Ge,
                 };
-                (ElementKind::Speed { a: ra, rel: *rel, b: rb }, Formula::Cmp(va, op, vb))
+                (
+                    ElementKind::Speed {
+                        a: ra,
+                        rel: *rel,
+                        b: rb,
+                    },
+                    Formula::Cmp(va, op, vb),
+                )
             }
             K::Clause(expr) => {
                 let f = self.condition(expr, Scope::Node)?;
@@ -862,7 +1009,11 @@ impl<'a> Checker<'a> {
                 (kind, f)
             }
         };
-        Some(Element { kind, clause, span: e.span })
+        Some(Element {
+            kind,
+            clause,
+            span: e.span,
+        })
     }
 
     /// A distance bound or range: a constant length.
@@ -907,7 +1058,16 @@ impl<'a> Checker<'a> {
             Some(of) => self.role_id(of)?,
             None => EGO,
         };
-        self.region_with(class, road, &r.from, r.to.as_ref(), within, centre, r.span, None)
+        self.region_with(
+            class,
+            road,
+            &r.from,
+            r.to.as_ref(),
+            within,
+            centre,
+            r.span,
+            None,
+        )
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -932,12 +1092,21 @@ impl<'a> Checker<'a> {
             return None;
         }
         let cls = &self.model.classes[class.0];
-        let anchor = match self.model.symbols.classes.get(class.0).and_then(|s| s.anchors.first()) {
+        let anchor = match self
+            .model
+            .symbols
+            .classes
+            .get(class.0)
+            .and_then(|s| s.anchors.first())
+        {
             Some((_, a)) => *a,
             None => match cls.attr("pos") {
                 Some(a) if cls.attrs[a.0].ty == Type::Vec2 => a,
                 _ => {
-                    let msg = format!("class `{}` has no position, so it cannot be in a lane", cls.name);
+                    let msg = format!(
+                        "class `{}` has no position, so it cannot be in a lane",
+                        cls.name
+                    );
                     self.err(Diagnostic::error("attribute-not-in-class", span, msg));
                     return None;
                 }
@@ -951,8 +1120,14 @@ impl<'a> Checker<'a> {
         let mut region = Region {
             class,
             road,
-            lo: Field { attr: lanes[right].lo, comp: Comp::Whole },
-            hi: Field { attr: lanes[left].hi, comp: Comp::Whole },
+            lo: Field {
+                attr: lanes[right].lo,
+                comp: Comp::Whole,
+            },
+            hi: Field {
+                attr: lanes[left].hi,
+                comp: Comp::Whole,
+            },
             lanes: (lanes[right].name.clone(), lanes[left].name.clone()),
             within,
             centre,
@@ -1013,11 +1188,13 @@ impl<'a> Checker<'a> {
             Typed::Vec2(name) => d.with_help(format!(
                 "a vec2 is not a number: write `{name}.x` (along the road) or `{name}.y` (lateral)"
             )),
-            Typed::Num(..) if expected == "a condition" => {
-                d.with_help("compare it, e.g. `… > 0`")
+            Typed::Num(..) if expected == "a condition" => d.with_help("compare it, e.g. `… > 0`"),
+            Typed::Count(_) => {
+                d.with_help("compare the count with `∅` or a whole number, e.g. `= ∅`")
             }
-            Typed::Count(_) => d.with_help("compare the count with `∅` or a whole number, e.g. `= ∅`"),
-            Typed::Bool(_) => d.with_help("a bool can only be tested, negated, or compared with `= 1`, `= 0`"),
+            Typed::Bool(_) => {
+                d.with_help("a bool can only be tested, negated, or compared with `= 1`, `= 0`")
+            }
             _ => d,
         };
         self.err(d);
@@ -1073,7 +1250,9 @@ impl<'a> Checker<'a> {
             ExprKind::Binary(op, a, b) => match op {
                 BinOp::And | BinOp::Or | BinOp::Implies => {
                     let (fa, fb) = (self.condition(a, scope), self.condition(b, scope));
-                    let (Some(fa), Some(fb)) = (fa, fb) else { return Typed::Error };
+                    let (Some(fa), Some(fb)) = (fa, fb) else {
+                        return Typed::Error;
+                    };
                     Typed::Bool(match op {
                         BinOp::And => flatten(fa, fb, true),
                         BinOp::Or => flatten(fa, fb, false),
@@ -1082,7 +1261,9 @@ impl<'a> Checker<'a> {
                 }
                 BinOp::Add | BinOp::Sub => {
                     let (ta, tb) = (self.num(a, scope), self.num(b, scope));
-                    let (Some((ta, da)), Some((tb, db))) = (ta, tb) else { return Typed::Error };
+                    let (Some((ta, da)), Some((tb, db))) = (ta, tb) else {
+                        return Typed::Error;
+                    };
                     let d = self.same_dim(e.span, da, db);
                     let t = if *op == BinOp::Add {
                         Term::Add(Box::new(ta), Box::new(tb))
@@ -1093,7 +1274,9 @@ impl<'a> Checker<'a> {
                 }
                 BinOp::Mul | BinOp::Div => {
                     let (ta, tb) = (self.num(a, scope), self.num(b, scope));
-                    let (Some((ta, da)), Some((tb, db))) = (ta, tb) else { return Typed::Error };
+                    let (Some((ta, da)), Some((tb, db))) = (ta, tb) else {
+                        return Typed::Error;
+                    };
                     let linear = if *op == BinOp::Mul {
                         ta.is_constant() || tb.is_constant()
                     } else {
@@ -1115,12 +1298,20 @@ impl<'a> Checker<'a> {
                     if *op == BinOp::Div {
                         let values: Vec<f64> = self.model.params.iter().map(|p| p.value).collect();
                         if tb.linearize(&values).constant == 0.0 {
-                            self.err(Diagnostic::error("division-by-zero", b.span, "division by zero"));
+                            self.err(Diagnostic::error(
+                                "division-by-zero",
+                                b.span,
+                                "division by zero",
+                            ));
                             return Typed::Error;
                         }
                     }
                     let d = match (da, db) {
-                        (Some(x), Some(y)) => Some(if *op == BinOp::Mul { x.mul(y) } else { x.div(y) }),
+                        (Some(x), Some(y)) => Some(if *op == BinOp::Mul {
+                            x.times(y)
+                        } else {
+                            x.per(y)
+                        }),
                         _ => None,
                     };
                     let t = if *op == BinOp::Mul {
@@ -1156,7 +1347,9 @@ impl<'a> Checker<'a> {
 
     fn compare(&mut self, lhs: Typed, op: CmpOp, rhs: &Typed, span: Span) -> Option<Formula> {
         let int_literal = |t: &Term| match t {
-            Term::Num(n) if *n >= 0.0 && n.fract() == 0.0 && *n < u32::MAX as f64 => Some(*n as u32),
+            Term::Num(n) if *n >= 0.0 && n.fract() == 0.0 && *n < u32::MAX as f64 => {
+                Some(*n as u32)
+            }
             _ => None,
         };
         match (lhs, rhs) {
@@ -1165,17 +1358,30 @@ impl<'a> Checker<'a> {
                 self.same_dim(span, da, *db);
                 Some(Formula::Cmp(a, op, b.clone()))
             }
-            (Typed::Bool(f), Typed::Num(Term::Num(n), None)) if matches!(op, CmpOp::Eq | CmpOp::Ne) && (*n == 0.0 || *n == 1.0) => {
+            (Typed::Bool(f), Typed::Num(Term::Num(n), None))
+                if matches!(op, CmpOp::Eq | CmpOp::Ne) && (*n == 0.0 || *n == 1.0) =>
+            {
                 // The paper's notation: `ego.indicators_left = 1`.
                 let positive = (*n == 1.0) == (op == CmpOp::Eq);
-                Some(if positive { f } else { Formula::Not(Box::new(f)) })
+                Some(if positive {
+                    f
+                } else {
+                    Formula::Not(Box::new(f))
+                })
             }
             (Typed::Bool(f), Typed::Bool(g)) if matches!(op, CmpOp::Eq | CmpOp::Ne) => {
                 let same = Formula::Or(vec![
                     Formula::And(vec![f.clone(), g.clone()]),
-                    Formula::And(vec![Formula::Not(Box::new(f)), Formula::Not(Box::new(g.clone()))]),
+                    Formula::And(vec![
+                        Formula::Not(Box::new(f)),
+                        Formula::Not(Box::new(g.clone())),
+                    ]),
                 ]);
-                Some(if op == CmpOp::Eq { same } else { Formula::Not(Box::new(same)) })
+                Some(if op == CmpOp::Eq {
+                    same
+                } else {
+                    Formula::Not(Box::new(same))
+                })
             }
             (Typed::Count(r), Typed::Empty) if matches!(op, CmpOp::Eq | CmpOp::Ne) => {
                 Some(Formula::Count(Box::new(r), op, 0))
@@ -1188,15 +1394,25 @@ impl<'a> Checker<'a> {
             }
             (l, r) => {
                 let (a, b) = (Self::describe(&l), Self::describe(r));
-                let mut d = Diagnostic::error("type-mismatch", span, format!("type mismatch: this compares {a} with {b}"));
+                let mut d = Diagnostic::error(
+                    "type-mismatch",
+                    span,
+                    format!("type mismatch: this compares {a} with {b}"),
+                );
                 if let Typed::Vec2(name) = &l {
-                    d = d.with_help(format!("a vec2 is not a number: write `{name}.x` or `{name}.y`"));
+                    d = d.with_help(format!(
+                        "a vec2 is not a number: write `{name}.x` or `{name}.y`"
+                    ));
                 } else if let Typed::Vec2(name) = r {
-                    d = d.with_help(format!("a vec2 is not a number: write `{name}.x` or `{name}.y`"));
+                    d = d.with_help(format!(
+                        "a vec2 is not a number: write `{name}.x` or `{name}.y`"
+                    ));
                 } else if matches!(l, Typed::Bool(_)) || matches!(r, Typed::Bool(_)) {
                     d = d.with_help("a bool can only be tested, negated, or compared with `= 1`, `= 0` or another bool");
                 } else if matches!(l, Typed::Count(_)) || matches!(r, Typed::Count(_)) {
-                    d = d.with_help("compare a count with `∅` or a whole number, e.g. `ego.inRange(left) = ∅`");
+                    d = d.with_help(
+                        "compare a count with `∅` or a whole number, e.g. `ego.inRange(left) = ∅`",
+                    );
                 }
                 self.err(d);
                 None
@@ -1206,9 +1422,9 @@ impl<'a> Checker<'a> {
 
     fn path(&mut self, segs: &[ast::Ident], scope: Scope) -> Typed {
         let head = &segs[0];
-        let (cid, mk, rest, prefix): (ClassId, Box<dyn Fn(Field) -> Var>, &[ast::Ident], String) = match scope {
+        let (cid, owner, rest, prefix): (ClassId, Owner, &[ast::Ident], String) = match scope {
             Scope::Class(cid) if self.model.classes[cid.0].attr(&head.name).is_some() => {
-                (cid, Box::new(move |f| Var::This(cid, f)), segs, String::new())
+                (cid, Owner::This(cid), segs, String::new())
             }
             _ => {
                 if let Some(r) = self.model.role(&head.name) {
@@ -1220,19 +1436,24 @@ impl<'a> Checker<'a> {
                             .map(|a| format!("`{}.{}`", head.name, a.name))
                             .collect();
                         self.err(
-                            Diagnostic::error("type-mismatch", head.span, msg)
-                                .with_help(format!("use one of its attributes: {}", attrs.join(", "))),
+                            Diagnostic::error("type-mismatch", head.span, msg).with_help(format!(
+                                "use one of its attributes: {}",
+                                attrs.join(", ")
+                            )),
                         );
                         return Typed::Error;
                     }
                     let cid = self.model.roles[r.0].class;
-                    (cid, Box::new(move |f| Var::Role(r, f)), &segs[1..], format!("{}.", head.name))
+                    (cid, Owner::Role(r), &segs[1..], format!("{}.", head.name))
                 } else if let Some(p) = self.model.params.iter().position(|p| p.name == head.name) {
                     if segs.len() > 1 {
                         self.err(Diagnostic::error(
                             "type-mismatch",
                             segs[1].span,
-                            format!("parameter `{}` is a number and has no attribute `{}`", head.name, segs[1].name),
+                            format!(
+                                "parameter `{}` is a number and has no attribute `{}`",
+                                head.name, segs[1].name
+                            ),
                         ));
                         return Typed::Error;
                     }
@@ -1242,7 +1463,13 @@ impl<'a> Checker<'a> {
                         let num = it.next().unwrap_or("");
                         units::parse(num, it.next()).ok().map(|x| x.1)
                     });
-                    let id = ParamId(self.model.params.iter().position(|q| q.name == head.name).unwrap_or(0));
+                    let id = ParamId(
+                        self.model
+                            .params
+                            .iter()
+                            .position(|q| q.name == head.name)
+                            .unwrap_or(0),
+                    );
                     return Typed::Num(Term::Param(id), dim);
                 } else {
                     return self.unknown_name(segs, scope);
@@ -1273,9 +1500,15 @@ impl<'a> Checker<'a> {
                     attr_id.name,
                     owners.join("`, `")
                 );
-                self.err(Diagnostic::error("attribute-not-in-class", attr_id.span, msg).with_help(help));
+                self.err(
+                    Diagnostic::error("attribute-not-in-class", attr_id.span, msg).with_help(help),
+                );
             } else {
-                let help = suggestion("attribute", &attr_id.name, class.attrs.iter().map(|a| a.name.as_str()));
+                let help = suggestion(
+                    "attribute",
+                    &attr_id.name,
+                    class.attrs.iter().map(|a| a.name.as_str()),
+                );
                 let msg = format!("class `{}` has no attribute `{}`", class.name, attr_id.name);
                 self.err(Diagnostic::error("unknown-attribute", attr_id.span, msg).with_help(help));
             }
@@ -1296,64 +1529,127 @@ impl<'a> Checker<'a> {
                     "y" => Comp::Y,
                     _ => {
                         self.err(
-                            Diagnostic::error("unknown-attribute", c.span, format!("a vec2 has no component `{}`", c.name))
-                                .with_help("its components are `x` (along the road) and `y` (lateral)"),
+                            Diagnostic::error(
+                                "unknown-attribute",
+                                c.span,
+                                format!("a vec2 has no component `{}`", c.name),
+                            )
+                            .with_help("its components are `x` (along the road) and `y` (lateral)"),
                         );
                         return Typed::Error;
                     }
                 };
                 if let Some(extra) = rest.get(2) {
-                    self.err(Diagnostic::error("type-mismatch", extra.span, format!("`{full}.{}` is a number and has no attribute `{}`", c.name, extra.name)));
+                    self.err(Diagnostic::error(
+                        "type-mismatch",
+                        extra.span,
+                        format!(
+                            "`{full}.{}` is a number and has no attribute `{}`",
+                            c.name, extra.name
+                        ),
+                    ));
                     return Typed::Error;
                 }
-                Typed::Num(Term::Var(mk(Field { attr: a, comp })), dim)
+                Typed::Num(Term::Var(owner.var(Field { attr: a, comp })), dim)
             }
             (ty, Some(extra)) => {
                 self.err(Diagnostic::error(
                     "type-mismatch",
                     extra.span,
-                    format!("`{full}` is a {} and has no component `{}`", ty.name(), extra.name),
+                    format!(
+                        "`{full}` is a {} and has no component `{}`",
+                        ty.name(),
+                        extra.name
+                    ),
                 ));
                 Typed::Error
             }
-            (Type::Bool, None) => Typed::Bool(Formula::Bool(mk(Field { attr: a, comp: Comp::Whole }))),
-            (_, None) => Typed::Num(Term::Var(mk(Field { attr: a, comp: Comp::Whole })), dim),
+            (Type::Bool, None) => Typed::Bool(Formula::Bool(owner.var(Field {
+                attr: a,
+                comp: Comp::Whole,
+            }))),
+            (_, None) => Typed::Num(
+                Term::Var(owner.var(Field {
+                    attr: a,
+                    comp: Comp::Whole,
+                })),
+                dim,
+            ),
         }
     }
 
     fn unknown_name(&mut self, segs: &[ast::Ident], scope: Scope) -> Typed {
         let head = &segs[0];
         if segs.len() > 1 {
-            let help = suggestion("role", &head.name, self.model.roles.iter().map(|r| r.name.as_str()));
-            self.err(Diagnostic::error("unknown-role", head.span, format!("unknown role `{}`", head.name)).with_help(help));
+            let help = suggestion(
+                "role",
+                &head.name,
+                self.model.roles.iter().map(|r| r.name.as_str()),
+            );
+            self.err(
+                Diagnostic::error(
+                    "unknown-role",
+                    head.span,
+                    format!("unknown role `{}`", head.name),
+                )
+                .with_help(help),
+            );
         } else {
             let mut known: Vec<&str> = self.model.params.iter().map(|p| p.name.as_str()).collect();
             if let Scope::Class(c) = scope {
-                known.extend(self.model.classes[c.0].attrs.iter().map(|a| a.name.as_str()));
+                known.extend(
+                    self.model.classes[c.0]
+                        .attrs
+                        .iter()
+                        .map(|a| a.name.as_str()),
+                );
             }
             let mut help = suggestion("parameter", &head.name, known.iter().copied());
-            if self.model.classes[self.model.roles[0].class.0].attr(&head.name).is_some() {
+            if self.model.classes[self.model.roles[0].class.0]
+                .attr(&head.name)
+                .is_some()
+            {
                 help = format!("did you mean `ego.{}`?", head.name);
             }
             self.err(
-                Diagnostic::error("unknown-parameter", head.span, format!("unknown parameter `{}`", head.name))
-                    .with_help(help),
+                Diagnostic::error(
+                    "unknown-parameter",
+                    head.span,
+                    format!("unknown parameter `{}`", head.name),
+                )
+                .with_help(help),
             );
         }
         Typed::Error
     }
 
-    fn call(&mut self, target: &[ast::Ident], func: &ast::Ident, args: &[ast::Ident], span: Span) -> Typed {
+    fn call(
+        &mut self,
+        target: &[ast::Ident],
+        func: &ast::Ident,
+        args: &[ast::Ident],
+        span: Span,
+    ) -> Typed {
         let Some(head) = target.first() else {
             self.err(
-                Diagnostic::error("unknown-function", func.span, format!("`{}` is called on nothing", func.name))
-                    .with_help(format!("call it on a role, e.g. `ego.{}(…)`", func.name)),
+                Diagnostic::error(
+                    "unknown-function",
+                    func.span,
+                    format!("`{}` is called on nothing", func.name),
+                )
+                .with_help(format!("call it on a role, e.g. `ego.{}(…)`", func.name)),
             );
             return Typed::Error;
         };
-        let Some(role) = self.role_id(head) else { return Typed::Error };
+        let Some(role) = self.role_id(head) else {
+            return Typed::Error;
+        };
         if target.len() > 1 {
-            self.err(Diagnostic::error("type-mismatch", target[1].span, "functions are called on a role, e.g. `ego.inRange(left)`"));
+            self.err(Diagnostic::error(
+                "type-mismatch",
+                target[1].span,
+                "functions are called on a role, e.g. `ego.inRange(left)`",
+            ));
             return Typed::Error;
         }
         let cid = self.model.roles[role.0].class;
@@ -1361,8 +1657,17 @@ impl<'a> Checker<'a> {
             return Typed::Error;
         }
         let class = &self.model.classes[cid.0];
-        let Some(f) = class.functions.iter().find(|f| f.name == func.name).cloned() else {
-            let help = suggestion("function", &func.name, class.functions.iter().map(|f| f.name.as_str()));
+        let Some(f) = class
+            .functions
+            .iter()
+            .find(|f| f.name == func.name)
+            .cloned()
+        else {
+            let help = suggestion(
+                "function",
+                &func.name,
+                class.functions.iter().map(|f| f.name.as_str()),
+            );
             let msg = format!("class `{}` has no function `{}`", class.name, func.name);
             self.err(Diagnostic::error("unknown-function", func.span, msg).with_help(help));
             return Typed::Error;
@@ -1371,7 +1676,12 @@ impl<'a> Checker<'a> {
             self.err(Diagnostic::error(
                 "wrong-arity",
                 span,
-                format!("`{}` takes {} argument(s), not {}", f.name, f.params.len(), args.len()),
+                format!(
+                    "`{}` takes {} argument(s), not {}",
+                    f.name,
+                    f.params.len(),
+                    args.len()
+                ),
             ));
             return Typed::Error;
         }
@@ -1379,13 +1689,25 @@ impl<'a> Checker<'a> {
             let i = f.params.iter().position(|p| p == name);
             match i {
                 Some(i) => args[i].clone(),
-                None => ast::Ident { name: name.to_string(), span },
+                None => ast::Ident {
+                    name: name.to_string(),
+                    span,
+                },
             }
         };
         let from = subst(&f.from);
         let to = f.to.as_deref().map(subst);
         let via = Some((f.name.clone(), from.name.clone()));
-        match self.region_with(f.counted, f.road, &from, to.as_ref(), f.within.clone(), role, span, via) {
+        match self.region_with(
+            f.counted,
+            f.road,
+            &from,
+            to.as_ref(),
+            f.within.clone(),
+            role,
+            span,
+            via,
+        ) {
             Some(r) => Typed::Count(r),
             None => Typed::Error,
         }
@@ -1416,8 +1738,12 @@ impl<'a> Checker<'a> {
             Some(Lowering::InProgress) => {
                 let decl = self.manoeuvre_decls[&i];
                 self.err(
-                    Diagnostic::error("recursive-chart", decl.name.span, format!("manoeuvre `{}` refers to itself", decl.name.name))
-                        .with_help("a chart is finite: remove the reference cycle"),
+                    Diagnostic::error(
+                        "recursive-chart",
+                        decl.name.span,
+                        format!("manoeuvre `{}` refers to itself", decl.name.name),
+                    )
+                    .with_help("a chart is finite: remove the reference cycle"),
                 );
                 self.manoeuvre_state.insert(i, Lowering::Done(None));
                 return None;
@@ -1428,7 +1754,8 @@ impl<'a> Checker<'a> {
         let decl = self.manoeuvre_decls[&i];
         let chart = self.chart(&decl.chart);
         if self.manoeuvre_state.get(&i) == Some(&Lowering::InProgress) {
-            self.manoeuvre_state.insert(i, Lowering::Done(chart.clone()));
+            self.manoeuvre_state
+                .insert(i, Lowering::Done(chart.clone()));
         }
         chart
     }
@@ -1437,15 +1764,21 @@ impl<'a> Checker<'a> {
         match c {
             ast::Chart::Node(body) => Some(Chart::Node(self.node(body, None, None))),
             ast::Chart::Ref(id) => match self.charts.get(&id.name).copied() {
-                Some((ChartName::Situation(s), _)) => Some(Chart::Node(self.model.situations[s.0].node)),
+                Some((ChartName::Situation(s), _)) => {
+                    Some(Chart::Node(self.model.situations[s.0].node))
+                }
                 Some((ChartName::Node(n), _)) => Some(Chart::Node(n)),
                 Some((ChartName::Manoeuvre(i), _)) => self.manoeuvre_chart(i),
                 None => {
                     let names: Vec<String> = self.charts.keys().cloned().collect();
                     let help = suggestion("chart", &id.name, names.iter().map(|s| s.as_str()));
                     self.err(
-                        Diagnostic::error("unknown-manoeuvre", id.span, format!("no manoeuvre, situation or node is named `{}`", id.name))
-                            .with_help(help),
+                        Diagnostic::error(
+                            "unknown-manoeuvre",
+                            id.span,
+                            format!("no manoeuvre, situation or node is named `{}`", id.name),
+                        )
+                        .with_help(help),
                     );
                     None
                 }
@@ -1468,7 +1801,9 @@ impl<'a> Checker<'a> {
         let mut seen: HashMap<String, Span> = HashMap::new();
         let mut used = vec![false; self.model.manoeuvres.len()];
         for item in &file.items {
-            let ast::Item::Explanation(ed) = item else { continue };
+            let ast::Item::Explanation(ed) = item else {
+                continue;
+            };
             if let Some(first) = seen.get(&ed.name.name) {
                 let first = *first;
                 self.duplicate("explanation", &ed.name, first);
@@ -1478,8 +1813,12 @@ impl<'a> Checker<'a> {
             let context = match &ed.context {
                 None => {
                     self.err(
-                        Diagnostic::error("missing-context", ed.name.span, format!("explanation `{}` has no context", ed.name.name))
-                            .with_help("name the situation it explains, e.g. `context S2`"),
+                        Diagnostic::error(
+                            "missing-context",
+                            ed.name.span,
+                            format!("explanation `{}` has no context", ed.name.name),
+                        )
+                        .with_help("name the situation it explains, e.g. `context S2`"),
                     );
                     None
                 }
@@ -1487,23 +1826,41 @@ impl<'a> Checker<'a> {
                     Some((ChartName::Situation(s), _)) => Some(s),
                     Some(_) => {
                         self.err(
-                            Diagnostic::error("type-mismatch", c.span, format!("the context `{}` is not a situation", c.name))
-                                .with_help("a context is a one-node chart declared with `situation`"),
+                            Diagnostic::error(
+                                "type-mismatch",
+                                c.span,
+                                format!("the context `{}` is not a situation", c.name),
+                            )
+                            .with_help("a context is a one-node chart declared with `situation`"),
                         );
                         None
                     }
                     None => {
-                        let help = suggestion("situation", &c.name, self.model.situations.iter().map(|s| s.name.as_str()));
+                        let help = suggestion(
+                            "situation",
+                            &c.name,
+                            self.model.situations.iter().map(|s| s.name.as_str()),
+                        );
                         self.err(
-                            Diagnostic::error("unknown-situation", c.span, format!("no situation is named `{}`", c.name))
-                                .with_help(help),
+                            Diagnostic::error(
+                                "unknown-situation",
+                                c.span,
+                                format!("no situation is named `{}`", c.name),
+                            )
+                            .with_help(help),
                         );
                         None
                     }
                 },
             };
             let mut sets = [Vec::new(), Vec::new()];
-            for (k, (list, what)) in [(&ed.expectable, "expectable"), (&ed.unexpectable, "unexpectable")].into_iter().enumerate() {
+            for (k, (list, what)) in [
+                (&ed.expectable, "expectable"),
+                (&ed.unexpectable, "unexpectable"),
+            ]
+            .into_iter()
+            .enumerate()
+            {
                 if list.is_empty() {
                     self.err(
                         Diagnostic::error(
@@ -1520,12 +1877,23 @@ impl<'a> Checker<'a> {
                             used[id.0] = true;
                             sets[k].push(id);
                         }
-                        None if matches!(self.charts.get(&m.name), Some((ChartName::Manoeuvre(_), _))) => {}
+                        None if matches!(
+                            self.charts.get(&m.name),
+                            Some((ChartName::Manoeuvre(_), _))
+                        ) => {}
                         None => {
-                            let help = suggestion("manoeuvre", &m.name, self.model.manoeuvres.iter().map(|m| m.name.as_str()));
+                            let help = suggestion(
+                                "manoeuvre",
+                                &m.name,
+                                self.model.manoeuvres.iter().map(|m| m.name.as_str()),
+                            );
                             self.err(
-                                Diagnostic::error("unknown-manoeuvre", m.span, format!("no manoeuvre is named `{}`", m.name))
-                                    .with_help(help),
+                                Diagnostic::error(
+                                    "unknown-manoeuvre",
+                                    m.span,
+                                    format!("no manoeuvre is named `{}`", m.name),
+                                )
+                                .with_help(help),
                             );
                         }
                     }
@@ -1546,10 +1914,32 @@ impl<'a> Checker<'a> {
         for (i, u) in used.iter().enumerate() {
             if !u {
                 let m = &self.model.manoeuvres[i];
-                let d = Diagnostic::warning("unused", m.span, format!("manoeuvre `{}` belongs to no explanation", m.name))
-                    .with_help("list it as `expectable` or `unexpectable` in an explanation, or remove it");
+                let d = Diagnostic::warning(
+                    "unused",
+                    m.span,
+                    format!("manoeuvre `{}` belongs to no explanation", m.name),
+                )
+                .with_help(
+                    "list it as `expectable` or `unexpectable` in an explanation, or remove it",
+                );
                 self.diags.push(d);
             }
+        }
+    }
+}
+
+/// Whose attribute a path names.
+#[derive(Clone, Copy)]
+enum Owner {
+    This(ClassId),
+    Role(RoleId),
+}
+
+impl Owner {
+    fn var(self, f: Field) -> Var {
+        match self {
+            Owner::This(c) => Var::This(c, f),
+            Owner::Role(r) => Var::Role(r, f),
         }
     }
 }
@@ -1572,7 +1962,9 @@ fn flatten(a: Formula, b: Formula, conj: bool) -> Formula {
 
 /// The symbol a class gets when the dictionary says nothing of it.
 fn default_symbol(class: &Class) -> Symbol {
-    let pos = class.attr("pos").filter(|a| class.attrs[a.0].ty == Type::Vec2);
+    let pos = class
+        .attr("pos")
+        .filter(|a| class.attrs[a.0].ty == Type::Vec2);
     if !class.lanes.is_empty() {
         let mut lines: Vec<AttrId> = Vec::new();
         for l in &class.lanes {
@@ -1590,7 +1982,17 @@ fn default_symbol(class: &Class) -> Symbol {
             lines: lines
                 .into_iter()
                 .enumerate()
-                .map(|(i, a)| (a, if i == 0 || i + 1 == n { "solid" } else { "dashed" }.to_string()))
+                .map(|(i, a)| {
+                    (
+                        a,
+                        if i == 0 || i + 1 == n {
+                            "solid"
+                        } else {
+                            "dashed"
+                        }
+                        .to_string(),
+                    )
+                })
                 .collect(),
             blobs: Vec::new(),
         };
@@ -1598,7 +2000,9 @@ fn default_symbol(class: &Class) -> Symbol {
     Symbol {
         shape: if pos.is_some() { "car" } else { "box" }.into(),
         colour: "grey".into(),
-        anchors: pos.map(|a| vec![("centre".to_string(), a)]).unwrap_or_default(),
+        anchors: pos
+            .map(|a| vec![("centre".to_string(), a)])
+            .unwrap_or_default(),
         lines: Vec::new(),
         blobs: Vec::new(),
     }

@@ -139,12 +139,12 @@ impl<'m> Evaluator<'m> {
             }
             Formula::Count(region, op, n) => self.count(frame, b, region, *op, *n),
             Formula::Not(g) => self.formula_at(frame, b, this, g).not(),
-            Formula::And(gs) => gs
-                .iter()
-                .fold(Truth::True, |acc, g| acc.and(self.formula_at(frame, b, this, g))),
-            Formula::Or(gs) => gs
-                .iter()
-                .fold(Truth::False, |acc, g| acc.or(self.formula_at(frame, b, this, g))),
+            Formula::And(gs) => gs.iter().fold(Truth::True, |acc, g| {
+                acc.and(self.formula_at(frame, b, this, g))
+            }),
+            Formula::Or(gs) => gs.iter().fold(Truth::False, |acc, g| {
+                acc.or(self.formula_at(frame, b, this, g))
+            }),
             Formula::Implies(x, y) => self
                 .formula_at(frame, b, this, x)
                 .not()
@@ -154,7 +154,10 @@ impl<'m> Evaluator<'m> {
 
     /// `#{c : class | c ≠ centre ∧ c in band ∧ |c.x − centre.x| ≤ range} op n`.
     fn count(&self, frame: &Frame, b: &Binding, r: &Region, op: CmpOp, n: u32) -> Truth {
-        let (Some(road), Some(centre)) = (b.get(r.road.0).copied().flatten(), b.get(r.centre.0).copied().flatten()) else {
+        let (Some(road), Some(centre)) = (
+            b.get(r.road.0).copied().flatten(),
+            b.get(r.centre.0).copied().flatten(),
+        ) else {
             return Truth::Unknown;
         };
         let road_class = self.model.roles[r.road.0].class;
@@ -167,7 +170,15 @@ impl<'m> Evaluator<'m> {
             .map(|a| a.1)
             .or_else(|| self.model.classes[centre_class.0].attr("pos"));
         let cx = centre_anchor.and_then(|a| {
-            self.field_value(frame, centre, centre_class, &Field { attr: a, comp: Comp::X })
+            self.field_value(
+                frame,
+                centre,
+                centre_class,
+                &Field {
+                    attr: a,
+                    comp: Comp::X,
+                },
+            )
         });
         let range = r.within.as_ref().map(|t| self.term(frame, b, None, t));
         let class_name = &self.model.classes[r.class.0].name;
@@ -176,7 +187,15 @@ impl<'m> Evaluator<'m> {
             if i == centre || &o.class != class_name {
                 continue;
             }
-            let y = self.field_value(frame, i, r.class, &Field { attr: r.anchor, comp: Comp::Y });
+            let y = self.field_value(
+                frame,
+                i,
+                r.class,
+                &Field {
+                    attr: r.anchor,
+                    comp: Comp::Y,
+                },
+            );
             let lat = match (lo, hi, y) {
                 (Some(lo), Some(hi), Some(y)) => Truth::from_bool(lo < y && y < hi),
                 _ => Truth::Unknown,
@@ -184,7 +203,15 @@ impl<'m> Evaluator<'m> {
             let lon = match range {
                 None => Truth::True,
                 Some(range) => {
-                    let x = self.field_value(frame, i, r.class, &Field { attr: r.anchor, comp: Comp::X });
+                    let x = self.field_value(
+                        frame,
+                        i,
+                        r.class,
+                        &Field {
+                            attr: r.anchor,
+                            comp: Comp::X,
+                        },
+                    );
                     match (x, cx, range) {
                         (Some(x), Some(cx), Some(rg)) => Truth::from_bool((x - cx).abs() <= rg),
                         _ => Truth::Unknown,
@@ -202,7 +229,8 @@ impl<'m> Evaluator<'m> {
             return Truth::from_bool(lo_v);
         }
         // The true count lies in sure..=sure+maybe; known only if every value agrees.
-        let all_same = (sure..=sure + maybe).all(|k| compare(f64::from(k), op, f64::from(n)) == lo_v);
+        let all_same =
+            (sure..=sure + maybe).all(|k| compare(f64::from(k), op, f64::from(n)) == lo_v);
         if all_same {
             Truth::from_bool(lo_v)
         } else {
@@ -214,7 +242,9 @@ impl<'m> Evaluator<'m> {
         self.model.nodes[node.0]
             .elements
             .iter()
-            .fold(Truth::True, |acc, e| acc.and(self.formula(frame, b, &e.clause)))
+            .fold(Truth::True, |acc, e| {
+                acc.and(self.formula(frame, b, &e.clause))
+            })
     }
 
     /// Every binding of `roles` to distinct objects of their classes, ego to the frame's ego.
@@ -318,7 +348,9 @@ impl<'m> Evaluator<'m> {
         let mut out = Vec::new();
         let b: Binding = vec![None; self.model.roles.len()];
         for (i, o) in frame.objects.iter().enumerate() {
-            let Some(c) = self.model.class(&o.class) else { continue };
+            let Some(c) = self.model.class(&o.class) else {
+                continue;
+            };
             for (k, (inv, _)) in self.model.classes[c.0].invariants.iter().enumerate() {
                 if self.formula_at(frame, &b, Some(i), inv) == Truth::False {
                     out.push((o.id.clone(), k));

@@ -76,7 +76,7 @@ impl LinExpr {
 
     /// Merge equal variables, drop zero coefficients, sort.
     fn normalise(mut self) -> LinExpr {
-        self.terms.sort_by(|a, b| a.1.cmp(&b.1));
+        self.terms.sort_by_key(|a| a.1);
         let mut out: Vec<(f64, Var)> = Vec::with_capacity(self.terms.len());
         for (c, v) in self.terms {
             match out.last_mut() {
@@ -116,7 +116,9 @@ impl Term {
                     la.scale(lb.constant)
                 }
             }
-            Term::Div(a, b) => a.linearize(params).scale(1.0 / b.linearize(params).constant),
+            Term::Div(a, b) => a
+                .linearize(params)
+                .scale(1.0 / b.linearize(params).constant),
         }
     }
 
@@ -475,7 +477,11 @@ impl Model {
         out
     }
 
-    fn node_json(&self, node: crate::NodeId, file: &tscx_reporting::SourceFile) -> serde_json::Value {
+    fn node_json(
+        &self,
+        node: crate::NodeId,
+        file: &tscx_reporting::SourceFile,
+    ) -> serde_json::Value {
         let n = &self.nodes[node.0];
         let clauses: Vec<serde_json::Value> = n
             .elements
@@ -499,7 +505,9 @@ impl Model {
 
     fn chart_json(&self, c: &crate::Chart, file: &tscx_reporting::SourceFile) -> serde_json::Value {
         use crate::Chart;
-        let list = |cs: &[Chart]| -> Vec<serde_json::Value> { cs.iter().map(|c| self.chart_json(c, file)).collect() };
+        let list = |cs: &[Chart]| -> Vec<serde_json::Value> {
+            cs.iter().map(|c| self.chart_json(c, file)).collect()
+        };
         match c {
             Chart::Node(n) => serde_json::json!({"node": self.node_json(*n, file)}),
             Chart::Seq(cs) => serde_json::json!({"seq": list(cs)}),

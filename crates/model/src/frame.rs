@@ -120,9 +120,9 @@ impl Frame {
                     }
                     serde_json::Value::Object(m) => {
                         let c = |name: &str| {
-                            m.get(name)
-                                .and_then(|x| x.as_f64())
-                                .ok_or_else(|| ferr(format!("{}.{name}", at(k)), "missing or not a number"))
+                            m.get(name).and_then(|x| x.as_f64()).ok_or_else(|| {
+                                ferr(format!("{}.{name}", at(k)), "missing or not a number")
+                            })
                         };
                         Value::Vec2(c("x")?, c("y")?)
                     }
@@ -175,9 +175,15 @@ mod tests {
 
     #[test]
     fn errors_name_the_field() {
-        let e = Frame::from_json(r#"{"t": 1, "objects": [{"id": "a", "class": "Car"}, {"id": "a", "class": "Car"}]}"#).unwrap_err();
+        let e = Frame::from_json(
+            r#"{"t": 1, "objects": [{"id": "a", "class": "Car"}, {"id": "a", "class": "Car"}]}"#,
+        )
+        .unwrap_err();
         assert_eq!(e.field, "objects[1].id");
-        let e = Frame::from_json(r#"{"t": 1, "objects": [{"id": "a", "class": "Car", "pos": {"x": 1}}]}"#).unwrap_err();
+        let e = Frame::from_json(
+            r#"{"t": 1, "objects": [{"id": "a", "class": "Car", "pos": {"x": 1}}]}"#,
+        )
+        .unwrap_err();
         assert_eq!(e.field, "objects[0].pos.y");
         let e = Frame::from_json(r#"{"objects": []}"#).unwrap_err();
         assert_eq!(e.field, "t");

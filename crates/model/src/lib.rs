@@ -242,7 +242,9 @@ impl Chart {
     pub fn nodes(&self, out: &mut Vec<NodeId>) {
         match self {
             Chart::Node(n) => out.push(*n),
-            Chart::Seq(cs) | Chart::Alt(cs) | Chart::Par(cs) => cs.iter().for_each(|c| c.nodes(out)),
+            Chart::Seq(cs) | Chart::Alt(cs) | Chart::Par(cs) => {
+                cs.iter().for_each(|c| c.nodes(out))
+            }
             Chart::Not(c) => c.nodes(out),
         }
     }
@@ -339,15 +341,24 @@ impl Model {
     }
 
     pub fn class(&self, name: &str) -> Option<ClassId> {
-        self.classes.iter().position(|c| c.name == name).map(ClassId)
+        self.classes
+            .iter()
+            .position(|c| c.name == name)
+            .map(ClassId)
     }
 
     pub fn situation(&self, name: &str) -> Option<SituationId> {
-        self.situations.iter().position(|s| s.name == name).map(SituationId)
+        self.situations
+            .iter()
+            .position(|s| s.name == name)
+            .map(SituationId)
     }
 
     pub fn manoeuvre(&self, name: &str) -> Option<ManoeuvreId> {
-        self.manoeuvres.iter().position(|m| m.name == name).map(ManoeuvreId)
+        self.manoeuvres
+            .iter()
+            .position(|m| m.name == name)
+            .map(ManoeuvreId)
     }
 
     pub fn param_values(&self) -> Vec<f64> {
@@ -379,10 +390,7 @@ impl Model {
     pub fn chart_roles(&self, chart: &Chart) -> Vec<RoleId> {
         let mut nodes = Vec::new();
         chart.nodes(&mut nodes);
-        let mut roles: Vec<RoleId> = nodes
-            .iter()
-            .flat_map(|n| self.nodes[n.0].roles())
-            .collect();
+        let mut roles: Vec<RoleId> = nodes.iter().flat_map(|n| self.nodes[n.0].roles()).collect();
         roles.sort();
         roles.dedup();
         roles

@@ -14,14 +14,14 @@ impl Dim {
     pub const LENGTH: Dim = Dim { length: 1, time: 0 };
     pub const TIME: Dim = Dim { length: 0, time: 1 };
 
-    pub fn mul(self, o: Dim) -> Dim {
+    pub fn times(self, o: Dim) -> Dim {
         Dim {
             length: self.length + o.length,
             time: self.time + o.time,
         }
     }
 
-    pub fn div(self, o: Dim) -> Dim {
+    pub fn per(self, o: Dim) -> Dim {
         Dim {
             length: self.length - o.length,
             time: self.time - o.time,
@@ -69,7 +69,7 @@ pub fn parse(num: &str, den: Option<&str>) -> Result<(f64, Dim), String> {
         None => Ok((f, d)),
         Some(den) => {
             let (g, e) = simple(den).ok_or_else(|| den.to_string())?;
-            Ok((f / g, d.div(e)))
+            Ok((f / g, d.per(e)))
         }
     }
 }
@@ -90,7 +90,13 @@ mod tests {
     fn converts_to_si() {
         let (f, d) = parse("km", Some("h")).unwrap();
         assert!((f - 1.0 / 3.6).abs() < 1e-12);
-        assert_eq!(d, Dim { length: 1, time: -1 });
+        assert_eq!(
+            d,
+            Dim {
+                length: 1,
+                time: -1
+            }
+        );
         assert_eq!(parse("furlong", None), Err("furlong".to_string()));
         assert!(is_si("m", Some("s")) && !is_si("km", Some("h")));
     }

@@ -262,8 +262,8 @@ impl Diagnostic {
                     .with_message(self.label.clone().unwrap_or_else(|| self.message.clone())),
             );
         for l in &self.secondary {
-            report =
-                report.with_label(ALabel::new((name.clone(), clamp(l.span))).with_message(&l.message));
+            report = report
+                .with_label(ALabel::new((name.clone(), clamp(l.span))).with_message(&l.message));
         }
         if let Some(help) = &self.help {
             report = report.with_help(help);
@@ -281,7 +281,10 @@ impl Diagnostic {
 }
 
 /// The closest candidate to `name` by edit distance, if it is close enough to be a typo.
-pub fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+pub fn did_you_mean<'a>(
+    name: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Option<&'a str> {
     let limit = (name.chars().count() / 3).max(1) + 1;
     candidates
         .into_iter()
@@ -306,7 +309,11 @@ fn edit_distance(a: &str, b: &str) -> usize {
 }
 
 /// A help text suggesting the closest known name, or listing what is known.
-pub fn suggestion<'a>(what: &str, name: &str, known: impl IntoIterator<Item = &'a str> + Clone) -> String {
+pub fn suggestion<'a>(
+    what: &str,
+    name: &str,
+    known: impl IntoIterator<Item = &'a str> + Clone,
+) -> String {
     match did_you_mean(name, known.clone()) {
         Some(c) => format!("did you mean `{c}`?"),
         None => {
@@ -314,7 +321,7 @@ pub fn suggestion<'a>(what: &str, name: &str, known: impl IntoIterator<Item = &'
             if list.is_empty() {
                 format!("no {what} is declared; declare `{name}` first")
             } else {
-                format!("known {what}s: {}", list.join(", "))
+                format!("known {what} names: {}", list.join(", "))
             }
         }
     }
@@ -344,7 +351,10 @@ mod tests {
     #[test]
     fn did_you_mean_finds_typos_only() {
         let known = ["indicators_left", "indicators_right", "pos", "v"];
-        assert_eq!(did_you_mean("indicator_left", known), Some("indicators_left"));
+        assert_eq!(
+            did_you_mean("indicator_left", known),
+            Some("indicators_left")
+        );
         assert_eq!(did_you_mean("speed", known), None);
     }
 
@@ -358,6 +368,9 @@ mod tests {
         assert!(out.contains("v: rael"), "{out}");
         assert!(out.contains("^") || out.contains("─"), "{out}");
         assert!(out.contains("did you mean `real`?"), "{out}");
-        assert_eq!(d.headline(&f), "x.tsc:2:6: error[unknown-type]: unknown type `rael`");
+        assert_eq!(
+            d.headline(&f),
+            "x.tsc:2:6: error[unknown-type]: unknown type `rael`"
+        );
     }
 }

@@ -43,11 +43,22 @@ pub struct SpecFile {
 pub enum Item {
     Class(ClassDecl),
     /// `ego: Car`
-    Ego { class: Ident, span: Span },
+    Ego {
+        class: Ident,
+        span: Span,
+    },
     /// `role other: Car`
-    Role { name: Ident, class: Ident, span: Span },
+    Role {
+        name: Ident,
+        class: Ident,
+        span: Span,
+    },
     /// `param safe_dist = 25 m`
-    Param { name: Ident, value: Quantity, span: Span },
+    Param {
+        name: Ident,
+        value: Quantity,
+        span: Span,
+    },
     Symbols(Vec<SymbolEntry>),
     /// `situation S2 "…" { … }`: a one-node chart used as an explanation context.
     Situation(NamedNode),
@@ -85,7 +96,7 @@ pub enum ClassMember {
     Function {
         name: Ident,
         params: Vec<Ident>,
-        region: Region,
+        region: Box<Region>,
         span: Span,
     },
 }
@@ -118,9 +129,15 @@ pub enum SymbolFeature {
     Shape(Ident),
     Colour(Ident),
     /// A point anchor bound to a `vec2` attribute.
-    Anchor { name: Ident, attr: Ident },
+    Anchor {
+        name: Ident,
+        attr: Ident,
+    },
     /// A line anchor bound to a real attribute, drawn solid or dashed.
-    Line { attr: Ident, style: Ident },
+    Line {
+        attr: Ident,
+        style: Ident,
+    },
     /// A visual feature bound to a boolean attribute.
     Blob {
         attr: Ident,

@@ -288,7 +288,10 @@ mod tests {
                 Tok::Eof
             ]
         );
-        assert_eq!(toks("1..2"), vec![Tok::Number(1.0), Tok::DotDot, Tok::Number(2.0), Tok::Eof]);
+        assert_eq!(
+            toks("1..2"),
+            vec![Tok::Number(1.0), Tok::DotDot, Tok::Number(2.0), Tok::Eof]
+        );
     }
 
     #[test]
@@ -302,7 +305,13 @@ mod tests {
 
     #[test]
     fn strings_and_unterminated_strings() {
-        assert_eq!(toks(r#""a \"b\"""#), vec![Tok::Str("a \"b\"".into()), Tok::Eof]);
-        assert_eq!(toks("\"abc\nx"), vec![Tok::UnterminatedStr, Tok::Ident("x".into()), Tok::Eof]);
+        assert_eq!(
+            toks(r#""a \"b\"""#),
+            vec![Tok::Str("a \"b\"".into()), Tok::Eof]
+        );
+        assert_eq!(
+            toks("\"abc\nx"),
+            vec![Tok::UnterminatedStr, Tok::Ident("x".into()), Tok::Eof]
+        );
     }
 }

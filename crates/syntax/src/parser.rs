@@ -160,9 +160,13 @@ impl Parser {
             _ => format!("write {expected} here"),
         };
         self.diags.push(
-            Diagnostic::error("syntax", span, format!("expected {expected}, found {found}"))
-                .with_label(format!("expected {expected}"))
-                .with_help(help),
+            Diagnostic::error(
+                "syntax",
+                span,
+                format!("expected {expected}, found {found}"),
+            )
+            .with_label(format!("expected {expected}"))
+            .with_help(help),
         );
     }
 
@@ -207,6 +211,25 @@ impl Parser {
                 Err(())
             }
         }
+    }
+
+    /// A name that continues an element on the same line: a name on the next line
+    /// belongs to the next element, so here it is missing.
+    fn ident_on_line(&mut self, what: &str) -> PResult<Ident> {
+        if self.line_start() {
+            let end = self.prev_span().end as usize;
+            self.diags.push(
+                Diagnostic::error(
+                    "syntax",
+                    Span::new(end, end),
+                    format!("expected {what} at the end of the line"),
+                )
+                .with_label(format!("expected {what}"))
+                .with_help(format!("complete the element with {what}")),
+            );
+            return Err(());
+        }
+        self.ident(what)
     }
 
     fn enter(&mut self) -> PResult<()> {
@@ -408,9 +431,7 @@ impl Parser {
         if self.pos == before {
             self.bump();
         }
-        while !self.at_eof()
-            && !self.line_start()
-            && !matches!(self.tok(), Tok::RBrace | Tok::Semi)
+        while !self.at_eof() && !self.line_start() && !matches!(self.tok(), Tok::RBrace | Tok::Semi)
         {
             self.bump();
         }
@@ -438,7 +459,7 @@ impl Parser {
                 span: start.to(region.span),
                 name,
                 params,
-                region,
+                region: Box::new(region),
             });
         }
         if self.is_word("lane")
@@ -473,13 +494,13 @@ impl Parser {
 
     /// `Car in lane left[..right] [within R [of ego]]`
     fn region(&mut self) -> PResult<Region> {
-        let class = self.ident("a class name")?;
+        let class = self.ident_on_line("a class name")?;
         self.expect_word("in")?;
-        let road = self.ident("a road role")?;
-        let from = self.ident("a lane name")?;
+        let road = self.ident_on_line("a road role")?;
+        let from = self.ident_on_line("a lane name")?;
         let mut to = None;
         if self.eat(&Tok::DotDot) {
-            to = Some(self.ident("a lane name")?);
+            to = Some(self.ident_on_line("a lane name")?);
         }
         let mut end = to.as_ref().map_or(from.span, |t| t.span);
         let mut within = None;
@@ -576,7 +597,9 @@ impl Parser {
         match word.as_str() {
             "shape" => {
                 self.bump();
-                Ok(SymbolFeature::Shape(self.ident("a shape (`car`, `road`, `box`)")?))
+                Ok(SymbolFeature::Shape(
+                    self.ident("a shape (`car`, `road`, `box`)")?,
+                ))
             }
             "colour" | "color" => {
                 self.bump();
@@ -688,9 +711,9 @@ impl Parser {
             ElementKind::Nowhere(self.region()?)
         } else if self.is_word("distance") && matches!(self.peek(1), Tok::Ident(_)) {
             self.bump();
-            let a = self.ident("a role name")?;
+            let a = self.ident_on_line("a role name")?;
             self.expect(Tok::Arrow, "`->` between the two objects")?;
-            let b = self.ident("a role name")?;
+            let b = self.ident_on_line("a role name")?;
             let op = match self.cmp_op() {
                 Some(op) => op,
                 None => {
@@ -703,10 +726,10 @@ impl Parser {
         } else if matches!(self.tok(), Tok::Ident(_)) && self.relation_follows() {
             let a = self.ident("a role name")?;
             if self.eat_word("in") {
-                let road = self.ident("a road role")?;
-                let from = self.ident("a lane name")?;
+                let road = self.ident_on_line("a road role")?;
+                let from = self.ident_on_line("a lane name")?;
                 let to = if self.eat(&Tok::DotDot) {
-                    Some(self.ident("a lane name")?)
+                    Some(self.ident_on_line("a lane name")?)
                 } else {
                     None
                 };
@@ -724,7 +747,7 @@ impl Parser {
                     if !behind {
                         self.expect_word("of")?;
                     }
-                    let b = self.ident("a role name")?;
+                    let b = self.ident_on_line("a role name")?;
                     let rel = match (behind, negated) {
                         (true, false) => OrderRel::Behind,
                         (false, false) => OrderRel::Ahead,
@@ -736,7 +759,7 @@ impl Parser {
                     let faster = self.is_word("faster");
                     self.bump();
                     self.expect_word("than")?;
-                    let b = self.ident("a role name")?;
+                    let b = self.ident_on_line("a role name")?;
                     let rel = match (faster, negated) {
                         (true, false) => SpeedRel::Faster,
                         (false, false) => SpeedRel::Slower,

@@ -22,6 +22,40 @@ Usage:
 SPEC is a .tsc file; `builtin:overtaking` is the paper's case study built into tscx.
 ";
 
+/// A usage or I/O error: exit code 2.
+#[derive(Debug)]
+pub enum Error {
+    Usage(String),
+    Io(std::io::Error),
+}
+
+impl std::fmt::Display for Error {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Error::Usage(s) => f.write_str(s),
+            Error::Io(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl From<String> for Error {
+    fn from(s: String) -> Error {
+        Error::Usage(s)
+    }
+}
+
+impl From<std::io::Error> for Error {
+    fn from(e: std::io::Error) -> Error {
+        Error::Io(e)
+    }
+}
+
+impl From<lexopt::Error> for Error {
+    fn from(e: lexopt::Error) -> Error {
+        Error::Usage(e.to_string())
+    }
+}
+
 #[derive(Clone, Copy, PartialEq)]
 enum Format {
     Text,
@@ -34,11 +68,11 @@ struct Common {
     format: Format,
 }
 
-pub fn run(args: Vec<OsString>) -> Result<u8, String> {
+pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
     let mut parser = lexopt::Parser::from_args(args);
     use lexopt::prelude::*;
-    let cmd = match parser.next().map_err(|e| e.to_string())? {
-        Some(Value(v)) => v.string().map_err(|e| e.to_string())?,
+    let cmd = match parser.next()? {
+        Some(Value(v)) => v.string()?,
         Some(Long("help")) | Some(Short('h')) | None => {
             print!("{USAGE}");
             return Ok(EXIT_OK);
@@ -47,28 +81,32 @@ pub fn run(args: Vec<OsString>) -> Result<u8, String> {
             println!("tscx {}", env!("CARGO_PKG_VERSION"));
             return Ok(EXIT_OK);
         }
-        Some(other) => return Err(format!("{}\n\n{USAGE}", other.unexpected())),
+        Some(other) => return Err(format!("{}\n\n{USAGE}", other.unexpected()).into()),
     };
     let mut common = Common {
         spec: None,
         params: Vec::new(),
         format: Format::Text,
     };
-    while let Some(arg) = parser.next().map_err(|e| e.to_string())? {
+    while let Some(arg) = parser.next()? {
         match arg {
             Long("param") => {
-                let v = parser.value().map_err(|e| e.to_string())?.string().map_err(|e| e.to_string())?;
+                let v = parser.value()?.string()?;
                 let (k, val) = v
                     .split_once('=')
                     .ok_or_else(|| format!("--param takes NAME=VALUE, not `{v}`"))?;
-                common.params.push((k.trim().to_string(), val.trim().to_string()));
+                common
+                    .params
+                    .push((k.trim().to_string(), val.trim().to_string()));
             }
             Long("format") => {
-                let v = parser.value().map_err(|e| e.to_string())?.string().map_err(|e| e.to_string())?;
+                let v = parser.value()?.string()?;
                 common.format = match v.as_str() {
                     "text" => Format::Text,
                     "json" | "jsonl" => Format::Json,
-                    other => return Err(format!("unknown format `{other}`: use text or json")),
+                    other => {
+                        return Err(format!("unknown format `{other}`: use text or json").into())
+                    }
                 };
             }
             Long("help") | Short('h') => {
@@ -76,34 +114,37 @@ pub fn run(args: Vec<OsString>) -> Result<u8, String> {
                 return Ok(EXIT_OK);
             }
             Value(v) if common.spec.is_none() => {
-                common.spec = Some(v.string().map_err(|e| e.to_string())?);
+                common.spec = Some(v.string()?);
             }
-            other => return Err(other.unexpected().to_string()),
+            other => return Err(other.unexpected().into()),
         }
     }
     match cmd.as_str() {
         "check" => check(&common),
         "formulas" => formulas(&common),
-        other => Err(format!("unknown command `{other}`\n\n{USAGE}")),
+        other => Err(format!("unknown command `{other}`\n\n{USAGE}").into()),
     }
 }
 
-fn spec_path(c: &Common) -> Result<&str, String> {
+fn spec_path(c: &Common) -> Result<&str, Error> {
     c.spec
         .as_deref()
-        .ok_or_else(|| format!("missing SPEC, the .tsc file\n\n{USAGE}"))
+        .ok_or_else(|| format!("missing SPEC, the .tsc file\n\n{USAGE}").into())
 }
 
-fn check(c: &Common) -> Result<u8, String> {
+fn check(c: &Common) -> Result<u8, Error> {
     let path = spec_path(c)?;
     if c.format == Format::Json {
         let file = match spec::read(path) {
             Ok(f) => f,
             Err(e) if e.contains("error[not-utf8]") => {
-                println!("{}", serde_json::json!({"kind": "not-utf8", "severity": "error", "message": e}));
+                println!(
+                    "{}",
+                    serde_json::json!({"kind": "not-utf8", "severity": "error", "message": e})
+                );
                 return Ok(EXIT_SPEC);
             }
-            Err(e) => return Err(e),
+            Err(e) => return Err(e.into()),
         };
         let checked = tscx_model::load(&file);
         let mut out = std::io::stdout().lock();
@@ -118,9 +159,13 @@ fn check(c: &Common) -> Result<u8, String> {
                 "file": file.name(),
                 "clauses": [{"line": lc.line, "col": lc.col, "end_line": end.line, "end_col": end.col}],
             });
-            writeln!(out, "{line}").map_err(|e| e.to_string())?;
+            writeln!(out, "{line}")?;
         }
-        return Ok(if checked.model.is_some() { EXIT_OK } else { EXIT_SPEC });
+        return Ok(if checked.model.is_some() {
+            EXIT_OK
+        } else {
+            EXIT_SPEC
+        });
     }
     match spec::load(path, &c.params, false)? {
         Loaded::SpecErrors => Ok(EXIT_SPEC),
@@ -142,57 +187,91 @@ fn check(c: &Common) -> Result<u8, String> {
     }
 }
 
-fn formulas(c: &Common) -> Result<u8, String> {
+fn formulas(c: &Common) -> Result<u8, Error> {
     let path = spec_path(c)?;
     let (model, file) = match spec::load(path, &c.params, true)? {
         Loaded::SpecErrors => return Ok(EXIT_SPEC),
         Loaded::Model(m, f, _) => (m, f),
     };
     let mut out = std::io::stdout().lock();
-    let w = |out: &mut std::io::StdoutLock, s: String| writeln!(out, "{s}").map_err(|e| e.to_string());
+    let w = |out: &mut std::io::StdoutLock, s: String| writeln!(out, "{s}");
     if c.format == Format::Json {
         w(&mut out, model.formulas_json(&file).to_string())?;
         return Ok(EXIT_OK);
     }
-    let block = |out: &mut std::io::StdoutLock, head: String, lines: Vec<String>| -> Result<(), String> {
-        let indent = " ".repeat(head.chars().count() + 1);
-        for (i, l) in lines.iter().enumerate() {
-            if i == 0 {
-                writeln!(out, "{head} {l}").map_err(|e| e.to_string())?;
-            } else {
-                writeln!(out, "{indent}{l}").map_err(|e| e.to_string())?;
+    let block =
+        |out: &mut std::io::StdoutLock, head: String, lines: Vec<String>| -> std::io::Result<()> {
+            let indent = " ".repeat(head.chars().count() + 1);
+            for (i, l) in lines.iter().enumerate() {
+                if i == 0 {
+                    writeln!(out, "{head} {l}")?;
+                } else {
+                    writeln!(out, "{indent}{l}")?;
+                }
             }
-        }
-        Ok(())
-    };
+            Ok(())
+        };
     let mut listed_m = vec![false; model.manoeuvres.len()];
     let mut listed_s = vec![false; model.situations.len()];
     for e in &model.explanations {
         w(
             &mut out,
-            format!("// explanation {}{}", e.name, e.description.as_ref().map(|d| format!(": {d}")).unwrap_or_default()),
+            format!(
+                "// explanation {}{}",
+                e.name,
+                e.description
+                    .as_ref()
+                    .map(|d| format!(": {d}"))
+                    .unwrap_or_default()
+            ),
         )?;
         let s = &model.situations[e.context.0];
         listed_s[e.context.0] = true;
-        block(&mut out, format!("{} =", s.name), model.node_to_lines(s.node))?;
+        block(
+            &mut out,
+            format!("{} =", s.name),
+            model.node_to_lines(s.node),
+        )?;
         for (kind, set) in [("F_E", &e.expectable), ("F_V", &e.unexpectable)] {
             for m in set.iter() {
                 listed_m[m.0] = true;
                 let man = &model.manoeuvres[m.0];
-                block(&mut out, format!("{kind} {} =", man.name), model.chart_to_lines(&man.chart))?;
+                block(
+                    &mut out,
+                    format!("{kind} {} =", man.name),
+                    model.chart_to_lines(&man.chart),
+                )?;
             }
         }
         w(&mut out, String::new())?;
     }
-    for (i, s) in model.situations.iter().enumerate().filter(|(i, _)| !listed_s[*i]) {
+    for (i, s) in model
+        .situations
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| !listed_s[*i])
+    {
         let _ = i;
         w(&mut out, "// situation in no explanation".into())?;
-        block(&mut out, format!("{} =", s.name), model.node_to_lines(s.node))?;
+        block(
+            &mut out,
+            format!("{} =", s.name),
+            model.node_to_lines(s.node),
+        )?;
     }
-    for (i, m) in model.manoeuvres.iter().enumerate().filter(|(i, _)| !listed_m[*i]) {
+    for (i, m) in model
+        .manoeuvres
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| !listed_m[*i])
+    {
         let _ = i;
         w(&mut out, "// manoeuvre in no explanation".into())?;
-        block(&mut out, format!("{} =", m.name), model.chart_to_lines(&m.chart))?;
+        block(
+            &mut out,
+            format!("{} =", m.name),
+            model.chart_to_lines(&m.chart),
+        )?;
     }
     Ok(EXIT_OK)
 }

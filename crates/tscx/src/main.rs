@@ -10,6 +10,8 @@ use std::process::ExitCode;
 fn main() -> ExitCode {
     match cli::run(std::env::args_os().skip(1).collect()) {
         Ok(code) => ExitCode::from(code),
+        // A reader that went away (`tscx formulas … | head`) is not an error.
+        Err(cli::Error::Io(e)) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(cli::EXIT_USAGE)

@@ -31,7 +31,11 @@ pub fn print_diagnostics(file: &SourceFile, diags: &[Diagnostic]) {
 }
 
 /// Load and check a spec; `Err` is a usage or I/O error (exit 2).
-pub fn load(path: &str, params: &[(String, String)], quiet_warnings: bool) -> Result<Loaded, String> {
+pub fn load(
+    path: &str,
+    params: &[(String, String)],
+    quiet_warnings: bool,
+) -> Result<Loaded, String> {
     let file = match read(path) {
         Ok(f) => f,
         Err(e) if e.contains("error[not-utf8]") => {

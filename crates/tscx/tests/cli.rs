@@ -1,0 +1,168 @@
+//! The command line, run as a user runs it.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn tscx(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_tscx"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("tscx runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn check_on_the_case_study_is_clean_with_a_summary() {
+    let (code, out, err) = tscx(&["check", "examples/overtaking.tsc"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        out,
+        "examples/overtaking.tsc: ok: 4 explanations, 9 manoeuvres, 18 nodes\n"
+    );
+    assert_eq!(err, "");
+}
+
+#[test]
+fn formulas_match_the_golden_file() {
+    let (code, out, err) = tscx(&["formulas", "examples/overtaking.tsc"]);
+    assert_eq!(code, 0, "{err}");
+    let golden = root().join("tests/golden/overtaking.formulas.txt");
+    if std::env::var_os("TSCX_BLESS").is_some() {
+        std::fs::write(&golden, &out).expect("write golden file");
+    }
+    let expected = std::fs::read_to_string(&golden).expect("golden file");
+    assert_eq!(
+        out, expected,
+        "run with TSCX_BLESS=1 to accept the new output"
+    );
+    // 4 contexts and 9 manoeuvres.
+    let contexts = out
+        .lines()
+        .filter(|l| l.starts_with('S') || l.starts_with('C'))
+        .count();
+    let manoeuvres = out
+        .lines()
+        .filter(|l| l.starts_with("F_E ") || l.starts_with("F_V "))
+        .count();
+    assert_eq!((contexts, manoeuvres), (4, 9));
+}
+
+#[test]
+fn formulas_as_json_carry_clauses_with_their_elements_and_spans() {
+    let (code, out, _) = tscx(&["formulas", "examples/overtaking.tsc", "--format", "json"]);
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&out).expect("json");
+    assert_eq!(v["contexts"].as_array().map(Vec::len), Some(4));
+    assert_eq!(v["manoeuvres"].as_array().map(Vec::len), Some(9));
+    let s2 = &v["contexts"][1];
+    assert_eq!(s2["name"], "S2");
+    assert_eq!(s2["explanations"][0], "closing_gap");
+    let kinds: Vec<&str> = s2["clauses"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["element"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        kinds,
+        [
+            "somewhere-box",
+            "somewhere-box",
+            "distance line",
+            "ordering",
+            "velocity relation",
+            "nowhere-box",
+            "attribute constraint"
+        ]
+    );
+    assert_eq!(s2["clauses"][2]["formula"], "ego.pos.x + 25 ≥ other.pos.x");
+    let text = std::fs::read_to_string(root().join("examples/overtaking.tsc")).unwrap();
+    let line = text
+        .lines()
+        .position(|l| l.contains("distance ego -> other <= 25 m"))
+        .unwrap()
+        + 1;
+    assert_eq!(s2["clauses"][2]["span"]["line"], line);
+    let m = &v["manoeuvres"][0];
+    assert_eq!(m["explanations"][0]["kind"], "expectable");
+    assert!(m["chart"]["seq"].as_array().is_some_and(|s| s.len() == 2));
+}
+
+#[test]
+fn param_overrides_change_the_formulas_values_not_their_text() {
+    let (code, _, err) = tscx(&[
+        "check",
+        "examples/overtaking.tsc",
+        "--param",
+        "safe_dist=30",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = tscx(&["check", "examples/overtaking.tsc", "--param", "safe_dst=30"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("unknown parameter `safe_dst`: did you mean `safe_dist`?"),
+        "{err}"
+    );
+    let (code, _, err) = tscx(&[
+        "check",
+        "examples/overtaking.tsc",
+        "--param",
+        "safe_dist=far",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("not a number"), "{err}");
+}
+
+#[test]
+fn exit_codes_separate_spec_errors_from_usage_errors() {
+    let dir = std::env::temp_dir().join(format!("tscx-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.tsc");
+    std::fs::write(
+        &bad,
+        "class Car { v: real }\nego: Car\nsituation S { ego.w > 1 }\n",
+    )
+    .unwrap();
+    let (code, out, err) = tscx(&["check", bad.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert_eq!(out, "");
+    assert!(err.contains("bad.tsc:3:19"), "{err}");
+    assert!(err.contains("class `Car` has no attribute `w`"), "{err}");
+    assert!(err.contains("1 error(s)"), "{err}");
+
+    let (code, out, _) = tscx(&["check", bad.to_str().unwrap(), "--format", "json"]);
+    assert_eq!(code, 1);
+    let first: serde_json::Value = serde_json::from_str(out.lines().next().unwrap()).unwrap();
+    assert_eq!(first["kind"], "unknown-attribute");
+    assert_eq!(first["clauses"][0]["line"], 3);
+
+    let latin1 = dir.join("latin1.tsc");
+    std::fs::write(&latin1, b"// Stra\xdfe\nclass Car { v: real }\n").unwrap();
+    let (code, _, err) = tscx(&["check", latin1.to_str().unwrap()]);
+    assert_eq!(code, 1);
+    assert!(err.contains("latin1.tsc:1:8: error[not-utf8]"), "{err}");
+
+    assert_eq!(tscx(&["check", "does/not/exist.tsc"]).0, 2);
+    assert_eq!(tscx(&["frobnicate"]).0, 2);
+    assert_eq!(tscx(&["check"]).0, 2);
+    assert_eq!(tscx(&["--help"]).0, 0);
+}
+
+#[test]
+fn the_built_in_spec_is_the_example() {
+    let (code, out, _) = tscx(&["formulas", "builtin:overtaking"]);
+    assert_eq!(code, 0);
+    assert_eq!(
+        out,
+        std::fs::read_to_string(root().join("tests/golden/overtaking.formulas.txt")).unwrap()
+    );
+}
