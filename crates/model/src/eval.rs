@@ -280,6 +280,15 @@ impl<'m> Evaluator<'m> {
     /// every binding falsifies it (or none exists), unknown otherwise. Also returns the
     /// bindings that satisfy it.
     pub fn situation(&self, frame: &Frame, node: NodeId) -> (Truth, Vec<Binding>) {
+        let ego_class = &self.model.classes[self.model.roles[EGO.0].class.0].name;
+        if !frame
+            .objects
+            .iter()
+            .any(|o| o.id == frame.ego && &o.class == ego_class)
+        {
+            // Without the ego vehicle no context can be decided.
+            return (Truth::Unknown, Vec::new());
+        }
         let roles = self.model.nodes[node.0].roles();
         let mut verdict = Truth::False;
         let mut sat = Vec::new();

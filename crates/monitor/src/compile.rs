@@ -1,0 +1,456 @@
+//! From the typed model to programs over slots.
+//!
+//! Every comparison becomes a linear atom `Σ cᵢ·xᵢ + k op 0` whose variables are (role,
+//! slot) pairs, with parameters folded in. Atoms are deduplicated across all contexts and
+//! manoeuvres, so a clause that two contexts share is evaluated once per binding. A node
+//! becomes a list of conjuncts, each a small flattened boolean program with the set of
+//! roles it mentions, so that the evaluator can test a conjunct as soon as its roles are
+//! bound and prune the bindings that cannot satisfy it.
+
+use std::collections::HashMap;
+
+use tscx_model::formula::{CmpOp, Formula, LinExpr, Var};
+use tscx_model::{Chart, ClassId, Model, NodeId, RoleId};
+
+use crate::layout::Layout;
+
+/// Bit `r` is set when the conjunct mentions role `r`.
+pub type RoleMask = u64;
+
+/// The most roles a spec may have (they are tracked in a `u64` mask).
+pub const MAX_ROLES: usize = 64;
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Atom {
+    /// `Σ c·x + k op 0`.
+    Linear {
+        terms: Vec<(f64, u16, u16)>,
+        k: f64,
+        op: CmpOp,
+    },
+    /// A boolean attribute: true when its slot holds 1.
+    Bool { role: u16, slot: u16 },
+    /// `#{c ∈ class, c ≠ centre, lo < c.y < hi, |c.x − centre.x| ≤ range} op n`.
+    Count(CountAtom),
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct CountAtom {
+    pub class: ClassId,
+    pub road: u16,
+    pub lo: u16,
+    pub hi: u16,
+    pub x: u16,
+    pub y: u16,
+    pub centre: u16,
+    pub centre_x: u16,
+    pub range: Option<f64>,
+    pub op: CmpOp,
+    pub n: u32,
+}
+
+impl Atom {
+    pub fn roles(&self) -> RoleMask {
+        match self {
+            Atom::Linear { terms, .. } => terms.iter().fold(0, |m, t| m | (1 << t.1)),
+            Atom::Bool { role, .. } => 1 << role,
+            Atom::Count(c) => (1 << c.road) | (1 << c.centre),
+        }
+    }
+}
+
+/// A flattened boolean program; the last op is the root.
+#[derive(Clone, Debug, Default)]
+pub struct Program {
+    pub ops: Vec<Op>,
+    pub children: Vec<u32>,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub enum Op {
+    Const(bool),
+    Atom(u32),
+    Not(u32),
+    /// Children `children[start..start + len]`.
+    And(u32, u32),
+    Or(u32, u32),
+}
+
+#[derive(Clone, Debug)]
+pub struct Conjunct {
+    pub program: Program,
+    pub roles: RoleMask,
+}
+
+/// A node compiled: the conjunction of its conjuncts.
+#[derive(Clone, Debug)]
+pub struct CompiledNode {
+    pub conjuncts: Vec<Conjunct>,
+    pub roles: RoleMask,
+    pub min_duration: f64,
+}
+
+/// A context monitor M_S: the context's node, evaluated over every binding of its roles.
+#[derive(Clone, Debug)]
+pub struct CompiledContext {
+    pub explanation: usize,
+    pub node: usize,
+    /// The roles to bind, in enumeration order: ego first, then roads, then the rest.
+    pub order: Vec<RoleId>,
+    /// For each conjunct of the node, the level (index into `order`) at which all its
+    /// roles are bound.
+    pub level_of: Vec<usize>,
+}
+
+/// A manoeuvre chart over compiled node indices.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CChart {
+    Node(usize),
+    Seq(Vec<CChart>),
+    Alt(Vec<CChart>),
+    Par(Vec<CChart>),
+    Not(Box<CChart>),
+}
+
+/// Why a model cannot be monitored.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CompileError {
+    TooManyRoles(usize),
+    UnboundRole {
+        explanation: String,
+        manoeuvre: String,
+        role: String,
+    },
+    Unsupported(String),
+}
+
+impl std::fmt::Display for CompileError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            CompileError::TooManyRoles(n) => write!(f, "the spec has {n} roles; the monitor supports {MAX_ROLES}"),
+            CompileError::UnboundRole { explanation, manoeuvre, role } => write!(
+                f,
+                "manoeuvre `{manoeuvre}` of explanation `{explanation}` uses role `{role}`, which its context does not bind; manoeuvres inherit the context's binding"
+            ),
+            CompileError::Unsupported(s) => f.write_str(s),
+        }
+    }
+}
+
+impl std::error::Error for CompileError {}
+
+#[derive(Clone, Debug)]
+pub struct Compiled {
+    pub layout: Layout,
+    pub atoms: Vec<Atom>,
+    pub nodes: Vec<CompiledNode>,
+    pub contexts: Vec<CompiledContext>,
+    /// Per explanation: (manoeuvre index, expectable?, chart).
+    pub manoeuvres: Vec<Vec<(usize, bool, CChart)>>,
+    /// Role classes, by role id.
+    pub role_class: Vec<ClassId>,
+    /// The model node each compiled node came from.
+    pub node_origin: Vec<NodeId>,
+    /// The x slot of each role's position anchor (y is the next slot), if it has one.
+    pub role_anchor: Vec<Option<u16>>,
+}
+
+struct Builder<'m> {
+    model: &'m Model,
+    layout: Layout,
+    params: Vec<f64>,
+    atoms: Vec<Atom>,
+    atom_index: HashMap<String, u32>,
+    nodes: Vec<CompiledNode>,
+    node_index: HashMap<NodeId, usize>,
+    node_origin: Vec<NodeId>,
+}
+
+pub fn compile(model: &Model) -> Result<Compiled, CompileError> {
+    if model.roles.len() > MAX_ROLES {
+        return Err(CompileError::TooManyRoles(model.roles.len()));
+    }
+    let mut b = Builder {
+        model,
+        layout: Layout::new(model),
+        params: model.param_values(),
+        atoms: Vec::new(),
+        atom_index: HashMap::new(),
+        nodes: Vec::new(),
+        node_index: HashMap::new(),
+        node_origin: Vec::new(),
+    };
+    let mut contexts = Vec::new();
+    let mut manoeuvres = Vec::new();
+    for (ei, e) in model.explanations.iter().enumerate() {
+        let node_id = model.situations[e.context.0].node;
+        let node = b.node(node_id);
+        let roles = b.nodes[node].roles | 1; // ego is always bound
+        let order = binding_order(model, roles);
+        let level_of = b.nodes[node]
+            .conjuncts
+            .iter()
+            .map(|c| {
+                order
+                    .iter()
+                    .rposition(|r| c.roles & (1 << r.0) != 0)
+                    .unwrap_or(0)
+            })
+            .collect();
+        contexts.push(CompiledContext {
+            explanation: ei,
+            node,
+            order,
+            level_of,
+        });
+        let mut ms = Vec::new();
+        for (set, expectable) in [(&e.expectable, true), (&e.unexpectable, false)] {
+            for m in set {
+                let man = &model.manoeuvres[m.0];
+                let chart = b.chart(&man.chart);
+                let mut used = 0;
+                mask_of(&b.nodes, &chart, &mut used);
+                if let Some(r) =
+                    (0..model.roles.len()).find(|r| used & (1 << r) != 0 && roles & (1 << r) == 0)
+                {
+                    return Err(CompileError::UnboundRole {
+                        explanation: e.name.clone(),
+                        manoeuvre: man.name.clone(),
+                        role: model.roles[r].name.clone(),
+                    });
+                }
+                ms.push((m.0, expectable, chart));
+            }
+        }
+        manoeuvres.push(ms);
+    }
+    let role_anchor = model
+        .roles
+        .iter()
+        .map(|r| {
+            let class = &model.classes[r.class.0];
+            model.symbols.classes[r.class.0]
+                .anchors
+                .first()
+                .map(|a| a.1)
+                .or_else(|| {
+                    class
+                        .attr("pos")
+                        .filter(|a| class.attrs[a.0].ty == tscx_model::Type::Vec2)
+                })
+                .map(|a| b.layout.classes[r.class.0].attr_slot[a.0] as u16)
+        })
+        .collect();
+    Ok(Compiled {
+        role_anchor,
+        role_class: model.roles.iter().map(|r| r.class).collect(),
+        layout: b.layout,
+        atoms: b.atoms,
+        nodes: b.nodes,
+        contexts,
+        manoeuvres,
+        node_origin: b.node_origin,
+    })
+}
+
+fn mask_of(nodes: &[CompiledNode], c: &CChart, out: &mut RoleMask) {
+    match c {
+        CChart::Node(n) => *out |= nodes[*n].roles,
+        CChart::Seq(cs) | CChart::Alt(cs) | CChart::Par(cs) => {
+            cs.iter().for_each(|c| mask_of(nodes, c, out))
+        }
+        CChart::Not(c) => mask_of(nodes, c, out),
+    }
+}
+
+/// Ego first; then roles of classes with lanes (roads: few objects, many clauses depend
+/// on them); then the others in declaration order.
+fn binding_order(model: &Model, roles: RoleMask) -> Vec<RoleId> {
+    let mut order = vec![RoleId(0)];
+    let mut rest: Vec<RoleId> = (1..model.roles.len())
+        .filter(|r| roles & (1 << r) != 0)
+        .map(RoleId)
+        .collect();
+    rest.sort_by_key(|r| {
+        (
+            model.classes[model.roles[r.0].class.0].lanes.is_empty(),
+            r.0,
+        )
+    });
+    order.extend(rest);
+    order
+}
+
+impl Builder<'_> {
+    fn node(&mut self, id: NodeId) -> usize {
+        if let Some(&i) = self.node_index.get(&id) {
+            return i;
+        }
+        let node = &self.model.nodes[id.0];
+        let mut conjuncts = Vec::new();
+        for e in &node.elements {
+            // Split top-level conjunctions: finer conjuncts prune earlier.
+            let mut parts = Vec::new();
+            split_and(&e.clause, &mut parts);
+            for f in parts {
+                let mut p = Program::default();
+                let mut roles = 0;
+                self.formula(f, &mut p, &mut roles);
+                conjuncts.push(Conjunct { program: p, roles });
+            }
+        }
+        let roles = conjuncts.iter().fold(0, |m, c| m | c.roles);
+        let i = self.nodes.len();
+        self.nodes.push(CompiledNode {
+            conjuncts,
+            roles,
+            min_duration: node.min_duration,
+        });
+        self.node_origin.push(id);
+        self.node_index.insert(id, i);
+        i
+    }
+
+    fn chart(&mut self, c: &Chart) -> CChart {
+        match c {
+            Chart::Node(n) => CChart::Node(self.node(*n)),
+            Chart::Seq(cs) => CChart::Seq(cs.iter().map(|c| self.chart(c)).collect()),
+            Chart::Alt(cs) => CChart::Alt(cs.iter().map(|c| self.chart(c)).collect()),
+            Chart::Par(cs) => CChart::Par(cs.iter().map(|c| self.chart(c)).collect()),
+            Chart::Not(c) => CChart::Not(Box::new(self.chart(c))),
+        }
+    }
+
+    fn slot_of(&self, v: &Var) -> (u16, u16) {
+        match v {
+            Var::Role(r, f) => {
+                let class = self.model.roles[r.0].class;
+                (r.0 as u16, self.layout.classes[class.0].slot(f) as u16)
+            }
+            // Node formulas only speak of roles; the checker guarantees it.
+            Var::This(..) | Var::Bound(..) => (0, 0),
+        }
+    }
+
+    fn atom(&mut self, a: Atom) -> u32 {
+        let key = format!("{a:?}");
+        if let Some(&i) = self.atom_index.get(&key) {
+            return i;
+        }
+        let i = self.atoms.len() as u32;
+        self.atoms.push(a);
+        self.atom_index.insert(key, i);
+        i
+    }
+
+    fn push(p: &mut Program, op: Op) -> u32 {
+        p.ops.push(op);
+        (p.ops.len() - 1) as u32
+    }
+
+    fn formula(&mut self, f: &Formula, p: &mut Program, roles: &mut RoleMask) -> u32 {
+        match f {
+            Formula::Const(b) => Self::push(p, Op::Const(*b)),
+            Formula::Bool(v) => {
+                let (role, slot) = self.slot_of(v);
+                *roles |= 1 << role;
+                let a = self.atom(Atom::Bool { role, slot });
+                Self::push(p, Op::Atom(a))
+            }
+            Formula::Cmp(l, op, r) => {
+                let lhs = l.linearize(&self.params);
+                let rhs = r.linearize(&self.params);
+                let mut terms = Vec::new();
+                let mut diff = LinExpr::default();
+                diff.terms.extend(lhs.terms);
+                diff.terms
+                    .extend(rhs.terms.into_iter().map(|(c, v)| (-c, v)));
+                diff.constant = lhs.constant - rhs.constant;
+                // Merge equal variables; keep a canonical order so that atoms dedupe.
+                let mut merged: Vec<(f64, (u16, u16))> = Vec::new();
+                for (c, v) in &diff.terms {
+                    let s = self.slot_of(v);
+                    match merged.iter_mut().find(|m| m.1 == s) {
+                        Some(m) => m.0 += c,
+                        None => merged.push((*c, s)),
+                    }
+                }
+                merged.retain(|m| m.0 != 0.0);
+                merged.sort_by_key(|m| m.1);
+                for (c, (r, s)) in merged {
+                    *roles |= 1 << r;
+                    terms.push((c, r, s));
+                }
+                let a = self.atom(Atom::Linear {
+                    terms,
+                    k: diff.constant,
+                    op: *op,
+                });
+                Self::push(p, Op::Atom(a))
+            }
+            Formula::Count(region, op, n) => {
+                let road_class = self.model.roles[region.road.0].class;
+                let rl = &self.layout.classes[road_class.0];
+                let cl = &self.layout.classes[region.class.0];
+                let centre_class = self.model.roles[region.centre.0].class;
+                let centre_anchor = self.model.symbols.classes[centre_class.0]
+                    .anchors
+                    .first()
+                    .map(|a| a.1)
+                    .or_else(|| self.model.classes[centre_class.0].attr("pos"))
+                    .unwrap_or(tscx_model::AttrId(0));
+                let ccl = &self.layout.classes[centre_class.0];
+                let c = CountAtom {
+                    class: region.class,
+                    road: region.road.0 as u16,
+                    lo: rl.slot(&region.lo) as u16,
+                    hi: rl.slot(&region.hi) as u16,
+                    x: cl.attr_slot[region.anchor.0] as u16,
+                    y: (cl.attr_slot[region.anchor.0] + 1) as u16,
+                    centre: region.centre.0 as u16,
+                    centre_x: ccl.attr_slot[centre_anchor.0] as u16,
+                    range: region
+                        .within
+                        .as_ref()
+                        .map(|t| t.linearize(&self.params).constant),
+                    op: *op,
+                    n: *n,
+                };
+                *roles |= (1 << c.road) | (1 << c.centre);
+                let a = self.atom(Atom::Count(c));
+                Self::push(p, Op::Atom(a))
+            }
+            Formula::Not(g) => {
+                let c = self.formula(g, p, roles);
+                Self::push(p, Op::Not(c))
+            }
+            Formula::And(gs) | Formula::Or(gs) => {
+                let kids: Vec<u32> = gs.iter().map(|g| self.formula(g, p, roles)).collect();
+                let start = p.children.len() as u32;
+                p.children.extend(kids);
+                let len = gs.len() as u32;
+                let op = if matches!(f, Formula::And(_)) {
+                    Op::And(start, len)
+                } else {
+                    Op::Or(start, len)
+                };
+                Self::push(p, op)
+            }
+            Formula::Implies(a, b) => {
+                let x = self.formula(a, p, roles);
+                let nx = Self::push(p, Op::Not(x));
+                let y = self.formula(b, p, roles);
+                let start = p.children.len() as u32;
+                p.children.extend([nx, y]);
+                Self::push(p, Op::Or(start, 2))
+            }
+        }
+    }
+}
+
+fn split_and<'f>(f: &'f Formula, out: &mut Vec<&'f Formula>) {
+    match f {
+        Formula::And(gs) => gs.iter().for_each(|g| split_and(g, out)),
+        other => out.push(other),
+    }
+}

@@ -1,0 +1,440 @@
+//! Evaluating compiled programs on a slot frame: three-valued verdicts with robustness
+//! (the signed margin by which the frame is from flipping the verdict: min over ∧, max
+//! over ∨, negation over ¬), memoised atoms, and binding enumeration that tests each
+//! conjunct as soon as its roles are bound.
+
+use tscx_model::eval::Truth;
+use tscx_model::formula::CmpOp;
+
+use crate::compile::{Atom, Compiled, CountAtom, Op, Program, MAX_ROLES};
+use crate::layout::SlotFrame;
+
+pub const UNBOUND: u32 = u32::MAX;
+
+/// A binding: the frame object of each role, `UNBOUND` for roles not bound.
+pub type Binding = [u32; MAX_ROLES];
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Val {
+    pub truth: Truth,
+    /// NaN when unknown.
+    pub rob: f64,
+}
+
+impl Val {
+    pub const TRUE: Val = Val {
+        truth: Truth::True,
+        rob: f64::INFINITY,
+    };
+
+    fn and(self, o: Val) -> Val {
+        Val {
+            truth: self.truth.and(o.truth),
+            rob: self.rob.min(o.rob),
+        }
+    }
+
+    fn or(self, o: Val) -> Val {
+        Val {
+            truth: self.truth.or(o.truth),
+            rob: self.rob.max(o.rob),
+        }
+    }
+
+    fn not(self) -> Val {
+        Val {
+            truth: self.truth.not(),
+            rob: -self.rob,
+        }
+    }
+}
+
+/// The verdict of one context monitor on one frame.
+#[derive(Clone, Debug)]
+pub struct ContextVerdict {
+    pub truth: Truth,
+    /// Max over bindings (∃). Exact in exact mode; an upper bound otherwise.
+    pub rob: f64,
+    /// How many bindings satisfy the context.
+    pub satisfying: u32,
+    /// The satisfying binding whose objects are nearest to ego.
+    pub best: Binding,
+    best_dist: f64,
+}
+
+impl Default for ContextVerdict {
+    fn default() -> Self {
+        ContextVerdict {
+            truth: Truth::False,
+            rob: f64::NEG_INFINITY,
+            satisfying: 0,
+            best: [UNBOUND; MAX_ROLES],
+            best_dist: f64::INFINITY,
+        }
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Memo {
+    frame: u32,
+    key: [u32; 3],
+    val: Val,
+}
+
+pub struct Evaluator {
+    memo: Vec<Memo>,
+    frame_no: u32,
+    /// Evaluate every conjunct of every binding, for exact robustness.
+    pub exact: bool,
+}
+
+fn compare(v: f64, op: CmpOp) -> Val {
+    if v.is_nan() {
+        return Val {
+            truth: Truth::Unknown,
+            rob: f64::NAN,
+        };
+    }
+    let (truth, rob) = match op {
+        CmpOp::Gt => (v > 0.0, v),
+        CmpOp::Ge => (v >= 0.0, v),
+        CmpOp::Lt => (v < 0.0, -v),
+        CmpOp::Le => (v <= 0.0, -v),
+        CmpOp::Eq => (v == 0.0, -v.abs()),
+        CmpOp::Ne => (v != 0.0, v.abs()),
+    };
+    Val {
+        truth: Truth::from_bool(truth),
+        rob,
+    }
+}
+
+impl Evaluator {
+    pub fn new(c: &Compiled) -> Evaluator {
+        Evaluator {
+            memo: vec![
+                Memo {
+                    frame: u32::MAX,
+                    key: [UNBOUND; 3],
+                    val: Val::TRUE,
+                };
+                c.atoms.len()
+            ],
+            frame_no: 0,
+            exact: false,
+        }
+    }
+
+    /// Call once per frame before evaluating: invalidates the memo.
+    pub fn begin_frame(&mut self) {
+        self.frame_no = self.frame_no.wrapping_add(1);
+        if self.frame_no == u32::MAX {
+            self.frame_no = 0;
+            for m in &mut self.memo {
+                m.frame = u32::MAX;
+            }
+        }
+    }
+
+    #[inline]
+    fn get(f: &SlotFrame, b: &Binding, role: u16, slot: u16) -> f64 {
+        let o = b[role as usize];
+        if o == UNBOUND {
+            return f64::NAN;
+        }
+        f.slot(o as usize, slot as usize)
+    }
+
+    fn atom_key(a: &Atom, b: &Binding) -> Option<[u32; 3]> {
+        let mut key = [UNBOUND; 3];
+        let mut n = 0;
+        let mut mask = a.roles();
+        while mask != 0 {
+            let r = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            if n == 3 {
+                return None;
+            }
+            key[n] = b[r];
+            n += 1;
+        }
+        Some(key)
+    }
+
+    pub fn atom(&mut self, c: &Compiled, i: u32, f: &SlotFrame, b: &Binding) -> Val {
+        let a = &c.atoms[i as usize];
+        let key = Self::atom_key(a, b);
+        if let Some(key) = key {
+            let m = &self.memo[i as usize];
+            if m.frame == self.frame_no && m.key == key {
+                return m.val;
+            }
+        }
+        let val = match a {
+            Atom::Linear { terms, k, op } => {
+                let mut v = *k;
+                for &(coef, role, slot) in terms {
+                    v += coef * Self::get(f, b, role, slot);
+                }
+                compare(v, *op)
+            }
+            Atom::Bool { role, slot } => {
+                let x = Self::get(f, b, *role, *slot);
+                if x == 1.0 {
+                    Val {
+                        truth: Truth::True,
+                        rob: f64::INFINITY,
+                    }
+                } else if x == 0.0 {
+                    Val {
+                        truth: Truth::False,
+                        rob: f64::NEG_INFINITY,
+                    }
+                } else {
+                    Val {
+                        truth: Truth::Unknown,
+                        rob: f64::NAN,
+                    }
+                }
+            }
+            Atom::Count(ca) => Self::count(ca, f, b),
+        };
+        if let Some(key) = key {
+            self.memo[i as usize] = Memo {
+                frame: self.frame_no,
+                key,
+                val,
+            };
+        }
+        val
+    }
+
+    fn count(ca: &CountAtom, f: &SlotFrame, b: &Binding) -> Val {
+        let lo = Self::get(f, b, ca.road, ca.lo);
+        let hi = Self::get(f, b, ca.road, ca.hi);
+        let centre = b[ca.centre as usize];
+        let cx = Self::get(f, b, ca.centre, ca.centre_x);
+        let (mut sure, mut maybe) = (0u32, 0u32);
+        // Robustness of "no object in the region": min over objects of −ρ(object in region).
+        let mut rob_none = f64::INFINITY;
+        for &o in &f.by_class[ca.class.0] {
+            if o == centre {
+                continue;
+            }
+            let y = f.slot(o as usize, ca.y as usize);
+            let mut inside = (y - lo).min(hi - y);
+            let mut lat = if lo.is_nan() || hi.is_nan() || y.is_nan() {
+                Truth::Unknown
+            } else {
+                Truth::from_bool(lo < y && y < hi)
+            };
+            if let Some(range) = ca.range {
+                let x = f.slot(o as usize, ca.x as usize);
+                let d = (x - cx).abs();
+                inside = inside.min(range - d);
+                lat = lat.and(if d.is_nan() {
+                    Truth::Unknown
+                } else {
+                    Truth::from_bool(d <= range)
+                });
+            }
+            match lat {
+                Truth::True => sure += 1,
+                Truth::Unknown => maybe += 1,
+                Truth::False => {}
+            }
+            rob_none = rob_none.min(-inside);
+        }
+        let n = f64::from(ca.n);
+        let holds = |k: u32| tscx_model::eval::compare(f64::from(k), ca.op, n);
+        let lo_v = holds(sure);
+        let truth = if maybe == 0 || (sure..=sure + maybe).all(|k| holds(k) == lo_v) {
+            Truth::from_bool(lo_v)
+        } else {
+            Truth::Unknown
+        };
+        let rob = match (ca.op, ca.n) {
+            (CmpOp::Eq, 0) => rob_none,
+            (CmpOp::Ne, 0) => -rob_none,
+            _ => match truth {
+                Truth::True => f64::INFINITY,
+                Truth::False => f64::NEG_INFINITY,
+                Truth::Unknown => f64::NAN,
+            },
+        };
+        let rob = if truth == Truth::Unknown {
+            f64::NAN
+        } else {
+            rob
+        };
+        Val { truth, rob }
+    }
+
+    pub fn program(&mut self, c: &Compiled, p: &Program, f: &SlotFrame, b: &Binding) -> Val {
+        let root = (p.ops.len() - 1) as u32;
+        self.op(c, p, root, f, b)
+    }
+
+    fn op(&mut self, c: &Compiled, p: &Program, i: u32, f: &SlotFrame, b: &Binding) -> Val {
+        match p.ops[i as usize] {
+            Op::Const(v) => {
+                if v {
+                    Val::TRUE
+                } else {
+                    Val::TRUE.not()
+                }
+            }
+            Op::Atom(a) => self.atom(c, a, f, b),
+            Op::Not(x) => self.op(c, p, x, f, b).not(),
+            Op::And(start, len) => {
+                let mut acc = Val::TRUE;
+                for k in start..start + len {
+                    acc = acc.and(self.op(c, p, p.children[k as usize], f, b));
+                    if acc.truth == Truth::False && !self.exact {
+                        break;
+                    }
+                }
+                acc
+            }
+            Op::Or(start, len) => {
+                let mut acc = Val::TRUE.not();
+                for k in start..start + len {
+                    acc = acc.or(self.op(c, p, p.children[k as usize], f, b));
+                    if acc.truth == Truth::True && !self.exact {
+                        break;
+                    }
+                }
+                acc
+            }
+        }
+    }
+
+    /// A node under one fixed binding.
+    pub fn node(&mut self, c: &Compiled, node: usize, f: &SlotFrame, b: &Binding) -> Val {
+        let mut acc = Val::TRUE;
+        for conj in &c.nodes[node].conjuncts {
+            acc = acc.and(self.program(c, &conj.program, f, b));
+            if acc.truth == Truth::False && !self.exact {
+                break;
+            }
+        }
+        acc
+    }
+
+    /// M_S(σ): the context over every binding of its roles.
+    pub fn context(&mut self, c: &Compiled, ci: usize, f: &SlotFrame) -> ContextVerdict {
+        let mut res = ContextVerdict::default();
+        let ctx = &c.contexts[ci];
+        let Some(ego) = f.ego.filter(|&e| f.objects[e].class == c.role_class[0]) else {
+            res.truth = Truth::Unknown;
+            res.rob = f64::NAN;
+            return res;
+        };
+        let mut b: Binding = [UNBOUND; MAX_ROLES];
+        b[0] = ego as u32;
+        let acc = self.level(c, ci, 0, Val::TRUE, f, &b);
+        if acc.truth == Truth::False && !self.exact {
+            res.rob = acc.rob;
+            return res;
+        }
+        self.enumerate(c, ci, 1, acc, f, &mut b, &mut res);
+        if ctx.order.len() == 1 {
+            // Only ego: the single binding was recorded by `enumerate`.
+        }
+        res
+    }
+
+    fn level(
+        &mut self,
+        c: &Compiled,
+        ci: usize,
+        level: usize,
+        mut acc: Val,
+        f: &SlotFrame,
+        b: &Binding,
+    ) -> Val {
+        let ctx = &c.contexts[ci];
+        let node = &c.nodes[ctx.node];
+        for (j, conj) in node.conjuncts.iter().enumerate() {
+            if ctx.level_of[j] != level {
+                continue;
+            }
+            acc = acc.and(self.program(c, &conj.program, f, b));
+            if acc.truth == Truth::False && !self.exact {
+                break;
+            }
+        }
+        acc
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn enumerate(
+        &mut self,
+        c: &Compiled,
+        ci: usize,
+        level: usize,
+        acc: Val,
+        f: &SlotFrame,
+        b: &mut Binding,
+        res: &mut ContextVerdict,
+    ) {
+        let ctx = &c.contexts[ci];
+        if level == ctx.order.len() {
+            res.truth = res.truth.or(acc.truth);
+            res.rob = res.rob.max(acc.rob);
+            if acc.truth == Truth::True {
+                res.satisfying += 1;
+                let d = Self::distance(c, f, b);
+                if d < res.best_dist {
+                    res.best_dist = d;
+                    res.best = *b;
+                }
+            }
+            return;
+        }
+        let role = ctx.order[level].0;
+        let class = c.role_class[role];
+        for k in 0..f.by_class[class.0].len() {
+            let o = f.by_class[class.0][k];
+            if ctx.order[..level].iter().any(|r| b[r.0] == o) {
+                continue;
+            }
+            b[role] = o;
+            let v = self.level(c, ci, level, acc, f, b);
+            if v.truth == Truth::False && !self.exact {
+                // Every extension of this binding is false; its margin bounds theirs.
+                res.rob = res.rob.max(v.rob);
+                continue;
+            }
+            self.enumerate(c, ci, level + 1, v, f, b, res);
+        }
+        b[role] = UNBOUND;
+    }
+
+    /// Sum of the distances from ego to the bound objects that have a position.
+    fn distance(c: &Compiled, f: &SlotFrame, b: &Binding) -> f64 {
+        let Some(ex) = c.role_anchor[0] else {
+            return 0.0;
+        };
+        let ego = b[0] as usize;
+        let (x0, y0) = (f.slot(ego, ex as usize), f.slot(ego, ex as usize + 1));
+        let mut d = 0.0;
+        for (r, anchor) in c.role_anchor.iter().enumerate().skip(1) {
+            let (Some(a), o) = (anchor, b[r]) else {
+                continue;
+            };
+            if o == UNBOUND {
+                continue;
+            }
+            let (x, y) = (
+                f.slot(o as usize, *a as usize),
+                f.slot(o as usize, *a as usize + 1),
+            );
+            let e = ((x - x0).powi(2) + (y - y0).powi(2)).sqrt();
+            if e.is_finite() {
+                d += e;
+            }
+        }
+        d
+    }
+}

@@ -1,0 +1,223 @@
+//! The events a monitor emits, and their two renderings: one JSON object per line for
+//! machines, one coloured line per event for people.
+
+use serde_json::json;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Kind {
+    Enter,
+    Leave,
+    Uncovered,
+    Covered,
+    Outcome,
+    BadFrame,
+    /// A context's verdict became unknown: a signal it needs is missing, NaN or stale.
+    Unknown,
+}
+
+impl Kind {
+    pub const ALL: [Kind; 7] = [
+        Kind::Enter,
+        Kind::Leave,
+        Kind::Uncovered,
+        Kind::Covered,
+        Kind::Outcome,
+        Kind::BadFrame,
+        Kind::Unknown,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Enter => "enter",
+            Kind::Leave => "leave",
+            Kind::Uncovered => "uncovered",
+            Kind::Covered => "covered",
+            Kind::Outcome => "outcome",
+            Kind::BadFrame => "bad_frame",
+            Kind::Unknown => "unknown",
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OutcomeKind {
+    Expectable,
+    Unexpectable,
+    None,
+}
+
+impl OutcomeKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            OutcomeKind::Expectable => "expectable",
+            OutcomeKind::Unexpectable => "unexpectable",
+            OutcomeKind::None => "none",
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Event {
+    pub kind: Kind,
+    /// Time stamp of the frame; `None` for a bad frame without a readable time.
+    pub t: Option<f64>,
+    /// 1-based number of the frame (or input line) in the stream.
+    pub frame: u64,
+    pub explanation: Option<String>,
+    pub context: Option<String>,
+    /// Role → object id, ego excluded.
+    pub binding: Vec<(String, String)>,
+    /// How many other bindings also satisfied the context.
+    pub others: u32,
+    pub manoeuvre: Option<String>,
+    pub outcome: Option<OutcomeKind>,
+    pub lead_time: Option<f64>,
+    /// For bad frames: the field at fault, and why.
+    pub field: Option<String>,
+    pub message: Option<String>,
+    /// For unknown verdicts: the signals that are missing, NaN or stale.
+    pub missing: Vec<String>,
+}
+
+impl Event {
+    pub fn new(kind: Kind, t: Option<f64>, frame: u64) -> Event {
+        Event {
+            kind,
+            t,
+            frame,
+            explanation: None,
+            context: None,
+            binding: Vec::new(),
+            others: 0,
+            manoeuvre: None,
+            outcome: None,
+            lead_time: None,
+            field: None,
+            message: None,
+            missing: Vec::new(),
+        }
+    }
+
+    pub fn to_json(&self) -> serde_json::Value {
+        let binding: serde_json::Map<String, serde_json::Value> = self
+            .binding
+            .iter()
+            .map(|(r, o)| (r.clone(), o.clone().into()))
+            .collect();
+        let mut v = json!({
+            "event": self.kind.name(),
+            "t": self.t.map(round),
+            "explanation": self.explanation,
+            "context": self.context,
+            "binding": binding,
+        });
+        let m = v.as_object_mut().expect("an object");
+        match self.kind {
+            Kind::Enter => {
+                m.insert("others".into(), self.others.into());
+            }
+            Kind::Outcome => {
+                m.insert("manoeuvre".into(), self.manoeuvre.clone().into());
+                m.insert("kind".into(), self.outcome.map(OutcomeKind::name).into());
+                m.insert("lead_time".into(), self.lead_time.map(round).into());
+                if let Some(msg) = &self.message {
+                    m.insert("reason".into(), msg.clone().into());
+                }
+            }
+            Kind::BadFrame => {
+                m.insert("frame".into(), self.frame.into());
+                m.insert("field".into(), self.field.clone().into());
+                m.insert("message".into(), self.message.clone().into());
+            }
+            Kind::Unknown => {
+                m.insert("missing".into(), self.missing.clone().into());
+            }
+            _ => {}
+        }
+        v
+    }
+
+    /// One readable line; ANSI colours when `color`.
+    pub fn to_text(&self, color: bool) -> String {
+        let paint = |code: &str, s: String| {
+            if color {
+                format!("\x1b[{code}m{s}\x1b[0m")
+            } else {
+                s
+            }
+        };
+        let t = self
+            .t
+            .map_or("       ?".to_string(), |t| format!("{t:8.2}"));
+        let binding = self
+            .binding
+            .iter()
+            .map(|(r, o)| format!("{r}={o}"))
+            .collect::<Vec<_>>()
+            .join(" ");
+        let expl = format!(
+            "{} ({})",
+            self.explanation.as_deref().unwrap_or("?"),
+            self.context.as_deref().unwrap_or("?")
+        );
+        match self.kind {
+            Kind::Enter => {
+                let others = if self.others > 0 {
+                    format!(" (+{} other binding(s))", self.others)
+                } else {
+                    String::new()
+                };
+                format!(
+                    "{t}  {}  {expl}  {binding}{others}",
+                    paint("1;32", "enter    ".into())
+                )
+            }
+            Kind::Leave => format!("{t}  {}  {expl}", paint("33", "leave    ".into())),
+            Kind::Uncovered => format!(
+                "{t}  {}  no context holds (⊥)",
+                paint("35", "uncovered".into())
+            ),
+            Kind::Covered => format!("{t}  {}", paint("35", "covered  ".into())),
+            Kind::Outcome => {
+                let kind = self.outcome.unwrap_or(OutcomeKind::None);
+                let code = match kind {
+                    OutcomeKind::Expectable => "1;32",
+                    OutcomeKind::Unexpectable => "1;31",
+                    OutcomeKind::None => "2",
+                };
+                let what = match (&self.manoeuvre, self.lead_time) {
+                    (Some(m), Some(l)) => format!("{m}, lead time {l:.2} s"),
+                    _ => self
+                        .message
+                        .clone()
+                        .unwrap_or_else(|| "no manoeuvre within the horizon".into()),
+                };
+                format!(
+                    "{t}  {}  {expl}  {}: {what}",
+                    paint("36", "outcome  ".into()),
+                    paint(code, kind.name().into())
+                )
+            }
+            Kind::BadFrame => format!(
+                "{t}  {}  frame {}: {}{}",
+                paint("1;31", "bad frame".into()),
+                self.frame,
+                self.field
+                    .as_ref()
+                    .map(|f| format!("field `{f}`: "))
+                    .unwrap_or_default(),
+                self.message.as_deref().unwrap_or("")
+            ),
+            Kind::Unknown => format!(
+                "{t}  {}  {expl}  missing: {}",
+                paint("2", "unknown  ".into()),
+                self.missing.join(", ")
+            ),
+        }
+    }
+}
+
+/// Times and lead times to the microsecond, so that 10.95 prints as 10.95.
+pub fn round(x: f64) -> f64 {
+    (x * 1e6).round() / 1e6
+}

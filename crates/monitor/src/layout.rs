@@ -1,0 +1,260 @@
+//! Where each attribute of each class lives in a frame: the slot layout. Compiled monitors
+//! address attributes by slot, never by name.
+
+use std::collections::HashMap;
+
+use tscx_model::formula::{Comp, Field};
+use tscx_model::frame::{Frame, Value};
+use tscx_model::{ClassId, Model, Type};
+
+#[derive(Clone, Debug)]
+pub struct ClassLayout {
+    pub name: String,
+    /// Number of f64 slots an object of this class occupies.
+    pub width: usize,
+    /// First slot of each attribute (by `AttrId`); a `vec2` takes two (x, y).
+    pub attr_slot: Vec<usize>,
+    pub attr_ty: Vec<Type>,
+    pub attr_name: Vec<String>,
+    /// Attribute by global name id.
+    by_name: Vec<Option<usize>>,
+}
+
+impl ClassLayout {
+    pub fn slot(&self, f: &Field) -> usize {
+        self.attr_slot[f.attr.0] + usize::from(f.comp == Comp::Y)
+    }
+
+    /// The attribute (index) a global name id stands for in this class.
+    pub fn attr_by_name_id(&self, id: u16) -> Option<usize> {
+        self.by_name.get(usize::from(id)).copied().flatten()
+    }
+
+    /// The name of a slot, e.g. `pos.x`.
+    pub fn slot_name(&self, slot: usize) -> String {
+        for (a, &s) in self.attr_slot.iter().enumerate() {
+            if s == slot {
+                return match self.attr_ty[a] {
+                    Type::Vec2 => format!("{}.x", self.attr_name[a]),
+                    _ => self.attr_name[a].clone(),
+                };
+            }
+            if self.attr_ty[a] == Type::Vec2 && s + 1 == slot {
+                return format!("{}.y", self.attr_name[a]);
+            }
+        }
+        format!("#{slot}")
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Layout {
+    pub classes: Vec<ClassLayout>,
+    /// Every attribute name of every class, to a small id.
+    pub names: HashMap<String, u16>,
+}
+
+impl Layout {
+    pub fn new(model: &Model) -> Layout {
+        let mut names: HashMap<String, u16> = HashMap::new();
+        for c in &model.classes {
+            for a in &c.attrs {
+                let n = names.len() as u16;
+                names.entry(a.name.clone()).or_insert(n);
+            }
+        }
+        let classes = model
+            .classes
+            .iter()
+            .map(|c| {
+                let mut width = 0;
+                let mut attr_slot = Vec::new();
+                for a in &c.attrs {
+                    attr_slot.push(width);
+                    width += if a.ty == Type::Vec2 { 2 } else { 1 };
+                }
+                let mut by_name = vec![None; names.len()];
+                for (i, a) in c.attrs.iter().enumerate() {
+                    by_name[usize::from(names[&a.name])] = Some(i);
+                }
+                ClassLayout {
+                    name: c.name.clone(),
+                    width,
+                    attr_slot,
+                    attr_ty: c.attrs.iter().map(|a| a.ty).collect(),
+                    attr_name: c.attrs.iter().map(|a| a.name.clone()).collect(),
+                    by_name,
+                }
+            })
+            .collect();
+        Layout { classes, names }
+    }
+
+    pub fn class(&self, name: &str) -> Option<ClassId> {
+        self.classes
+            .iter()
+            .position(|c| c.name == name)
+            .map(ClassId)
+    }
+}
+
+/// One object of a frame: its class and where its slots begin.
+#[derive(Clone, Copy, Debug)]
+pub struct ObjRow {
+    pub class: ClassId,
+    pub base: u32,
+    id_start: u32,
+    id_end: u32,
+}
+
+/// A frame laid out in slots, reused from frame to frame so that monitoring allocates
+/// nothing once the buffers have grown to the largest frame. Missing signals are NaN.
+#[derive(Clone, Debug, Default)]
+pub struct SlotFrame {
+    pub t: f64,
+    /// The object bound to ego, if the frame has it.
+    pub ego: Option<usize>,
+    pub objects: Vec<ObjRow>,
+    pub slots: Vec<f64>,
+    ids: String,
+    /// Objects of each class, by class id.
+    pub by_class: Vec<Vec<u32>>,
+}
+
+/// Why a frame cannot be laid out.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LayoutError {
+    UnknownClass {
+        object: String,
+        class: String,
+    },
+    DuplicateId(String),
+    WrongType {
+        object: String,
+        attr: String,
+        expected: Type,
+    },
+}
+
+impl std::fmt::Display for LayoutError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            LayoutError::UnknownClass { object, class } => {
+                write!(
+                    f,
+                    "object `{object}` has class `{class}`, which the spec does not declare"
+                )
+            }
+            LayoutError::DuplicateId(id) => write!(f, "object id `{id}` appears twice"),
+            LayoutError::WrongType {
+                object,
+                attr,
+                expected,
+            } => {
+                write!(f, "`{object}.{attr}` must be a {}", expected.name())
+            }
+        }
+    }
+}
+
+impl SlotFrame {
+    pub fn clear(&mut self, layout: &Layout) {
+        self.t = f64::NAN;
+        self.ego = None;
+        self.objects.clear();
+        self.slots.clear();
+        self.ids.clear();
+        self.by_class.resize_with(layout.classes.len(), Vec::new);
+        for v in &mut self.by_class {
+            v.clear();
+        }
+    }
+
+    pub fn id(&self, obj: usize) -> &str {
+        let o = &self.objects[obj];
+        &self.ids[o.id_start as usize..o.id_end as usize]
+    }
+
+    pub fn find(&self, id: &str) -> Option<usize> {
+        (0..self.objects.len()).find(|&i| self.id(i) == id)
+    }
+
+    /// Add an object with every slot missing (NaN); returns its index.
+    pub fn push_object(
+        &mut self,
+        layout: &Layout,
+        id: &str,
+        class: ClassId,
+    ) -> Result<usize, LayoutError> {
+        if self.find(id).is_some() {
+            return Err(LayoutError::DuplicateId(id.to_string()));
+        }
+        let base = self.slots.len() as u32;
+        let id_start = self.ids.len() as u32;
+        self.ids.push_str(id);
+        self.slots
+            .extend(std::iter::repeat_n(f64::NAN, layout.classes[class.0].width));
+        self.objects.push(ObjRow {
+            class,
+            base,
+            id_start,
+            id_end: self.ids.len() as u32,
+        });
+        let i = self.objects.len() - 1;
+        self.by_class[class.0].push(i as u32);
+        Ok(i)
+    }
+
+    #[inline]
+    pub fn slot(&self, obj: usize, slot: usize) -> f64 {
+        self.slots[self.objects[obj].base as usize + slot]
+    }
+
+    pub fn set(&mut self, obj: usize, slot: usize, v: f64) {
+        let b = self.objects[obj].base as usize;
+        self.slots[b + slot] = v;
+    }
+
+    /// Lay out a frame of the native contract. Attributes the spec does not know are
+    /// ignored: data may carry more signals than a model uses.
+    pub fn fill(&mut self, layout: &Layout, frame: &Frame) -> Result<(), LayoutError> {
+        self.clear(layout);
+        self.t = frame.t;
+        for o in &frame.objects {
+            let class = layout
+                .class(&o.class)
+                .ok_or_else(|| LayoutError::UnknownClass {
+                    object: o.id.clone(),
+                    class: o.class.clone(),
+                })?;
+            let i = self.push_object(layout, &o.id, class)?;
+            let cl = &layout.classes[class.0];
+            for (name, v) in &o.attrs {
+                let Some(&nid) = layout.names.get(name) else {
+                    continue;
+                };
+                let Some(a) = cl.attr_by_name_id(nid) else {
+                    continue;
+                };
+                let s = cl.attr_slot[a];
+                let wrong = || LayoutError::WrongType {
+                    object: o.id.clone(),
+                    attr: name.clone(),
+                    expected: cl.attr_ty[a],
+                };
+                match (cl.attr_ty[a], v) {
+                    (Type::Vec2, Value::Vec2(x, y)) => {
+                        self.set(i, s, *x);
+                        self.set(i, s + 1, *y);
+                    }
+                    (Type::Real | Type::Int, Value::Num(n)) => self.set(i, s, *n),
+                    (Type::Bool, Value::Bool(b)) => self.set(i, s, f64::from(u8::from(*b))),
+                    (Type::Bool, Value::Num(n)) if *n == 0.0 || *n == 1.0 => self.set(i, s, *n),
+                    _ => return Err(wrong()),
+                }
+            }
+        }
+        self.ego = self.find(&frame.ego);
+        Ok(())
+    }
+}

@@ -1,0 +1,487 @@
+//! Runtime monitoring of TSC explanation contexts.
+//!
+//! [`Monitor`] compiles a [`tscx_model::Model`] into context monitors M_Si over a slot
+//! layout, evaluates them frame by frame (V(σ, E): the explanations whose context holds),
+//! turns verdict changes into `enter` / `leave` / `uncovered` / `covered` events, and
+//! tracks online which manoeuvre of F_E ∪ F_V the vehicle then performed: the
+//! explanation's outcome, with its lead time. Semantics: DESIGN.md.
+
+pub mod compile;
+pub mod eval;
+pub mod event;
+pub mod layout;
+pub mod stats;
+pub mod track;
+
+use std::time::Instant;
+
+use tscx_model::eval::Truth;
+use tscx_model::Model;
+
+pub use compile::{compile, CompileError, Compiled};
+use eval::{Binding, ContextVerdict, Evaluator, UNBOUND};
+pub use event::{Event, Kind, OutcomeKind};
+pub use layout::{Layout, SlotFrame};
+pub use stats::Stats;
+use track::Tracker;
+
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// Seconds after an explanation is left within which its outcome may still complete.
+    pub horizon: f64,
+    /// A context must hold this long before `enter` fires.
+    pub debounce: f64,
+    /// `leave` fires only when robustness falls below −hysteresis.
+    pub hysteresis: f64,
+    /// Evaluate every conjunct of every binding, for exact robustness in every verdict.
+    pub exact: bool,
+    /// Time each frame's evaluation for the statistics.
+    pub timing: bool,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            horizon: 10.0,
+            debounce: 0.0,
+            hysteresis: 0.0,
+            exact: false,
+            timing: false,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Default)]
+struct ExplState {
+    active: bool,
+    pending_since: Option<f64>,
+    unknown: bool,
+    binding: Vec<(String, String)>,
+}
+
+#[derive(Clone, Debug)]
+struct Instance {
+    explanation: usize,
+    entry_frame: u64,
+    entry_t: f64,
+    left_t: Option<f64>,
+    /// Object id bound to each role (ego included), from the entry.
+    binding_ids: Vec<Option<String>>,
+    binding: Vec<(String, String)>,
+    trackers: Vec<Tracker>,
+}
+
+pub struct Monitor {
+    pub compiled: Compiled,
+    eval: Evaluator,
+    pub options: Options,
+    explanation_names: Vec<String>,
+    context_names: Vec<String>,
+    manoeuvre_names: Vec<String>,
+    role_names: Vec<String>,
+    states: Vec<ExplState>,
+    instances: Vec<Instance>,
+    verdicts: Vec<ContextVerdict>,
+    node_truth: Vec<Option<bool>>,
+    frame_no: u64,
+    last_t: Option<f64>,
+    uncovered: Option<bool>,
+    pub stats: Stats,
+}
+
+impl Monitor {
+    pub fn new(model: &Model, options: Options) -> Result<Monitor, CompileError> {
+        let compiled = compile(model)?;
+        let mut eval = Evaluator::new(&compiled);
+        eval.exact = options.exact || options.hysteresis > 0.0;
+        let n = compiled.contexts.len();
+        Ok(Monitor {
+            eval,
+            options,
+            explanation_names: model.explanations.iter().map(|e| e.name.clone()).collect(),
+            context_names: model
+                .explanations
+                .iter()
+                .map(|e| model.situations[e.context.0].name.clone())
+                .collect(),
+            manoeuvre_names: model.manoeuvres.iter().map(|m| m.name.clone()).collect(),
+            role_names: model.roles.iter().map(|r| r.name.clone()).collect(),
+            states: vec![ExplState::default(); n],
+            instances: Vec::new(),
+            verdicts: vec![ContextVerdict::default(); n],
+            node_truth: vec![None; compiled.nodes.len()],
+            frame_no: 0,
+            last_t: None,
+            uncovered: None,
+            stats: Stats::default(),
+            compiled,
+        })
+    }
+
+    pub fn layout(&self) -> &Layout {
+        &self.compiled.layout
+    }
+
+    /// The verdicts of the last frame, one per explanation.
+    pub fn verdicts(&self) -> &[ContextVerdict] {
+        &self.verdicts
+    }
+
+    pub fn explanation_names(&self) -> &[String] {
+        &self.explanation_names
+    }
+
+    /// Explanations active after the last frame.
+    pub fn active(&self) -> impl Iterator<Item = usize> + '_ {
+        self.states
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.active)
+            .map(|(i, _)| i)
+    }
+
+    fn event(&mut self, kind: Kind, t: Option<f64>, expl: Option<usize>) -> Event {
+        self.stats.count(kind);
+        let mut e = Event::new(kind, t, self.frame_no);
+        if let Some(i) = expl {
+            e.explanation = Some(self.explanation_names[i].clone());
+            e.context = Some(self.context_names[i].clone());
+        }
+        e
+    }
+
+    /// Report a frame that could not be read; monitoring goes on with the next one.
+    pub fn bad_frame(
+        &mut self,
+        t: Option<f64>,
+        field: impl Into<String>,
+        message: impl Into<String>,
+        out: &mut Vec<Event>,
+    ) {
+        self.frame_no += 1;
+        self.stats.bad_frames += 1;
+        let mut e = self.event(Kind::BadFrame, t, None);
+        let field = field.into();
+        e.field = (!field.is_empty()).then_some(field);
+        e.message = Some(message.into());
+        out.push(e);
+    }
+
+    /// Evaluate one frame and append its events to `out`.
+    pub fn step(&mut self, f: &SlotFrame, out: &mut Vec<Event>) {
+        if !f.t.is_finite() {
+            return self.bad_frame(None, "t", "the time stamp is not a finite number", out);
+        }
+        if let Some(last) = self.last_t {
+            if f.t < last {
+                return self.bad_frame(
+                    Some(f.t),
+                    "t",
+                    format!("time went backwards: {} after {}", f.t, last),
+                    out,
+                );
+            }
+            if f.t == last {
+                return self.bad_frame(Some(f.t), "t", format!("repeated time stamp {}", f.t), out);
+            }
+        }
+        self.frame_no += 1;
+        self.stats.frames += 1;
+        let start = self.options.timing.then(Instant::now);
+
+        self.eval.begin_frame();
+        for ci in 0..self.compiled.contexts.len() {
+            self.verdicts[ci] = self.eval.context(&self.compiled, ci, f);
+        }
+        if let Some(s) = start {
+            self.stats.record_time(s.elapsed().as_nanos() as u64);
+        }
+
+        if let (Some(last), Some(true)) = (self.last_t, self.uncovered) {
+            self.stats.uncovered_time += f.t - last;
+        }
+        self.stats.first_t.get_or_insert(f.t);
+        self.stats.last_t = Some(f.t);
+        self.last_t = Some(f.t);
+        self.transitions(f, out);
+        self.track(f, out);
+
+        let covered = self.states.iter().any(|s| s.active);
+        if self.uncovered != Some(!covered) {
+            let kind = if covered {
+                Kind::Covered
+            } else {
+                Kind::Uncovered
+            };
+            // The first frame announces only an uncovered start.
+            if self.uncovered.is_some() || !covered {
+                let e = self.event(kind, Some(f.t), None);
+                out.push(e);
+            }
+            self.uncovered = Some(!covered);
+        }
+    }
+
+    fn binding_of(
+        &self,
+        f: &SlotFrame,
+        b: &Binding,
+    ) -> (Vec<(String, String)>, Vec<Option<String>>) {
+        let mut pairs = Vec::new();
+        let mut ids = vec![None; self.role_names.len()];
+        for (r, name) in self.role_names.iter().enumerate() {
+            if b[r] != UNBOUND {
+                let id = f.id(b[r] as usize).to_string();
+                if r != 0 {
+                    pairs.push((name.clone(), id.clone()));
+                }
+                ids[r] = Some(id);
+            }
+        }
+        (pairs, ids)
+    }
+
+    fn transitions(&mut self, f: &SlotFrame, out: &mut Vec<Event>) {
+        let t = f.t;
+        for i in 0..self.states.len() {
+            let v = &self.verdicts[i];
+            let (truth, rob, others) = (v.truth, v.rob, v.satisfying.saturating_sub(1));
+            match truth {
+                Truth::True => {
+                    self.states[i].unknown = false;
+                    if self.states[i].active {
+                        continue;
+                    }
+                    let since = *self.states[i].pending_since.get_or_insert(t);
+                    if t - since + 1e-9 < self.options.debounce {
+                        continue;
+                    }
+                    let best = self.verdicts[i].best;
+                    let (pairs, ids) = self.binding_of(f, &best);
+                    let mut e = self.event(Kind::Enter, Some(t), Some(i));
+                    e.binding = pairs.clone();
+                    e.others = others;
+                    out.push(e);
+                    let st = &mut self.states[i];
+                    st.active = true;
+                    st.pending_since = None;
+                    st.binding = pairs.clone();
+                    let min = |n: usize| self.compiled.nodes[n].min_duration;
+                    let trackers = self.compiled.manoeuvres[i]
+                        .iter()
+                        .map(|(_, _, chart)| Tracker::new(chart, &min))
+                        .collect();
+                    self.instances.push(Instance {
+                        explanation: i,
+                        entry_frame: self.frame_no,
+                        entry_t: t,
+                        left_t: None,
+                        binding_ids: ids,
+                        binding: pairs,
+                        trackers,
+                    });
+                }
+                Truth::False => {
+                    self.states[i].unknown = false;
+                    self.states[i].pending_since = None;
+                    let h = self.options.hysteresis;
+                    if self.states[i].active && (h <= 0.0 || rob.is_nan() || rob < -h) {
+                        let mut e = self.event(Kind::Leave, Some(t), Some(i));
+                        e.binding = std::mem::take(&mut self.states[i].binding);
+                        out.push(e);
+                        self.states[i].active = false;
+                        for inst in &mut self.instances {
+                            if inst.explanation == i && inst.left_t.is_none() {
+                                inst.left_t = Some(t);
+                            }
+                        }
+                    }
+                }
+                Truth::Unknown => {
+                    self.states[i].pending_since = None;
+                    if !self.states[i].unknown {
+                        self.states[i].unknown = true;
+                        let missing = self.missing(i, f);
+                        let mut e = self.event(Kind::Unknown, Some(t), Some(i));
+                        e.missing = missing;
+                        out.push(e);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The signals a context needs that this frame lacks, as `object.attribute`.
+    fn missing(&self, ci: usize, f: &SlotFrame) -> Vec<String> {
+        let c = &self.compiled;
+        let node = &c.nodes[c.contexts[ci].node];
+        let mut out: Vec<String> = Vec::new();
+        let Some(ego) = f.ego.filter(|&e| f.objects[e].class == c.role_class[0]) else {
+            return vec!["ego (no object of the frame is the ego vehicle)".to_string()];
+        };
+        let mut note = |obj: usize, slot: u16| {
+            if f.slot(obj, slot as usize).is_nan() {
+                let cl = &c.layout.classes[f.objects[obj].class.0];
+                let name = format!("{}.{}", f.id(obj), cl.slot_name(slot as usize));
+                if !out.contains(&name) {
+                    out.push(name);
+                }
+            }
+        };
+        let candidates = |role: u16| -> Vec<usize> {
+            if role == 0 {
+                vec![ego]
+            } else {
+                f.by_class[c.role_class[role as usize].0]
+                    .iter()
+                    .map(|&o| o as usize)
+                    .collect()
+            }
+        };
+        for conj in &node.conjuncts {
+            for op in &conj.program.ops {
+                let compile::Op::Atom(a) = op else { continue };
+                match &c.atoms[*a as usize] {
+                    compile::Atom::Linear { terms, .. } => {
+                        for &(_, role, slot) in terms {
+                            for o in candidates(role) {
+                                note(o, slot);
+                            }
+                        }
+                    }
+                    compile::Atom::Bool { role, slot } => {
+                        for o in candidates(*role) {
+                            note(o, *slot);
+                        }
+                    }
+                    compile::Atom::Count(ca) => {
+                        for o in candidates(ca.road) {
+                            note(o, ca.lo);
+                            note(o, ca.hi);
+                        }
+                        for &o in &f.by_class[ca.class.0] {
+                            note(o as usize, ca.y);
+                        }
+                    }
+                }
+            }
+        }
+        out.truncate(16);
+        out
+    }
+
+    fn track(&mut self, f: &SlotFrame, out: &mut Vec<Event>) {
+        let mut k = 0;
+        while k < self.instances.len() {
+            let done = self.track_one(k, f, out);
+            if done {
+                self.instances.swap_remove(k);
+            } else {
+                k += 1;
+            }
+        }
+    }
+
+    /// Advance one instance's trackers; true when its outcome has been reported.
+    fn track_one(&mut self, k: usize, f: &SlotFrame, out: &mut Vec<Event>) -> bool {
+        let mut b: Binding = [UNBOUND; compile::MAX_ROLES];
+        for (r, id) in self.instances[k].binding_ids.iter().enumerate() {
+            if let Some(id) = id {
+                b[r] = f.find(id).map_or(UNBOUND, |o| o as u32);
+            }
+        }
+        let ei = self.instances[k].explanation;
+        for t in self.node_truth.iter_mut() {
+            *t = None;
+        }
+        for tr in &self.instances[k].trackers {
+            for &n in &tr.nodes {
+                if self.node_truth[n].is_none() {
+                    // A node holds only when it is known to hold: unknown is not performed.
+                    let v = self.eval.node(&self.compiled, n, f, &b);
+                    self.node_truth[n] = Some(v.truth == Truth::True);
+                }
+            }
+        }
+        let truths = &self.node_truth;
+        let holds = |n: usize| truths[n] == Some(true);
+        let nodes = &self.compiled.nodes;
+        let min = |n: usize| nodes[n].min_duration;
+        let (entry_frame, entry_t) = (self.instances[k].entry_frame, self.instances[k].entry_t);
+        let mut completed: Option<(usize, track::Start)> = None;
+        for (j, tr) in self.instances[k].trackers.iter_mut().enumerate() {
+            if let Some(start) = tr.step(self.frame_no, f.t, &holds, entry_frame, &min) {
+                if completed.is_none_or(|(_, s)| start.frame < s.frame) {
+                    completed = Some((j, start));
+                }
+            }
+        }
+        if let Some((j, start)) = completed {
+            let (m, expectable, _) = &self.compiled.manoeuvres[ei][j];
+            let (m, expectable) = (*m, *expectable);
+            let mut e = self.event(Kind::Outcome, Some(f.t), Some(ei));
+            e.binding = self.instances[k].binding.clone();
+            e.manoeuvre = Some(self.manoeuvre_names[m].clone());
+            e.outcome = Some(if expectable {
+                OutcomeKind::Expectable
+            } else {
+                OutcomeKind::Unexpectable
+            });
+            e.lead_time = Some(start.t - entry_t);
+            out.push(e);
+            return true;
+        }
+        if let Some(left) = self.instances[k].left_t {
+            if f.t - left > self.options.horizon {
+                let mut e = self.event(Kind::Outcome, Some(f.t), Some(ei));
+                e.binding = self.instances[k].binding.clone();
+                e.outcome = Some(OutcomeKind::None);
+                e.message = Some(format!(
+                    "no manoeuvre within {} s after the context was left",
+                    self.options.horizon
+                ));
+                out.push(e);
+                return true;
+            }
+        }
+        false
+    }
+
+    /// End of the stream: explanations still waiting for an outcome get `none`.
+    pub fn finish(&mut self, out: &mut Vec<Event>) {
+        let t = self.last_t;
+        for inst in std::mem::take(&mut self.instances) {
+            let mut e = self.event(Kind::Outcome, t, Some(inst.explanation));
+            e.binding = inst.binding;
+            e.outcome = Some(OutcomeKind::None);
+            e.message = Some("the stream ended before a manoeuvre completed".into());
+            out.push(e);
+        }
+    }
+
+    /// One line for `--every-frame`: every verdict with its robustness.
+    pub fn frame_report(&self, t: f64) -> serde_json::Value {
+        let mut verdicts = serde_json::Map::new();
+        for (i, v) in self.verdicts.iter().enumerate() {
+            let truth = match v.truth {
+                Truth::True => "true",
+                Truth::False => "false",
+                Truth::Unknown => "unknown",
+            };
+            let rob = if v.rob.is_finite() {
+                serde_json::json!(event::round(v.rob))
+            } else if v.rob.is_nan() {
+                serde_json::Value::Null
+            } else if v.rob > 0.0 {
+                "+inf".into()
+            } else {
+                "-inf".into()
+            };
+            verdicts.insert(
+                self.explanation_names[i].clone(),
+                serde_json::json!({"context": self.context_names[i], "verdict": truth, "robustness": rob, "active": self.states[i].active}),
+            );
+        }
+        serde_json::json!({"event": "frame", "t": event::round(t), "frame": self.frame_no, "verdicts": verdicts})
+    }
+}

@@ -1,0 +1,224 @@
+//! The compiled monitors against the reference evaluator of `tscx-model`.
+
+use proptest::prelude::*;
+use tscx_model::eval::{Evaluator as Reference, Truth};
+use tscx_model::frame::{Frame, Object, Value};
+use tscx_model::{load, Model, SourceFile};
+use tscx_monitor::compile::compile;
+use tscx_monitor::eval::{Evaluator, UNBOUND};
+use tscx_monitor::layout::SlotFrame;
+use tscx_monitor::track::Tracker;
+
+fn model(text: &str) -> Model {
+    load(&SourceFile::new("t.tsc", text))
+        .model
+        .expect("spec checks")
+}
+
+const OVERTAKING: &str = include_str!("../../../examples/overtaking.tsc");
+const PRINTED: &str = include_str!("../../../tests/fixtures/paper-as-printed.tsc");
+
+/// Values near the boundaries the contexts test, so that strict and non-strict
+/// comparisons both get exercised.
+fn coord() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        prop::sample::select(vec![
+            -3.5, -1.75, 0.0, 1.75, 3.5, -4.0, 4.0, 25.0, 50.0, -25.0, 20.0
+        ]),
+        -60.0..60.0f64,
+    ]
+}
+
+fn car(id: String) -> impl Strategy<Value = Object> {
+    (
+        coord(),
+        coord(),
+        0.0..40.0f64,
+        any::<bool>(),
+        any::<bool>(),
+        0..12u8,
+    )
+        .prop_map(move |(x, y, v, l, r, drop)| {
+            let mut attrs = vec![
+                ("pos".to_string(), Value::Vec2(x, y)),
+                ("v".to_string(), Value::Num(v)),
+                ("indicators_left".to_string(), Value::Bool(l)),
+                ("indicators_right".to_string(), Value::Bool(r)),
+            ];
+            // Now and then a signal is missing.
+            if (drop as usize) < attrs.len() {
+                attrs.remove(drop as usize);
+            }
+            Object {
+                id: id.clone(),
+                class: "Car".into(),
+                attrs,
+            }
+        })
+}
+
+fn frame() -> impl Strategy<Value = Frame> {
+    (
+        car("ego".into()),
+        prop::collection::vec(0..1u8, 0..4),
+        any::<bool>(),
+    )
+        .prop_flat_map(|(ego, n, two_roads)| {
+            let others: Vec<_> = (0..n.len()).map(|i| car(format!("c{i}"))).collect();
+            (Just(ego), others, Just(two_roads))
+        })
+        .prop_map(|(ego, others, two_roads)| {
+            let mut objects = vec![ego];
+            objects.extend(others);
+            objects.push(Object {
+                id: "road".into(),
+                class: "DoubleLane".into(),
+                attrs: vec![
+                    ("yR".into(), Value::Num(-3.5)),
+                    ("yM".into(), Value::Num(0.0)),
+                    ("yL".into(), Value::Num(3.5)),
+                ],
+            });
+            if two_roads {
+                objects.push(Object {
+                    id: "ramp".into(),
+                    class: "DoubleLane".into(),
+                    attrs: vec![
+                        ("yR".into(), Value::Num(-7.0)),
+                        ("yM".into(), Value::Num(-3.5)),
+                        ("yL".into(), Value::Num(0.0)),
+                    ],
+                });
+            }
+            Frame {
+                t: 0.0,
+                ego: "ego".into(),
+                objects,
+            }
+        })
+}
+
+fn check_frame(m: &Model, f: &Frame) -> Result<(), TestCaseError> {
+    let reference = Reference::new(m);
+    let c = compile(m).expect("compiles");
+    let mut sf = SlotFrame::default();
+    sf.fill(&c.layout, f).expect("lays out");
+    for exact in [false, true] {
+        let mut ev = Evaluator::new(&c);
+        ev.exact = exact;
+        ev.begin_frame();
+        for (ci, ctx) in c.contexts.iter().enumerate() {
+            let node = m.situations[m.explanations[ctx.explanation].context.0].node;
+            let (want, sat) = reference.situation(f, node);
+            let got = ev.context(&c, ci, &sf);
+            prop_assert_eq!(got.truth, want, "context {} exact={}", ci, exact);
+            if want == Truth::True {
+                prop_assert_eq!(got.satisfying as usize, sat.len());
+                // The reported binding is one of the reference's satisfying bindings.
+                let reported: Vec<Option<usize>> = (0..m.roles.len())
+                    .map(|r| (got.best[r] != UNBOUND).then_some(got.best[r] as usize))
+                    .collect();
+                prop_assert!(sat
+                    .iter()
+                    .any(|b| (0..m.roles.len()).all(|r| b[r].is_none() || b[r] == reported[r])));
+            }
+            if exact {
+                match got.truth {
+                    Truth::True => prop_assert!(got.rob >= 0.0, "rob {} for true", got.rob),
+                    Truth::False => prop_assert!(got.rob <= 0.0, "rob {} for false", got.rob),
+                    Truth::Unknown => {}
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+    #[test]
+    fn compiled_contexts_agree_with_the_reference(f in frame()) {
+        check_frame(&model(OVERTAKING), &f)?;
+        check_frame(&model(PRINTED), &f)?;
+    }
+}
+
+/// Charts with every operator, minimum durations and choices.
+const CHARTS: &str = r#"
+class Car { pos: vec2 [m]; v: real [m/s]; a, b, c: bool }
+ego: Car
+node A { ego.a }
+node B { ego.b }
+node C { ego.c }
+node Afor for at least 0.1 s { ego.a }
+manoeuvre seq3 = A ; B ; C
+manoeuvre seq_min = Afor ; B
+manoeuvre choice = alt { A ; C | B ; C }
+manoeuvre nested = A ; alt { B | C } ; A
+manoeuvre both = par { A ; B & node { ego.a or ego.b } }
+manoeuvre negated = not (A ; B)
+manoeuvre mixed = par { A ; alt { B | C } & not C }
+situation S { ego.v >= 0 }
+explanation e {
+  context S
+  expectable seq3, seq_min, choice, nested
+  unexpectable both, negated, mixed
+}
+"#;
+
+fn bools_frame(t: f64, a: bool, b: bool, c: bool) -> Frame {
+    Frame {
+        t,
+        ego: "ego".into(),
+        objects: vec![Object {
+            id: "ego".into(),
+            class: "Car".into(),
+            attrs: vec![
+                ("pos".into(), Value::Vec2(0.0, 0.0)),
+                ("v".into(), Value::Num(1.0)),
+                ("a".into(), Value::Bool(a)),
+                ("b".into(), Value::Bool(b)),
+                ("c".into(), Value::Bool(c)),
+            ],
+        }],
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    /// Online tracking finds, at every frame, whether some segment starting at or after
+    /// the entry frame ends here and matches, and its earliest start: exactly what a
+    /// brute-force enumeration of every segment and every split finds.
+    #[test]
+    fn sequence_matching_equals_brute_force(
+        rows in prop::collection::vec((any::<bool>(), any::<bool>(), any::<bool>(), 1..3u8), 1..8),
+        entry in 0usize..3,
+    ) {
+        let m = model(CHARTS);
+        let c = compile(&m).expect("compiles");
+        let reference = Reference::new(&m);
+        let mut t = 0.0;
+        let frames: Vec<Frame> = rows.iter().map(|&(a, b, cc, dt)| { t += 0.05 * f64::from(dt); bools_frame(t, a, b, cc) }).collect();
+        let entry = entry.min(frames.len() - 1);
+        let min = |n: usize| c.nodes[n].min_duration;
+        for (j, (mi, _, chart)) in c.manoeuvres[0].iter().enumerate() {
+            let mut tracker = Tracker::new(chart, &min);
+            let mut ev = Evaluator::new(&c);
+            let mut sf = SlotFrame::default();
+            let mchart = &m.manoeuvres[*mi].chart;
+            for (e, f) in frames.iter().enumerate() {
+                sf.fill(&c.layout, f).unwrap();
+                ev.begin_frame();
+                let mut b = [UNBOUND; 64];
+                b[0] = 0;
+                let truths: Vec<bool> = (0..c.nodes.len()).map(|n| ev.node(&c, n, &sf, &b).truth == Truth::True).collect();
+                let got = tracker.step(e as u64, f.t, &|n| truths[n], entry as u64, &min);
+                let rb = reference.bindings(&frames[0], &m.chart_roles(mchart))[0].clone();
+                let want = (entry..=e).find(|&s| reference.chart(&frames[s..=e], &rb, mchart) == Truth::True);
+                prop_assert_eq!(got.map(|s| s.frame as usize), want, "manoeuvre {} ({}) at frame {}", j, m.manoeuvres[*mi].name, e);
+            }
+        }
+    }
+}
