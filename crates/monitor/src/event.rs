@@ -125,7 +125,7 @@ impl Event {
                 }
             }
             Kind::BadFrame => {
-                m.insert("frame".into(), self.frame.into());
+                m.insert("line".into(), self.frame.into());
                 m.insert("field".into(), self.field.clone().into());
                 m.insert("message".into(), self.message.clone().into());
             }
@@ -199,7 +199,7 @@ impl Event {
                 )
             }
             Kind::BadFrame => format!(
-                "{t}  {}  frame {}: {}{}",
+                "{t}  {}  line {}: {}{}",
                 paint("1;31", "bad frame".into()),
                 self.frame,
                 self.field

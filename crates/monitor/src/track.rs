@@ -42,6 +42,8 @@ struct SeqTracker {
 }
 
 impl SeqTracker {
+    // Stage i reads stage i − 1 of the previous frame: indices, not iterators.
+    #[allow(clippy::needless_range_loop)]
     fn step(
         &mut self,
         frame: u64,

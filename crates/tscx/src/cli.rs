@@ -18,6 +18,12 @@ Usage:
       2 usage or I/O error.
   tscx formulas SPEC [--param NAME=VALUE]... [--format text|json]
       Print every context and every manoeuvre as a formula in the paper's notation.
+  tscx monitor SPEC --input FILE|- [--map MAPPING.toml] [--input-format jsonl|csv]
+               [--format jsonl|text] [--events FILE] [--every-frame] [--horizon S]
+               [--debounce S] [--hysteresis M] [--stats] [--param NAME=VALUE]...
+      Recognise contexts in a stream of frames; print enter, leave, uncovered, covered,
+      outcome (expectable, unexpectable, none, with lead time), unknown and bad_frame
+      events. JSON Lines frames by default; a .csv input is read through --map.
 
 SPEC is a .tsc file; `builtin:overtaking` is the paper's case study built into tscx.
 ";
@@ -62,10 +68,39 @@ enum Format {
     Json,
 }
 
-struct Common {
-    spec: Option<String>,
-    params: Vec<(String, String)>,
+pub struct Common {
+    pub spec: Option<String>,
+    pub params: Vec<(String, String)>,
     format: Format,
+    format_given: bool,
+    pub input: Option<String>,
+    pub map: Option<String>,
+    pub input_format: Option<String>,
+    pub events: Option<String>,
+    pub every_frame: bool,
+    pub horizon: Option<f64>,
+    pub debounce: Option<f64>,
+    pub hysteresis: Option<f64>,
+    pub stats: bool,
+}
+
+impl Common {
+    /// `--format jsonl|text` for event streams: text on a terminal, jsonl otherwise.
+    pub fn event_format_text(&self, tty: bool) -> bool {
+        if self.format_given {
+            self.format == Format::Text
+        } else {
+            tty
+        }
+    }
+}
+
+fn seconds(parser: &mut lexopt::Parser, flag: &str) -> Result<f64, Error> {
+    let v = lexopt::ValueExt::string(parser.value()?)?;
+    match v.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+        _ => Err(format!("{flag} takes a non-negative number, not `{v}`").into()),
+    }
 }
 
 pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
@@ -87,6 +122,16 @@ pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
         spec: None,
         params: Vec::new(),
         format: Format::Text,
+        format_given: false,
+        input: None,
+        map: None,
+        input_format: None,
+        events: None,
+        every_frame: false,
+        horizon: None,
+        debounce: None,
+        hysteresis: None,
+        stats: false,
     };
     while let Some(arg) = parser.next()? {
         match arg {
@@ -108,7 +153,17 @@ pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
                         return Err(format!("unknown format `{other}`: use text or json").into())
                     }
                 };
+                common.format_given = true;
             }
+            Long("input") | Short('i') => common.input = Some(parser.value()?.string()?),
+            Long("map") => common.map = Some(parser.value()?.string()?),
+            Long("input-format") => common.input_format = Some(parser.value()?.string()?),
+            Long("events") => common.events = Some(parser.value()?.string()?),
+            Long("every-frame") => common.every_frame = true,
+            Long("stats") => common.stats = true,
+            Long("horizon") => common.horizon = Some(seconds(&mut parser, "--horizon")?),
+            Long("debounce") => common.debounce = Some(seconds(&mut parser, "--debounce")?),
+            Long("hysteresis") => common.hysteresis = Some(seconds(&mut parser, "--hysteresis")?),
             Long("help") | Short('h') => {
                 print!("{USAGE}");
                 return Ok(EXIT_OK);
@@ -122,11 +177,12 @@ pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
     match cmd.as_str() {
         "check" => check(&common),
         "formulas" => formulas(&common),
+        "monitor" => crate::monitor::run(&common),
         other => Err(format!("unknown command `{other}`\n\n{USAGE}").into()),
     }
 }
 
-fn spec_path(c: &Common) -> Result<&str, Error> {
+pub fn spec_path(c: &Common) -> Result<&str, Error> {
     c.spec
         .as_deref()
         .ok_or_else(|| format!("missing SPEC, the .tsc file\n\n{USAGE}").into())

@@ -3,6 +3,7 @@
 //! where errors become reports and exit codes.
 
 mod cli;
+mod monitor;
 mod spec;
 
 use std::process::ExitCode;

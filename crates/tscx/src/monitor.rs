@@ -1,0 +1,178 @@
+//! `tscx monitor`: frames in, events out, each event written and flushed as a whole line.
+
+use std::io::{BufRead, IsTerminal, Write};
+use std::time::Instant;
+
+use tscx_io::{Format, Input, Mapping, Next};
+use tscx_monitor::{Event, Monitor, Options, SlotFrame};
+
+use crate::cli::{spec_path, Common, Error, EXIT_OK, EXIT_SPEC};
+use crate::spec::{self, Loaded};
+
+/// Where events go: a terminal (coloured text) or a JSON Lines consumer.
+pub struct Sink {
+    out: Box<dyn Write>,
+    text: bool,
+    color: bool,
+}
+
+impl Sink {
+    pub fn open(c: &Common) -> Result<Sink, Error> {
+        let (out, tty): (Box<dyn Write>, bool) = match &c.events {
+            Some(path) => {
+                let f = std::fs::File::create(path)
+                    .map_err(|e| format!("cannot write `{path}`: {e}"))?;
+                (Box::new(f), false)
+            }
+            None => (Box::new(std::io::stdout()), std::io::stdout().is_terminal()),
+        };
+        let text = c.event_format_text(tty);
+        Ok(Sink {
+            out,
+            text,
+            color: text && tty,
+        })
+    }
+
+    pub fn event(&mut self, e: &Event) -> std::io::Result<()> {
+        let line = if self.text {
+            e.to_text(self.color)
+        } else {
+            e.to_json().to_string()
+        };
+        self.line(&line)
+    }
+
+    /// One whole line, flushed: a reader never waits, a killed process loses nothing printed.
+    pub fn line(&mut self, s: &str) -> std::io::Result<()> {
+        let mut buf = String::with_capacity(s.len() + 1);
+        buf.push_str(s);
+        buf.push('\n');
+        self.out.write_all(buf.as_bytes())?;
+        self.out.flush()
+    }
+
+    pub fn is_text(&self) -> bool {
+        self.text
+    }
+}
+
+pub fn options(c: &Common) -> Options {
+    let d = Options::default();
+    Options {
+        horizon: c.horizon.unwrap_or(d.horizon),
+        debounce: c.debounce.unwrap_or(d.debounce),
+        hysteresis: c.hysteresis.unwrap_or(d.hysteresis),
+        exact: c.every_frame,
+        timing: c.stats,
+    }
+}
+
+pub fn run(c: &Common) -> Result<u8, Error> {
+    let path = spec_path(c)?;
+    let (model, _file) = match spec::load(path, &c.params, true)? {
+        Loaded::SpecErrors => return Ok(EXIT_SPEC),
+        Loaded::Model(m, f, _) => (m, f),
+    };
+    let mut monitor = match Monitor::new(&model, options(c)) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("{path}: error: {e}");
+            return Ok(EXIT_SPEC);
+        }
+    };
+    let input = c
+        .input
+        .as_deref()
+        .ok_or_else(|| "monitor needs --input FILE (or - for standard input)".to_string())?;
+    let format = match c.input_format.as_deref() {
+        Some("csv") => Format::Csv,
+        Some("jsonl") | Some("json") => Format::Jsonl,
+        Some(other) => {
+            return Err(format!("unknown input format `{other}`: use jsonl or csv").into())
+        }
+        None if input.ends_with(".csv") => Format::Csv,
+        None => Format::Jsonl,
+    };
+    let reader: Box<dyn BufRead> = if input == "-" {
+        Box::new(std::io::stdin().lock())
+    } else {
+        let f = std::fs::File::open(input).map_err(|e| format!("cannot read `{input}`: {e}"))?;
+        Box::new(std::io::BufReader::with_capacity(1 << 16, f))
+    };
+    let mut src = match format {
+        Format::Jsonl => {
+            if c.map.is_some() {
+                return Err(
+                    "--map applies to CSV input; JSON Lines frames carry the object model's names"
+                        .to_string()
+                        .into(),
+                );
+            }
+            Input::jsonl(reader)
+        }
+        Format::Csv => {
+            let map_path = c.map.as_deref().ok_or_else(|| "CSV input needs --map MAPPING.toml: it gives each object its class and each column its attribute".to_string())?;
+            let text = std::fs::read_to_string(map_path)
+                .map_err(|e| format!("cannot read `{map_path}`: {e}"))?;
+            let mapping =
+                Mapping::parse(map_path, &text, monitor.layout()).map_err(|e| e.to_string())?;
+            Input::csv(reader, mapping, monitor.layout()).map_err(|e| format!("{input}: {e}"))?
+        }
+    };
+    let mut sink = Sink::open(c)?;
+    let started = Instant::now();
+    let mut frame = SlotFrame::default();
+    let mut events = Vec::new();
+    loop {
+        events.clear();
+        match src.next(monitor.layout(), &mut frame)? {
+            Next::End => break,
+            Next::Frame => {
+                monitor.step(&frame, &mut events);
+                if let Some(e) = events
+                    .first_mut()
+                    .filter(|e| e.kind == tscx_monitor::Kind::BadFrame)
+                {
+                    e.frame = src.line();
+                }
+                if c.every_frame
+                    && events
+                        .first()
+                        .is_none_or(|e| e.kind != tscx_monitor::Kind::BadFrame)
+                {
+                    let report = monitor.frame_report(frame.t);
+                    sink.line(&report.to_string())?;
+                }
+            }
+            Next::Bad {
+                line,
+                t,
+                field,
+                message,
+            } => {
+                monitor.bad_frame(t, field, message, &mut events);
+                if let Some(e) = events.last_mut() {
+                    e.frame = line;
+                }
+            }
+        }
+        for e in &events {
+            sink.event(e)?;
+        }
+    }
+    events.clear();
+    monitor.finish(&mut events);
+    for e in &events {
+        sink.event(e)?;
+    }
+    if c.stats {
+        let wall = started.elapsed().as_secs_f64();
+        if sink.is_text() {
+            eprintln!("{}", monitor.stats.to_text(wall));
+        } else {
+            sink.line(&monitor.stats.to_json(wall).to_string())?;
+        }
+    }
+    Ok(EXIT_OK)
+}
