@@ -1,0 +1,447 @@
+//! `tscx monitor` on the overtaking fixtures and on bad input, as a user runs it.
+
+use std::io::{BufRead, BufReader, Write};
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+
+use serde_json::Value;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn monitor(args: &[&str]) -> (i32, Vec<Value>, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_tscx"))
+        .arg("monitor")
+        .arg("examples/overtaking.tsc")
+        .args(["--format", "jsonl"])
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("tscx runs");
+    let events = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("not JSON ({e}): {l}")))
+        .collect();
+    (
+        out.status.code().unwrap_or(-1),
+        events,
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn of_kind<'a>(events: &'a [Value], kind: &str) -> Vec<&'a Value> {
+    events.iter().filter(|e| e["event"] == kind).collect()
+}
+
+fn entered(events: &[Value]) -> Vec<String> {
+    of_kind(events, "enter")
+        .iter()
+        .map(|e| e["explanation"].as_str().unwrap().to_string())
+        .collect()
+}
+
+fn outcome<'a>(events: &'a [Value], explanation: &str) -> &'a Value {
+    of_kind(events, "outcome")
+        .into_iter()
+        .find(|e| e["explanation"] == explanation)
+        .unwrap_or_else(|| panic!("no outcome for {explanation}: {events:#?}"))
+}
+
+fn fixture(name: &str) -> String {
+    format!("tests/fixtures/{name}")
+}
+
+#[test]
+fn nominal_overtaking_enters_the_four_phases_in_order_with_expectable_outcomes() {
+    let (code, events, err) = monitor(&["--input", &fixture("overtaking-nominal.jsonl")]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        entered(&events),
+        ["approaching", "closing_gap", "lane_change", "overtaking"]
+    );
+    for e in ["approaching", "closing_gap", "lane_change", "overtaking"] {
+        let o = outcome(&events, e);
+        assert_eq!(o["kind"], "expectable", "{o}");
+        // Every manoeuvre here starts after its context was entered: ante-hoc.
+        assert!(o["lead_time"].as_f64().unwrap() > 0.0, "{o}");
+    }
+    assert_eq!(
+        outcome(&events, "closing_gap")["manoeuvre"],
+        "close_overtake"
+    );
+    assert_eq!(
+        outcome(&events, "overtaking")["manoeuvre"],
+        "overtake_return"
+    );
+    let enter = &of_kind(&events, "enter")[1];
+    assert_eq!(
+        enter["binding"],
+        serde_json::json!({"other": "van", "lane": "road"})
+    );
+    assert_eq!(enter["context"], "S2");
+    // Every event names its kind, time, explanation, context and binding.
+    for e in &events {
+        for k in ["event", "t", "explanation", "context", "binding"] {
+            assert!(e.get(k).is_some(), "{k} missing in {e}");
+        }
+    }
+    // After the van is passed, no context holds until the end: one uncovered stretch.
+    assert_eq!(of_kind(&events, "uncovered").len(), 1);
+}
+
+#[test]
+fn passing_on_the_right_is_unexpectable_for_the_active_explanation() {
+    let (_, events, _) = monitor(&["--input", &fixture("overtaking-pass-right.jsonl")]);
+    // closing_gap was active when ego left the road to the right.
+    let o = outcome(&events, "closing_gap");
+    assert_eq!(o["kind"], "unexpectable");
+    assert_eq!(o["manoeuvre"], "close_pass_right");
+}
+
+#[test]
+fn aborting_the_lane_change_is_unexpectable_for_lane_change() {
+    let (_, events, _) = monitor(&["--input", &fixture("overtaking-abort.jsonl")]);
+    let o = outcome(&events, "lane_change");
+    assert_eq!(o["kind"], "unexpectable");
+    assert_eq!(o["manoeuvre"], "change_abort");
+    assert!(o["lead_time"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn a_car_beside_ego_in_the_left_lane_prevents_closing_gap() {
+    let (_, events, _) = monitor(&["--input", &fixture("overtaking-blocked.jsonl")]);
+    // When is the truck in the left lane within 50 m of ego?
+    let text = std::fs::read_to_string(root().join(fixture("overtaking-blocked.jsonl"))).unwrap();
+    let mut blocked_until = 0.0;
+    for line in text.lines() {
+        let f: Value = serde_json::from_str(line).unwrap();
+        let x = |id: &str| {
+            f["objects"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|o| o["id"] == id)
+                .unwrap()["pos"]["x"]
+                .as_f64()
+                .unwrap()
+        };
+        if (x("truck") - x("ego")).abs() <= 50.0 {
+            blocked_until = f["t"].as_f64().unwrap();
+        }
+    }
+    assert!(
+        blocked_until > 5.0,
+        "the fixture blocks the left lane for a while"
+    );
+    for e in of_kind(&events, "enter") {
+        if e["explanation"] == "closing_gap" || e["explanation"] == "approaching" {
+            assert!(
+                e["t"].as_f64().unwrap() > blocked_until,
+                "{e} while the left lane is occupied until {blocked_until}"
+            );
+        }
+    }
+    // Once the truck is gone the overtaking proceeds.
+    assert!(entered(&events).contains(&"closing_gap".to_string()));
+}
+
+#[test]
+fn noisy_data_flickers_without_debounce_and_hysteresis_and_not_with_the_recommended_values() {
+    let input = fixture("overtaking-noisy.jsonl");
+    let (_, raw, _) = monitor(&["--input", &input]);
+    let names = entered(&raw);
+    let repeated = |names: &[String]| {
+        names
+            .iter()
+            .any(|n| names.iter().filter(|m| *m == n).count() > 1)
+    };
+    assert!(repeated(&names), "expected flicker: {names:?}");
+    // The values the README recommends for noisy data.
+    let (_, calm, _) = monitor(&[
+        "--input",
+        &input,
+        "--debounce",
+        "0.3",
+        "--hysteresis",
+        "0.5",
+    ]);
+    let names = entered(&calm);
+    assert!(!repeated(&names), "flicker: {names:?}");
+    assert_eq!(
+        names,
+        ["approaching", "closing_gap", "lane_change", "overtaking"]
+    );
+}
+
+#[test]
+fn the_highway_env_csv_goes_in_through_its_mapping() {
+    let (code, events, err) = monitor(&[
+        "--input",
+        &fixture("highway_overtake_20hz.csv"),
+        "--map",
+        "examples/highway-env.toml",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    // The left indicator comes on at 32.8 m, before the gap falls to 25 m: straight from
+    // approaching to the lane change.
+    assert_eq!(
+        entered(&events),
+        ["approaching", "lane_change", "overtaking"]
+    );
+    let t = |i: usize| of_kind(&events, "enter")[i]["t"].as_f64().unwrap();
+    assert_eq!((t(1), t(2)), (10.9, 13.35));
+    assert_eq!(outcome(&events, "approaching")["kind"], "expectable");
+    assert_eq!(outcome(&events, "lane_change")["kind"], "expectable");
+    assert_eq!(
+        outcome(&events, "overtaking")["manoeuvre"],
+        "overtake_return"
+    );
+}
+
+fn temp(name: &str, content: &[u8]) -> String {
+    let dir = std::env::temp_dir().join(format!("tscx-monitor-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, content).unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+fn first_frame() -> String {
+    std::fs::read_to_string(root().join(fixture("overtaking-nominal.jsonl")))
+        .unwrap()
+        .lines()
+        .next()
+        .unwrap()
+        .to_string()
+}
+
+fn frame_at(t: f64) -> String {
+    first_frame().replacen("\"t\":0.0", &format!("\"t\":{t}"), 1)
+}
+
+#[test]
+fn every_kind_of_bad_frame_is_reported_and_monitoring_goes_on() {
+    let lines = [
+        frame_at(0.0),
+        "{\"t\": 0.05, \"objects\": [".to_string(),
+        frame_at(0.1),
+        frame_at(0.05),
+        frame_at(0.15).replacen("\"id\":\"van\"", "\"id\":\"ego\"", 1),
+        frame_at(0.15).replacen("\"class\":\"DoubleLane\"", "\"class\":\"TripleLane\"", 1),
+        frame_at(0.15).replacen("\"v\":27.0", "\"v\":\"fast\"", 1),
+        frame_at(0.2),
+        frame_at(0.2),
+        "{\"t\": 0.25".to_string(),
+    ];
+    let path = temp("bad.jsonl", lines.join("\n").as_bytes());
+    let (code, events, err) = monitor(&["--input", &path]);
+    assert_eq!(code, 0, "{err}");
+    let bad = of_kind(&events, "bad_frame");
+    let got: Vec<(u64, &str, &str)> = bad
+        .iter()
+        .map(|e| {
+            (
+                e["line"].as_u64().unwrap(),
+                e["field"].as_str().unwrap_or(""),
+                e["message"].as_str().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(got.len(), 7, "{got:#?}");
+    assert_eq!(got[0].0, 2);
+    assert!(got[0].2.contains("not valid JSON"), "{}", got[0].2);
+    assert_eq!((got[1].0, got[1].1), (4, "t"));
+    assert!(
+        got[1].2.contains("time went backwards: 0.05 after 0.1"),
+        "{}",
+        got[1].2
+    );
+    assert_eq!((got[2].0, got[2].1), (5, "objects[1].id"));
+    assert!(got[2].2.contains("duplicate object id `ego`"));
+    assert_eq!((got[3].0, got[3].1), (6, "objects[2].class"));
+    assert!(got[3].2.contains("unknown class `TripleLane`"));
+    assert_eq!((got[4].0, got[4].1), (7, "objects[0].v"));
+    assert_eq!((got[5].0, got[5].1), (9, "t"));
+    assert!(got[5].2.contains("repeated time stamp"));
+    // The truncated last line says so.
+    assert_eq!(got[6].0, 10);
+    assert!(got[6].2.contains("incomplete"), "{}", got[6].2);
+    // The good frames around them were monitored: approaching was entered at 0.
+    assert_eq!(entered(&events), ["approaching"]);
+}
+
+#[test]
+fn an_empty_input_gives_no_events_and_no_error() {
+    let path = temp("empty.jsonl", b"");
+    let (code, events, err) = monitor(&["--input", &path]);
+    assert_eq!(code, 0, "{err}");
+    assert!(events.is_empty(), "{events:?}");
+}
+
+#[test]
+fn an_enormous_line_is_refused_and_the_next_frame_is_read() {
+    let mut content = format!(
+        "{{\"t\": 0.0, \"objects\": [], \"pad\": \"{}\"}}\n",
+        "x".repeat(3 << 20)
+    )
+    .into_bytes();
+    content.extend_from_slice(frame_at(1.0).as_bytes());
+    content.push(b'\n');
+    let path = temp("huge.jsonl", &content);
+    let (_, events, _) = monitor(&["--input", &path]);
+    let bad = of_kind(&events, "bad_frame");
+    assert_eq!(bad.len(), 1);
+    assert!(bad[0]["message"]
+        .as_str()
+        .unwrap()
+        .contains("longer than the limit of 1048576 bytes"));
+    assert_eq!(entered(&events), ["approaching"]);
+}
+
+#[test]
+fn missing_signals_make_contexts_unknown_and_are_named() {
+    let f = frame_at(0.0).replacen("\"v\":27.0,", "", 1);
+    let path = temp("missing.jsonl", format!("{f}\n").as_bytes());
+    let (_, events, _) = monitor(&["--input", &path]);
+    assert!(
+        entered(&events).is_empty(),
+        "no enter on unknown: {events:#?}"
+    );
+    let unknown = of_kind(&events, "unknown");
+    assert!(!unknown.is_empty());
+    assert!(
+        unknown
+            .iter()
+            .any(|e| e["explanation"] == "approaching" && e["missing"][0] == "ego.v"),
+        "{unknown:#?}"
+    );
+}
+
+#[test]
+fn a_csv_lacking_a_mapped_column_is_refused_at_start_up_naming_the_column() {
+    let csv = std::fs::read_to_string(root().join(fixture("highway_overtake_20hz.csv"))).unwrap();
+    let cut: String = csv
+        .lines()
+        .take(5)
+        .map(|l| l.replacen("ego_v", "ego_speed", 1) + "\n")
+        .collect();
+    let path = temp("renamed.csv", cut.as_bytes());
+    let (code, _, err) = monitor(&["--input", &path, "--map", "examples/highway-env.toml"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("column `ego_v`, which the CSV does not have"),
+        "{err}"
+    );
+    let (code, _, err) = monitor(&["--input", &path]);
+    assert_eq!(code, 2);
+    assert!(err.contains("CSV input needs --map"), "{err}");
+}
+
+#[test]
+fn a_mapping_with_errors_names_file_line_and_column() {
+    let map = temp("bad.toml", b"time = \"t\"\n[objects.ego]\nclass = \"Car\"\n[objects.ego.attributes]\nspeed = \"ego_v\"\n");
+    let (code, _, err) = monitor(&[
+        "--input",
+        &fixture("highway_overtake_20hz.csv"),
+        "--map",
+        &map,
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("bad.toml:5:1: object `ego`: class `Car` has no attribute `speed`"),
+        "{err}"
+    );
+    let map = temp("syntax.toml", b"time = \n");
+    let (code, _, err) = monitor(&[
+        "--input",
+        &fixture("highway_overtake_20hz.csv"),
+        "--map",
+        &map,
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("syntax.toml:1:"), "{err}");
+}
+
+#[test]
+fn stale_csv_signals_become_unknown() {
+    // An empty cell holds the last value until it is older than stale_after (0.5 s).
+    let csv = std::fs::read_to_string(root().join(fixture("highway_overtake_20hz.csv"))).unwrap();
+    let mut out = String::new();
+    for (i, l) in csv.lines().take(40).enumerate() {
+        if i > 5 {
+            // Blank ego_v (column 5) from the sixth data row on.
+            let mut cells: Vec<&str> = l.split(',').collect();
+            cells[4] = "";
+            out.push_str(&cells.join(","));
+        } else {
+            out.push_str(l);
+        }
+        out.push('\n');
+    }
+    let path = temp("stale.csv", out.as_bytes());
+    let (_, events, _) = monitor(&["--input", &path, "--map", "examples/highway-env.toml"]);
+    let unknown = of_kind(&events, "unknown");
+    let first = unknown
+        .iter()
+        .find(|e| e["explanation"] == "approaching")
+        .expect("unknown after staleness");
+    // Rows 6.. (t = 0.25 s on) hold the value; it is stale after 0.5 s more.
+    let t = first["t"].as_f64().unwrap();
+    assert!((0.75..=0.85).contains(&t), "{t}");
+    assert_eq!(first["missing"][0], "ego.v");
+}
+
+#[test]
+fn events_stream_out_as_frames_come_in() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tscx"))
+        .args([
+            "monitor",
+            "examples/overtaking.tsc",
+            "--input",
+            "-",
+            "--format",
+            "jsonl",
+        ])
+        .current_dir(root())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let mut stdin = child.stdin.take().unwrap();
+    let mut stdout = BufReader::new(child.stdout.take().unwrap());
+    writeln!(stdin, "{}", frame_at(0.0)).unwrap();
+    stdin.flush().unwrap();
+    // The enter event arrives while stdin is still open.
+    let mut line = String::new();
+    stdout.read_line(&mut line).unwrap();
+    let e: Value = serde_json::from_str(&line).unwrap();
+    assert_eq!(e["event"], "enter");
+    drop(stdin);
+    let rest: Vec<String> = stdout.lines().map(|l| l.unwrap()).collect();
+    assert!(child.wait().unwrap().success());
+    assert!(rest.iter().all(|l| l.contains("\"outcome\"")), "{rest:?}");
+}
+
+#[test]
+fn every_frame_and_stats() {
+    let (_, events, _) = monitor(&[
+        "--input",
+        &fixture("overtaking-nominal.jsonl"),
+        "--every-frame",
+        "--stats",
+    ]);
+    let frames = of_kind(&events, "frame");
+    assert_eq!(frames.len(), 441);
+    let f = &frames[100]; // t = 5.0: closing the gap
+    assert_eq!(f["verdicts"]["closing_gap"]["verdict"], "true");
+    assert!(f["verdicts"]["closing_gap"]["robustness"].as_f64().unwrap() > 0.0);
+    assert!(f["verdicts"]["approaching"]["robustness"].as_f64().unwrap() < 0.0);
+    let stats = of_kind(&events, "stats");
+    assert_eq!(stats.len(), 1);
+    assert_eq!(stats[0]["frames"], 441);
+    assert_eq!(stats[0]["events"]["enter"], 4);
+    let share = stats[0]["uncovered_share"].as_f64().unwrap();
+    assert!((0.35..0.45).contains(&share), "{share}");
+    assert!(stats[0]["eval_ns"]["p99"].as_u64().unwrap() > 0);
+}
