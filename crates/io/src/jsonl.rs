@@ -45,9 +45,7 @@ pub struct Decoder {
     id: String,
     class: String,
     ego: String,
-    attrs: Vec<(u16, Raw, u32)>,
-    /// Attribute names as written, for error messages (offsets into `names`).
-    names: String,
+    attrs: Vec<(u16, Raw)>,
     error: Option<(String, String)>,
     t: Option<f64>,
 }
@@ -161,10 +159,8 @@ impl<'de> Visitor<'de> for FrameSeed<'_> {
         let mut seen_objects = false;
         while let Some(k) = map.next_key_seed(TopKeySeed)? {
             match k {
-                TopKey::T => match map.next_value::<serde_json::Value>() {
-                    Ok(serde_json::Value::Number(n)) if n.as_f64().is_some_and(f64::is_finite) => {
-                        self.d.t = n.as_f64()
-                    }
+                TopKey::T => match map.next_value::<f64>() {
+                    Ok(t) if t.is_finite() => self.d.t = Some(t),
                     _ => {
                         return Err(fail(
                             self.d,
@@ -173,11 +169,8 @@ impl<'de> Visitor<'de> for FrameSeed<'_> {
                         ))
                     }
                 },
-                TopKey::Ego => match map.next_value::<std::borrow::Cow<'de, str>>() {
-                    Ok(s) => {
-                        self.d.ego.clear();
-                        self.d.ego.push_str(&s);
-                    }
+                TopKey::Ego => match map.next_value_seed(StrSink(&mut self.d.ego)) {
+                    Ok(()) => {}
                     Err(_) => {
                         return Err(fail(self.d, "ego".into(), "the ego id must be a string"))
                     }
@@ -248,13 +241,12 @@ struct ObjectSeed<'a> {
 enum ObjKey {
     Id,
     Class,
-    Attr(u16, u32),
+    Attr(u16),
     Other,
 }
 
 struct ObjKeySeed<'a> {
     layout: &'a Layout,
-    names: &'a mut String,
 }
 
 impl<'de> DeserializeSeed<'de> for ObjKeySeed<'_> {
@@ -273,16 +265,58 @@ impl Visitor<'_> for ObjKeySeed<'_> {
         Ok(match v {
             "id" => ObjKey::Id,
             "class" => ObjKey::Class,
-            _ => match self.layout.names.get(v) {
-                Some(&n) => {
-                    let at = self.names.len() as u32;
-                    self.names.push_str(v);
-                    self.names.push('\0');
-                    ObjKey::Attr(n, at)
-                }
+            _ => match self.layout.name_id(v) {
+                Some(n) => ObjKey::Attr(n),
                 // Signals the model does not use are ignored.
                 None => ObjKey::Other,
             },
+        })
+    }
+}
+
+/// Appends a JSON string to a buffer without allocating (serde's `Cow<str>` always
+/// allocates).
+struct StrSink<'a>(&'a mut String);
+
+impl<'de> DeserializeSeed<'de> for StrSink<'_> {
+    type Value = ();
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+        d.deserialize_str(self)
+    }
+}
+
+impl Visitor<'_> for StrSink<'_> {
+    type Value = ();
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a string")
+    }
+    fn visit_str<E: de::Error>(self, v: &str) -> Result<(), E> {
+        self.0.clear();
+        self.0.push_str(v);
+        Ok(())
+    }
+}
+
+/// The key of a vector component: `x`, `y` or anything else.
+struct CompKey;
+
+impl<'de> DeserializeSeed<'de> for CompKey {
+    type Value = u8;
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<u8, D::Error> {
+        d.deserialize_str(self)
+    }
+}
+
+impl Visitor<'_> for CompKey {
+    type Value = u8;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a key")
+    }
+    fn visit_str<E: de::Error>(self, v: &str) -> Result<u8, E> {
+        Ok(match v {
+            "x" => 0,
+            "y" => 1,
+            _ => 2,
         })
     }
 }
@@ -319,10 +353,10 @@ impl<'de> Visitor<'de> for RawSeed {
     }
     fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
         let (mut x, mut y) = (None, None);
-        while let Some(k) = map.next_key::<std::borrow::Cow<'de, str>>()? {
-            match &*k {
-                "x" => x = map.next_value::<Option<f64>>()?,
-                "y" => y = map.next_value::<Option<f64>>()?,
+        while let Some(k) = map.next_key_seed(CompKey)? {
+            match k {
+                0 => x = map.next_value::<Option<f64>>()?,
+                1 => y = map.next_value::<Option<f64>>()?,
                 _ => {
                     map.next_value::<IgnoredAny>()?;
                 }
@@ -355,36 +389,28 @@ impl<'de> Visitor<'de> for ObjectSeed<'_> {
         d.id.clear();
         d.class.clear();
         d.attrs.clear();
-        d.names.clear();
         let (mut has_id, mut has_class) = (false, false);
         loop {
             let key = map.next_key_seed(ObjKeySeed {
                 layout: self.layout,
-                names: &mut d.names,
             })?;
             let Some(key) = key else { break };
             match key {
-                ObjKey::Id => match map.next_value::<std::borrow::Cow<'de, str>>() {
-                    Ok(s) => {
-                        d.id.push_str(&s);
-                        has_id = true;
-                    }
+                ObjKey::Id => match map.next_value_seed(StrSink(&mut d.id)) {
+                    Ok(()) => has_id = true,
                     Err(_) => return Err(fail(d, format!("objects[{i}].id"), "must be a string")),
                 },
-                ObjKey::Class => match map.next_value::<std::borrow::Cow<'de, str>>() {
-                    Ok(s) => {
-                        d.class.push_str(&s);
-                        has_class = true;
-                    }
+                ObjKey::Class => match map.next_value_seed(StrSink(&mut d.class)) {
+                    Ok(()) => has_class = true,
                     Err(_) => {
                         return Err(fail(d, format!("objects[{i}].class"), "must be a string"))
                     }
                 },
-                ObjKey::Attr(n, at) => match map.next_value_seed(RawSeed) {
-                    Ok(Some(v)) => d.attrs.push((n, v, at)),
+                ObjKey::Attr(n) => match map.next_value_seed(RawSeed) {
+                    Ok(Some(v)) => d.attrs.push((n, v)),
                     Ok(None) => {}
                     Err(_) => {
-                        let name = attr_name(&d.names, at).to_string();
+                        let name = self.layout.name_list[usize::from(n)].clone();
                         return Err(fail(
                             d,
                             format!("objects[{i}].{name}"),
@@ -416,7 +442,7 @@ impl<'de> Visitor<'de> for ObjectSeed<'_> {
         };
         let cl = &self.layout.classes[class.0];
         for k in 0..d.attrs.len() {
-            let (n, v, at) = d.attrs[k];
+            let (n, v) = d.attrs[k];
             let Some(a) = cl.attr_by_name_id(n) else {
                 continue;
             };
@@ -430,7 +456,7 @@ impl<'de> Visitor<'de> for ObjectSeed<'_> {
                 (Type::Bool, Raw::Bool(b)) => self.out.set(o, s, f64::from(u8::from(b))),
                 (Type::Bool, Raw::Num(x)) if x == 0.0 || x == 1.0 => self.out.set(o, s, x),
                 (ty, _) => {
-                    let name = attr_name(&d.names, at).to_string();
+                    let name = self.layout.name_list[usize::from(n)].clone();
                     let msg = format!("must be a {} for class `{}`", ty.name(), cl.name);
                     return Err(fail(d, format!("objects[{i}].{name}"), msg));
                 }
@@ -438,10 +464,6 @@ impl<'de> Visitor<'de> for ObjectSeed<'_> {
         }
         Ok(())
     }
-}
-
-fn attr_name(names: &str, at: u32) -> &str {
-    names[at as usize..].split('\0').next().unwrap_or("")
 }
 
 /// One line of input: its number, and its text or why it cannot be read.

@@ -17,8 +17,8 @@ use crate::layout::Layout;
 /// Bit `r` is set when the conjunct mentions role `r`.
 pub type RoleMask = u64;
 
-/// The most roles a spec may have (they are tracked in a `u64` mask).
-pub const MAX_ROLES: usize = 64;
+/// The most roles a spec may have: bindings are fixed-size arrays, copied often.
+pub const MAX_ROLES: usize = 16;
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum Atom {
@@ -100,6 +100,8 @@ pub struct CompiledContext {
     /// For each conjunct of the node, the level (index into `order`) at which all its
     /// roles are bound.
     pub level_of: Vec<usize>,
+    /// The conjuncts to test at each level.
+    pub by_level: Vec<Vec<usize>>,
 }
 
 /// A manoeuvre chart over compiled node indices.
@@ -153,6 +155,17 @@ pub struct Compiled {
     pub node_origin: Vec<NodeId>,
     /// The x slot of each role's position anchor (y is the next slot), if it has one.
     pub role_anchor: Vec<Option<u16>>,
+    /// Contexts that bind the same roles in the same order, evaluated together: one
+    /// enumeration of bindings, and each shared atom evaluated once per binding.
+    pub groups: Vec<Group>,
+}
+
+#[derive(Clone, Debug)]
+pub struct Group {
+    pub order: Vec<RoleId>,
+    pub contexts: Vec<usize>,
+    /// For each atom, the level at which its roles are all bound (`u8::MAX` if never).
+    pub atom_level: Vec<u8>,
 }
 
 struct Builder<'m> {
@@ -187,7 +200,7 @@ pub fn compile(model: &Model) -> Result<Compiled, CompileError> {
         let node = b.node(node_id);
         let roles = b.nodes[node].roles | 1; // ego is always bound
         let order = binding_order(model, roles);
-        let level_of = b.nodes[node]
+        let level_of: Vec<usize> = b.nodes[node]
             .conjuncts
             .iter()
             .map(|c| {
@@ -197,11 +210,16 @@ pub fn compile(model: &Model) -> Result<Compiled, CompileError> {
                     .unwrap_or(0)
             })
             .collect();
+        let mut by_level = vec![Vec::new(); order.len()];
+        for (j, &l) in level_of.iter().enumerate() {
+            by_level[l].push(j);
+        }
         contexts.push(CompiledContext {
             explanation: ei,
             node,
             order,
             level_of,
+            by_level,
         });
         let mut ms = Vec::new();
         for (set, expectable) in [(&e.expectable, true), (&e.unexpectable, false)] {
@@ -241,7 +259,37 @@ pub fn compile(model: &Model) -> Result<Compiled, CompileError> {
                 .map(|a| b.layout.classes[r.class.0].attr_slot[a.0] as u16)
         })
         .collect();
+    let mut groups: Vec<Group> = Vec::new();
+    for (ci, ctx) in contexts.iter().enumerate() {
+        match groups.iter_mut().find(|g| g.order == ctx.order) {
+            Some(g) => g.contexts.push(ci),
+            None => groups.push(Group {
+                order: ctx.order.clone(),
+                contexts: vec![ci],
+                atom_level: Vec::new(),
+            }),
+        }
+    }
+    for g in &mut groups {
+        g.atom_level = b
+            .atoms
+            .iter()
+            .map(|a| {
+                let roles = a.roles();
+                let all_bound = (0..MAX_ROLES)
+                    .all(|r| roles & (1 << r) == 0 || g.order.iter().any(|o| o.0 == r));
+                if !all_bound {
+                    return u8::MAX;
+                }
+                g.order
+                    .iter()
+                    .rposition(|r| roles & (1 << r.0) != 0)
+                    .unwrap_or(0) as u8
+            })
+            .collect();
+    }
     Ok(Compiled {
+        groups,
         role_anchor,
         role_class: model.roles.iter().map(|r| r.class).collect(),
         layout: b.layout,

@@ -74,16 +74,15 @@ impl Default for ContextVerdict {
     }
 }
 
-#[derive(Clone, Copy)]
-struct Memo {
-    frame: u32,
-    key: [u32; 3],
-    val: Val,
-}
-
 pub struct Evaluator {
-    memo: Vec<Memo>,
-    frame_no: u32,
+    /// Per atom: the binding generation its memoised value belongs to.
+    memo_gen: Vec<u32>,
+    memo_val: Vec<Val>,
+    /// Per level: the generation of the binding currently at that level.
+    level_gen: [u32; MAX_ROLES],
+    gen: u32,
+    /// Contexts still alive at each level of the joint enumeration (reused buffers).
+    alive: Vec<Vec<(usize, Val)>>,
     /// Evaluate every conjunct of every binding, for exact robustness.
     pub exact: bool,
 }
@@ -112,28 +111,28 @@ fn compare(v: f64, op: CmpOp) -> Val {
 impl Evaluator {
     pub fn new(c: &Compiled) -> Evaluator {
         Evaluator {
-            memo: vec![
-                Memo {
-                    frame: u32::MAX,
-                    key: [UNBOUND; 3],
-                    val: Val::TRUE,
-                };
-                c.atoms.len()
-            ],
-            frame_no: 0,
+            memo_gen: vec![0; c.atoms.len()],
+            memo_val: vec![Val::TRUE; c.atoms.len()],
+            level_gen: [u32::MAX; MAX_ROLES],
+            gen: 0,
+            alive: vec![Vec::new(); MAX_ROLES + 1],
             exact: false,
         }
     }
 
-    /// Call once per frame before evaluating: invalidates the memo.
+    /// Call once per frame before evaluating: nothing memoised survives it.
     pub fn begin_frame(&mut self) {
-        self.frame_no = self.frame_no.wrapping_add(1);
-        if self.frame_no == u32::MAX {
-            self.frame_no = 0;
-            for m in &mut self.memo {
-                m.frame = u32::MAX;
-            }
+        self.level_gen = [u32::MAX; MAX_ROLES];
+    }
+
+    /// A new binding at `level`: memoised atoms of that level are void.
+    fn bump(&mut self, level: usize) {
+        self.gen = self.gen.wrapping_add(1);
+        if self.gen == u32::MAX {
+            self.gen = 1;
+            self.memo_gen.iter_mut().for_each(|g| *g = 0);
         }
+        self.level_gen[level] = self.gen;
     }
 
     #[inline]
@@ -145,32 +144,8 @@ impl Evaluator {
         f.slot(o as usize, slot as usize)
     }
 
-    fn atom_key(a: &Atom, b: &Binding) -> Option<[u32; 3]> {
-        let mut key = [UNBOUND; 3];
-        let mut n = 0;
-        let mut mask = a.roles();
-        while mask != 0 {
-            let r = mask.trailing_zeros() as usize;
-            mask &= mask - 1;
-            if n == 3 {
-                return None;
-            }
-            key[n] = b[r];
-            n += 1;
-        }
-        Some(key)
-    }
-
     pub fn atom(&mut self, c: &Compiled, i: u32, f: &SlotFrame, b: &Binding) -> Val {
-        let a = &c.atoms[i as usize];
-        let key = Self::atom_key(a, b);
-        if let Some(key) = key {
-            let m = &self.memo[i as usize];
-            if m.frame == self.frame_no && m.key == key {
-                return m.val;
-            }
-        }
-        let val = match a {
+        match &c.atoms[i as usize] {
             Atom::Linear { terms, k, op } => {
                 let mut v = *k;
                 for &(coef, role, slot) in terms {
@@ -198,15 +173,34 @@ impl Evaluator {
                 }
             }
             Atom::Count(ca) => Self::count(ca, f, b),
-        };
-        if let Some(key) = key {
-            self.memo[i as usize] = Memo {
-                frame: self.frame_no,
-                key,
-                val,
-            };
         }
-        val
+    }
+
+    /// An atom, memoised for the current binding when evaluating a group.
+    #[inline]
+    fn atom_in(
+        &mut self,
+        c: &Compiled,
+        i: u32,
+        f: &SlotFrame,
+        b: &Binding,
+        levels: Option<&[u8]>,
+    ) -> Val {
+        let Some(levels) = levels else {
+            return self.atom(c, i, f, b);
+        };
+        let l = levels[i as usize] as usize;
+        if l >= MAX_ROLES {
+            return self.atom(c, i, f, b);
+        }
+        let g = self.level_gen[l];
+        if self.memo_gen[i as usize] == g {
+            return self.memo_val[i as usize];
+        }
+        let v = self.atom(c, i, f, b);
+        self.memo_gen[i as usize] = g;
+        self.memo_val[i as usize] = v;
+        v
     }
 
     fn count(ca: &CountAtom, f: &SlotFrame, b: &Binding) -> Val {
@@ -271,11 +265,34 @@ impl Evaluator {
     }
 
     pub fn program(&mut self, c: &Compiled, p: &Program, f: &SlotFrame, b: &Binding) -> Val {
-        let root = (p.ops.len() - 1) as u32;
-        self.op(c, p, root, f, b)
+        self.program_in(c, p, f, b, None)
     }
 
-    fn op(&mut self, c: &Compiled, p: &Program, i: u32, f: &SlotFrame, b: &Binding) -> Val {
+    fn program_in(
+        &mut self,
+        c: &Compiled,
+        p: &Program,
+        f: &SlotFrame,
+        b: &Binding,
+        lv: Option<&[u8]>,
+    ) -> Val {
+        let root = (p.ops.len() - 1) as u32;
+        // Most conjuncts are a single atom.
+        if let Op::Atom(a) = p.ops[root as usize] {
+            return self.atom_in(c, a, f, b, lv);
+        }
+        self.op(c, p, root, f, b, lv)
+    }
+
+    fn op(
+        &mut self,
+        c: &Compiled,
+        p: &Program,
+        i: u32,
+        f: &SlotFrame,
+        b: &Binding,
+        lv: Option<&[u8]>,
+    ) -> Val {
         match p.ops[i as usize] {
             Op::Const(v) => {
                 if v {
@@ -284,12 +301,12 @@ impl Evaluator {
                     Val::TRUE.not()
                 }
             }
-            Op::Atom(a) => self.atom(c, a, f, b),
-            Op::Not(x) => self.op(c, p, x, f, b).not(),
+            Op::Atom(a) => self.atom_in(c, a, f, b, lv),
+            Op::Not(x) => self.op(c, p, x, f, b, lv).not(),
             Op::And(start, len) => {
                 let mut acc = Val::TRUE;
                 for k in start..start + len {
-                    acc = acc.and(self.op(c, p, p.children[k as usize], f, b));
+                    acc = acc.and(self.op(c, p, p.children[k as usize], f, b, lv));
                     if acc.truth == Truth::False && !self.exact {
                         break;
                     }
@@ -299,7 +316,7 @@ impl Evaluator {
             Op::Or(start, len) => {
                 let mut acc = Val::TRUE.not();
                 for k in start..start + len {
-                    acc = acc.or(self.op(c, p, p.children[k as usize], f, b));
+                    acc = acc.or(self.op(c, p, p.children[k as usize], f, b, lv));
                     if acc.truth == Truth::True && !self.exact {
                         break;
                     }
@@ -355,11 +372,8 @@ impl Evaluator {
     ) -> Val {
         let ctx = &c.contexts[ci];
         let node = &c.nodes[ctx.node];
-        for (j, conj) in node.conjuncts.iter().enumerate() {
-            if ctx.level_of[j] != level {
-                continue;
-            }
-            acc = acc.and(self.program(c, &conj.program, f, b));
+        for &j in &ctx.by_level[level] {
+            acc = acc.and(self.program(c, &node.conjuncts[j].program, f, b));
             if acc.truth == Truth::False && !self.exact {
                 break;
             }
@@ -407,6 +421,104 @@ impl Evaluator {
                 continue;
             }
             self.enumerate(c, ci, level + 1, v, f, b, res);
+        }
+        b[role] = UNBOUND;
+    }
+
+    /// Every context monitor on one frame, in `out` (one verdict per context): contexts
+    /// that bind the same roles share one enumeration of bindings and their atoms.
+    pub fn contexts(&mut self, c: &Compiled, f: &SlotFrame, out: &mut [ContextVerdict]) {
+        for v in out.iter_mut() {
+            *v = ContextVerdict::default();
+        }
+        for g in &c.groups {
+            let Some(ego) = f.ego.filter(|&e| f.objects[e].class == c.role_class[0]) else {
+                for &ci in &g.contexts {
+                    out[ci].truth = Truth::Unknown;
+                    out[ci].rob = f64::NAN;
+                }
+                continue;
+            };
+            let mut b: Binding = [UNBOUND; MAX_ROLES];
+            b[0] = ego as u32;
+            self.bump(0);
+            let mut first = std::mem::take(&mut self.alive[0]);
+            first.clear();
+            first.extend(g.contexts.iter().map(|&ci| (ci, Val::TRUE)));
+            self.alive[0] = first;
+            self.joint(c, g, 0, f, &mut b, out);
+        }
+    }
+
+    /// Test the conjuncts of `level` for the contexts alive in `alive[level]`; recurse
+    /// into the next role's candidates with the survivors.
+    fn joint(
+        &mut self,
+        c: &Compiled,
+        g: &crate::compile::Group,
+        level: usize,
+        f: &SlotFrame,
+        b: &mut Binding,
+        out: &mut [ContextVerdict],
+    ) {
+        let input = std::mem::take(&mut self.alive[level]);
+        let mut next = std::mem::take(&mut self.alive[level + 1]);
+        next.clear();
+        for &(ci, acc) in &input {
+            let ctx = &c.contexts[ci];
+            let node = &c.nodes[ctx.node];
+            let mut v = acc;
+            for &j in &ctx.by_level[level] {
+                v = v.and(self.program_in(
+                    c,
+                    &node.conjuncts[j].program,
+                    f,
+                    b,
+                    Some(&g.atom_level),
+                ));
+                if v.truth == Truth::False && !self.exact {
+                    break;
+                }
+            }
+            if v.truth == Truth::False && !self.exact {
+                out[ci].rob = out[ci].rob.max(v.rob);
+                continue;
+            }
+            next.push((ci, v));
+        }
+        self.alive[level] = input;
+        if level + 1 == g.order.len() {
+            for &(ci, v) in &next {
+                let res = &mut out[ci];
+                res.truth = res.truth.or(v.truth);
+                res.rob = res.rob.max(v.rob);
+                if v.truth == Truth::True {
+                    res.satisfying += 1;
+                    let d = Self::distance(c, f, b);
+                    if d < res.best_dist {
+                        res.best_dist = d;
+                        res.best = *b;
+                    }
+                }
+            }
+            self.alive[level + 1] = next;
+            return;
+        }
+        let empty = next.is_empty();
+        self.alive[level + 1] = next;
+        if empty {
+            return;
+        }
+        let role = g.order[level + 1].0;
+        let class = c.role_class[role];
+        for k in 0..f.by_class[class.0].len() {
+            let o = f.by_class[class.0][k];
+            if g.order[..=level].iter().any(|r| b[r.0] == o) {
+                continue;
+            }
+            b[role] = o;
+            self.bump(level + 1);
+            self.joint(c, g, level + 1, f, b, out);
         }
         b[role] = UNBOUND;
     }

@@ -52,6 +52,9 @@ pub struct Layout {
     pub classes: Vec<ClassLayout>,
     /// Every attribute name of every class, to a small id.
     pub names: HashMap<String, u16>,
+    /// The same, as a list indexed by id: with a handful of names, a scan by length and
+    /// bytes beats hashing.
+    pub name_list: Vec<String>,
 }
 
 impl Layout {
@@ -87,7 +90,24 @@ impl Layout {
                 }
             })
             .collect();
-        Layout { classes, names }
+        let mut name_list = vec![String::new(); names.len()];
+        for (n, &i) in &names {
+            name_list[usize::from(i)] = n.clone();
+        }
+        Layout {
+            classes,
+            names,
+            name_list,
+        }
+    }
+
+    /// The id of an attribute name, if any class has it.
+    #[inline]
+    pub fn name_id(&self, name: &str) -> Option<u16> {
+        self.name_list
+            .iter()
+            .position(|n| n.len() == name.len() && n == name)
+            .map(|i| i as u16)
     }
 
     pub fn class(&self, name: &str) -> Option<ClassId> {

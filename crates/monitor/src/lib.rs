@@ -190,9 +190,7 @@ impl Monitor {
         let start = self.options.timing.then(Instant::now);
 
         self.eval.begin_frame();
-        for ci in 0..self.compiled.contexts.len() {
-            self.verdicts[ci] = self.eval.context(&self.compiled, ci, f);
-        }
+        self.eval.contexts(&self.compiled, f, &mut self.verdicts);
         if let Some(s) = start {
             self.stats.record_time(s.elapsed().as_nanos() as u64);
         }

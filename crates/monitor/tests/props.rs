@@ -103,14 +103,22 @@ fn check_frame(m: &Model, f: &Frame) -> Result<(), TestCaseError> {
     let c = compile(m).expect("compiles");
     let mut sf = SlotFrame::default();
     sf.fill(&c.layout, f).expect("lays out");
-    for exact in [false, true] {
+    for (exact, joint) in [(false, false), (true, false), (false, true), (true, true)] {
         let mut ev = Evaluator::new(&c);
         ev.exact = exact;
         ev.begin_frame();
+        let mut all = vec![Default::default(); c.contexts.len()];
+        if joint {
+            ev.contexts(&c, &sf, &mut all);
+        }
         for (ci, ctx) in c.contexts.iter().enumerate() {
             let node = m.situations[m.explanations[ctx.explanation].context.0].node;
             let (want, sat) = reference.situation(f, node);
-            let got = ev.context(&c, ci, &sf);
+            let got = if joint {
+                all[ci].clone()
+            } else {
+                ev.context(&c, ci, &sf)
+            };
             prop_assert_eq!(got.truth, want, "context {} exact={}", ci, exact);
             if want == Truth::True {
                 prop_assert_eq!(got.satisfying as usize, sat.len());
@@ -211,7 +219,7 @@ proptest! {
             for (e, f) in frames.iter().enumerate() {
                 sf.fill(&c.layout, f).unwrap();
                 ev.begin_frame();
-                let mut b = [UNBOUND; 64];
+                let mut b = [UNBOUND; tscx_monitor::compile::MAX_ROLES];
                 b[0] = 0;
                 let truths: Vec<bool> = (0..c.nodes.len()).map(|n| ev.node(&c, n, &sf, &b).truth == Truth::True).collect();
                 let got = tracker.step(e as u64, f.t, &|n| truths[n], entry as u64, &min);
