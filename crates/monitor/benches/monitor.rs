@@ -74,18 +74,15 @@ fn paper_model(c: &mut Criterion) {
     // The whole monitor step: contexts, transitions, manoeuvre tracking, events.
     let mut g = c.benchmark_group("paper_model_200_frames");
     g.throughput(Throughput::Elements(200));
+    // A fresh monitor for every 200 frames, so that time keeps advancing within a run.
     g.bench_function("monitor_step", |b| {
-        let mut i = 0;
         b.iter_batched_ref(
             || (Monitor::new(&m, Options::default()).unwrap(), Vec::new()),
             |(mon, out)| {
                 for f in &fs[..200] {
                     out.clear();
-                    let mut f = f.clone();
-                    f.t += i as f64 * 1000.0;
-                    mon.step(&f, out);
+                    mon.step(f, out);
                 }
-                i += 1;
             },
             BatchSize::SmallInput,
         )

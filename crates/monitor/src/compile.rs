@@ -158,6 +158,8 @@ pub struct Compiled {
     /// Contexts that bind the same roles in the same order, evaluated together: one
     /// enumeration of bindings, and each shared atom evaluated once per binding.
     pub groups: Vec<Group>,
+    /// Every atom at level 0: for memoising under one fixed binding.
+    pub flat_levels: Vec<u8>,
 }
 
 #[derive(Clone, Debug)]
@@ -289,6 +291,7 @@ pub fn compile(model: &Model) -> Result<Compiled, CompileError> {
             .collect();
     }
     Ok(Compiled {
+        flat_levels: vec![0; b.atoms.len()],
         groups,
         role_anchor,
         role_class: model.roles.iter().map(|r| r.class).collect(),

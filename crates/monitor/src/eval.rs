@@ -328,9 +328,30 @@ impl Evaluator {
 
     /// A node under one fixed binding.
     pub fn node(&mut self, c: &Compiled, node: usize, f: &SlotFrame, b: &Binding) -> Val {
+        self.node_in(c, node, f, b, None)
+    }
+
+    /// Start evaluating nodes under one fixed binding, sharing atoms between the nodes.
+    pub fn begin_binding(&mut self) {
+        self.bump(0);
+    }
+
+    /// A node under the binding given since `begin_binding`, atoms shared between nodes.
+    pub fn node_shared(&mut self, c: &Compiled, node: usize, f: &SlotFrame, b: &Binding) -> Val {
+        self.node_in(c, node, f, b, Some(&c.flat_levels))
+    }
+
+    fn node_in(
+        &mut self,
+        c: &Compiled,
+        node: usize,
+        f: &SlotFrame,
+        b: &Binding,
+        lv: Option<&[u8]>,
+    ) -> Val {
         let mut acc = Val::TRUE;
         for conj in &c.nodes[node].conjuncts {
-            acc = acc.and(self.program(c, &conj.program, f, b));
+            acc = acc.and(self.program_in(c, &conj.program, f, b, lv));
             if acc.truth == Truth::False && !self.exact {
                 break;
             }

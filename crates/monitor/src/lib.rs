@@ -67,6 +67,8 @@ struct Instance {
     left_t: Option<f64>,
     /// Object id bound to each role (ego included), from the entry.
     binding_ids: Vec<Option<String>>,
+    /// Where each bound object was in the last frame: checked first.
+    last_index: Vec<u32>,
     binding: Vec<(String, String)>,
     trackers: Vec<Tracker>,
 }
@@ -274,6 +276,7 @@ impl Monitor {
                         entry_frame: self.frame_no,
                         entry_t: t,
                         left_t: None,
+                        last_index: vec![UNBOUND; ids.len()],
                         binding_ids: ids,
                         binding: pairs,
                         trackers,
@@ -383,20 +386,32 @@ impl Monitor {
     /// Advance one instance's trackers; true when its outcome has been reported.
     fn track_one(&mut self, k: usize, f: &SlotFrame, out: &mut Vec<Event>) -> bool {
         let mut b: Binding = [UNBOUND; compile::MAX_ROLES];
-        for (r, id) in self.instances[k].binding_ids.iter().enumerate() {
+        let inst = &mut self.instances[k];
+        for (r, id) in inst.binding_ids.iter().enumerate() {
             if let Some(id) = id {
-                b[r] = f.find(id).map_or(UNBOUND, |o| o as u32);
+                let last = inst.last_index[r] as usize;
+                // Objects seldom change places between frames.
+                let o = if last < f.objects.len() && f.id(last) == id {
+                    Some(last)
+                } else {
+                    f.find(id)
+                };
+                b[r] = o.map_or(UNBOUND, |o| o as u32);
+                inst.last_index[r] = b[r];
             }
         }
-        let ei = self.instances[k].explanation;
-        for t in self.node_truth.iter_mut() {
-            *t = None;
+        let ei = inst.explanation;
+        for tr in &self.instances[k].trackers {
+            for &n in &tr.nodes {
+                self.node_truth[n] = None;
+            }
         }
+        self.eval.begin_binding();
         for tr in &self.instances[k].trackers {
             for &n in &tr.nodes {
                 if self.node_truth[n].is_none() {
                     // A node holds only when it is known to hold: unknown is not performed.
-                    let v = self.eval.node(&self.compiled, n, f, &b);
+                    let v = self.eval.node_shared(&self.compiled, n, f, &b);
                     self.node_truth[n] = Some(v.truth == Truth::True);
                 }
             }
