@@ -25,6 +25,15 @@ Usage:
       outcome (expectable, unexpectable, none, with lead time), unknown and bad_frame
       events. JSON Lines frames by default; a .csv input is read through --map.
 
+  tscx simulate --scenario NAME|FILE.toml [--rate 20] [--duration S] [--seed N] --out FILE
+      Run the embedded overtaking simulator; writes JSON Lines frames, or CSV when FILE
+      ends in .csv. Scenarios: overtaking, overtake-right, abort, blocked, noisy.
+  tscx demo [--scenario NAME] [--spec FILE] [--port 8080] [--bind ADDR] [--speed 1.0]
+            [--headless] [--debounce S] [--hysteresis M]
+      Simulate at real time × speed, monitor every frame, and serve a live page with the
+      explanations as they appear (http://127.0.0.1:8080/). --headless runs as fast as
+      possible without a server and prints the event summary.
+
 SPEC is a .tsc file; `builtin:overtaking` is the paper's case study built into tscx.
 ";
 
@@ -82,6 +91,16 @@ pub struct Common {
     pub debounce: Option<f64>,
     pub hysteresis: Option<f64>,
     pub stats: bool,
+    pub scenario: Option<String>,
+    pub rate: Option<f64>,
+    pub duration: Option<f64>,
+    pub seed: Option<u64>,
+    pub out: Option<String>,
+    pub port: Option<u16>,
+    pub bind: Option<String>,
+    pub speed: Option<f64>,
+    pub headless: bool,
+    pub report: Option<String>,
 }
 
 impl Common {
@@ -132,6 +151,16 @@ pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
         debounce: None,
         hysteresis: None,
         stats: false,
+        scenario: None,
+        rate: None,
+        duration: None,
+        seed: None,
+        out: None,
+        port: None,
+        bind: None,
+        speed: None,
+        headless: false,
+        report: None,
     };
     while let Some(arg) = parser.next()? {
         match arg {
@@ -164,6 +193,29 @@ pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
             Long("horizon") => common.horizon = Some(seconds(&mut parser, "--horizon")?),
             Long("debounce") => common.debounce = Some(seconds(&mut parser, "--debounce")?),
             Long("hysteresis") => common.hysteresis = Some(seconds(&mut parser, "--hysteresis")?),
+            Long("scenario") => common.scenario = Some(parser.value()?.string()?),
+            Long("rate") => common.rate = Some(seconds(&mut parser, "--rate")?),
+            Long("duration") => common.duration = Some(seconds(&mut parser, "--duration")?),
+            Long("speed") => common.speed = Some(seconds(&mut parser, "--speed")?),
+            Long("seed") => {
+                let v = parser.value()?.string()?;
+                common.seed = Some(
+                    v.parse()
+                        .map_err(|_| format!("--seed takes a whole number, not `{v}`"))?,
+                );
+            }
+            Long("port") => {
+                let v = parser.value()?.string()?;
+                common.port = Some(
+                    v.parse()
+                        .map_err(|_| format!("--port takes a port number, not `{v}`"))?,
+                );
+            }
+            Long("out") | Short('o') => common.out = Some(parser.value()?.string()?),
+            Long("bind") => common.bind = Some(parser.value()?.string()?),
+            Long("spec") => common.spec = Some(parser.value()?.string()?),
+            Long("report") => common.report = Some(parser.value()?.string()?),
+            Long("headless") => common.headless = true,
             Long("help") | Short('h') => {
                 print!("{USAGE}");
                 return Ok(EXIT_OK);
@@ -178,6 +230,8 @@ pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
         "check" => check(&common),
         "formulas" => formulas(&common),
         "monitor" => crate::monitor::run(&common),
+        "simulate" => crate::simulate::run(&common),
+        "demo" => crate::demo::run(&common),
         other => Err(format!("unknown command `{other}`\n\n{USAGE}").into()),
     }
 }

@@ -3,7 +3,9 @@
 //! where errors become reports and exit codes.
 
 mod cli;
+mod demo;
 mod monitor;
+mod simulate;
 mod spec;
 
 use std::process::ExitCode;

@@ -1,0 +1,714 @@
+//! An embedded simulator of the paper's overtaking, so that the whole method runs on a bare
+//! machine.
+//!
+//! A straight two-lane carriageway (lanes 3.5 m wide, DESIGN.md's coordinates: x along the
+//! road, y to the left, boundaries yR = −3.5, yM = 0, yL = 3.5). Every vehicle follows the
+//! Intelligent Driver Model (IDM) along x; lane changes follow a smooth lateral profile over
+//! a few seconds, with the indicator set before and cleared after. The automated vehicle's
+//! policy drives the four phases: approach a slower vehicle, close the gap, indicate and
+//! change left when the left lane is free, pass, indicate right and return in front of it.
+//! Scenarios are TOML ([`Scenario`]); a run is deterministic for a given seed.
+
+use serde::Deserialize;
+use tscx_model::frame::{Frame, Object, Value};
+
+pub const LANE_WIDTH: f64 = 3.5;
+pub const Y_RIGHT: f64 = -LANE_WIDTH;
+pub const Y_MID: f64 = 0.0;
+pub const Y_LEFT: f64 = LANE_WIDTH;
+/// Lateral positions of the lane centres, and of the hard shoulder right of the road.
+pub const RIGHT_LANE: f64 = -LANE_WIDTH / 2.0;
+pub const LEFT_LANE: f64 = LANE_WIDTH / 2.0;
+pub const SHOULDER: f64 = -LANE_WIDTH - 1.1;
+const CAR_LENGTH: f64 = 4.5;
+/// Internal integration step; frames are sampled from it at the scenario's rate.
+const DT: f64 = 0.005;
+
+/// The built-in scenarios, as TOML (also in `examples/scenarios/`).
+pub const BUILTIN: &[(&str, &str)] = &[
+    (
+        "overtaking",
+        include_str!("../../../examples/scenarios/overtaking.toml"),
+    ),
+    (
+        "overtake-right",
+        include_str!("../../../examples/scenarios/overtake-right.toml"),
+    ),
+    (
+        "abort",
+        include_str!("../../../examples/scenarios/abort.toml"),
+    ),
+    (
+        "blocked",
+        include_str!("../../../examples/scenarios/blocked.toml"),
+    ),
+    (
+        "noisy",
+        include_str!("../../../examples/scenarios/noisy.toml"),
+    ),
+];
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    #[serde(default = "default_duration")]
+    pub duration: f64,
+    #[serde(default = "default_rate")]
+    pub rate: f64,
+    #[serde(default)]
+    pub seed: u64,
+    #[serde(default)]
+    pub noise: Noise,
+    pub ego: Start,
+    #[serde(default)]
+    pub policy: Policy,
+    #[serde(default)]
+    pub vehicles: Vec<VehicleSpec>,
+}
+
+fn default_duration() -> f64 {
+    40.0
+}
+
+fn default_rate() -> f64 {
+    20.0
+}
+
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Noise {
+    /// Standard deviation of Gaussian noise on every vehicle position, in metres.
+    #[serde(default)]
+    pub position: f64,
+    /// Probability that a frame is dropped.
+    #[serde(default)]
+    pub drop: f64,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum Lane {
+    Right,
+    Left,
+}
+
+impl Lane {
+    fn y(self) -> f64 {
+        match self {
+            Lane::Right => RIGHT_LANE,
+            Lane::Left => LEFT_LANE,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Start {
+    #[serde(default)]
+    pub x: f64,
+    #[serde(default = "right")]
+    pub lane: Lane,
+    pub v: f64,
+}
+
+fn right() -> Lane {
+    Lane::Right
+}
+
+/// The automated vehicle's driving policy.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Policy {
+    /// Speed the AV wants to drive, m/s.
+    pub desired_speed: f64,
+    /// IDM time headway while following, s.
+    pub time_headway: f64,
+    /// IDM maximum acceleration and comfortable deceleration, m/s².
+    pub acceleration: f64,
+    pub deceleration: f64,
+    /// Start indicating when the car ahead is this close (centre to centre), m.
+    pub overtake_gap: f64,
+    /// How far behind and ahead in the target lane must be free, m.
+    pub free_behind: f64,
+    pub free_ahead: f64,
+    /// Indicate this long before steering, s.
+    pub indicate_before: f64,
+    /// Duration of a lane change, s.
+    pub lane_change_time: f64,
+    /// Return to the right lane once this far ahead of the overtaken car, m.
+    pub return_gap: f64,
+    /// `left` overtakes as it should; `right` passes on the hard shoulder (unexpectable).
+    pub pass_side: Side,
+    /// Abort the lane change at this fraction of it (0–1): steer back, brake, fall back.
+    pub abort_at: Option<f64>,
+    /// Speed below the other car's to brake to when aborting, m/s.
+    pub abort_slowdown: f64,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum Side {
+    Left,
+    Right,
+}
+
+impl Default for Policy {
+    fn default() -> Self {
+        Policy {
+            desired_speed: 30.0,
+            time_headway: 0.6,
+            acceleration: 1.5,
+            deceleration: 2.0,
+            overtake_gap: 21.0,
+            free_behind: 20.0,
+            free_ahead: 50.0,
+            indicate_before: 1.5,
+            lane_change_time: 3.0,
+            return_gap: 12.0,
+            pass_side: Side::Left,
+            abort_at: None,
+            abort_slowdown: 4.0,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleSpec {
+    pub id: String,
+    pub x: f64,
+    #[serde(default = "right")]
+    pub lane: Lane,
+    pub v: f64,
+    /// IDM desired speed; defaults to the start speed.
+    pub desired_speed: Option<f64>,
+    /// Keep pace beside the AV (at `pace_offset` metres along x) until this time, then
+    /// drive on with IDM: a car that blocks the left lane for a while.
+    pub pace_ego_until: Option<f64>,
+    #[serde(default)]
+    pub pace_offset: f64,
+}
+
+/// A scenario that cannot be used.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScenarioError(pub String);
+
+impl std::fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+impl Scenario {
+    pub fn parse(name: &str, text: &str) -> Result<Scenario, ScenarioError> {
+        let s: Scenario = toml::from_str(text).map_err(|e| {
+            let at = e.span().map(|sp| {
+                let before = &text[..sp.start.min(text.len())];
+                let line = before.matches('\n').count() + 1;
+                let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+                format!("{line}:{col}: ")
+            });
+            ScenarioError(format!(
+                "{name}:{}{}",
+                at.unwrap_or_default(),
+                e.message().trim()
+            ))
+        })?;
+        let bad = |m: String| Err(ScenarioError(format!("{name}: {m}")));
+        if !(s.rate.is_finite() && s.rate > 0.0 && s.rate <= 1000.0) {
+            return bad(format!(
+                "rate {} must be between 0 and 1000 frames per second",
+                s.rate
+            ));
+        }
+        if !(s.duration.is_finite() && s.duration > 0.0 && s.duration <= 86_400.0) {
+            return bad(format!(
+                "duration {} must be between 0 and 86400 s",
+                s.duration
+            ));
+        }
+        if !(0.0..=1.0).contains(&s.noise.drop)
+            || !(s.noise.position >= 0.0 && s.noise.position.is_finite())
+        {
+            return bad("noise: position must be ≥ 0 and drop between 0 and 1".into());
+        }
+        if let Some(a) = s.policy.abort_at {
+            if !(0.0..1.0).contains(&a) {
+                return bad(format!("policy.abort_at {a} must be in [0, 1)"));
+            }
+        }
+        let p = &s.policy;
+        for (what, v) in [
+            ("desired_speed", p.desired_speed),
+            ("time_headway", p.time_headway),
+            ("acceleration", p.acceleration),
+            ("deceleration", p.deceleration),
+            ("lane_change_time", p.lane_change_time),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(format!("policy.{what} must be positive"));
+            }
+        }
+        let mut ids = vec!["ego"];
+        for v in &s.vehicles {
+            if ids.contains(&v.id.as_str()) || v.id == "road" {
+                return bad(format!(
+                    "vehicle id `{}` is used twice (or is reserved)",
+                    v.id
+                ));
+            }
+            ids.push(&v.id);
+        }
+        Ok(s)
+    }
+
+    pub fn builtin(name: &str) -> Option<Scenario> {
+        BUILTIN
+            .iter()
+            .find(|(n, _)| *n == name)
+            .and_then(|(n, t)| Scenario::parse(n, t).ok())
+    }
+}
+
+/// A small deterministic generator (SplitMix64) with Gaussian samples (Box–Muller).
+#[derive(Clone, Debug)]
+struct Rng(u64);
+
+impl Rng {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn gauss(&mut self) -> f64 {
+        let u = self.uniform().max(1e-300);
+        let v = self.uniform();
+        (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
+    }
+}
+
+#[derive(Clone, Debug)]
+struct LaneChange {
+    y0: f64,
+    y1: f64,
+    t0: f64,
+    duration: f64,
+}
+
+impl LaneChange {
+    /// A cosine profile: zero lateral speed at both ends, never a jump.
+    fn y(&self, t: f64) -> f64 {
+        let u = ((t - self.t0) / self.duration).clamp(0.0, 1.0);
+        self.y0 + (self.y1 - self.y0) * (1.0 - (std::f64::consts::PI * u).cos()) / 2.0
+    }
+
+    fn done(&self, t: f64) -> bool {
+        t >= self.t0 + self.duration
+    }
+
+    fn progress(&self, t: f64) -> f64 {
+        ((t - self.t0) / self.duration).clamp(0.0, 1.0)
+    }
+}
+
+#[derive(Clone, Debug)]
+struct Vehicle {
+    id: String,
+    x: f64,
+    y: f64,
+    v: f64,
+    v0: f64,
+    headway: f64,
+    accel: f64,
+    decel: f64,
+    ind_l: bool,
+    ind_r: bool,
+    change: Option<LaneChange>,
+    pace_until: Option<f64>,
+    pace_offset: f64,
+}
+
+/// Where the AV is in its overtaking.
+#[derive(Clone, Debug, PartialEq)]
+enum Phase {
+    Follow,
+    Indicate { since: f64 },
+    ChangeOut,
+    Passing,
+    IndicateBack { since: f64 },
+    ChangeBack,
+    Abort,
+    Done,
+}
+
+/// A running simulation: call [`Simulation::next_frame`] until it returns `None`.
+pub struct Simulation {
+    scenario: Scenario,
+    vehicles: Vec<Vehicle>,
+    phase: Phase,
+    /// The car being overtaken.
+    target: Option<usize>,
+    t: f64,
+    next_sample: u64,
+    rng: Rng,
+}
+
+impl Simulation {
+    pub fn new(scenario: Scenario, seed: Option<u64>) -> Simulation {
+        let p = &scenario.policy;
+        let mut vehicles = vec![Vehicle {
+            id: "ego".into(),
+            x: scenario.ego.x,
+            y: scenario.ego.lane.y(),
+            v: scenario.ego.v,
+            v0: p.desired_speed,
+            headway: p.time_headway,
+            accel: p.acceleration,
+            decel: p.deceleration,
+            ind_l: false,
+            ind_r: false,
+            change: None,
+            pace_until: None,
+            pace_offset: 0.0,
+        }];
+        for v in &scenario.vehicles {
+            vehicles.push(Vehicle {
+                id: v.id.clone(),
+                x: v.x,
+                y: v.lane.y(),
+                v: v.v,
+                v0: v.desired_speed.unwrap_or(v.v),
+                headway: 1.5,
+                accel: 1.0,
+                decel: 2.0,
+                ind_l: false,
+                ind_r: false,
+                change: None,
+                pace_until: v.pace_ego_until,
+                pace_offset: v.pace_offset,
+            });
+        }
+        let seed = seed.unwrap_or(scenario.seed);
+        Simulation {
+            scenario,
+            vehicles,
+            phase: Phase::Follow,
+            target: None,
+            t: 0.0,
+            next_sample: 0,
+            rng: Rng(seed ^ 0x5EED_0F_75C0),
+        }
+    }
+
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The time stamp of the next frame.
+    pub fn time(&self) -> f64 {
+        self.next_sample as f64 / self.scenario.rate
+    }
+
+    /// The next frame, or `None` at the end of the scenario. Dropped frames are skipped.
+    pub fn next_frame(&mut self) -> Option<Frame> {
+        loop {
+            let ts = self.next_sample as f64 / self.scenario.rate;
+            if ts > self.scenario.duration + 1e-9 {
+                return None;
+            }
+            while self.t + DT / 2.0 < ts {
+                self.step(DT);
+            }
+            self.next_sample += 1;
+            let dropped =
+                self.scenario.noise.drop > 0.0 && self.rng.uniform() < self.scenario.noise.drop;
+            let frame = self.frame(ts);
+            if !dropped {
+                return Some(frame);
+            }
+        }
+    }
+
+    fn frame(&mut self, t: f64) -> Frame {
+        let sigma = self.scenario.noise.position;
+        let mut objects = Vec::with_capacity(self.vehicles.len() + 1);
+        for k in 0..self.vehicles.len() {
+            let (nx, ny) = if sigma > 0.0 {
+                (sigma * self.rng.gauss(), sigma * self.rng.gauss())
+            } else {
+                (0.0, 0.0)
+            };
+            let v = &self.vehicles[k];
+            let r3 = |x: f64| (x * 1000.0).round() / 1000.0;
+            objects.push(Object {
+                id: v.id.clone(),
+                class: "Car".into(),
+                attrs: vec![
+                    ("pos".into(), Value::Vec2(r3(v.x + nx), r3(v.y + ny))),
+                    ("v".into(), Value::Num(r3(v.v))),
+                    ("indicators_left".into(), Value::Bool(v.ind_l)),
+                    ("indicators_right".into(), Value::Bool(v.ind_r)),
+                ],
+            });
+        }
+        objects.push(Object {
+            id: "road".into(),
+            class: "DoubleLane".into(),
+            attrs: vec![
+                ("yR".into(), Value::Num(Y_RIGHT)),
+                ("yM".into(), Value::Num(Y_MID)),
+                ("yL".into(), Value::Num(Y_LEFT)),
+            ],
+        });
+        Frame {
+            t: (t * 1e6).round() / 1e6,
+            ego: "ego".into(),
+            objects,
+        }
+    }
+
+    /// The nearest vehicle ahead of `i` that overlaps it laterally (or is in `lane_y`).
+    fn leader(&self, i: usize, lane_y: Option<f64>) -> Option<usize> {
+        let me = &self.vehicles[i];
+        let mut best: Option<usize> = None;
+        for (j, o) in self.vehicles.iter().enumerate() {
+            if j == i || o.x <= me.x {
+                continue;
+            }
+            let overlaps = match lane_y {
+                Some(y) => (o.y - y).abs() < 1.9,
+                None => (o.y - me.y).abs() < 2.0,
+            };
+            if overlaps && best.is_none_or(|b| o.x < self.vehicles[b].x) {
+                best = Some(j);
+            }
+        }
+        best
+    }
+
+    fn idm(&self, i: usize, leader: Option<usize>) -> f64 {
+        let me = &self.vehicles[i];
+        let free = 1.0 - (me.v / me.v0).powi(4);
+        let interaction = match leader {
+            Some(j) => {
+                let o = &self.vehicles[j];
+                let gap = (o.x - me.x - CAR_LENGTH).max(0.1);
+                let s_star = 2.0
+                    + (me.v * me.headway
+                        + me.v * (me.v - o.v) / (2.0 * (me.accel * me.decel).sqrt()))
+                    .max(0.0);
+                (s_star / gap).powi(2)
+            }
+            None => 0.0,
+        };
+        (me.accel * (free - interaction)).max(-9.0)
+    }
+
+    fn lane_free(&self, y: f64, behind: f64, ahead: f64) -> bool {
+        let ego = &self.vehicles[0];
+        self.vehicles
+            .iter()
+            .skip(1)
+            .all(|o| (o.y - y).abs() >= 1.9 || o.x < ego.x - behind || o.x > ego.x + ahead)
+    }
+
+    fn step(&mut self, dt: f64) {
+        let t = self.t;
+        let p = self.scenario.policy.clone();
+        // Accelerations first, from the state at t.
+        let mut acc = vec![0.0; self.vehicles.len()];
+        for (i, a) in acc.iter_mut().enumerate() {
+            *a = if i == 0 {
+                self.ego_accel(&p)
+            } else {
+                let leader = self.leader(i, None);
+                self.idm(i, leader)
+            };
+        }
+        for (i, v) in self.vehicles.iter_mut().enumerate() {
+            if i > 0 && v.pace_until.is_some_and(|u| t < u) {
+                continue; // placed beside ego below
+            }
+            v.v = (v.v + acc[i] * dt).max(0.0);
+            v.x += v.v * dt;
+        }
+        let (ex, ev) = (self.vehicles[0].x, self.vehicles[0].v);
+        for v in self.vehicles.iter_mut().skip(1) {
+            if v.pace_until.is_some_and(|u| t < u) {
+                v.x = ex + v.pace_offset;
+                v.v = ev;
+            }
+        }
+        self.t += dt;
+        let t = self.t;
+        for v in self.vehicles.iter_mut() {
+            if let Some(c) = &v.change {
+                v.y = c.y(t);
+            }
+        }
+        self.policy(&p);
+    }
+
+    fn ego_accel(&self, p: &Policy) -> f64 {
+        match self.phase {
+            // Committed to the target lane: only its traffic matters.
+            Phase::ChangeOut | Phase::Passing | Phase::IndicateBack { .. } => {
+                let y = self.vehicles[0]
+                    .change
+                    .as_ref()
+                    .map_or(self.vehicles[0].y, |c| c.y1);
+                let leader = self.leader(0, Some(y));
+                self.idm(0, leader)
+            }
+            Phase::Abort => {
+                let target_v = self.target.map_or(0.0, |j| self.vehicles[j].v) - p.abort_slowdown;
+                if self.vehicles[0].v > target_v.max(0.0) {
+                    -3.0
+                } else {
+                    0.0
+                }
+            }
+            _ => {
+                let leader = self.leader(0, None);
+                self.idm(0, leader)
+            }
+        }
+    }
+
+    fn start_change(&mut self, to: f64, duration: f64) {
+        let t = self.t;
+        let ego = &mut self.vehicles[0];
+        ego.change = Some(LaneChange {
+            y0: ego.y,
+            y1: to,
+            t0: t,
+            duration,
+        });
+    }
+
+    fn policy(&mut self, p: &Policy) {
+        let t = self.t;
+        let out_y = match p.pass_side {
+            Side::Left => LEFT_LANE,
+            Side::Right => SHOULDER,
+        };
+        match self.phase.clone() {
+            Phase::Follow => {
+                let Some(j) = self.leader(0, None) else {
+                    return;
+                };
+                let gap = self.vehicles[j].x - self.vehicles[0].x;
+                let slower = self.vehicles[j].v0 < p.desired_speed;
+                let free = match p.pass_side {
+                    Side::Left => self.lane_free(LEFT_LANE, p.free_behind, p.free_ahead),
+                    Side::Right => true,
+                };
+                if slower && gap <= p.overtake_gap && free {
+                    self.target = Some(j);
+                    let ego = &mut self.vehicles[0];
+                    match p.pass_side {
+                        Side::Left => ego.ind_l = true,
+                        Side::Right => ego.ind_r = true,
+                    }
+                    self.phase = Phase::Indicate { since: t };
+                }
+            }
+            Phase::Indicate { since } => {
+                if t - since >= p.indicate_before {
+                    self.start_change(out_y, p.lane_change_time);
+                    self.phase = Phase::ChangeOut;
+                }
+            }
+            Phase::ChangeOut => {
+                let c = self.vehicles[0].change.clone();
+                if let (Some(a), Some(c)) = (p.abort_at, &c) {
+                    if c.progress(t) >= a {
+                        let ego = &mut self.vehicles[0];
+                        ego.ind_l = false;
+                        ego.ind_r = false;
+                        let y = ego.y;
+                        ego.change = Some(LaneChange {
+                            y0: y,
+                            y1: RIGHT_LANE,
+                            t0: t,
+                            duration: p.lane_change_time * 0.8,
+                        });
+                        ego.headway = 2.0;
+                        self.phase = Phase::Abort;
+                        return;
+                    }
+                }
+                if c.is_some_and(|c| c.done(t)) {
+                    let ego = &mut self.vehicles[0];
+                    ego.change = None;
+                    // The lane change is over: the indicator goes off.
+                    ego.ind_l = false;
+                    ego.ind_r = false;
+                    self.phase = Phase::Passing;
+                }
+            }
+            Phase::Passing => {
+                if p.pass_side == Side::Right {
+                    return;
+                }
+                let Some(j) = self.target else { return };
+                if self.vehicles[0].x - self.vehicles[j].x >= p.return_gap
+                    && self.lane_free(RIGHT_LANE, 8.0, p.free_ahead)
+                {
+                    self.vehicles[0].ind_r = true;
+                    self.phase = Phase::IndicateBack { since: t };
+                }
+            }
+            Phase::IndicateBack { since } => {
+                if t - since >= p.indicate_before {
+                    self.start_change(RIGHT_LANE, p.lane_change_time);
+                    self.phase = Phase::ChangeBack;
+                }
+            }
+            Phase::ChangeBack => {
+                if self.vehicles[0].change.as_ref().is_some_and(|c| c.done(t)) {
+                    let ego = &mut self.vehicles[0];
+                    ego.change = None;
+                    ego.ind_r = false;
+                    self.phase = Phase::Done;
+                }
+            }
+            Phase::Abort => {
+                let done = self.vehicles[0].change.as_ref().is_some_and(|c| c.done(t));
+                if done {
+                    self.vehicles[0].change = None;
+                }
+                // Fallen back far enough: follow again, at a longer headway.
+                let behind = self
+                    .target
+                    .map_or(f64::INFINITY, |j| self.vehicles[j].x - self.vehicles[0].x);
+                if self.vehicles[0].change.is_none() && behind >= 30.0 {
+                    self.phase = Phase::Done;
+                }
+            }
+            Phase::Done => {}
+        }
+    }
+}
+
+/// Run a whole scenario.
+pub fn run(scenario: &Scenario, seed: Option<u64>) -> Vec<Frame> {
+    let mut sim = Simulation::new(scenario.clone(), seed);
+    let mut out = Vec::new();
+    while let Some(f) = sim.next_frame() {
+        out.push(f);
+    }
+    out
+}

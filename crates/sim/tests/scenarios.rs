@@ -1,0 +1,204 @@
+//! Each built-in scenario, fed to the monitor with the case study, gives the events the
+//! scenario is for.
+
+use tscx_model::{load, Model, SourceFile};
+use tscx_monitor::{Event, Kind, Monitor, Options, OutcomeKind, SlotFrame};
+use tscx_sim::{run, Scenario};
+
+fn model() -> Model {
+    load(&SourceFile::new(
+        "overtaking.tsc",
+        include_str!("../../../examples/overtaking.tsc"),
+    ))
+    .model
+    .unwrap()
+}
+
+fn monitor(name: &str, options: Options) -> (Vec<tscx_model::frame::Frame>, Vec<Event>) {
+    let m = model();
+    let frames = run(&Scenario::builtin(name).expect("built in"), None);
+    let mut mon = Monitor::new(&m, options).unwrap();
+    let mut sf = SlotFrame::default();
+    let mut events = Vec::new();
+    for f in &frames {
+        sf.fill(mon.layout(), f)
+            .expect("the simulator writes valid frames");
+        mon.step(&sf, &mut events);
+    }
+    mon.finish(&mut events);
+    (frames, events)
+}
+
+fn entered(events: &[Event]) -> Vec<&str> {
+    events
+        .iter()
+        .filter(|e| e.kind == Kind::Enter)
+        .filter_map(|e| e.explanation.as_deref())
+        .collect()
+}
+
+fn outcomes<'a>(events: &'a [Event], explanation: &str) -> Vec<&'a Event> {
+    events
+        .iter()
+        .filter(|e| e.kind == Kind::Outcome && e.explanation.as_deref() == Some(explanation))
+        .collect()
+}
+
+#[test]
+fn overtaking_goes_through_the_four_phases_each_held_a_second_with_expectable_outcomes() {
+    let (_, events) = monitor("overtaking", Options::default());
+    assert_eq!(
+        entered(&events),
+        ["approaching", "closing_gap", "lane_change", "overtaking"]
+    );
+    for e in ["approaching", "closing_gap", "lane_change", "overtaking"] {
+        let o = outcomes(&events, e);
+        assert_eq!(o.len(), 1, "{e}: {o:?}");
+        assert_eq!(o[0].outcome, Some(OutcomeKind::Expectable), "{e}");
+        assert!(
+            o[0].lead_time.unwrap() > 0.0,
+            "{e}: lead time {:?}",
+            o[0].lead_time
+        );
+        let enter = events
+            .iter()
+            .find(|x| x.kind == Kind::Enter && x.explanation.as_deref() == Some(e))
+            .unwrap();
+        let leave = events
+            .iter()
+            .find(|x| x.kind == Kind::Leave && x.explanation.as_deref() == Some(e))
+            .unwrap();
+        let held = leave.t.unwrap() - enter.t.unwrap();
+        assert!(held >= 1.0, "{e} held only {held} s");
+    }
+}
+
+#[test]
+fn overtaking_on_the_right_is_unexpectable() {
+    let (_, events) = monitor("overtake-right", Options::default());
+    let o = outcomes(&events, "closing_gap");
+    assert_eq!(o[0].outcome, Some(OutcomeKind::Unexpectable));
+    assert_eq!(o[0].manoeuvre.as_deref(), Some("close_pass_right"));
+}
+
+#[test]
+fn an_aborted_lane_change_is_unexpectable_for_lane_change() {
+    let (_, events) = monitor("abort", Options::default());
+    let o = outcomes(&events, "lane_change");
+    assert_eq!(o.len(), 1);
+    assert_eq!(o[0].outcome, Some(OutcomeKind::Unexpectable));
+    assert_eq!(o[0].manoeuvre.as_deref(), Some("change_abort"));
+}
+
+#[test]
+fn no_closing_gap_while_the_left_lane_is_occupied() {
+    let (frames, events) = monitor("blocked", Options::default());
+    // The last time another car is in the left lane within 50 m of ego.
+    let mut occupied_until = 0.0;
+    for f in &frames {
+        let pos = |id: &str| match f
+            .objects
+            .iter()
+            .find(|o| o.id == id)
+            .and_then(|o| o.get("pos"))
+        {
+            Some(tscx_model::frame::Value::Vec2(x, y)) => (x, y),
+            _ => (f64::NAN, f64::NAN),
+        };
+        let (ex, _) = pos("ego");
+        let (cx, cy) = pos("car");
+        if cy > 0.0 && cy < 3.5 && (cx - ex).abs() <= 50.0 {
+            occupied_until = f.t;
+        }
+    }
+    assert!(
+        occupied_until > 10.0,
+        "the scenario blocks the left lane ({occupied_until})"
+    );
+    for e in events
+        .iter()
+        .filter(|e| e.kind == Kind::Enter && e.explanation.as_deref() == Some("closing_gap"))
+    {
+        assert!(
+            e.t.unwrap() > occupied_until,
+            "closing_gap at {:?} while the left lane is occupied",
+            e.t
+        );
+    }
+    // Once the lane is free, the AV overtakes.
+    assert!(entered(&events).contains(&"lane_change"));
+    let o = outcomes(&events, "lane_change");
+    assert_eq!(o[0].outcome, Some(OutcomeKind::Expectable));
+}
+
+#[test]
+fn noisy_data_does_not_flicker_with_the_recommended_debounce_and_hysteresis() {
+    let (_, raw) = monitor("noisy", Options::default());
+    let names = entered(&raw);
+    assert!(
+        names.len() > 4,
+        "the noisy run flickers without them: {names:?}"
+    );
+    let options = Options {
+        debounce: 0.3,
+        hysteresis: 0.5,
+        ..Options::default()
+    };
+    let (_, calm) = monitor("noisy", options);
+    assert_eq!(
+        entered(&calm),
+        ["approaching", "closing_gap", "lane_change", "overtaking"]
+    );
+}
+
+#[test]
+fn a_run_is_deterministic_for_a_seed() {
+    let s = Scenario::builtin("noisy").unwrap();
+    assert_eq!(run(&s, Some(3)), run(&s, Some(3)));
+    assert_ne!(run(&s, Some(3)), run(&s, Some(4)));
+}
+
+#[test]
+fn lateral_motion_is_smooth_and_indicators_come_before_lane_changes() {
+    let frames = run(&Scenario::builtin("overtaking").unwrap(), None);
+    let ego = |f: &tscx_model::frame::Frame| {
+        let o = f.objects.iter().find(|o| o.id == "ego").unwrap();
+        let Some(tscx_model::frame::Value::Vec2(_, y)) = o.get("pos") else {
+            panic!()
+        };
+        let l = o.get("indicators_left") == Some(tscx_model::frame::Value::Bool(true));
+        (y, l)
+    };
+    let mut first_move = None;
+    let mut first_indicator = None;
+    for w in frames.windows(2) {
+        let ((y0, _), (y1, l1)) = (ego(&w[0]), ego(&w[1]));
+        // At 20 Hz and 3.5 m over 3 s no step exceeds 0.1 m.
+        assert!(
+            (y1 - y0).abs() < 0.1,
+            "lateral jump {y0} → {y1} at {}",
+            w[1].t
+        );
+        if l1 && first_indicator.is_none() {
+            first_indicator = Some(w[1].t);
+        }
+        if (y1 - y0).abs() > 1e-6 && first_move.is_none() {
+            first_move = Some(w[1].t);
+        }
+    }
+    assert!(first_indicator.unwrap() < first_move.unwrap());
+}
+
+#[test]
+fn bad_scenarios_are_refused_with_a_position() {
+    let e = Scenario::parse("s.toml", "name = \"x\"\n[ego]\nv = \"fast\"\n").unwrap_err();
+    assert!(e.0.starts_with("s.toml:3:"), "{e}");
+    let e = Scenario::parse("s.toml", "name = \"x\"\nrate = 0\n[ego]\nv = 20\n").unwrap_err();
+    assert!(e.0.contains("rate"), "{e}");
+    let e = Scenario::parse(
+        "s.toml",
+        "name = \"x\"\n[ego]\nv = 20\n[[vehicles]]\nid = \"ego\"\nx = 1\nv = 1\n",
+    )
+    .unwrap_err();
+    assert!(e.0.contains("used twice"), "{e}");
+}

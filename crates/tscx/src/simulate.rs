@@ -1,0 +1,67 @@
+//! `tscx simulate`: the embedded simulator, writing frames every other command can read.
+
+use std::io::{BufWriter, Write};
+
+use tscx_sim::{Scenario, BUILTIN};
+
+use crate::cli::{Common, Error, EXIT_OK};
+
+/// A built-in scenario by name, or a scenario file.
+pub fn scenario(c: &Common, default: &str) -> Result<Scenario, Error> {
+    let name = c.scenario.as_deref().unwrap_or(default);
+    let mut s = if let Some((n, text)) = BUILTIN.iter().find(|(n, _)| *n == name) {
+        Scenario::parse(n, text).map_err(|e| e.to_string())?
+    } else if name.ends_with(".toml") {
+        let text =
+            std::fs::read_to_string(name).map_err(|e| format!("cannot read `{name}`: {e}"))?;
+        Scenario::parse(name, &text).map_err(|e| e.to_string())?
+    } else {
+        let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
+        return Err(format!(
+            "unknown scenario `{name}`: use one of {} or a .toml file",
+            names.join(", ")
+        )
+        .into());
+    };
+    if let Some(r) = c.rate {
+        if !(r > 0.0 && r <= 1000.0) {
+            return Err(format!("--rate {r} must be between 0 and 1000").into());
+        }
+        s.rate = r;
+    }
+    if let Some(d) = c.duration {
+        s.duration = d;
+    }
+    Ok(s)
+}
+
+pub fn run(c: &Common) -> Result<u8, Error> {
+    let s = scenario(c, "overtaking")?;
+    let out = c
+        .out
+        .as_deref()
+        .ok_or_else(|| "simulate needs --out FILE (.jsonl or .csv)".to_string())?;
+    let file = std::fs::File::create(out).map_err(|e| format!("cannot write `{out}`: {e}"))?;
+    let mut w = BufWriter::new(file);
+    let mut sim = tscx_sim::Simulation::new(s, c.seed);
+    let mut n = 0u64;
+    if out.ends_with(".csv") {
+        let mut writer = None;
+        while let Some(f) = sim.next_frame() {
+            let cw = match &writer {
+                Some(cw) => cw,
+                None => writer.insert(tscx_io::write::CsvWriter::new(&f, &mut w)?),
+            };
+            cw.write(&mut w, &f)?;
+            n += 1;
+        }
+    } else {
+        while let Some(f) = sim.next_frame() {
+            tscx_io::write::write_jsonl(&mut w, &f)?;
+            n += 1;
+        }
+    }
+    w.flush()?;
+    eprintln!("{out}: {n} frames of scenario `{}`", sim.scenario().name);
+    Ok(EXIT_OK)
+}
