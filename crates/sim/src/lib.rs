@@ -232,8 +232,9 @@ impl Scenario {
                 s.duration
             ));
         }
-        if !(0.0..=1.0).contains(&s.noise.drop)
-            || !(s.noise.position >= 0.0 && s.noise.position.is_finite())
+        if !((0.0..=1.0).contains(&s.noise.drop)
+            && s.noise.position >= 0.0
+            && s.noise.position.is_finite())
         {
             return bad("noise: position must be ≥ 0 and drop between 0 and 1".into());
         }
@@ -408,7 +409,7 @@ impl Simulation {
             target: None,
             t: 0.0,
             next_sample: 0,
-            rng: Rng(seed ^ 0x5EED_0F_75C0),
+            rng: Rng(seed ^ 0x005E_ED0F_75C0),
         }
     }
 
