@@ -9,6 +9,7 @@ pub mod check;
 pub mod eval;
 pub mod formula;
 pub mod frame;
+pub mod text;
 pub mod units;
 
 use formula::{Formula, Region, Term};

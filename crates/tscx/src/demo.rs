@@ -1,4 +1,243 @@
-use crate::cli::{Common, Error};
-pub fn run(_c: &Common) -> Result<u8, Error> {
-    Err("demo: not yet".to_string().into())
+//! `tscx demo`: the embedded simulator at real time × speed, monitored frame by frame, with
+//! the live dashboard; or, `--headless`, as fast as possible with an event summary.
+
+use std::io::{IsTerminal, Write};
+use std::net::TcpListener;
+use std::time::{Duration, Instant};
+
+use serde_json::json;
+use tscx_dashboard::Hub;
+use tscx_model::frame::{Frame, Value};
+use tscx_model::Model;
+use tscx_monitor::{Event, Kind, Monitor, SlotFrame};
+use tscx_sim::{Scenario, Simulation};
+
+use crate::cli::{Common, Error, EXIT_OK, EXIT_SPEC};
+use crate::monitor::options;
+use crate::spec::{self, Loaded};
+
+/// What the page needs of the spec: every explanation with its context and manoeuvres, as
+/// formulas and as text.
+pub fn spec_json(model: &Model, scenario: &Scenario) -> serde_json::Value {
+    let manoeuvre = |m: &tscx_model::ManoeuvreId| {
+        let man = &model.manoeuvres[m.0];
+        json!({
+            "name": man.name,
+            "description": man.description,
+            "formula": model.chart_to_lines(&man.chart),
+            "text": model.chart_text(&man.chart),
+        })
+    };
+    let explanations: Vec<serde_json::Value> = model
+        .explanations
+        .iter()
+        .map(|e| {
+            let s = &model.situations[e.context.0];
+            json!({
+                "name": e.name,
+                "title": e.description,
+                "context": {
+                    "name": s.name,
+                    "description": s.description,
+                    "formula": model.node_to_lines(s.node),
+                    "text": model.node_text(s.node),
+                },
+                "expectable": e.expectable.iter().map(manoeuvre).collect::<Vec<_>>(),
+                "unexpectable": e.unexpectable.iter().map(manoeuvre).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    let colours: serde_json::Map<String, serde_json::Value> = model
+        .roles
+        .iter()
+        .zip(&model.symbols.role_colours)
+        .filter_map(|(r, c)| c.as_ref().map(|c| (r.name.clone(), c.clone().into())))
+        .collect();
+    json!({
+        "scenario": {"name": scenario.name, "description": scenario.description, "duration": scenario.duration},
+        "colours": colours,
+        "explanations": explanations,
+    })
+}
+
+/// A frame for the bird's-eye view: vehicles (objects with a position) and the road.
+pub fn frame_json(f: &Frame) -> String {
+    let mut objects = Vec::new();
+    let mut road = serde_json::Value::Null;
+    for o in &f.objects {
+        let num = |k: &str| match o.get(k) {
+            Some(Value::Num(n)) => Some(n),
+            _ => None,
+        };
+        let on = |k: &str| o.get(k) == Some(Value::Bool(true));
+        if let Some(Value::Vec2(x, y)) = o.get("pos") {
+            objects.push(json!({"id": o.id, "x": x, "y": y, "v": num("v").unwrap_or(0.0), "l": on("indicators_left"), "r": on("indicators_right")}));
+        } else if let (Some(r), Some(m), Some(l)) = (num("yR"), num("yM"), num("yL")) {
+            road = json!({"yR": r, "yM": m, "yL": l});
+        }
+    }
+    json!({"t": f.t, "objects": objects, "road": road}).to_string()
+}
+
+fn print_event(out: &mut impl Write, e: &Event, color: bool) -> std::io::Result<()> {
+    writeln!(out, "{}", e.to_text(color))?;
+    out.flush()
+}
+
+pub fn run(c: &Common) -> Result<u8, Error> {
+    if c.report.is_some() {
+        return Err(
+            "--report needs the drive report (`tscx report`), which this version does not have yet"
+                .to_string()
+                .into(),
+        );
+    }
+    let spec_path = c.spec.as_deref().unwrap_or("builtin:overtaking");
+    let model = match spec::load(spec_path, &c.params, true)? {
+        Loaded::SpecErrors => return Ok(EXIT_SPEC),
+        Loaded::Model(m, _, _) => m,
+    };
+    let scenario = crate::simulate::scenario(c, "overtaking")?;
+    let speed = c.speed.unwrap_or(1.0);
+    if !(speed > 0.0 && speed.is_finite()) {
+        return Err(format!("--speed {speed} must be positive").into());
+    }
+    let new_monitor =
+        || Monitor::new(&model, options(c)).map_err(|e| Error::Usage(format!("{spec_path}: {e}")));
+    let color = std::io::stdout().is_terminal();
+    let mut stdout = std::io::stdout();
+    if c.headless {
+        return headless(&model, &scenario, c, new_monitor()?, color);
+    }
+    let addr = c.bind.as_deref().unwrap_or("127.0.0.1");
+    let port = c.port.unwrap_or(8080);
+    let listener = TcpListener::bind((addr, port)).map_err(|e| {
+        format!("cannot listen on {addr}:{port}: {e}; choose another port with --port")
+    })?;
+    let local = listener.local_addr().map_err(|e| e.to_string())?;
+    let hub = Hub::new(spec_json(&model, &scenario).to_string());
+    let server = hub.clone();
+    std::thread::spawn(move || tscx_dashboard::serve(listener, server));
+    let host = if local.ip().is_unspecified() {
+        "127.0.0.1".to_string()
+    } else {
+        local.ip().to_string()
+    };
+    writeln!(
+        stdout,
+        "tscx demo: open http://{host}:{}/  (scenario `{}`, {speed}× real time; Ctrl-C ends)",
+        local.port(),
+        scenario.name
+    )?;
+    stdout.flush()?;
+    let mut round = 0u64;
+    loop {
+        round += 1;
+        let mut monitor = new_monitor()?;
+        let mut sim = Simulation::new(scenario.clone(), c.seed.map(|s| s + round - 1));
+        hub.reset(&json!({"round": round}).to_string());
+        let start = Instant::now();
+        let mut sf = SlotFrame::default();
+        let mut events = Vec::new();
+        while let Some(frame) = sim.next_frame() {
+            let due = start + Duration::from_secs_f64(frame.t / speed);
+            if let Some(wait) = due.checked_duration_since(Instant::now()) {
+                std::thread::sleep(wait);
+            }
+            events.clear();
+            match sf.fill(monitor.layout(), &frame) {
+                Ok(()) => monitor.step(&sf, &mut events),
+                Err(e) => monitor.bad_frame(Some(frame.t), "", e.to_string(), &mut events),
+            }
+            for e in &events {
+                print_event(&mut stdout, e, color)?;
+                hub.event(&e.to_json().to_string());
+            }
+            hub.frame(&frame_json(&frame));
+        }
+        events.clear();
+        monitor.finish(&mut events);
+        for e in &events {
+            print_event(&mut stdout, e, color)?;
+            hub.event(&e.to_json().to_string());
+        }
+        writeln!(stdout, "— end of the drive; it starts again in 5 s —")?;
+        std::thread::sleep(Duration::from_secs_f64(5.0 / speed.max(1.0)));
+    }
+}
+
+fn headless(
+    model: &Model,
+    scenario: &Scenario,
+    c: &Common,
+    mut monitor: Monitor,
+    color: bool,
+) -> Result<u8, Error> {
+    let mut out = std::io::stdout();
+    let mut sim = Simulation::new(scenario.clone(), c.seed);
+    let mut sf = SlotFrame::default();
+    let mut all = Vec::new();
+    let mut events = Vec::new();
+    let started = Instant::now();
+    while let Some(frame) = sim.next_frame() {
+        events.clear();
+        match sf.fill(monitor.layout(), &frame) {
+            Ok(()) => monitor.step(&sf, &mut events),
+            Err(e) => monitor.bad_frame(Some(frame.t), "", e.to_string(), &mut events),
+        }
+        all.extend(events.iter().cloned());
+    }
+    events.clear();
+    monitor.finish(&mut events);
+    all.extend(events);
+    for e in &all {
+        print_event(&mut out, e, color)?;
+    }
+    let wall = started.elapsed().as_secs_f64();
+    writeln!(
+        out,
+        "\nsummary of scenario `{}` ({} frames, {:.1} s simulated in {:.3} s):",
+        scenario.name, monitor.stats.frames, scenario.duration, wall
+    )?;
+    for e in &model.explanations {
+        let entered: Vec<f64> = all
+            .iter()
+            .filter(|x| x.kind == Kind::Enter && x.explanation.as_deref() == Some(&e.name))
+            .filter_map(|x| x.t)
+            .collect();
+        let outcomes: Vec<String> = all
+            .iter()
+            .filter(|x| x.kind == Kind::Outcome && x.explanation.as_deref() == Some(&e.name))
+            .map(|x| match (&x.manoeuvre, x.lead_time, x.outcome) {
+                (Some(m), Some(l), Some(k)) => format!("{} ({m}, lead time {l:.2} s)", k.name()),
+                (_, _, Some(k)) => k.name().to_string(),
+                _ => "none".into(),
+            })
+            .collect();
+        let when = if entered.is_empty() {
+            "never entered".to_string()
+        } else {
+            format!(
+                "entered at {}",
+                entered
+                    .iter()
+                    .map(|t| format!("{t:.2} s"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        };
+        writeln!(
+            out,
+            "  {:<14} {when}; {}",
+            e.name,
+            if outcomes.is_empty() {
+                "no outcome".into()
+            } else {
+                outcomes.join(", ")
+            }
+        )?;
+    }
+    let uncovered = monitor.stats.uncovered_share() * 100.0;
+    writeln!(out, "  uncovered (⊥): {uncovered:.1} % of the drive")?;
+    Ok(EXIT_OK)
 }

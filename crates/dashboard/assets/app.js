@@ -1,0 +1,304 @@
+// The live page of `tscx demo`: a bird's-eye view of the road, the explanation that
+// applies now (its context and its manoeuvres, framed as in the paper), and a timeline of
+// which explanation was shown when and what the car then did.
+"use strict";
+
+const COLOURS = {
+  blue: "#1f6feb", red: "#d1242f", green: "#2e8b3d", yellow: "#f5c211", orange: "#e8790c",
+  grey: "#8c959f", gray: "#8c959f", black: "#1d2330", white: "#ffffff", purple: "#8250df",
+  brown: "#8a5a2b", cyan: "#1b9aaa", magenta: "#bf3989",
+};
+const BAND = ["#4c8df6", "#7a5af5", "#f08c2e", "#2aa876", "#c2417a", "#5b6b82"];
+
+const state = {
+  spec: null,
+  byName: {},
+  frame: null,
+  active: [],          // explanations entered and not left, most recent last
+  bindings: {},        // explanation -> binding
+  bands: [],           // {name, t0, t1}
+  uncovered: [],       // {t0, t1}
+  enters: [],          // {name, t}
+  outcomes: [],        // events
+  duration: 30,
+  now: 0,
+};
+
+function colour(name, fallback) {
+  if (!name) return fallback;
+  if (name.startsWith("#")) return name;
+  return COLOURS[name] || fallback;
+}
+
+function el(tag, attrs, text) {
+  const e = document.createElement(tag);
+  for (const [k, v] of Object.entries(attrs || {})) e.setAttribute(k, v);
+  if (text !== undefined) e.textContent = text;
+  return e;
+}
+
+// ---- the explanation that applies now ----
+
+function manoeuvreItem(m) {
+  const li = el("li");
+  li.appendChild(el("b", {}, m.description || m.name));
+  li.appendChild(el("span", { class: "name" }, m.name));
+  li.appendChild(el("div", { class: "text" }, m.text));
+  return li;
+}
+
+function showExplanation() {
+  const now = document.getElementById("now");
+  const name = state.active[state.active.length - 1];
+  const e = name && state.byName[name];
+  const exp = document.getElementById("expectable");
+  const unexp = document.getElementById("unexpectable");
+  const el1 = document.getElementById("expectable-list");
+  const el2 = document.getElementById("unexpectable-list");
+  el1.replaceChildren();
+  el2.replaceChildren();
+  exp.className = "frame expectable";
+  unexp.className = "frame unexpectable";
+  if (!e) {
+    now.dataset.explanation = "";
+    now.classList.add("uncovered");
+    document.getElementById("title").textContent = state.frame ? "No explanation applies (⊥)" : "Waiting for the drive to start…";
+    document.getElementById("context-text").textContent = state.frame
+      ? "This situation is not covered by the explanation model: it is logged for the designers."
+      : "";
+    document.getElementById("formulas").textContent = "";
+    return;
+  }
+  now.classList.remove("uncovered");
+  now.dataset.explanation = e.name;
+  document.getElementById("title").textContent = e.title || e.name;
+  document.getElementById("context-text").textContent =
+    (e.context.description ? e.context.description + ". " : "") + "In detail: " + e.context.text + ".";
+  // The paper's colours: blue for several expectable manoeuvres, green for one, red for
+  // the unexpectable ones.
+  exp.classList.add(e.expectable.length > 1 ? "frame-blue" : "frame-green");
+  unexp.classList.add("frame-red");
+  e.expectable.forEach((m) => el1.appendChild(manoeuvreItem(m)));
+  e.unexpectable.forEach((m) => el2.appendChild(manoeuvreItem(m)));
+  const lines = [e.context.name + " = " + e.context.formula.join("\n     ")];
+  for (const [kind, list] of [["F_E", e.expectable], ["F_V", e.unexpectable]]) {
+    for (const m of list) lines.push(kind + " " + m.name + " = " + m.formula.join("\n     "));
+  }
+  document.getElementById("formulas").textContent = lines.join("\n\n");
+}
+
+// ---- events ----
+
+function onEvent(ev, live) {
+  const t = ev.t === null || ev.t === undefined ? state.now : ev.t;
+  switch (ev.event) {
+    case "enter":
+      state.active = state.active.filter((n) => n !== ev.explanation).concat([ev.explanation]);
+      state.bindings[ev.explanation] = ev.binding || {};
+      state.bands.push({ name: ev.explanation, t0: t, t1: null });
+      state.enters.push({ name: ev.explanation, t });
+      break;
+    case "leave":
+      state.active = state.active.filter((n) => n !== ev.explanation);
+      for (const b of state.bands) if (b.name === ev.explanation && b.t1 === null) b.t1 = t;
+      break;
+    case "uncovered":
+      state.uncovered.push({ t0: t, t1: null });
+      break;
+    case "covered":
+      for (const u of state.uncovered) if (u.t1 === null) u.t1 = t;
+      break;
+    case "outcome":
+      state.outcomes.push(ev);
+      addOutcome(ev);
+      break;
+    default:
+      break;
+  }
+  if (live || ev.event === "enter" || ev.event === "leave") showExplanation();
+}
+
+function addOutcome(ev) {
+  const ul = document.getElementById("outcomes");
+  const kind = ev.kind || "none";
+  const mark = kind === "expectable" ? "✓" : kind === "unexpectable" ? "✗" : "–";
+  const what = ev.manoeuvre
+    ? `${ev.manoeuvre}, ${ev.lead_time.toFixed(1)} s after the explanation appeared`
+    : "no manoeuvre";
+  ul.appendChild(el("li", { class: kind }, `${mark} ${ev.explanation}: ${kind} — ${what}`));
+}
+
+function reset() {
+  state.active = [];
+  state.bands = [];
+  state.uncovered = [];
+  state.enters = [];
+  state.outcomes = [];
+  document.getElementById("outcomes").replaceChildren();
+  showExplanation();
+}
+
+// ---- the bird's-eye view ----
+
+function drawRoad() {
+  const canvas = document.getElementById("road");
+  const ctx = canvas.getContext("2d");
+  const W = canvas.width, H = canvas.height;
+  ctx.fillStyle = "#cfe3c4";
+  ctx.fillRect(0, 0, W, H);
+  const f = state.frame;
+  if (!f) return;
+  const ego = f.objects.find((o) => o.id === "ego") || f.objects[0];
+  if (!ego) return;
+  const x0 = ego.x - 35, x1 = ego.x + 85;
+  const sx = W / (x1 - x0);
+  const sy = H / 13;  // 13 m across, centred on the road
+  const X = (x) => (x - x0) * sx;
+  const Y = (y) => H / 2 - y * sy;
+  const r = f.road || { yR: -3.5, yM: 0, yL: 3.5 };
+  // Hard shoulder and carriageway.
+  ctx.fillStyle = "#b9bcc1";
+  ctx.fillRect(0, Y(r.yR), W, 1.4 * sy);
+  ctx.fillStyle = "#4a4f57";
+  ctx.fillRect(0, Y(r.yL), W, (r.yL - r.yR) * sy);
+  ctx.strokeStyle = "#ffffff";
+  ctx.lineWidth = 3;
+  for (const y of [r.yR, r.yL]) {
+    ctx.beginPath(); ctx.moveTo(0, Y(y)); ctx.lineTo(W, Y(y)); ctx.stroke();
+  }
+  // The dashed centre line moves with the road.
+  ctx.lineWidth = 2.5;
+  const dash = 6, gap = 6;
+  const start = Math.floor(x0 / (dash + gap)) * (dash + gap);
+  for (let x = start; x < x1; x += dash + gap) {
+    ctx.beginPath(); ctx.moveTo(X(x), Y(r.yM)); ctx.lineTo(X(x + dash), Y(r.yM)); ctx.stroke();
+  }
+  // Distance from ego to the car its explanation is about.
+  const name = state.active[state.active.length - 1];
+  const other = name && state.bindings[name] && state.bindings[name].other;
+  const o = other && f.objects.find((c) => c.id === other);
+  if (o) {
+    ctx.strokeStyle = "#ffffff"; ctx.setLineDash([4, 4]); ctx.lineWidth = 1.5;
+    ctx.beginPath(); ctx.moveTo(X(ego.x), Y(ego.y)); ctx.lineTo(X(o.x), Y(o.y)); ctx.stroke();
+    ctx.setLineDash([]);
+    ctx.fillStyle = "#ffffff"; ctx.font = "bold 15px system-ui, sans-serif";
+    ctx.fillText(`${(o.x - ego.x).toFixed(1)} m`, X((ego.x + o.x) / 2) - 20, Y((ego.y + o.y) / 2) - 8);
+  }
+  const blink = Math.floor(f.t * 3) % 2 === 0;
+  const roles = state.spec ? state.spec.colours : {};
+  for (const c of f.objects) {
+    const isEgo = c.id === "ego";
+    const fill = isEgo ? colour(roles.ego, COLOURS.blue) : c.id === other ? colour(roles.other, COLOURS.red) : COLOURS.grey;
+    const L = 4.5 * sx, Wd = 1.9 * sy;
+    const cx = X(c.x), cy = Y(c.y);
+    ctx.fillStyle = "rgba(0,0,0,.25)";
+    roundRect(ctx, cx - L / 2 + 3, cy - Wd / 2 + 3, L, Wd, 6); ctx.fill();
+    ctx.fillStyle = fill;
+    roundRect(ctx, cx - L / 2, cy - Wd / 2, L, Wd, 6); ctx.fill();
+    ctx.fillStyle = "rgba(255,255,255,.55)";
+    roundRect(ctx, cx + L * 0.12, cy - Wd * 0.38, L * 0.2, Wd * 0.76, 3); ctx.fill();
+    // Indicator blobs at the front corners.
+    for (const [on, side] of [[c.l, -1], [c.r, 1]]) {
+      if (on && blink) {
+        ctx.fillStyle = COLOURS.yellow;
+        ctx.beginPath(); ctx.arc(cx + L / 2 - 4, cy + side * (Wd / 2 - 2), 6, 0, 2 * Math.PI); ctx.fill();
+      }
+    }
+    ctx.fillStyle = "#1d2330"; ctx.font = "13px system-ui, sans-serif";
+    ctx.fillText(`${c.id} · ${(c.v * 3.6).toFixed(0)} km/h`, cx - L / 2, cy - Wd / 2 - 6);
+  }
+}
+
+function roundRect(ctx, x, y, w, h, r) {
+  ctx.beginPath();
+  ctx.moveTo(x + r, y);
+  ctx.arcTo(x + w, y, x + w, y + h, r);
+  ctx.arcTo(x + w, y + h, x, y + h, r);
+  ctx.arcTo(x, y + h, x, y, r);
+  ctx.arcTo(x, y, x + w, y, r);
+  ctx.closePath();
+}
+
+// ---- the timeline, after the paper's evaluation figure ----
+
+function drawTimeline() {
+  const svg = document.getElementById("timeline");
+  const names = state.spec ? state.spec.explanations.map((e) => e.name) : [];
+  const rows = names.concat(["⊥"]);
+  const W = 1200, left = 120, top = 8, rowH = 28;
+  const T = Math.max(state.duration, state.now);
+  const X = (t) => left + (t / T) * (W - left - 10);
+  const parts = [];
+  rows.forEach((n, i) => {
+    const y = top + i * rowH;
+    parts.push(`<text x="4" y="${y + 18}" font-size="14" fill="#5d6778">${n}</text>`);
+    parts.push(`<rect x="${left}" y="${y + 4}" width="${W - left - 10}" height="${rowH - 8}" fill="#f3f5f8" rx="4"/>`);
+  });
+  for (const b of state.bands) {
+    const i = names.indexOf(b.name);
+    if (i < 0) continue;
+    const t1 = b.t1 === null ? state.now : b.t1;
+    parts.push(`<rect x="${X(b.t0)}" y="${top + i * rowH + 4}" width="${Math.max(2, X(t1) - X(b.t0))}" height="${rowH - 8}" fill="${BAND[i % BAND.length]}" rx="4"/>`);
+  }
+  const ui = rows.length - 1;
+  for (const u of state.uncovered) {
+    const t1 = u.t1 === null ? state.now : u.t1;
+    parts.push(`<rect x="${X(u.t0)}" y="${top + ui * rowH + 4}" width="${Math.max(2, X(t1) - X(u.t0))}" height="${rowH - 8}" fill="#8c959f" opacity=".6" rx="4"/>`);
+  }
+  // Dashed lines where a monitor first recognises its context.
+  for (const e of state.enters) {
+    parts.push(`<line x1="${X(e.t)}" x2="${X(e.t)}" y1="${top}" y2="${top + rows.length * rowH}" stroke="#1d2330" stroke-dasharray="3,3" opacity=".45"/>`);
+  }
+  for (const o of state.outcomes) {
+    const i = names.indexOf(o.explanation);
+    if (i < 0 || o.t === null) continue;
+    const fill = o.kind === "expectable" ? "#2e8b3d" : o.kind === "unexpectable" ? "#d1242f" : "#8c959f";
+    const cy = top + i * rowH + rowH / 2;
+    parts.push(`<circle cx="${X(o.t)}" cy="${cy}" r="7" fill="${fill}" stroke="#fff" stroke-width="2"/>`);
+    if (o.lead_time !== null && o.lead_time !== undefined) {
+      parts.push(`<text x="${X(o.t) + 10}" y="${cy + 5}" font-size="12" fill="#1d2330">${o.lead_time.toFixed(1)} s</text>`);
+    }
+  }
+  const axisY = top + rows.length * rowH + 14;
+  for (let s = 0; s <= T; s += T > 60 ? 10 : 5) {
+    parts.push(`<text x="${X(s) - 6}" y="${axisY}" font-size="12" fill="#5d6778">${s}</text>`);
+  }
+  parts.push(`<line x1="${X(state.now)}" x2="${X(state.now)}" y1="${top}" y2="${top + rows.length * rowH}" stroke="#d1242f" stroke-width="2"/>`);
+  svg.setAttribute("viewBox", `0 0 ${W} ${axisY + 6}`);
+  svg.innerHTML = parts.join("");
+}
+
+// ---- wiring ----
+
+function render() {
+  drawRoad();
+  drawTimeline();
+  requestAnimationFrame(render);
+}
+
+async function start() {
+  const spec = await (await fetch("/api/spec")).json();
+  state.spec = spec;
+  state.duration = spec.scenario ? spec.scenario.duration : 30;
+  for (const e of spec.explanations) state.byName[e.name] = e;
+  document.getElementById("scenario").textContent = spec.scenario ? `scenario: ${spec.scenario.name}` : "";
+  const history = await (await fetch("/api/history")).json();
+  for (const ev of history) onEvent(ev, false);
+  showExplanation();
+  const source = new EventSource("/events");
+  const link = document.getElementById("link");
+  source.onopen = () => { link.textContent = "live"; link.classList.remove("off"); };
+  source.onerror = () => { link.textContent = "reconnecting…"; link.classList.add("off"); };
+  source.addEventListener("frame", (m) => {
+    state.frame = JSON.parse(m.data);
+    state.now = state.frame.t;
+    document.getElementById("clock").textContent = `t = ${state.now.toFixed(1)} s`;
+  });
+  source.addEventListener("tscx", (m) => onEvent(JSON.parse(m.data), true));
+  source.addEventListener("reset", () => reset());
+  requestAnimationFrame(render);
+}
+
+start().catch((e) => {
+  document.getElementById("title").textContent = "Cannot reach the demo: " + e.message;
+});
