@@ -22,7 +22,21 @@ const state = {
   outcomes: [],        // events
   duration: 30,
   now: 0,
+  paused: false,      // a presenter froze the view (the drive goes on)
+  lastSeq: 0,         // the last event applied
+  syncing: true,      // the history is being loaded; live events wait
+  pending: [],
 };
+
+// Freeze the view to talk about it; the drive and the monitor go on, and the view
+// catches up when it resumes.
+function setPaused(p) {
+  state.paused = p;
+  const b = document.getElementById("pause");
+  if (b) b.textContent = p ? "resume" : "pause";
+  if (!p) location.reload();
+}
+window.tscx = { pause: () => setPaused(true), resume: () => setPaused(false), state };
 
 function colour(name, fallback) {
   if (!name) return fallback;
@@ -90,6 +104,10 @@ function showExplanation() {
 // ---- events ----
 
 function onEvent(ev, live) {
+  if (ev.seq !== undefined) {
+    if (ev.seq <= state.lastSeq) return;
+    state.lastSeq = ev.seq;
+  }
   const t = ev.t === null || ev.t === undefined ? state.now : ev.t;
   switch (ev.event) {
     case "enter":
@@ -129,6 +147,7 @@ function addOutcome(ev) {
 }
 
 function reset() {
+  state.lastSeq = 0;
   state.active = [];
   state.bands = [];
   state.uncovered = [];
@@ -150,9 +169,9 @@ function drawRoad() {
   if (!f) return;
   const ego = f.objects.find((o) => o.id === "ego") || f.objects[0];
   if (!ego) return;
-  const x0 = ego.x - 35, x1 = ego.x + 85;
+  const x0 = ego.x - 25, x1 = ego.x + 55;
   const sx = W / (x1 - x0);
-  const sy = H / 13;  // 13 m across, centred on the road
+  const sy = H / 12;  // 12 m across, centred on the road
   const X = (x) => (x - x0) * sx;
   const Y = (y) => H / 2 - y * sy;
   const r = f.road || { yR: -3.5, yM: 0, yL: 3.5 };
@@ -181,7 +200,7 @@ function drawRoad() {
     ctx.strokeStyle = "#ffffff"; ctx.setLineDash([4, 4]); ctx.lineWidth = 1.5;
     ctx.beginPath(); ctx.moveTo(X(ego.x), Y(ego.y)); ctx.lineTo(X(o.x), Y(o.y)); ctx.stroke();
     ctx.setLineDash([]);
-    ctx.fillStyle = "#ffffff"; ctx.font = "bold 15px system-ui, sans-serif";
+    ctx.fillStyle = "#ffffff"; ctx.font = "bold 16px system-ui, sans-serif";
     ctx.fillText(`${(o.x - ego.x).toFixed(1)} m`, X((ego.x + o.x) / 2) - 20, Y((ego.y + o.y) / 2) - 8);
   }
   const blink = Math.floor(f.t * 3) % 2 === 0;
@@ -204,8 +223,8 @@ function drawRoad() {
         ctx.beginPath(); ctx.arc(cx + L / 2 - 4, cy + side * (Wd / 2 - 2), 6, 0, 2 * Math.PI); ctx.fill();
       }
     }
-    ctx.fillStyle = "#1d2330"; ctx.font = "13px system-ui, sans-serif";
-    ctx.fillText(`${c.id} · ${(c.v * 3.6).toFixed(0)} km/h`, cx - L / 2, cy - Wd / 2 - 6);
+    ctx.fillStyle = "#ffffff"; ctx.font = "bold 15px system-ui, sans-serif";
+    ctx.fillText(`${c.id}  ${(c.v * 3.6).toFixed(0)} km/h`, cx - L / 2, cy + Wd / 2 + 18);
   }
 }
 
@@ -225,7 +244,8 @@ function drawTimeline() {
   const svg = document.getElementById("timeline");
   const names = state.spec ? state.spec.explanations.map((e) => e.name) : [];
   const rows = names.concat(["⊥"]);
-  const W = 1200, left = 120, top = 8, rowH = 28;
+  // Draw in the element's own pixels, so that text keeps its proportions.
+  const W = Math.max(400, Math.round(svg.getBoundingClientRect().width)), left = 110, top = 8, rowH = 28;
   const T = Math.max(state.duration, state.now);
   const X = (t) => left + (t / T) * (W - left - 10);
   const parts = [];
@@ -265,6 +285,7 @@ function drawTimeline() {
   }
   parts.push(`<line x1="${X(state.now)}" x2="${X(state.now)}" y1="${top}" y2="${top + rows.length * rowH}" stroke="#d1242f" stroke-width="2"/>`);
   svg.setAttribute("viewBox", `0 0 ${W} ${axisY + 6}`);
+  svg.style.height = `${axisY + 6}px`;
   svg.innerHTML = parts.join("");
 }
 
@@ -282,20 +303,37 @@ async function start() {
   state.duration = spec.scenario ? spec.scenario.duration : 30;
   for (const e of spec.explanations) state.byName[e.name] = e;
   document.getElementById("scenario").textContent = spec.scenario ? `scenario: ${spec.scenario.name}` : "";
-  const history = await (await fetch("/api/history")).json();
-  for (const ev of history) onEvent(ev, false);
-  showExplanation();
   const source = new EventSource("/events");
   const link = document.getElementById("link");
-  source.onopen = () => { link.textContent = "live"; link.classList.remove("off"); };
+  // On every (re)connection: rebuild from the history, then apply what arrived meanwhile.
+  source.onopen = async () => {
+    link.textContent = "live"; link.classList.remove("off");
+    state.syncing = true;
+    try {
+      const history = await (await fetch("/api/history")).json();
+      reset();
+      for (const ev of history) onEvent(ev, false);
+    } finally {
+      state.syncing = false;
+      for (const ev of state.pending.splice(0)) onEvent(ev, true);
+      showExplanation();
+    }
+  };
   source.onerror = () => { link.textContent = "reconnecting…"; link.classList.add("off"); };
   source.addEventListener("frame", (m) => {
+    if (state.paused) return;
     state.frame = JSON.parse(m.data);
     state.now = state.frame.t;
     document.getElementById("clock").textContent = `t = ${state.now.toFixed(1)} s`;
   });
-  source.addEventListener("tscx", (m) => onEvent(JSON.parse(m.data), true));
-  source.addEventListener("reset", () => reset());
+  source.addEventListener("tscx", (m) => {
+    if (state.paused) return;
+    const ev = JSON.parse(m.data);
+    if (state.syncing) state.pending.push(ev); else onEvent(ev, true);
+  });
+  source.addEventListener("reset", () => { if (!state.paused) reset(); });
+  document.getElementById("pause").addEventListener("click", () => setPaused(!state.paused));
+  document.addEventListener("keydown", (e) => { if (e.key === " ") { e.preventDefault(); setPaused(!state.paused); } });
   requestAnimationFrame(render);
 }
 

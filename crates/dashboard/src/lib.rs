@@ -33,6 +33,8 @@ struct State {
     clients: Vec<Client>,
     history: Vec<Arc<str>>,
     spec: String,
+    /// Sequence number of the last event: pages replaying the history skip what they have.
+    seq: u64,
 }
 
 /// Where the simulation publishes; cheap to clone.
@@ -67,14 +69,23 @@ impl Hub {
         }
     }
 
-    /// An event: kept in the history; a client that cannot take it is disconnected.
+    /// An event (a JSON object): numbered, kept in the history; a client that cannot take
+    /// it is disconnected, and its page reloads the history when it reconnects.
     pub fn event(&self, json: &str) {
-        let msg = Self::sse("tscx", json);
         if let Ok(mut s) = self.state.lock() {
+            s.seq += 1;
+            let numbered = match json.strip_prefix('{') {
+                Some(rest) if rest.trim_start().starts_with('}') => {
+                    format!("{{\"seq\":{}}}", s.seq)
+                }
+                Some(rest) => format!("{{\"seq\":{},{rest}", s.seq),
+                None => json.to_string(),
+            };
+            let msg = Self::sse("tscx", &numbered);
             if s.history.len() >= HISTORY {
                 s.history.remove(0);
             }
-            s.history.push(Arc::from(json));
+            s.history.push(Arc::from(numbered.as_str()));
             s.clients.retain(|c| c.tx.try_send(msg.clone()).is_ok());
         }
     }

@@ -1,0 +1,100 @@
+#!/usr/bin/env python3
+"""End-to-end test of the dashboard in headless Chromium, over WebDriver (chromedriver).
+
+Starts `tscx demo --speed 10`, opens the page, waits until the closing_gap explanation is
+shown with its expectable manoeuvre in a green frame (one expectable manoeuvre, as in the
+paper), saves a screenshot, and fails on any error in the browser console.
+
+usage: dashboard.py TSCX_BINARY SCREENSHOT.png
+Needs only Python's standard library, chromium and chromium-driver (Debian packages).
+"""
+import base64, json, os, shutil, socket, subprocess, sys, tempfile, time, urllib.request
+
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update",
+                 "--disable-sync", "--window-size=1440,1000"]
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def call(base, method, path, body=None):
+    data = None if body is None else json.dumps(body).encode()
+    req = urllib.request.Request(base + path, data=data, method=method,
+                                 headers={"Content-Type": "application/json"})
+    with urllib.request.urlopen(req, timeout=60) as r:
+        return json.loads(r.read().decode() or "null")
+
+
+def main():
+    tscx, shot = sys.argv[1], sys.argv[2]
+    demo_port, driver_port = free_port(), free_port()
+    profile = tempfile.mkdtemp(prefix="tscx-chromium-")
+    demo = subprocess.Popen([tscx, "demo", "--speed", "10", "--port", str(demo_port)],
+                            stdout=subprocess.PIPE, text=True)
+    driver = subprocess.Popen(["chromedriver", f"--port={driver_port}"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    session = None
+    base = f"http://127.0.0.1:{driver_port}"
+    try:
+        first = demo.stdout.readline()
+        assert f"http://127.0.0.1:{demo_port}/" in first, first
+        for _ in range(100):
+            try:
+                call(base, "GET", "/status")
+                break
+            except OSError:
+                time.sleep(0.1)
+        caps = {"capabilities": {"alwaysMatch": {
+            "browserName": "chrome",
+            "goog:chromeOptions": {"binary": shutil.which("chromium") or "/usr/bin/chromium",
+                                   "args": CHROMIUM_ARGS + [f"--user-data-dir={profile}"]},
+            "goog:loggingPrefs": {"browser": "ALL"},
+        }}}
+        session = call(base, "POST", "/session", caps)["value"]["sessionId"]
+        s = f"/session/{session}"
+        call(base, "POST", s + "/url", {"url": f"http://127.0.0.1:{demo_port}/"})
+        # When closing_gap shows in green, freeze the view (the presenter's pause) so that
+        # the screenshot shows it, at ten times real speed.
+        probe = ("const n = document.getElementById('now');"
+                 "const e = document.getElementById('expectable');"
+                 "const seen = [n.dataset.explanation, getComputedStyle(e).borderTopColor,"
+                 " document.getElementById('expectable-list').children.length];"
+                 "if (seen[0] === 'closing_gap' && seen[1] === 'rgb(46, 139, 61)') window.tscx.pause();"
+                 "return seen;")
+        deadline = time.time() + 90
+        seen = None
+        while time.time() < deadline:
+            seen = call(base, "POST", s + "/execute/sync", {"script": probe, "args": []})["value"]
+            # The frame colour fades in over 0.3 s.
+            if seen[0] == "closing_gap" and seen[1] == "rgb(46, 139, 61)":
+                break
+            time.sleep(0.1)
+        assert seen and seen[0] == "closing_gap", f"closing_gap never shown: {seen}"
+        assert seen[1] == "rgb(46, 139, 61)", f"its expectable manoeuvre is not in a green frame: {seen}"
+        assert seen[2] == 1, seen
+        png = base64.b64decode(call(base, "GET", s + "/screenshot")["value"])
+        os.makedirs(os.path.dirname(os.path.abspath(shot)), exist_ok=True)
+        with open(shot, "wb") as f:
+            f.write(png)
+        logs = call(base, "POST", s + "/se/log", {"type": "browser"})["value"]
+        errors = [l for l in logs if l.get("level") == "SEVERE"]
+        assert not errors, f"console errors: {errors}"
+        print(f"dashboard end-to-end: closing_gap shown in its green frame; screenshot {shot} "
+              f"({len(png)} bytes); {len(logs)} console messages, no errors")
+    finally:
+        if session:
+            try:
+                call(base, "DELETE", f"/session/{session}")
+            except OSError:
+                pass
+        driver.kill()
+        demo.kill()
+        shutil.rmtree(profile, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()
