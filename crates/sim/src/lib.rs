@@ -118,9 +118,9 @@ fn right() -> Lane {
     Lane::Right
 }
 
-/// The automated vehicle's driving policy.
+/// The automated vehicle's driving policy; every field has a default.
 #[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct Policy {
     /// Speed the AV wants to drive, m/s.
     pub desired_speed: f64,
