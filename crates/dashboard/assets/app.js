@@ -53,11 +53,22 @@ function el(tag, attrs, text) {
 
 // ---- the explanation that applies now ----
 
+// The TSC drawings come from tscx itself (trusted SVG generated from the spec).
+function picture(svg, cls) {
+  const d = el("div", { class: "picture " + (cls || "") });
+  d.innerHTML = svg || "";
+  return d;
+}
+
 function manoeuvreItem(m) {
   const li = el("li");
   li.appendChild(el("b", {}, m.description || m.name));
   li.appendChild(el("span", { class: "name" }, m.name));
-  li.appendChild(el("div", { class: "text" }, m.text));
+  if (m.svg) li.appendChild(picture(m.svg, "chart"));
+  const words = el("details", { class: "text" });
+  words.appendChild(el("summary", {}, "in words"));
+  words.appendChild(el("div", {}, m.text));
+  li.appendChild(words);
   return li;
 }
 
@@ -81,20 +92,21 @@ function showExplanation() {
       ? "This situation is not covered by the explanation model: it is logged for the designers."
       : "";
     document.getElementById("formulas").textContent = "";
+    document.getElementById("context-picture").replaceChildren();
     return;
   }
   now.classList.remove("uncovered");
   now.dataset.explanation = e.name;
   document.getElementById("title").textContent = e.title || e.name;
-  document.getElementById("context-text").textContent =
-    (e.context.description ? e.context.description + ". " : "") + "In detail: " + e.context.text + ".";
+  document.getElementById("context-text").textContent = e.context.description ? e.context.description + "." : e.context.text + ".";
+  document.getElementById("context-picture").replaceChildren(picture(e.context.svg, "context"));
   // The paper's colours: blue for several expectable manoeuvres, green for one, red for
   // the unexpectable ones.
   exp.classList.add(e.expectable.length > 1 ? "frame-blue" : "frame-green");
   unexp.classList.add("frame-red");
   e.expectable.forEach((m) => el1.appendChild(manoeuvreItem(m)));
   e.unexpectable.forEach((m) => el2.appendChild(manoeuvreItem(m)));
-  const lines = [e.context.name + " = " + e.context.formula.join("\n     ")];
+  const lines = ["In words: " + e.context.text + ".", "", e.context.name + " = " + e.context.formula.join("\n     ")];
   for (const [kind, list] of [["F_E", e.expectable], ["F_V", e.unexpectable]]) {
     for (const m of list) lines.push(kind + " " + m.name + " = " + m.formula.join("\n     "));
   }

@@ -14,6 +14,8 @@ pub mod units;
 
 use formula::{Formula, Region, Term};
 pub use tscx_reporting::{Diagnostic, Severity, SourceFile, Span};
+/// The syntax tree's element relations, which the model's element kinds carry.
+pub use tscx_syntax::ast;
 use tscx_syntax::ast::{OrderRel, SpeedRel};
 
 macro_rules! id {

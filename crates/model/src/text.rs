@@ -36,7 +36,8 @@ impl Model {
         name.replace('_', " ")
     }
 
-    fn element_text(&self, e: &Element) -> String {
+    /// One element as a phrase: "ego drives in the right lane".
+    pub fn element_text(&self, e: &Element) -> String {
         match &e.kind {
             ElementKind::In {
                 object, from, to, ..
@@ -98,7 +99,44 @@ impl Model {
         }
     }
 
+    /// `ego.pos.y < lane.yM` reads "ego is right of lane's yM line".
+    fn lateral_text(&self, f: &Formula) -> Option<String> {
+        let Formula::Cmp(Term::Var(a), op, Term::Var(b)) = f else {
+            return None;
+        };
+        let name = |v: &crate::formula::Var| -> Option<(String, bool)> {
+            let crate::formula::Var::Role(r, field) = v else {
+                return None;
+            };
+            let class = &self.classes[self.roles[r.0].class.0];
+            let attr = &class.attrs.get(field.attr.0)?.name;
+            let is_y = field.comp == crate::formula::Comp::Y;
+            let is_line = !class.lanes.is_empty() && field.comp == crate::formula::Comp::Whole;
+            if is_y {
+                Some((self.role_name(*r).to_string(), true))
+            } else if is_line {
+                Some((attr.clone(), false))
+            } else {
+                None
+            }
+        };
+        let ((x, xy), (y, yy)) = (name(a)?, name(b)?);
+        let (obj, line, op) = match (xy, yy) {
+            (true, false) => (x, y, *op),
+            (false, true) => (y, x, op.flip()),
+            _ => return None,
+        };
+        Some(match op {
+            CmpOp::Lt | CmpOp::Le => format!("{obj} is right of the line {line}"),
+            CmpOp::Gt | CmpOp::Ge => format!("{obj} is left of the line {line}"),
+            _ => return None,
+        })
+    }
+
     fn clause_text(&self, f: &Formula) -> String {
+        if let Some(t) = self.lateral_text(f) {
+            return t;
+        }
         let bool_var = |v: &crate::formula::Var| -> Option<String> {
             let crate::formula::Var::Role(r, field) = v else {
                 return None;

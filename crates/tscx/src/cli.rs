@@ -34,6 +34,14 @@ Usage:
       explanations as they appear (http://127.0.0.1:8080/). --headless runs as fast as
       possible without a server and prints the event summary.
 
+  tscx render SPEC --out DIR [--png]
+      Draw every node, chart and explanation as SVG (and PNG), with an index.html gallery.
+  tscx explain SPEC NAME
+      An explanation, manoeuvre, situation or node as text, with its formula.
+  tscx report SPEC --input TRACE [--map MAPPING.toml] --out report.html [--plot SIGNALS]
+      A self-contained HTML drive report: the paper's evaluation figure, events, outcomes
+      with lead times, uncovered stretches, statistics and the pictures shown.
+
 SPEC is a .tsc file; `builtin:overtaking` is the paper's case study built into tscx.
 ";
 
@@ -101,6 +109,10 @@ pub struct Common {
     pub speed: Option<f64>,
     pub headless: bool,
     pub report: Option<String>,
+    pub png: bool,
+    pub plot: Option<String>,
+    /// Further positional arguments after SPEC (e.g. the name for `explain`).
+    pub rest: Vec<String>,
 }
 
 impl Common {
@@ -161,6 +173,9 @@ pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
         speed: None,
         headless: false,
         report: None,
+        png: false,
+        plot: None,
+        rest: Vec::new(),
     };
     while let Some(arg) = parser.next()? {
         match arg {
@@ -216,6 +231,8 @@ pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
             Long("spec") => common.spec = Some(parser.value()?.string()?),
             Long("report") => common.report = Some(parser.value()?.string()?),
             Long("headless") => common.headless = true,
+            Long("png") => common.png = true,
+            Long("plot") => common.plot = Some(parser.value()?.string()?),
             Long("help") | Short('h') => {
                 print!("{USAGE}");
                 return Ok(EXIT_OK);
@@ -223,6 +240,7 @@ pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
             Value(v) if common.spec.is_none() => {
                 common.spec = Some(v.string()?);
             }
+            Value(v) if cmd == "explain" && common.rest.is_empty() => common.rest.push(v.string()?),
             other => return Err(other.unexpected().into()),
         }
     }
@@ -232,6 +250,9 @@ pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
         "monitor" => crate::monitor::run(&common),
         "simulate" => crate::simulate::run(&common),
         "demo" => crate::demo::run(&common),
+        "render" => crate::pictures::render(&common),
+        "explain" => crate::pictures::explain(&common),
+        "report" => crate::pictures::report(&common),
         other => Err(format!("unknown command `{other}`\n\n{USAGE}").into()),
     }
 }

@@ -26,6 +26,7 @@ pub fn spec_json(model: &Model, scenario: &Scenario) -> serde_json::Value {
             "description": man.description,
             "formula": model.chart_to_lines(&man.chart),
             "text": model.chart_text(&man.chart),
+            "svg": tscx_render::chart(model, &man.chart).document(),
         })
     };
     let explanations: Vec<serde_json::Value> = model
@@ -41,6 +42,7 @@ pub fn spec_json(model: &Model, scenario: &Scenario) -> serde_json::Value {
                     "description": s.description,
                     "formula": model.node_to_lines(s.node),
                     "text": model.node_text(s.node),
+                    "svg": tscx_render::node(model, s.node).document(),
                 },
                 "expectable": e.expectable.iter().map(manoeuvre).collect::<Vec<_>>(),
                 "unexpectable": e.unexpectable.iter().map(manoeuvre).collect::<Vec<_>>(),

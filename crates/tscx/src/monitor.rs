@@ -81,45 +81,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
             return Ok(EXIT_SPEC);
         }
     };
-    let input = c
-        .input
-        .as_deref()
-        .ok_or_else(|| "monitor needs --input FILE (or - for standard input)".to_string())?;
-    let format = match c.input_format.as_deref() {
-        Some("csv") => Format::Csv,
-        Some("jsonl") | Some("json") => Format::Jsonl,
-        Some(other) => {
-            return Err(format!("unknown input format `{other}`: use jsonl or csv").into())
-        }
-        None if input.ends_with(".csv") => Format::Csv,
-        None => Format::Jsonl,
-    };
-    let reader: Box<dyn BufRead> = if input == "-" {
-        Box::new(std::io::stdin().lock())
-    } else {
-        let f = std::fs::File::open(input).map_err(|e| format!("cannot read `{input}`: {e}"))?;
-        Box::new(std::io::BufReader::with_capacity(1 << 16, f))
-    };
-    let mut src = match format {
-        Format::Jsonl => {
-            if c.map.is_some() {
-                return Err(
-                    "--map applies to CSV input; JSON Lines frames carry the object model's names"
-                        .to_string()
-                        .into(),
-                );
-            }
-            Input::jsonl(reader)
-        }
-        Format::Csv => {
-            let map_path = c.map.as_deref().ok_or_else(|| "CSV input needs --map MAPPING.toml: it gives each object its class and each column its attribute".to_string())?;
-            let text = std::fs::read_to_string(map_path)
-                .map_err(|e| format!("cannot read `{map_path}`: {e}"))?;
-            let mapping =
-                Mapping::parse(map_path, &text, monitor.layout()).map_err(|e| e.to_string())?;
-            Input::csv(reader, mapping, monitor.layout()).map_err(|e| format!("{input}: {e}"))?
-        }
-    };
+    let mut src = open_input(c, monitor.layout())?;
     let mut sink = Sink::open(c)?;
     let started = Instant::now();
     let mut frame = SlotFrame::default();
@@ -175,4 +137,50 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         }
     }
     Ok(EXIT_OK)
+}
+
+/// The frames of `--input`: JSON Lines, or CSV through `--map`.
+pub fn open_input(
+    c: &Common,
+    layout: &tscx_monitor::Layout,
+) -> Result<Input<Box<dyn BufRead>>, Error> {
+    let input = c
+        .input
+        .as_deref()
+        .ok_or_else(|| "monitor needs --input FILE (or - for standard input)".to_string())?;
+    let format = match c.input_format.as_deref() {
+        Some("csv") => Format::Csv,
+        Some("jsonl") | Some("json") => Format::Jsonl,
+        Some(other) => {
+            return Err(format!("unknown input format `{other}`: use jsonl or csv").into())
+        }
+        None if input.ends_with(".csv") => Format::Csv,
+        None => Format::Jsonl,
+    };
+    let reader: Box<dyn BufRead> = if input == "-" {
+        Box::new(std::io::stdin().lock())
+    } else {
+        let f = std::fs::File::open(input).map_err(|e| format!("cannot read `{input}`: {e}"))?;
+        Box::new(std::io::BufReader::with_capacity(1 << 16, f))
+    };
+    let src = match format {
+        Format::Jsonl => {
+            if c.map.is_some() {
+                return Err(
+                    "--map applies to CSV input; JSON Lines frames carry the object model's names"
+                        .to_string()
+                        .into(),
+                );
+            }
+            Input::jsonl(reader)
+        }
+        Format::Csv => {
+            let map_path = c.map.as_deref().ok_or_else(|| "CSV input needs --map MAPPING.toml: it gives each object its class and each column its attribute".to_string())?;
+            let text = std::fs::read_to_string(map_path)
+                .map_err(|e| format!("cannot read `{map_path}`: {e}"))?;
+            let mapping = Mapping::parse(map_path, &text, layout).map_err(|e| e.to_string())?;
+            Input::csv(reader, mapping, layout).map_err(|e| format!("{input}: {e}"))?
+        }
+    };
+    Ok(src)
 }

@@ -1,0 +1,425 @@
+//! The drive report: one self-contained HTML file (inline SVG and CSS, no script, nothing
+//! fetched) with the paper's evaluation figure for the drive, the events, each
+//! explanation's outcome and lead time, the uncovered stretches, the run's statistics and
+//! the pictures of every explanation that was shown.
+
+use std::fmt::Write;
+
+use tscx_model::Model;
+use tscx_monitor::{Event, Kind, Stats};
+
+use crate::svg::{escape, Svg};
+use crate::{explanation, FONT, GREEN, RED};
+
+/// One plotted signal over time.
+#[derive(Clone, Debug)]
+pub struct Series {
+    pub name: String,
+    /// Which panel: signals with the same unit share one.
+    pub panel: usize,
+    pub points: Vec<(f64, f64)>,
+}
+
+pub struct Drive<'a> {
+    pub title: String,
+    pub series: Vec<Series>,
+    pub panels: Vec<String>,
+    pub events: &'a [Event],
+    pub stats: &'a Stats,
+}
+
+const BANDS: [&str; 6] = [
+    "#4c8df6", "#7a5af5", "#f08c2e", "#2aa876", "#c2417a", "#5b6b82",
+];
+const LINES: [&str; 6] = [
+    "#1f6feb", "#d1242f", "#2e8b3d", "#8250df", "#e8790c", "#1b9aaa",
+];
+
+/// Intervals in which each explanation was active: (explanation, from, to).
+pub fn bands(events: &[Event], end: f64) -> Vec<(String, f64, f64)> {
+    let mut open: Vec<(String, f64)> = Vec::new();
+    let mut out = Vec::new();
+    for e in events {
+        let (Some(name), Some(t)) = (&e.explanation, e.t) else {
+            continue;
+        };
+        match e.kind {
+            Kind::Enter => open.push((name.clone(), t)),
+            Kind::Leave => {
+                if let Some(i) = open.iter().position(|(n, _)| n == name) {
+                    let (n, t0) = open.remove(i);
+                    out.push((n, t0, t));
+                }
+            }
+            _ => {}
+        }
+    }
+    out.extend(open.into_iter().map(|(n, t0)| (n, t0, end)));
+    out.sort_by(|a, b| a.1.total_cmp(&b.1));
+    out
+}
+
+/// Uncovered stretches: (from, to).
+pub fn uncovered(events: &[Event], end: f64) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    let mut start = None;
+    for e in events {
+        match (e.kind, e.t) {
+            (Kind::Uncovered, Some(t)) => start = Some(t),
+            (Kind::Covered, Some(t)) => {
+                if let Some(s) = start.take() {
+                    out.push((s, t));
+                }
+            }
+            _ => {}
+        }
+    }
+    if let Some(s) = start {
+        out.push((s, end));
+    }
+    out
+}
+
+/// The evaluation figure: each panel's signals over time, a shaded band per recognised
+/// context labelled with its explanation, a dashed line where a monitor first recognises
+/// its context.
+pub fn figure(model: &Model, d: &Drive) -> String {
+    let (w, panel_h, left, top) = (1000.0, 170.0, 64.0, 34.0);
+    let t0 = d
+        .series
+        .iter()
+        .flat_map(|s| s.points.first())
+        .map(|p| p.0)
+        .fold(f64::INFINITY, f64::min);
+    let t1 = d
+        .series
+        .iter()
+        .flat_map(|s| s.points.last())
+        .map(|p| p.0)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let (t0, t1) = if t0.is_finite() && t1 > t0 {
+        (t0, t1)
+    } else {
+        (0.0, 1.0)
+    };
+    let n = d.panels.len().max(1);
+    let h = top + n as f64 * (panel_h + 26.0) + 30.0;
+    let x = |t: f64| left + (t - t0) / (t1 - t0) * (w - left - 20.0);
+    let mut s = Svg::default();
+    s.open_group("evaluation-figure", &[]);
+    let names: Vec<&str> = model.explanations.iter().map(|e| e.name.as_str()).collect();
+    let bottom = top + n as f64 * (panel_h + 26.0) - 26.0;
+    for (name, a, b) in bands(d.events, t1) {
+        let colour = BANDS[names.iter().position(|x| *x == name).unwrap_or(0) % BANDS.len()];
+        s.open_group("band", &[("data-explanation", &name)]);
+        s.rect_opacity(
+            x(a),
+            top,
+            (x(b) - x(a)).max(1.0),
+            bottom - top,
+            colour,
+            0.28,
+            "band-area",
+        );
+        s.text(
+            (x(a) + x(b)) / 2.0,
+            top - 8.0,
+            &name,
+            12.0,
+            "#1d2330",
+            "middle",
+            "band-label",
+        );
+        s.close_group();
+    }
+    for (a, b) in uncovered(d.events, t1) {
+        s.rect(
+            x(a),
+            bottom + 2.0,
+            (x(b) - x(a)).max(1.0),
+            8.0,
+            0.0,
+            "#8c959f",
+            "none",
+            0.0,
+            "",
+            "uncovered",
+        );
+    }
+    for e in d.events.iter().filter(|e| e.kind == Kind::Enter) {
+        if let Some(t) = e.t {
+            s.line(
+                x(t),
+                top,
+                x(t),
+                bottom,
+                "#1d2330",
+                1.2,
+                "5,4",
+                "recognition",
+            );
+        }
+    }
+    for (p, title) in d.panels.iter().enumerate() {
+        let py = top + p as f64 * (panel_h + 26.0);
+        let pts: Vec<(f64, f64)> = d
+            .series
+            .iter()
+            .filter(|s| s.panel == p)
+            .flat_map(|s| s.points.iter().copied())
+            .collect();
+        let (mut lo, mut hi) = pts
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                (a.min(p.1), b.max(p.1))
+            });
+        if !lo.is_finite() {
+            (lo, hi) = (0.0, 1.0);
+        }
+        if hi - lo < 1e-9 {
+            hi = lo + 1.0;
+        }
+        let pad = (hi - lo) * 0.08;
+        let (lo, hi) = (lo - pad, hi + pad);
+        let y = |v: f64| py + panel_h - (v - lo) / (hi - lo) * panel_h;
+        s.rect(
+            left,
+            py,
+            w - left - 20.0,
+            panel_h,
+            0.0,
+            "none",
+            "#5d6778",
+            1.0,
+            "",
+            "panel",
+        );
+        let step = nice_step((hi - lo) * 2.0);
+        let mut v = (lo / step).ceil() * step;
+        while v <= hi + 1e-9 {
+            s.line(left - 4.0, y(v), left, y(v), "#5d6778", 1.0, "", "tick");
+            s.line(left, y(v), w - 20.0, y(v), "#e6e9ee", 0.8, "", "grid");
+            s.text(
+                left - 6.0,
+                y(v) + 4.0,
+                &tscx_model::formula::fmt_num((v * 100.0).round() / 100.0),
+                11.0,
+                "#5d6778",
+                "end",
+                "tick-label",
+            );
+            v += step;
+        }
+        s.text(
+            left + 6.0,
+            py + 14.0,
+            title,
+            12.0,
+            "#5d6778",
+            "start",
+            "panel-title",
+        );
+        let mut legend_x = w - 30.0;
+        for (k, ser) in d.series.iter().enumerate().filter(|(_, s)| s.panel == p) {
+            let c = LINES[k % LINES.len()];
+            let mut path = String::new();
+            let mut pen = false;
+            for &(t, v) in &ser.points {
+                if !v.is_finite() {
+                    pen = false;
+                    continue;
+                }
+                let _ = write!(
+                    path,
+                    "{}{:.1},{:.1} ",
+                    if pen { "L" } else { "M" },
+                    x(t),
+                    y(v)
+                );
+                pen = true;
+            }
+            s.path(&path, c, "series");
+            s.text(legend_x, py + 14.0, &ser.name, 12.0, c, "end", "legend");
+            legend_x -= 12.0 + 7.0 * ser.name.chars().count() as f64;
+        }
+    }
+    let ay = bottom + 26.0;
+    let step = nice_step(t1 - t0);
+    let mut t = (t0 / step).ceil() * step;
+    while t <= t1 + 1e-9 {
+        s.line(x(t), bottom, x(t), bottom + 4.0, "#5d6778", 1.0, "", "tick");
+        s.text(
+            x(t),
+            ay,
+            &tscx_model::formula::fmt_num((t * 100.0).round() / 100.0),
+            11.0,
+            "#5d6778",
+            "middle",
+            "tick-label",
+        );
+        t += step;
+    }
+    s.text(
+        w - 20.0,
+        ay + 14.0,
+        "t [s]",
+        11.0,
+        "#5d6778",
+        "end",
+        "axis-title",
+    );
+    s.close_group();
+    format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 {w} {h}\" width=\"100%\" font-family=\"{FONT}\">\n{}</svg>",
+        s.finish()
+    )
+}
+
+fn nice_step(span: f64) -> f64 {
+    let raw = span / 10.0;
+    let mag = 10f64.powf(raw.log10().floor());
+    let n = raw / mag;
+    mag * if n < 1.5 {
+        1.0
+    } else if n < 3.5 {
+        2.0
+    } else if n < 7.5 {
+        5.0
+    } else {
+        10.0
+    }
+}
+
+/// The whole report.
+pub fn html(model: &Model, d: &Drive) -> String {
+    let mut h = String::new();
+    let _ = write!(
+        h,
+        "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title>\n<style>\
+body{{font-family:system-ui,-apple-system,'Segoe UI',Roboto,Arial,sans-serif;margin:0;background:#f3f5f8;color:#1d2330}}\
+header{{background:#18202e;color:#fff;padding:18px 28px}}header h1{{margin:0;font-size:24px}}header p{{margin:4px 0 0;color:#b7c1d3}}\
+main{{padding:18px 28px}}section{{background:#fff;border-radius:12px;padding:16px 20px;margin-bottom:18px;box-shadow:0 1px 3px rgba(20,30,50,.12)}}\
+h2{{margin:0 0 10px;font-size:18px}}table{{border-collapse:collapse;width:100%;font-size:14px}}th,td{{text-align:left;padding:5px 8px;border-bottom:1px solid #e6e9ee}}\
+th{{color:#5d6778;font-weight:600}}.expectable{{color:{GREEN}}}.unexpectable{{color:{RED}}}.none{{color:#5d6778}}\
+.pictures svg{{max-width:100%;height:auto;display:block;margin:10px 0 24px}}.muted{{color:#5d6778}}\
+</style></head><body>\n<header><h1>Drive report</h1><p>{}</p></header><main>\n",
+        escape(&d.title),
+        escape(&d.title)
+    );
+    // The figure.
+    let _ = write!(h, "<section><h2>Recognised contexts over the drive</h2>\n<p class=\"muted\">Shaded: the explanation shown while its context held. Dashed: where a monitor first recognised its context. Grey bar: no context held (⊥).</p>\n{}\n</section>\n", figure(model, d));
+    // Outcomes.
+    h.push_str("<section><h2>Outcomes</h2><table><tr><th>explanation</th><th>context</th><th>entered</th><th>outcome</th><th>manoeuvre</th><th>lead time</th></tr>\n");
+    let mut entered: Vec<(String, f64)> = Vec::new();
+    for e in d.events {
+        match e.kind {
+            Kind::Enter => entered.push((
+                e.explanation.clone().unwrap_or_default(),
+                e.t.unwrap_or(0.0),
+            )),
+            Kind::Outcome => {
+                let name = e.explanation.clone().unwrap_or_default();
+                let at = entered
+                    .iter()
+                    .position(|(n, _)| *n == name)
+                    .map(|i| entered.remove(i).1);
+                let kind = e.outcome.map_or("none", |k| k.name());
+                let _ = writeln!(
+                    h,
+                    "<tr><td>{}</td><td>{}</td><td>{}</td><td class=\"{kind}\">{kind}</td><td>{}</td><td>{}</td></tr>",
+                    escape(&name),
+                    escape(e.context.as_deref().unwrap_or("")),
+                    at.map_or("–".into(), |t| format!("{t:.2} s")),
+                    escape(e.manoeuvre.as_deref().unwrap_or("–")),
+                    e.lead_time.map_or("–".into(), |l| format!("{l:.2} s"))
+                );
+            }
+            _ => {}
+        }
+    }
+    h.push_str("</table></section>\n");
+    // Uncovered.
+    let end = d.stats.last_t.unwrap_or(0.0);
+    let unc = uncovered(d.events, end);
+    let _ = write!(h, "<section><h2>Uncovered stretches (⊥)</h2>");
+    if unc.is_empty() {
+        h.push_str("<p>None: some explanation applied throughout.</p>");
+    } else {
+        h.push_str("<table><tr><th>from</th><th>to</th><th>duration</th></tr>");
+        for (a, b) in &unc {
+            let _ = write!(
+                h,
+                "<tr><td>{a:.2} s</td><td>{b:.2} s</td><td>{:.2} s</td></tr>",
+                b - a
+            );
+        }
+        h.push_str("</table>");
+    }
+    h.push_str("</section>\n");
+    // Events.
+    h.push_str("<section><h2>Events</h2><table><tr><th>t</th><th>event</th><th>explanation</th><th>context</th><th>details</th></tr>\n");
+    for e in d.events {
+        let details = match e.kind {
+            Kind::Enter | Kind::Leave => e
+                .binding
+                .iter()
+                .map(|(r, o)| format!("{r}={o}"))
+                .collect::<Vec<_>>()
+                .join(" "),
+            Kind::Outcome => format!(
+                "{} {}{}",
+                e.outcome.map_or("none", |k| k.name()),
+                e.manoeuvre.as_deref().unwrap_or(""),
+                e.lead_time
+                    .map_or(String::new(), |l| format!(", lead time {l:.2} s"))
+            ),
+            Kind::BadFrame => format!(
+                "line {}: {} {}",
+                e.frame,
+                e.field.as_deref().unwrap_or(""),
+                e.message.as_deref().unwrap_or("")
+            ),
+            Kind::Unknown => format!("missing: {}", e.missing.join(", ")),
+            _ => String::new(),
+        };
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            e.t.map_or("–".into(), |t| format!("{t:.2}")),
+            e.kind.name(),
+            escape(e.explanation.as_deref().unwrap_or("")),
+            escape(e.context.as_deref().unwrap_or("")),
+            escape(&details)
+        );
+    }
+    h.push_str("</table></section>\n");
+    // Statistics.
+    let st = d.stats;
+    let _ = write!(
+        h,
+        "<section><h2>Statistics</h2><table><tr><th>frames</th><td>{}</td></tr><tr><th>bad frames</th><td>{}</td></tr><tr><th>stream time</th><td>{:.2} s</td></tr><tr><th>evaluation per frame</th><td>p50 {} ns, p99 {} ns, max {} ns</td></tr><tr><th>uncovered</th><td>{:.1} % of the time</td></tr><tr><th>events</th><td>{}</td></tr></table></section>",
+        st.frames,
+        st.bad_frames,
+        st.duration(),
+        st.quantile_ns(0.5),
+        st.quantile_ns(0.99),
+        st.max_ns,
+        st.uncovered_share() * 100.0,
+        Kind::ALL.iter().zip(st.events).filter(|(_, n)| *n > 0).map(|(k, n)| format!("{} {n}", k.name())).collect::<Vec<_>>().join(", ")
+    );
+    h.push('\n');
+    // Pictures of the explanations that were shown.
+    h.push_str("<section class=\"pictures\"><h2>The explanations shown</h2>\n");
+    for e in &model.explanations {
+        if d.events
+            .iter()
+            .any(|x| x.kind == Kind::Enter && x.explanation.as_deref() == Some(&e.name))
+        {
+            let p = explanation(model, e);
+            let doc = p.document();
+            h.push_str(&doc);
+        }
+    }
+    h.push_str("</section>\n</main></body></html>\n");
+    h
+}

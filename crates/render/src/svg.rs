@@ -1,0 +1,204 @@
+//! A small SVG writer: the few shapes the pictures are made of, each with a class so that
+//! tests (and stylesheets) can find it.
+
+use std::fmt::Write;
+
+/// Escape text for XML.
+pub fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// The spec's colour names as hex; hex passes through.
+pub fn colour(name: &str) -> &str {
+    match name {
+        "blue" => "#1f6feb",
+        "red" => "#d1242f",
+        "green" => "#2e8b3d",
+        "yellow" => "#f5c211",
+        "orange" => "#e8790c",
+        "grey" | "gray" => "#8c959f",
+        "black" => "#1d2330",
+        "white" => "#ffffff",
+        "purple" => "#8250df",
+        "brown" => "#8a5a2b",
+        "cyan" => "#1b9aaa",
+        "magenta" => "#bf3989",
+        other => other,
+    }
+}
+
+#[derive(Default)]
+pub struct Svg {
+    out: String,
+}
+
+impl Svg {
+    pub fn finish(self) -> String {
+        self.out
+    }
+
+    pub fn open_group(&mut self, class: &str, attrs: &[(&str, &str)]) {
+        let _ = write!(self.out, "<g class=\"{class}\"");
+        for (k, v) in attrs {
+            let _ = write!(self.out, " {k}=\"{}\"", escape(v));
+        }
+        self.out.push_str(">\n");
+    }
+
+    pub fn close_group(&mut self) {
+        self.out.push_str("</g>\n");
+    }
+
+    /// Another picture's content, moved to (x, y).
+    pub fn embed(&mut self, x: f64, y: f64, content: &str) {
+        let _ = writeln!(
+            self.out,
+            "<g transform=\"translate({x:.1},{y:.1})\">\n{content}</g>"
+        );
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    pub fn rect(
+        &mut self,
+        x: f64,
+        y: f64,
+        w: f64,
+        h: f64,
+        r: f64,
+        fill: &str,
+        stroke: &str,
+        sw: f64,
+        dash: &str,
+        class: &str,
+    ) {
+        let dash = if dash.is_empty() {
+            String::new()
+        } else {
+            format!(" stroke-dasharray=\"{dash}\"")
+        };
+        let _ = writeln!(
+            self.out,
+            "<rect class=\"{class}\" x=\"{x:.1}\" y=\"{y:.1}\" width=\"{w:.1}\" height=\"{h:.1}\" rx=\"{r:.1}\" fill=\"{fill}\" stroke=\"{stroke}\" stroke-width=\"{sw}\"{dash}/>"
+        );
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    pub fn line(
+        &mut self,
+        x1: f64,
+        y1: f64,
+        x2: f64,
+        y2: f64,
+        stroke: &str,
+        sw: f64,
+        dash: &str,
+        class: &str,
+    ) {
+        let dash = if dash.is_empty() {
+            String::new()
+        } else {
+            format!(" stroke-dasharray=\"{dash}\"")
+        };
+        let _ = writeln!(
+            self.out,
+            "<line class=\"{class}\" x1=\"{x1:.1}\" y1=\"{y1:.1}\" x2=\"{x2:.1}\" y2=\"{y2:.1}\" stroke=\"{stroke}\" stroke-width=\"{sw}\"{dash}/>"
+        );
+    }
+
+    pub fn path(&mut self, d: &str, stroke: &str, class: &str) {
+        let _ = writeln!(self.out, "<path class=\"{class}\" d=\"{d}\" fill=\"none\" stroke=\"{stroke}\" stroke-width=\"2\"/>");
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    pub fn rect_opacity(
+        &mut self,
+        x: f64,
+        y: f64,
+        w: f64,
+        h: f64,
+        fill: &str,
+        opacity: f64,
+        class: &str,
+    ) {
+        let _ = writeln!(
+            self.out,
+            "<rect class=\"{class}\" x=\"{x:.1}\" y=\"{y:.1}\" width=\"{w:.1}\" height=\"{h:.1}\" fill=\"{fill}\" fill-opacity=\"{opacity}\"/>"
+        );
+    }
+
+    pub fn circle(&mut self, cx: f64, cy: f64, r: f64, fill: &str, stroke: &str, class: &str) {
+        let _ = writeln!(self.out, "<circle class=\"{class}\" cx=\"{cx:.1}\" cy=\"{cy:.1}\" r=\"{r:.1}\" fill=\"{fill}\" stroke=\"{stroke}\" stroke-width=\"1\"/>");
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    pub fn text(
+        &mut self,
+        x: f64,
+        y: f64,
+        s: &str,
+        size: f64,
+        fill: &str,
+        anchor: &str,
+        class: &str,
+    ) {
+        let _ = writeln!(
+            self.out,
+            "<text class=\"{class}\" x=\"{x:.1}\" y=\"{y:.1}\" font-size=\"{size}\" fill=\"{fill}\" text-anchor=\"{anchor}\">{}</text>",
+            escape(s)
+        );
+    }
+
+    /// An arrow from (x1, y1) to (x2, y2) with a filled head.
+    pub fn arrow(&mut self, x1: f64, y1: f64, x2: f64, y2: f64, stroke: &str, class: &str) {
+        let (dx, dy) = (x2 - x1, y2 - y1);
+        let len = (dx * dx + dy * dy).sqrt().max(1e-6);
+        let (ux, uy) = (dx / len, dy / len);
+        let (hx, hy) = (x2 - 9.0 * ux, y2 - 9.0 * uy);
+        let _ = writeln!(
+            self.out,
+            "<g class=\"{class}\"><line x1=\"{x1:.1}\" y1=\"{y1:.1}\" x2=\"{hx:.1}\" y2=\"{hy:.1}\" stroke=\"{stroke}\" stroke-width=\"2.5\"/><polygon points=\"{x2:.1},{y2:.1} {:.1},{:.1} {:.1},{:.1}\" fill=\"{stroke}\"/></g>",
+            hx - 5.0 * uy,
+            hy + 5.0 * ux,
+            hx + 5.0 * uy,
+            hy - 5.0 * ux
+        );
+    }
+
+    /// A car seen from above, driving to the right, with its role name on it.
+    #[allow(clippy::too_many_arguments)]
+    pub fn car(
+        &mut self,
+        cx: f64,
+        cy: f64,
+        l: f64,
+        w: f64,
+        fill: &str,
+        label: &str,
+        class: &str,
+        role: &str,
+    ) {
+        let (x, y) = (cx - l / 2.0, cy - w / 2.0);
+        let _ = writeln!(
+            self.out,
+            "<g class=\"{class}\" data-role=\"{}\" data-x=\"{cx:.1}\" data-y=\"{cy:.1}\"><rect x=\"{x:.1}\" y=\"{y:.1}\" width=\"{l:.1}\" height=\"{w:.1}\" rx=\"7\" fill=\"{fill}\" stroke=\"#1d2330\" stroke-width=\"1\"/><rect x=\"{:.1}\" y=\"{:.1}\" width=\"{:.1}\" height=\"{:.1}\" rx=\"3\" fill=\"#ffffff\" fill-opacity=\"0.55\"/>",
+            escape(role),
+            cx + l * 0.14,
+            cy - w * 0.36,
+            l * 0.18,
+            w * 0.72
+        );
+        if !label.is_empty() {
+            let _ = write!(
+                self.out,
+                "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"11\" fill=\"#ffffff\" text-anchor=\"middle\" font-weight=\"bold\">{}</text>",
+                cx - l * 0.1,
+                cy + 4.0,
+                escape(label)
+            );
+        }
+        self.out.push_str("</g>\n");
+    }
+}

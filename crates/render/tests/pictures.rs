@@ -1,0 +1,217 @@
+//! The pictures of the case study, parsed back: symbols, frame colours, distance labels,
+//! layout order; snapshots of every explanation; the report's bands.
+
+use tscx_model::{load, Model, SourceFile};
+use tscx_render::{BLUE, GREEN, RED};
+
+fn model() -> Model {
+    load(&SourceFile::new(
+        "overtaking.tsc",
+        include_str!("../../../examples/overtaking.tsc"),
+    ))
+    .model
+    .unwrap()
+}
+
+fn picture(stem: &str) -> String {
+    let m = model();
+    let (_, p) = tscx_render::all(&m)
+        .into_iter()
+        .find(|(s, _)| s == stem)
+        .unwrap_or_else(|| panic!("no picture {stem}"));
+    p.document()
+}
+
+fn with_class<'a>(doc: &'a roxmltree::Document, class: &str) -> Vec<roxmltree::Node<'a, 'a>> {
+    doc.descendants()
+        .filter(|n| {
+            n.attribute("class")
+                .is_some_and(|c| c.split_whitespace().any(|w| w == class))
+        })
+        .collect()
+}
+
+fn car_x(doc: &roxmltree::Document, role: &str) -> f64 {
+    let n = with_class(doc, "symbol")
+        .into_iter()
+        .find(|n| n.attribute("data-role") == Some(role))
+        .unwrap_or_else(|| panic!("no {role}"));
+    n.attribute("data-x").unwrap().parse().unwrap()
+}
+
+#[test]
+fn a_context_has_its_symbols_distance_line_and_boxes() {
+    let svg = picture("context-S2");
+    let doc = roxmltree::Document::parse(&svg).expect("valid SVG");
+    // ego, other, and the crossed-out car of the nowhere-box.
+    assert_eq!(with_class(&doc, "symbol").len(), 3);
+    assert_eq!(with_class(&doc, "crossed").len(), 1);
+    assert_eq!(with_class(&doc, "somewhere-box").len(), 2);
+    assert_eq!(with_class(&doc, "nowhere-box").len(), 1);
+    let labels: Vec<&str> = with_class(&doc, "distance-label")
+        .iter()
+        .filter_map(|n| n.text())
+        .collect();
+    assert_eq!(labels, ["≤ 25 m"]);
+    // Three line anchors, the middle one dashed.
+    let lines = with_class(&doc, "line-anchor");
+    assert_eq!(lines.len(), 3);
+    assert_eq!(
+        lines
+            .iter()
+            .filter(|l| l.attribute("stroke-dasharray").is_some())
+            .count(),
+        1
+    );
+    // ego behind other: ego drawn left of other.
+    assert!(car_x(&doc, "ego") < car_x(&doc, "other"));
+    // The indicator must be off: no blob, and the clause is listed in words.
+    assert!(with_class(&doc, "blob").is_empty());
+    let clauses: Vec<&str> = with_class(&doc, "clause")
+        .iter()
+        .filter_map(|n| n.text())
+        .collect();
+    assert_eq!(clauses, ["ego's left indicator is off"]);
+}
+
+#[test]
+fn distance_labels_and_layout_order_follow_the_elements() {
+    let s1 = picture("context-S1");
+    let doc = roxmltree::Document::parse(&s1).unwrap();
+    let labels: Vec<&str> = with_class(&doc, "distance-label")
+        .iter()
+        .filter_map(|n| n.text())
+        .collect();
+    assert_eq!(labels, ["> 25 m"]);
+    // In the chart of overtake_return ego is ahead of other in both nodes.
+    let chart = picture("chart-overtake_return");
+    let doc = roxmltree::Document::parse(&chart).unwrap();
+    let egos: Vec<f64> = with_class(&doc, "symbol")
+        .iter()
+        .filter(|n| n.attribute("data-role") == Some("ego"))
+        .map(|n| n.attribute("data-x").unwrap().parse().unwrap())
+        .collect();
+    let others: Vec<f64> = with_class(&doc, "symbol")
+        .iter()
+        .filter(|n| n.attribute("data-role") == Some("other"))
+        .map(|n| n.attribute("data-x").unwrap().parse().unwrap())
+        .collect();
+    assert_eq!((egos.len(), others.len()), (2, 2));
+    assert!(
+        egos.iter().zip(&others).all(|(e, o)| e > o),
+        "{egos:?} {others:?}"
+    );
+    // The second node requires the right indicator: one blob.
+    assert_eq!(with_class(&doc, "blob").len(), 1);
+    assert_eq!(with_class(&doc, "seq-arrow").len(), 1);
+    // A raw clause `ego.pos.x + safe_dist ≤ other.pos.x` is drawn as a distance line.
+    let abort = picture("chart-change_abort");
+    let doc = roxmltree::Document::parse(&abort).unwrap();
+    let labels: Vec<&str> = with_class(&doc, "distance-label")
+        .iter()
+        .filter_map(|n| n.text())
+        .collect();
+    assert_eq!(labels, ["≥ safe_dist"]);
+}
+
+#[test]
+fn explanation_frames_follow_the_papers_colour_rule() {
+    let m = model();
+    for e in &m.explanations {
+        let svg = tscx_render::explanation(&m, e).document();
+        let doc = roxmltree::Document::parse(&svg).unwrap();
+        let frame = |kind: &str| {
+            doc.descendants()
+                .find(|n| n.attribute("class") == Some(&format!("frame {kind}") as &str))
+                .and_then(|n| n.attribute("stroke"))
+                .map(str::to_string)
+        };
+        let want = if e.expectable.len() > 1 { BLUE } else { GREEN };
+        assert_eq!(frame("expectable").as_deref(), Some(want), "{}", e.name);
+        assert_eq!(frame("unexpectable").as_deref(), Some(RED), "{}", e.name);
+        // The context first, then each manoeuvre with its name.
+        let titles: Vec<&str> = with_class(&doc, "manoeuvre-title")
+            .iter()
+            .filter_map(|n| n.text())
+            .collect();
+        assert_eq!(titles.len(), e.expectable.len() + e.unexpectable.len());
+    }
+    // approaching has two expectable manoeuvres: blue.
+    assert_eq!(m.explanations[0].expectable.len(), 2);
+}
+
+#[test]
+fn every_explanation_matches_its_snapshot() {
+    let m = model();
+    for e in &m.explanations {
+        insta::assert_snapshot!(
+            format!("explanation-{}", e.name),
+            tscx_render::explanation(&m, e).document()
+        );
+    }
+}
+
+#[test]
+fn pictures_rasterise_to_png() {
+    let png = tscx_render::png(&picture("context-C3"), 1.0).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(png.len() > 2000);
+}
+
+#[test]
+fn the_report_of_the_nominal_drive_has_the_four_bands_in_order() {
+    let m = model();
+    let frames = tscx_sim::run(&tscx_sim::Scenario::builtin("overtaking").unwrap(), None);
+    let mut mon = tscx_monitor::Monitor::new(&m, Default::default()).unwrap();
+    let mut sf = tscx_monitor::SlotFrame::default();
+    let mut events = Vec::new();
+    let mut points = Vec::new();
+    for f in &frames {
+        sf.fill(mon.layout(), f).unwrap();
+        mon.step(&sf, &mut events);
+        points.push((f.t, 0.0));
+    }
+    mon.finish(&mut events);
+    let series = vec![tscx_render::report::Series {
+        name: "zero".into(),
+        panel: 0,
+        points,
+    }];
+    let drive = tscx_render::report::Drive {
+        title: "nominal".into(),
+        series,
+        panels: vec!["p".into()],
+        events: &events,
+        stats: &mon.stats,
+    };
+    let html = tscx_render::report::html(&m, &drive);
+    // Self-contained: no script, no stylesheet or image fetched from anywhere.
+    for fetch in [
+        "<script",
+        "<link",
+        "src=\"http",
+        "href=\"http",
+        "url(http",
+        "@import",
+    ] {
+        assert!(
+            !html.contains(fetch),
+            "the report fetches something: {fetch}"
+        );
+    }
+    let svg_start = html.find("<svg").unwrap();
+    let svg_end = html[svg_start..].find("</svg>").unwrap() + svg_start + 6;
+    let doc = roxmltree::Document::parse(&html[svg_start..svg_end]).unwrap();
+    let bands: Vec<&str> = with_class(&doc, "band")
+        .iter()
+        .filter_map(|n| n.attribute("data-explanation"))
+        .collect();
+    assert_eq!(
+        bands,
+        ["approaching", "closing_gap", "lane_change", "overtaking"]
+    );
+    assert_eq!(with_class(&doc, "recognition").len(), 4);
+    assert_eq!(with_class(&doc, "uncovered").len(), 1);
+    // Every explanation shown is pictured.
+    assert_eq!(html.matches("class=\"explanation\"").count(), 4);
+}

@@ -1,0 +1,347 @@
+//! `tscx render`, `tscx explain` and `tscx report`.
+
+use std::io::Write;
+
+use crate::cli::{spec_path, Common, Error, EXIT_OK, EXIT_SPEC};
+use crate::spec::{self, Loaded};
+
+fn model(c: &Common) -> Result<Option<Box<tscx_model::Model>>, Error> {
+    let path = spec_path(c)?;
+    Ok(match spec::load(path, &c.params, true)? {
+        Loaded::SpecErrors => None,
+        Loaded::Model(m, _, _) => Some(m),
+    })
+}
+
+pub fn render(c: &Common) -> Result<u8, Error> {
+    let Some(model) = model(c)? else {
+        return Ok(EXIT_SPEC);
+    };
+    let dir = c
+        .out
+        .as_deref()
+        .ok_or_else(|| "render needs --out DIR".to_string())?;
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create `{dir}`: {e}"))?;
+    let pictures = tscx_render::all(&model);
+    let write = |name: &str, bytes: &[u8]| {
+        let p = std::path::Path::new(dir).join(name);
+        std::fs::write(&p, bytes).map_err(|e| format!("cannot write `{}`: {e}", p.display()))
+    };
+    for (stem, p) in &pictures {
+        let doc = p.document();
+        write(&format!("{stem}.svg"), doc.as_bytes())?;
+        if c.png {
+            let png = tscx_render::png(&doc, 2.0).map_err(|e| format!("{stem}: {e}"))?;
+            write(&format!("{stem}.png"), &png)?;
+        }
+    }
+    write(
+        "index.html",
+        tscx_render::gallery(&model, &pictures).as_bytes(),
+    )?;
+    println!(
+        "{dir}: {} pictures{} and index.html",
+        pictures.len(),
+        if c.png { " (SVG and PNG)" } else { "" }
+    );
+    Ok(EXIT_OK)
+}
+
+pub fn explain(c: &Common) -> Result<u8, Error> {
+    let Some(m) = model(c)? else {
+        return Ok(EXIT_SPEC);
+    };
+    let name = c.rest.first().ok_or_else(|| {
+        "explain needs the NAME of an explanation, manoeuvre, situation or node".to_string()
+    })?;
+    let mut out = std::io::stdout().lock();
+    if let Some(e) = m.explanations.iter().find(|e| &e.name == name) {
+        let s = &m.situations[e.context.0];
+        writeln!(
+            out,
+            "{} — {}",
+            e.name,
+            e.description.as_deref().unwrap_or("")
+        )?;
+        writeln!(out, "\nWhen {}.", m.node_text(s.node))?;
+        for (what, set) in [
+            ("Expectable", &e.expectable),
+            ("Unexpectable", &e.unexpectable),
+        ] {
+            writeln!(out, "\n{what}:")?;
+            for id in set.iter() {
+                let man = &m.manoeuvres[id.0];
+                writeln!(
+                    out,
+                    "  {} ({}): {}.",
+                    man.description.as_deref().unwrap_or(&man.name),
+                    man.name,
+                    m.chart_text(&man.chart)
+                )?;
+            }
+        }
+        writeln!(
+            out,
+            "\n{} = {}",
+            s.name,
+            m.node_to_lines(s.node).join("\n     ")
+        )?;
+        return Ok(EXIT_OK);
+    }
+    if let Some(man) = m.manoeuvres.iter().find(|x| &x.name == name) {
+        writeln!(
+            out,
+            "{}: {}.",
+            man.description.as_deref().unwrap_or(&man.name),
+            m.chart_text(&man.chart)
+        )?;
+        writeln!(
+            out,
+            "{} = {}",
+            man.name,
+            m.chart_to_lines(&man.chart).join("\n     ")
+        )?;
+        return Ok(EXIT_OK);
+    }
+    let node = m
+        .situations
+        .iter()
+        .find(|s| &s.name == name)
+        .map(|s| s.node)
+        .or_else(|| {
+            m.nodes
+                .iter()
+                .position(|n| n.name.as_deref() == Some(name))
+                .map(tscx_model::NodeId)
+        });
+    if let Some(n) = node {
+        writeln!(out, "{}.", m.node_text(n))?;
+        writeln!(out, "{name} = {}", m.node_to_lines(n).join("\n     "))?;
+        return Ok(EXIT_OK);
+    }
+    let mut names: Vec<&str> = m.explanations.iter().map(|e| e.name.as_str()).collect();
+    names.extend(m.manoeuvres.iter().map(|x| x.name.as_str()));
+    names.extend(m.situations.iter().map(|x| x.name.as_str()));
+    Err(format!(
+        "`{name}` names nothing in the spec: {}",
+        tscx_reporting::suggestion("name", name, names.iter().copied())
+    )
+    .into())
+}
+
+/// A plotted signal: `distance` (ego to the explained car, along x) or `ID.ATTR[.x|.y]`.
+enum Signal {
+    Distance,
+    Attr {
+        id: String,
+        attr: String,
+        comp: Option<String>,
+    },
+}
+
+fn signals(c: &Common) -> Result<Vec<(Signal, usize, String)>, Error> {
+    match &c.plot {
+        None => Ok(vec![
+            (Signal::Distance, 0, "distance ego → other".into()),
+            (
+                Signal::Attr {
+                    id: "ego".into(),
+                    attr: "pos".into(),
+                    comp: Some("y".into()),
+                },
+                1,
+                "ego.pos.y".into(),
+            ),
+            (
+                Signal::Attr {
+                    id: "".into(),
+                    attr: "pos".into(),
+                    comp: Some("y".into()),
+                },
+                1,
+                "other.pos.y".into(),
+            ),
+        ]),
+        Some(list) => list
+            .split(',')
+            .enumerate()
+            .map(|(i, item)| {
+                let item = item.trim();
+                if item == "distance" {
+                    return Ok((Signal::Distance, i, item.to_string()));
+                }
+                let mut parts = item.splitn(3, '.');
+                let (Some(id), Some(attr)) = (parts.next(), parts.next()) else {
+                    return Err(Error::Usage(format!(
+                        "--plot: `{item}` is not `distance` or ID.ATTRIBUTE[.x|.y]"
+                    )));
+                };
+                let comp = parts.next().map(str::to_string);
+                Ok((
+                    Signal::Attr {
+                        id: id.into(),
+                        attr: attr.into(),
+                        comp,
+                    },
+                    i,
+                    item.to_string(),
+                ))
+            })
+            .collect(),
+    }
+}
+
+/// One frame for the figure: its time, every object's position, the custom signals.
+type Sample = (f64, Vec<(String, f64, f64)>, Vec<f64>);
+
+pub fn report(c: &Common) -> Result<u8, Error> {
+    let Some(model) = model(c)? else {
+        return Ok(EXIT_SPEC);
+    };
+    let out_path = c
+        .out
+        .as_deref()
+        .ok_or_else(|| "report needs --out report.html".to_string())?;
+    let mut opts = crate::monitor::options(c);
+    opts.timing = true;
+    let mut monitor = match tscx_monitor::Monitor::new(&model, opts) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(EXIT_SPEC);
+        }
+    };
+    let mut src = crate::monitor::open_input(c, monitor.layout())?;
+    let wanted = signals(c)?;
+    // Positions of every object with a position, per frame, to plot after the run.
+    let mut samples: Vec<Sample> = Vec::new();
+    let mut frame = tscx_monitor::SlotFrame::default();
+    let mut events = Vec::new();
+    let mut all = Vec::new();
+    let layout = monitor.layout().clone();
+    let value = |f: &tscx_monitor::SlotFrame, id: &str, attr: &str, comp: &Option<String>| -> f64 {
+        let Some(o) = f.find(id) else { return f64::NAN };
+        let cl = &layout.classes[f.objects[o].class.0];
+        let Some(a) = cl.attr_name.iter().position(|n| n == attr) else {
+            return f64::NAN;
+        };
+        let slot = cl.attr_slot[a] + usize::from(comp.as_deref() == Some("y"));
+        f.slot(o, slot)
+    };
+    loop {
+        events.clear();
+        match src.next(&layout, &mut frame)? {
+            tscx_io::Next::End => break,
+            tscx_io::Next::Frame => {
+                monitor.step(&frame, &mut events);
+                let mut pos = Vec::new();
+                for (i, o) in frame.objects.iter().enumerate() {
+                    let cl = &layout.classes[o.class.0];
+                    if let Some(a) = cl.attr_name.iter().position(|n| n == "pos") {
+                        let s = cl.attr_slot[a];
+                        pos.push((
+                            frame.id(i).to_string(),
+                            frame.slot(i, s),
+                            frame.slot(i, s + 1),
+                        ));
+                    }
+                }
+                let custom = wanted
+                    .iter()
+                    .map(|(sig, _, _)| match sig {
+                        Signal::Attr { id, attr, comp } if !id.is_empty() => {
+                            value(&frame, id, attr, comp)
+                        }
+                        _ => f64::NAN,
+                    })
+                    .collect();
+                samples.push((frame.t, pos, custom));
+            }
+            tscx_io::Next::Bad {
+                line,
+                t,
+                field,
+                message,
+            } => {
+                monitor.bad_frame(t, field, message, &mut events);
+                if let Some(e) = events.last_mut() {
+                    e.frame = line;
+                }
+            }
+        }
+        all.extend(events.iter().cloned());
+    }
+    events.clear();
+    monitor.finish(&mut events);
+    all.extend(events);
+    // The car the explanations are about: the first binding of `other`.
+    let other = all
+        .iter()
+        .find_map(|e| {
+            e.binding
+                .iter()
+                .find(|(r, _)| r == "other")
+                .map(|(_, o)| o.clone())
+        })
+        .or_else(|| {
+            samples
+                .first()
+                .and_then(|s| s.1.iter().find(|p| p.0 != "ego").map(|p| p.0.clone()))
+        })
+        .unwrap_or_default();
+    let find =
+        |pos: &[(String, f64, f64)], id: &str| pos.iter().find(|p| p.0 == id).map(|p| (p.1, p.2));
+    let mut series: Vec<tscx_render::report::Series> = Vec::new();
+    let panels: Vec<String> = if c.plot.is_none() {
+        vec![
+            format!("distance ego → {other} along x [m]"),
+            "lateral position y [m]".into(),
+        ]
+    } else {
+        wanted.iter().map(|(_, _, n)| n.clone()).collect()
+    };
+    for (k, (sig, panel, name)) in wanted.iter().enumerate() {
+        let points = samples
+            .iter()
+            .map(|(t, pos, custom)| {
+                let v = match sig {
+                    Signal::Distance => match (find(pos, "ego"), find(pos, &other)) {
+                        (Some(e), Some(o)) => o.0 - e.0,
+                        _ => f64::NAN,
+                    },
+                    Signal::Attr { id, .. } if id.is_empty() => {
+                        find(pos, &other).map_or(f64::NAN, |p| p.1)
+                    }
+                    Signal::Attr { .. } => custom[k],
+                };
+                (*t, v)
+            })
+            .collect();
+        let name = match name.as_str() {
+            "other.pos.y" => format!("{other}.pos.y"),
+            "distance ego → other" => format!("distance ego → {other}"),
+            _ => name.clone(),
+        };
+        series.push(tscx_render::report::Series {
+            name,
+            panel: *panel,
+            points,
+        });
+    }
+    let title = format!("{} on {}", spec_path(c)?, c.input.as_deref().unwrap_or("?"));
+    let drive = tscx_render::report::Drive {
+        title,
+        series,
+        panels,
+        events: &all,
+        stats: &monitor.stats,
+    };
+    let html = tscx_render::report::html(&model, &drive);
+    std::fs::write(out_path, html).map_err(|e| format!("cannot write `{out_path}`: {e}"))?;
+    println!(
+        "{out_path}: {} frames, {} events",
+        monitor.stats.frames,
+        all.len()
+    );
+    Ok(EXIT_OK)
+}
