@@ -1058,13 +1058,39 @@ pub fn gallery(model: &Model, pictures: &[(String, Picture)]) -> String {
     h
 }
 
-/// Rasterise an SVG document to PNG (system fonts loaded so that text survives).
+/// Rasterises SVG documents to PNG, with the system fonts loaded once so that text
+/// survives.
+#[cfg(feature = "png")]
+pub struct Rasterizer {
+    opt: resvg::usvg::Options<'static>,
+}
+
+#[cfg(feature = "png")]
+impl Default for Rasterizer {
+    fn default() -> Self {
+        let mut opt = resvg::usvg::Options::default();
+        opt.fontdb_mut().load_system_fonts();
+        Rasterizer { opt }
+    }
+}
+
+#[cfg(feature = "png")]
+impl Rasterizer {
+    pub fn png(&self, document: &str, scale: f32) -> Result<Vec<u8>, String> {
+        rasterise(&self.opt, document, scale)
+    }
+}
+
+/// Rasterise one SVG document to PNG (loads the system fonts; use a [`Rasterizer`] for many).
 #[cfg(feature = "png")]
 pub fn png(document: &str, scale: f32) -> Result<Vec<u8>, String> {
+    Rasterizer::default().png(document, scale)
+}
+
+#[cfg(feature = "png")]
+fn rasterise(opt: &resvg::usvg::Options, document: &str, scale: f32) -> Result<Vec<u8>, String> {
     use resvg::{tiny_skia, usvg};
-    let mut opt = usvg::Options::default();
-    opt.fontdb_mut().load_system_fonts();
-    let tree = usvg::Tree::from_str(document, &opt).map_err(|e| format!("invalid SVG: {e}"))?;
+    let tree = usvg::Tree::from_str(document, opt).map_err(|e| format!("invalid SVG: {e}"))?;
     let size = tree.size();
     let (w, h) = (
         (size.width() * scale).ceil() as u32,

@@ -27,11 +27,12 @@ pub fn render(c: &Common) -> Result<u8, Error> {
         let p = std::path::Path::new(dir).join(name);
         std::fs::write(&p, bytes).map_err(|e| format!("cannot write `{}`: {e}", p.display()))
     };
+    let raster = c.png.then(tscx_render::Rasterizer::default);
     for (stem, p) in &pictures {
         let doc = p.document();
         write(&format!("{stem}.svg"), doc.as_bytes())?;
-        if c.png {
-            let png = tscx_render::png(&doc, 2.0).map_err(|e| format!("{stem}: {e}"))?;
+        if let Some(r) = &raster {
+            let png = r.png(&doc, 2.0).map_err(|e| format!("{stem}: {e}"))?;
             write(&format!("{stem}.png"), &png)?;
         }
     }

@@ -166,3 +166,89 @@ fn the_built_in_spec_is_the_example() {
         std::fs::read_to_string(root().join("tests/golden/overtaking.formulas.txt")).unwrap()
     );
 }
+
+#[test]
+fn render_writes_every_picture_and_a_gallery() {
+    let dir = std::env::temp_dir().join(format!("tscx-render-{}", std::process::id()));
+    let (code, out, err) = tscx(&[
+        "render",
+        "examples/overtaking.tsc",
+        "--out",
+        dir.to_str().unwrap(),
+        "--png",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("31 pictures (SVG and PNG)"), "{out}");
+    for stem in [
+        "explanation-closing_gap",
+        "context-S2",
+        "chart-close_overtake",
+    ] {
+        let svg = std::fs::read_to_string(dir.join(format!("{stem}.svg"))).unwrap();
+        assert!(svg.starts_with("<svg xmlns"), "{stem}");
+        let png = std::fs::read(dir.join(format!("{stem}.png"))).unwrap();
+        assert_eq!(&png[..4], b"\x89PNG");
+    }
+    let index = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    assert_eq!(index.matches("<img src=\"explanation-").count(), 4);
+}
+
+#[test]
+fn explain_prints_the_text_form_and_the_formula() {
+    let (code, out, _) = tscx(&["explain", "examples/overtaking.tsc", "closing_gap"]);
+    assert_eq!(code, 0);
+    assert!(out.contains("When ego drives in the right lane, other drives in the right lane, ego is at most 25 m behind other"), "{out}");
+    assert!(
+        out.contains("Unexpectable:\n  overtake on the right"),
+        "{out}"
+    );
+    assert!(out.contains("S2 = ego.pos.y > lane.yR"), "{out}");
+    let (code, out, _) = tscx(&["explain", "examples/overtaking.tsc", "change_abort"]);
+    assert_eq!(code, 0);
+    assert!(out.starts_with("abort the lane change, slow down and fall back behind the other car: first ego drives in the right or the left lane"), "{out}");
+    let (code, _, err) = tscx(&["explain", "examples/overtaking.tsc", "clsing_gap"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("did you mean `closing_gap`?"), "{err}");
+}
+
+#[test]
+fn report_of_a_recorded_drive() {
+    let out_file = std::env::temp_dir().join(format!("tscx-report-{}.html", std::process::id()));
+    let (code, out, err) = tscx(&[
+        "report",
+        "examples/overtaking.tsc",
+        "--input",
+        "tests/fixtures/highway_overtake_20hz.csv",
+        "--map",
+        "examples/highway-env.toml",
+        "--out",
+        out_file.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("601 frames"), "{out}");
+    let html = std::fs::read_to_string(&out_file).unwrap();
+    for band in ["approaching", "lane_change", "overtaking"] {
+        assert!(
+            html.contains(&format!("<g class=\"band\" data-explanation=\"{band}\">")),
+            "{band}"
+        );
+    }
+    assert!(
+        html.contains("distance ego → other"),
+        "the default figure plots the distance to the car explained"
+    );
+    assert!(html.contains("<td class=\"expectable\">expectable</td>"));
+    let (code, _, err) = tscx(&[
+        "report",
+        "examples/overtaking.tsc",
+        "--input",
+        "tests/fixtures/overtaking-nominal.jsonl",
+        "--out",
+        out_file.to_str().unwrap(),
+        "--plot",
+        "ego.v,van.v",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let html = std::fs::read_to_string(&out_file).unwrap();
+    assert!(html.contains(">ego.v</text>") && html.contains(">van.v</text>"));
+}
