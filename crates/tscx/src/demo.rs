@@ -87,13 +87,6 @@ fn print_event(out: &mut impl Write, e: &Event, color: bool) -> std::io::Result<
 }
 
 pub fn run(c: &Common) -> Result<u8, Error> {
-    if c.report.is_some() {
-        return Err(
-            "--report needs the drive report (`tscx report`), which this version does not have yet"
-                .to_string()
-                .into(),
-        );
-    }
     let spec_path = c.spec.as_deref().unwrap_or("builtin:overtaking");
     let model = match spec::load(spec_path, &c.params, true)? {
         Loaded::SpecErrors => return Ok(EXIT_SPEC),
@@ -141,6 +134,12 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         let start = Instant::now();
         let mut sf = SlotFrame::default();
         let mut events = Vec::new();
+        // The first drive goes into the report, if one is asked for.
+        let mut rec = match (&c.report, round) {
+            (Some(_), 1) => Some(crate::pictures::Recorder::new(c, monitor.layout())?),
+            _ => None,
+        };
+        let mut all = Vec::new();
         while let Some(frame) = sim.next_frame() {
             let due = start + Duration::from_secs_f64(frame.t / speed);
             if let Some(wait) = due.checked_duration_since(Instant::now()) {
@@ -148,12 +147,20 @@ pub fn run(c: &Common) -> Result<u8, Error> {
             }
             events.clear();
             match sf.fill(monitor.layout(), &frame) {
-                Ok(()) => monitor.step(&sf, &mut events),
+                Ok(()) => {
+                    monitor.step(&sf, &mut events);
+                    if let Some(r) = &mut rec {
+                        r.record(&sf);
+                    }
+                }
                 Err(e) => monitor.bad_frame(Some(frame.t), "", e.to_string(), &mut events),
             }
             for e in &events {
                 print_event(&mut stdout, e, color)?;
                 hub.event(&e.to_json().to_string());
+            }
+            if rec.is_some() {
+                all.extend(events.iter().cloned());
             }
             hub.frame(&frame_json(&frame));
         }
@@ -162,6 +169,17 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         for e in &events {
             print_event(&mut stdout, e, color)?;
             hub.event(&e.to_json().to_string());
+        }
+        if let (Some(r), Some(path)) = (&rec, &c.report) {
+            all.extend(events.iter().cloned());
+            r.write(
+                &model,
+                format!("tscx demo, scenario `{}`", scenario.name),
+                &all,
+                &monitor.stats,
+                path,
+            )?;
+            writeln!(stdout, "report of the drive: {path}")?;
         }
         writeln!(stdout, "— end of the drive; it starts again in 5 s —")?;
         std::thread::sleep(Duration::from_secs_f64(5.0 / speed.max(1.0)));
@@ -180,11 +198,20 @@ fn headless(
     let mut sf = SlotFrame::default();
     let mut all = Vec::new();
     let mut events = Vec::new();
+    let mut rec = match &c.report {
+        Some(_) => Some(crate::pictures::Recorder::new(c, monitor.layout())?),
+        None => None,
+    };
     let started = Instant::now();
     while let Some(frame) = sim.next_frame() {
         events.clear();
         match sf.fill(monitor.layout(), &frame) {
-            Ok(()) => monitor.step(&sf, &mut events),
+            Ok(()) => {
+                monitor.step(&sf, &mut events);
+                if let Some(r) = &mut rec {
+                    r.record(&sf);
+                }
+            }
             Err(e) => monitor.bad_frame(Some(frame.t), "", e.to_string(), &mut events),
         }
         all.extend(events.iter().cloned());
@@ -192,6 +219,15 @@ fn headless(
     events.clear();
     monitor.finish(&mut events);
     all.extend(events);
+    if let (Some(r), Some(path)) = (&rec, &c.report) {
+        r.write(
+            model,
+            format!("tscx demo --headless, scenario `{}`", scenario.name),
+            &all,
+            &monitor.stats,
+            path,
+        )?;
+    }
     for e in &all {
         print_event(&mut out, e, color)?;
     }
@@ -241,5 +277,8 @@ fn headless(
     }
     let uncovered = monitor.stats.uncovered_share() * 100.0;
     writeln!(out, "  uncovered (⊥): {uncovered:.1} % of the drive")?;
+    if let Some(path) = &c.report {
+        writeln!(out, "  report: {path}")?;
+    }
     Ok(EXIT_OK)
 }

@@ -195,6 +195,144 @@ fn signals(c: &Common) -> Result<Vec<(Signal, usize, String)>, Error> {
 /// One frame for the figure: its time, every object's position, the custom signals.
 type Sample = (f64, Vec<(String, f64, f64)>, Vec<f64>);
 
+/// Collects what the report's figure plots, frame by frame.
+pub struct Recorder {
+    wanted: Vec<(Signal, usize, String)>,
+    samples: Vec<Sample>,
+    layout: tscx_monitor::Layout,
+    plot_given: bool,
+}
+
+impl Recorder {
+    pub fn new(c: &Common, layout: &tscx_monitor::Layout) -> Result<Recorder, Error> {
+        Ok(Recorder {
+            wanted: signals(c)?,
+            samples: Vec::new(),
+            layout: layout.clone(),
+            plot_given: c.plot.is_some(),
+        })
+    }
+
+    fn value(
+        &self,
+        f: &tscx_monitor::SlotFrame,
+        id: &str,
+        attr: &str,
+        comp: &Option<String>,
+    ) -> f64 {
+        let Some(o) = f.find(id) else { return f64::NAN };
+        let cl = &self.layout.classes[f.objects[o].class.0];
+        let Some(a) = cl.attr_name.iter().position(|n| n == attr) else {
+            return f64::NAN;
+        };
+        let slot = cl.attr_slot[a] + usize::from(comp.as_deref() == Some("y"));
+        f.slot(o, slot)
+    }
+
+    pub fn record(&mut self, frame: &tscx_monitor::SlotFrame) {
+        let mut pos = Vec::new();
+        for (i, o) in frame.objects.iter().enumerate() {
+            let cl = &self.layout.classes[o.class.0];
+            if let Some(a) = cl.attr_name.iter().position(|n| n == "pos") {
+                let s = cl.attr_slot[a];
+                pos.push((
+                    frame.id(i).to_string(),
+                    frame.slot(i, s),
+                    frame.slot(i, s + 1),
+                ));
+            }
+        }
+        let custom = self
+            .wanted
+            .iter()
+            .map(|(sig, _, _)| match sig {
+                Signal::Attr { id, attr, comp } if !id.is_empty() => {
+                    self.value(frame, id, attr, comp)
+                }
+                _ => f64::NAN,
+            })
+            .collect();
+        self.samples.push((frame.t, pos, custom));
+    }
+
+    /// Write the report of the recorded drive.
+    pub fn write(
+        &self,
+        model: &tscx_model::Model,
+        title: String,
+        all: &[tscx_monitor::Event],
+        stats: &tscx_monitor::Stats,
+        out_path: &str,
+    ) -> Result<(), Error> {
+        // The car the explanations are about: the first binding of `other`.
+        let other = all
+            .iter()
+            .find_map(|e| {
+                e.binding
+                    .iter()
+                    .find(|(r, _)| r == "other")
+                    .map(|(_, o)| o.clone())
+            })
+            .or_else(|| {
+                self.samples
+                    .first()
+                    .and_then(|s| s.1.iter().find(|p| p.0 != "ego").map(|p| p.0.clone()))
+            })
+            .unwrap_or_default();
+        let find = |pos: &[(String, f64, f64)], id: &str| {
+            pos.iter().find(|p| p.0 == id).map(|p| (p.1, p.2))
+        };
+        let panels: Vec<String> = if self.plot_given {
+            self.wanted.iter().map(|(_, _, n)| n.clone()).collect()
+        } else {
+            vec![
+                format!("distance ego → {other} along x [m]"),
+                "lateral position y [m]".into(),
+            ]
+        };
+        let mut series = Vec::new();
+        for (k, (sig, panel, name)) in self.wanted.iter().enumerate() {
+            let points = self
+                .samples
+                .iter()
+                .map(|(t, pos, custom)| {
+                    let v = match sig {
+                        Signal::Distance => match (find(pos, "ego"), find(pos, &other)) {
+                            (Some(e), Some(o)) => o.0 - e.0,
+                            _ => f64::NAN,
+                        },
+                        Signal::Attr { id, .. } if id.is_empty() => {
+                            find(pos, &other).map_or(f64::NAN, |p| p.1)
+                        }
+                        Signal::Attr { .. } => custom[k],
+                    };
+                    (*t, v)
+                })
+                .collect();
+            let name = match name.as_str() {
+                "other.pos.y" => format!("{other}.pos.y"),
+                "distance ego → other" => format!("distance ego → {other}"),
+                _ => name.clone(),
+            };
+            series.push(tscx_render::report::Series {
+                name,
+                panel: *panel,
+                points,
+            });
+        }
+        let drive = tscx_render::report::Drive {
+            title,
+            series,
+            panels,
+            events: all,
+            stats,
+        };
+        let html = tscx_render::report::html(model, &drive);
+        std::fs::write(out_path, html).map_err(|e| format!("cannot write `{out_path}`: {e}"))?;
+        Ok(())
+    }
+}
+
 pub fn report(c: &Common) -> Result<u8, Error> {
     let Some(model) = model(c)? else {
         return Ok(EXIT_SPEC);
@@ -213,50 +351,18 @@ pub fn report(c: &Common) -> Result<u8, Error> {
         }
     };
     let mut src = crate::monitor::open_input(c, monitor.layout())?;
-    let wanted = signals(c)?;
-    // Positions of every object with a position, per frame, to plot after the run.
-    let mut samples: Vec<Sample> = Vec::new();
+    let layout = monitor.layout().clone();
+    let mut rec = Recorder::new(c, &layout)?;
     let mut frame = tscx_monitor::SlotFrame::default();
     let mut events = Vec::new();
     let mut all = Vec::new();
-    let layout = monitor.layout().clone();
-    let value = |f: &tscx_monitor::SlotFrame, id: &str, attr: &str, comp: &Option<String>| -> f64 {
-        let Some(o) = f.find(id) else { return f64::NAN };
-        let cl = &layout.classes[f.objects[o].class.0];
-        let Some(a) = cl.attr_name.iter().position(|n| n == attr) else {
-            return f64::NAN;
-        };
-        let slot = cl.attr_slot[a] + usize::from(comp.as_deref() == Some("y"));
-        f.slot(o, slot)
-    };
     loop {
         events.clear();
         match src.next(&layout, &mut frame)? {
             tscx_io::Next::End => break,
             tscx_io::Next::Frame => {
                 monitor.step(&frame, &mut events);
-                let mut pos = Vec::new();
-                for (i, o) in frame.objects.iter().enumerate() {
-                    let cl = &layout.classes[o.class.0];
-                    if let Some(a) = cl.attr_name.iter().position(|n| n == "pos") {
-                        let s = cl.attr_slot[a];
-                        pos.push((
-                            frame.id(i).to_string(),
-                            frame.slot(i, s),
-                            frame.slot(i, s + 1),
-                        ));
-                    }
-                }
-                let custom = wanted
-                    .iter()
-                    .map(|(sig, _, _)| match sig {
-                        Signal::Attr { id, attr, comp } if !id.is_empty() => {
-                            value(&frame, id, attr, comp)
-                        }
-                        _ => f64::NAN,
-                    })
-                    .collect();
-                samples.push((frame.t, pos, custom));
+                rec.record(&frame);
             }
             tscx_io::Next::Bad {
                 line,
@@ -275,70 +381,8 @@ pub fn report(c: &Common) -> Result<u8, Error> {
     events.clear();
     monitor.finish(&mut events);
     all.extend(events);
-    // The car the explanations are about: the first binding of `other`.
-    let other = all
-        .iter()
-        .find_map(|e| {
-            e.binding
-                .iter()
-                .find(|(r, _)| r == "other")
-                .map(|(_, o)| o.clone())
-        })
-        .or_else(|| {
-            samples
-                .first()
-                .and_then(|s| s.1.iter().find(|p| p.0 != "ego").map(|p| p.0.clone()))
-        })
-        .unwrap_or_default();
-    let find =
-        |pos: &[(String, f64, f64)], id: &str| pos.iter().find(|p| p.0 == id).map(|p| (p.1, p.2));
-    let mut series: Vec<tscx_render::report::Series> = Vec::new();
-    let panels: Vec<String> = if c.plot.is_none() {
-        vec![
-            format!("distance ego → {other} along x [m]"),
-            "lateral position y [m]".into(),
-        ]
-    } else {
-        wanted.iter().map(|(_, _, n)| n.clone()).collect()
-    };
-    for (k, (sig, panel, name)) in wanted.iter().enumerate() {
-        let points = samples
-            .iter()
-            .map(|(t, pos, custom)| {
-                let v = match sig {
-                    Signal::Distance => match (find(pos, "ego"), find(pos, &other)) {
-                        (Some(e), Some(o)) => o.0 - e.0,
-                        _ => f64::NAN,
-                    },
-                    Signal::Attr { id, .. } if id.is_empty() => {
-                        find(pos, &other).map_or(f64::NAN, |p| p.1)
-                    }
-                    Signal::Attr { .. } => custom[k],
-                };
-                (*t, v)
-            })
-            .collect();
-        let name = match name.as_str() {
-            "other.pos.y" => format!("{other}.pos.y"),
-            "distance ego → other" => format!("distance ego → {other}"),
-            _ => name.clone(),
-        };
-        series.push(tscx_render::report::Series {
-            name,
-            panel: *panel,
-            points,
-        });
-    }
     let title = format!("{} on {}", spec_path(c)?, c.input.as_deref().unwrap_or("?"));
-    let drive = tscx_render::report::Drive {
-        title,
-        series,
-        panels,
-        events: &all,
-        stats: &monitor.stats,
-    };
-    let html = tscx_render::report::html(&model, &drive);
-    std::fs::write(out_path, html).map_err(|e| format!("cannot write `{out_path}`: {e}"))?;
+    rec.write(&model, title, &all, &monitor.stats, out_path)?;
     println!(
         "{out_path}: {} frames, {} events",
         monitor.stats.frames,

@@ -232,3 +232,26 @@ fn simulate_writes_frames_every_command_reads_in_jsonl_and_csv() {
         .unwrap();
     assert_eq!(st.code(), Some(2));
 }
+
+#[test]
+fn headless_demo_writes_the_report_of_its_drive() {
+    let path = std::env::temp_dir().join(format!("tscx-demo-report-{}.html", std::process::id()));
+    let out = Command::new(env!("CARGO_BIN_EXE_tscx"))
+        .args(["demo", "--headless", "--report", path.to_str().unwrap()])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let html = std::fs::read_to_string(&path).unwrap();
+    let bands: Vec<&str> = html
+        .match_indices("<g class=\"band\" data-explanation=\"")
+        .map(|(i, m)| {
+            let rest = &html[i + m.len()..];
+            &rest[..rest.find('"').unwrap()]
+        })
+        .collect();
+    assert_eq!(
+        bands,
+        ["approaching", "closing_gap", "lane_change", "overtaking"]
+    );
+}
