@@ -168,8 +168,6 @@ pub struct Group {
     pub contexts: Vec<usize>,
     /// For each atom, the level at which its roles are all bound (`u8::MAX` if never).
     pub atom_level: Vec<u8>,
-    /// The atoms the group's contexts use, by level.
-    pub level_atoms: Vec<Vec<u32>>,
 }
 
 struct Builder<'m> {
@@ -271,7 +269,6 @@ pub fn compile(model: &Model) -> Result<Compiled, CompileError> {
                 order: ctx.order.clone(),
                 contexts: vec![ci],
                 atom_level: Vec::new(),
-                level_atoms: Vec::new(),
             }),
         }
     }
@@ -292,25 +289,6 @@ pub fn compile(model: &Model) -> Result<Compiled, CompileError> {
                     .unwrap_or(0) as u8
             })
             .collect();
-        let mut used: Vec<u32> = Vec::new();
-        for &ci in &g.contexts {
-            for conj in &b.nodes[contexts[ci].node].conjuncts {
-                for op in &conj.program.ops {
-                    if let Op::Atom(a) = op {
-                        used.push(*a);
-                    }
-                }
-            }
-        }
-        used.sort_unstable();
-        used.dedup();
-        g.level_atoms = vec![Vec::new(); g.order.len()];
-        for a in used {
-            let l = g.atom_level[a as usize] as usize;
-            if l < g.order.len() {
-                g.level_atoms[l].push(a);
-            }
-        }
     }
     Ok(Compiled {
         flat_levels: vec![0; b.atoms.len()],

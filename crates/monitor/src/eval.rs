@@ -74,19 +74,7 @@ impl Default for ContextVerdict {
     }
 }
 
-/// How atoms are shared while evaluating.
-#[derive(Clone, Copy)]
-enum Share<'a> {
-    /// Evaluate every atom where it occurs.
-    No,
-    /// Memoise each atom for the binding of its level.
-    Levels(&'a [u8]),
-    /// Atoms were evaluated for the current binding beforehand (`vals`).
-    Dense,
-}
-
 pub struct Evaluator {
-    vals: Vec<Val>,
     /// Per atom: the binding generation its memoised value belongs to.
     memo_gen: Vec<u32>,
     memo_val: Vec<Val>,
@@ -123,7 +111,6 @@ fn compare(v: f64, op: CmpOp) -> Val {
 impl Evaluator {
     pub fn new(c: &Compiled) -> Evaluator {
         Evaluator {
-            vals: vec![Val::TRUE; c.atoms.len()],
             memo_gen: vec![0; c.atoms.len()],
             memo_val: vec![Val::TRUE; c.atoms.len()],
             level_gen: [u32::MAX; MAX_ROLES],
@@ -191,12 +178,16 @@ impl Evaluator {
 
     /// An atom, memoised for the current binding when evaluating a group.
     #[inline]
-    fn atom_in(&mut self, c: &Compiled, i: u32, f: &SlotFrame, b: &Binding, share: Share) -> Val {
-        let levels = match share {
-            Share::No => return self.atom(c, i, f, b),
-            // Evaluated for this binding before its conjuncts.
-            Share::Dense => return self.vals[i as usize],
-            Share::Levels(l) => l,
+    fn atom_in(
+        &mut self,
+        c: &Compiled,
+        i: u32,
+        f: &SlotFrame,
+        b: &Binding,
+        levels: Option<&[u8]>,
+    ) -> Val {
+        let Some(levels) = levels else {
+            return self.atom(c, i, f, b);
         };
         let l = levels[i as usize] as usize;
         if l >= MAX_ROLES {
@@ -274,7 +265,7 @@ impl Evaluator {
     }
 
     pub fn program(&mut self, c: &Compiled, p: &Program, f: &SlotFrame, b: &Binding) -> Val {
-        self.program_in(c, p, f, b, Share::No)
+        self.program_in(c, p, f, b, None)
     }
 
     fn program_in(
@@ -283,7 +274,7 @@ impl Evaluator {
         p: &Program,
         f: &SlotFrame,
         b: &Binding,
-        lv: Share,
+        lv: Option<&[u8]>,
     ) -> Val {
         let root = (p.ops.len() - 1) as u32;
         // Most conjuncts are a single atom.
@@ -300,7 +291,7 @@ impl Evaluator {
         i: u32,
         f: &SlotFrame,
         b: &Binding,
-        lv: Share,
+        lv: Option<&[u8]>,
     ) -> Val {
         match p.ops[i as usize] {
             Op::Const(v) => {
@@ -337,7 +328,7 @@ impl Evaluator {
 
     /// A node under one fixed binding.
     pub fn node(&mut self, c: &Compiled, node: usize, f: &SlotFrame, b: &Binding) -> Val {
-        self.node_in(c, node, f, b, Share::No)
+        self.node_in(c, node, f, b, None)
     }
 
     /// Start evaluating nodes under one fixed binding, sharing atoms between the nodes.
@@ -347,10 +338,17 @@ impl Evaluator {
 
     /// A node under the binding given since `begin_binding`, atoms shared between nodes.
     pub fn node_shared(&mut self, c: &Compiled, node: usize, f: &SlotFrame, b: &Binding) -> Val {
-        self.node_in(c, node, f, b, Share::Levels(&c.flat_levels))
+        self.node_in(c, node, f, b, Some(&c.flat_levels))
     }
 
-    fn node_in(&mut self, c: &Compiled, node: usize, f: &SlotFrame, b: &Binding, lv: Share) -> Val {
+    fn node_in(
+        &mut self,
+        c: &Compiled,
+        node: usize,
+        f: &SlotFrame,
+        b: &Binding,
+        lv: Option<&[u8]>,
+    ) -> Val {
         let mut acc = Val::TRUE;
         for conj in &c.nodes[node].conjuncts {
             acc = acc.and(self.program_in(c, &conj.program, f, b, lv));
@@ -487,18 +485,18 @@ impl Evaluator {
         let input = std::mem::take(&mut self.alive[level]);
         let mut next = std::mem::take(&mut self.alive[level + 1]);
         next.clear();
-        // Every atom of this level once, for this binding; the conjuncts then read them.
-        if !input.is_empty() {
-            for &a in &g.level_atoms[level] {
-                self.vals[a as usize] = self.atom(c, a, f, b);
-            }
-        }
         for &(ci, acc) in &input {
             let ctx = &c.contexts[ci];
             let node = &c.nodes[ctx.node];
             let mut v = acc;
             for &j in &ctx.by_level[level] {
-                v = v.and(self.program_in(c, &node.conjuncts[j].program, f, b, Share::Dense));
+                v = v.and(self.program_in(
+                    c,
+                    &node.conjuncts[j].program,
+                    f,
+                    b,
+                    Some(&g.atom_level),
+                ));
                 if v.truth == Truth::False && !self.exact {
                     break;
                 }
