@@ -164,11 +164,7 @@ impl<'m> Evaluator<'m> {
         let lo = self.field_value(frame, road, road_class, &r.lo);
         let hi = self.field_value(frame, road, road_class, &r.hi);
         let centre_class = self.model.roles[r.centre.0].class;
-        let centre_anchor = self.model.symbols.classes[centre_class.0]
-            .anchors
-            .first()
-            .map(|a| a.1)
-            .or_else(|| self.model.classes[centre_class.0].attr("pos"));
+        let centre_anchor = self.model.position_anchor(centre_class);
         let cx = centre_anchor.and_then(|a| {
             self.field_value(
                 frame,

@@ -411,6 +411,18 @@ impl Model {
         roles
     }
 
+    /// The position of a class's objects: its symbol's first point anchor, else a `vec2`
+    /// attribute `pos`. Lanes, orderings, distances and pictures all use it.
+    pub fn position_anchor(&self, class: ClassId) -> Option<AttrId> {
+        let c = &self.classes[class.0];
+        self.symbols
+            .classes
+            .get(class.0)
+            .and_then(|s| s.anchors.first())
+            .map(|a| a.1)
+            .or_else(|| c.attr("pos").filter(|a| c.attrs[a.0].ty == Type::Vec2))
+    }
+
     pub fn node_count(&self) -> usize {
         self.nodes.len()
     }

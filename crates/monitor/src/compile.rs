@@ -248,16 +248,8 @@ pub fn compile(model: &Model) -> Result<Compiled, CompileError> {
         .roles
         .iter()
         .map(|r| {
-            let class = &model.classes[r.class.0];
-            model.symbols.classes[r.class.0]
-                .anchors
-                .first()
-                .map(|a| a.1)
-                .or_else(|| {
-                    class
-                        .attr("pos")
-                        .filter(|a| class.attrs[a.0].ty == tscx_model::Type::Vec2)
-                })
+            model
+                .position_anchor(r.class)
                 .map(|a| b.layout.classes[r.class.0].attr_slot[a.0] as u16)
         })
         .collect();
@@ -444,11 +436,9 @@ impl Builder<'_> {
                 let rl = &self.layout.classes[road_class.0];
                 let cl = &self.layout.classes[region.class.0];
                 let centre_class = self.model.roles[region.centre.0].class;
-                let centre_anchor = self.model.symbols.classes[centre_class.0]
-                    .anchors
-                    .first()
-                    .map(|a| a.1)
-                    .or_else(|| self.model.classes[centre_class.0].attr("pos"))
+                let centre_anchor = self
+                    .model
+                    .position_anchor(centre_class)
                     .unwrap_or(tscx_model::AttrId(0));
                 let ccl = &self.layout.classes[centre_class.0];
                 let c = CountAtom {

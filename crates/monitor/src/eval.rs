@@ -62,6 +62,22 @@ pub struct ContextVerdict {
     best_dist: f64,
 }
 
+impl ContextVerdict {
+    /// One complete binding's value: ∃ is max; the nearest satisfying binding is kept.
+    fn record(&mut self, v: Val, distance: impl FnOnce() -> f64, b: &Binding) {
+        self.truth = self.truth.or(v.truth);
+        self.rob = self.rob.max(v.rob);
+        if v.truth == Truth::True {
+            self.satisfying += 1;
+            let distance = distance();
+            if distance < self.best_dist {
+                self.best_dist = distance;
+                self.best = *b;
+            }
+        }
+    }
+}
+
 impl Default for ContextVerdict {
     fn default() -> Self {
         ContextVerdict {
@@ -415,16 +431,7 @@ impl Evaluator {
     ) {
         let ctx = &c.contexts[ci];
         if level == ctx.order.len() {
-            res.truth = res.truth.or(acc.truth);
-            res.rob = res.rob.max(acc.rob);
-            if acc.truth == Truth::True {
-                res.satisfying += 1;
-                let d = Self::distance(c, f, b);
-                if d < res.best_dist {
-                    res.best_dist = d;
-                    res.best = *b;
-                }
-            }
+            res.record(acc, || Self::distance(c, f, b), b);
             return;
         }
         let role = ctx.order[level].0;
@@ -510,17 +517,7 @@ impl Evaluator {
         self.alive[level] = input;
         if level + 1 == g.order.len() {
             for &(ci, v) in &next {
-                let res = &mut out[ci];
-                res.truth = res.truth.or(v.truth);
-                res.rob = res.rob.max(v.rob);
-                if v.truth == Truth::True {
-                    res.satisfying += 1;
-                    let d = Self::distance(c, f, b);
-                    if d < res.best_dist {
-                        res.best_dist = d;
-                        res.best = *b;
-                    }
-                }
+                out[ci].record(v, || Self::distance(c, f, b), b);
             }
             self.alive[level + 1] = next;
             return;

@@ -15,7 +15,7 @@ use std::collections::BTreeMap;
 
 use tscx_model::ast::SpeedRel;
 use tscx_model::formula::{CmpOp, Comp, Formula, Term, Var};
-use tscx_model::{Chart, ElementKind, Explanation, Model, NodeId, RoleId, Type};
+use tscx_model::{Chart, ElementKind, Explanation, Model, NodeId, RoleId};
 
 use svg::Svg;
 pub use svg::{colour, escape};
@@ -247,17 +247,7 @@ fn objects(
         if Some(r) == road {
             continue;
         }
-        let class = &model.classes[model.roles[r.0].class.0];
-        let anchor = model.symbols.classes[model.roles[r.0].class.0]
-            .anchors
-            .first()
-            .map(|a| a.1)
-            .or_else(|| {
-                class
-                    .attr("pos")
-                    .filter(|a| class.attrs[a.0].ty == Type::Vec2)
-            });
-        if let Some(a) = anchor {
+        if let Some(a) = model.position_anchor(model.roles[r.0].class) {
             out.insert(r, a);
         }
     }

@@ -81,6 +81,25 @@ pub fn frame_json(f: &Frame) -> String {
     json!({"t": f.t, "objects": objects, "road": road}).to_string()
 }
 
+/// One simulated frame into the monitor (and the report's recorder).
+fn feed(
+    monitor: &mut Monitor,
+    sf: &mut SlotFrame,
+    frame: &Frame,
+    events: &mut Vec<Event>,
+    rec: Option<&mut crate::pictures::Recorder>,
+) {
+    match sf.fill(monitor.layout(), frame) {
+        Ok(()) => {
+            monitor.step(sf, events);
+            if let Some(r) = rec {
+                r.record(sf);
+            }
+        }
+        Err(e) => monitor.bad_frame(Some(frame.t), "", e.to_string(), events),
+    }
+}
+
 fn print_event(out: &mut impl Write, e: &Event, color: bool) -> std::io::Result<()> {
     writeln!(out, "{}", e.to_text(color))?;
     out.flush()
@@ -146,15 +165,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
                 std::thread::sleep(wait);
             }
             events.clear();
-            match sf.fill(monitor.layout(), &frame) {
-                Ok(()) => {
-                    monitor.step(&sf, &mut events);
-                    if let Some(r) = &mut rec {
-                        r.record(&sf);
-                    }
-                }
-                Err(e) => monitor.bad_frame(Some(frame.t), "", e.to_string(), &mut events),
-            }
+            feed(&mut monitor, &mut sf, &frame, &mut events, rec.as_mut());
             for e in &events {
                 print_event(&mut stdout, e, color)?;
                 hub.event(&e.to_json().to_string());
@@ -205,15 +216,7 @@ fn headless(
     let started = Instant::now();
     while let Some(frame) = sim.next_frame() {
         events.clear();
-        match sf.fill(monitor.layout(), &frame) {
-            Ok(()) => {
-                monitor.step(&sf, &mut events);
-                if let Some(r) = &mut rec {
-                    r.record(&sf);
-                }
-            }
-            Err(e) => monitor.bad_frame(Some(frame.t), "", e.to_string(), &mut events),
-        }
+        feed(&mut monitor, &mut sf, &frame, &mut events, rec.as_mut());
         all.extend(events.iter().cloned());
     }
     events.clear();

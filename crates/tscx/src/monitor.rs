@@ -86,38 +86,10 @@ pub fn run(c: &Common) -> Result<u8, Error> {
     let started = Instant::now();
     let mut frame = SlotFrame::default();
     let mut events = Vec::new();
-    loop {
-        events.clear();
-        match src.next(monitor.layout(), &mut frame)? {
-            Next::End => break,
-            Next::Frame => {
-                monitor.step(&frame, &mut events);
-                if let Some(e) = events
-                    .first_mut()
-                    .filter(|e| e.kind == tscx_monitor::Kind::BadFrame)
-                {
-                    e.frame = src.line();
-                }
-                if c.every_frame
-                    && events
-                        .first()
-                        .is_none_or(|e| e.kind != tscx_monitor::Kind::BadFrame)
-                {
-                    let report = monitor.frame_report(frame.t);
-                    sink.line(&report.to_string())?;
-                }
-            }
-            Next::Bad {
-                line,
-                t,
-                field,
-                message,
-            } => {
-                monitor.bad_frame(t, field, message, &mut events);
-                if let Some(e) = events.last_mut() {
-                    e.frame = line;
-                }
-            }
+    while let Some(stepped) = next_into(&mut src, &mut monitor, &mut frame, &mut events)? {
+        if stepped && c.every_frame {
+            let report = monitor.frame_report(frame.t);
+            sink.line(&report.to_string())?;
         }
         for e in &events {
             sink.event(e)?;
@@ -137,6 +109,47 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         }
     }
     Ok(EXIT_OK)
+}
+
+/// Read the next line into the monitor; its events replace `events`. `None` at the end;
+/// `Some(true)` when a frame was evaluated, `Some(false)` for a bad line (reported with its
+/// line number).
+pub fn next_into(
+    src: &mut Input<Box<dyn BufRead>>,
+    monitor: &mut Monitor,
+    frame: &mut SlotFrame,
+    events: &mut Vec<Event>,
+) -> std::io::Result<Option<bool>> {
+    events.clear();
+    match src.next(monitor.layout(), frame)? {
+        Next::End => Ok(None),
+        Next::Frame => {
+            monitor.step(frame, events);
+            // A frame the monitor refuses (time going backwards) is named by its line.
+            match events
+                .first_mut()
+                .filter(|e| e.kind == tscx_monitor::Kind::BadFrame)
+            {
+                Some(e) => {
+                    e.frame = src.line();
+                    Ok(Some(false))
+                }
+                None => Ok(Some(true)),
+            }
+        }
+        Next::Bad {
+            line,
+            t,
+            field,
+            message,
+        } => {
+            monitor.bad_frame(t, field, message, events);
+            if let Some(e) = events.last_mut() {
+                e.frame = line;
+            }
+            Ok(Some(false))
+        }
+    }
 }
 
 /// The frames of `--input`: JSON Lines, or CSV through `--map`.

@@ -356,25 +356,11 @@ pub fn report(c: &Common) -> Result<u8, Error> {
     let mut frame = tscx_monitor::SlotFrame::default();
     let mut events = Vec::new();
     let mut all = Vec::new();
-    loop {
-        events.clear();
-        match src.next(&layout, &mut frame)? {
-            tscx_io::Next::End => break,
-            tscx_io::Next::Frame => {
-                monitor.step(&frame, &mut events);
-                rec.record(&frame);
-            }
-            tscx_io::Next::Bad {
-                line,
-                t,
-                field,
-                message,
-            } => {
-                monitor.bad_frame(t, field, message, &mut events);
-                if let Some(e) = events.last_mut() {
-                    e.frame = line;
-                }
-            }
+    while let Some(stepped) =
+        crate::monitor::next_into(&mut src, &mut monitor, &mut frame, &mut events)?
+    {
+        if stepped {
+            rec.record(&frame);
         }
         all.extend(events.iter().cloned());
     }
