@@ -424,17 +424,26 @@ pub fn node(model: &Model, id: NodeId) -> Picture {
         "",
         "node-frame",
     );
+    // The node's name and duration sit in the bottom corners, clear of distance lines.
     if let Some(name) = &n.name {
-        s.text(PAD, 24.0, name, 13.0, "#5d6778", "start", "node-name");
+        s.text(
+            width - PAD,
+            height - 9.0,
+            name,
+            12.0,
+            "#8c959f",
+            "end",
+            "node-name",
+        );
     }
     if n.min_duration > 0.0 {
         s.text(
-            width - PAD,
-            24.0,
+            PAD,
+            height - 9.0,
             &format!("≥ {} s", tscx_model::formula::fmt_num(n.min_duration)),
             13.0,
             "#5d6778",
-            "end",
+            "start",
             "duration",
         );
     }
@@ -581,24 +590,36 @@ pub fn node(model: &Model, id: NodeId) -> Picture {
         );
     }
     // Velocity relations: arrow lengths show which is faster.
-    let mut arrows: BTreeMap<RoleId, f64> = BTreeMap::new();
+    let mut arrows: BTreeMap<RoleId, (f64, Option<&str>)> = BTreeMap::new();
     for e in &n.elements {
         let ElementKind::Speed { a, rel, b } = &e.kind else {
             continue;
         };
-        let (la, lb) = match rel {
-            SpeedRel::Faster => (44.0, 20.0),
-            SpeedRel::Slower => (20.0, 44.0),
-            SpeedRel::NotFaster => (24.0, 34.0),
-            SpeedRel::NotSlower => (34.0, 24.0),
+        let (la, lb, label) = match rel {
+            SpeedRel::Faster => (44.0, 20.0, "faster"),
+            SpeedRel::Slower => (20.0, 44.0, "slower"),
+            SpeedRel::NotFaster => (24.0, 34.0, "not faster"),
+            SpeedRel::NotSlower => (34.0, 24.0, "not slower"),
         };
-        arrows.insert(*a, la);
-        arrows.insert(*b, lb);
+        arrows.insert(*a, (la, Some(label)));
+        arrows.entry(*b).or_insert((lb, None));
     }
     for p in &placed {
-        if let Some(len) = arrows.get(&p.role) {
+        if let Some((len, label)) = arrows.get(&p.role) {
             let x = p.x + CAR_L / 2.0 + 3.0;
             s.arrow(x, p.y, x + len, p.y, "#1d2330", "velocity");
+            // The relation, on the arrow of the car it speaks of.
+            if let Some(label) = label {
+                s.text(
+                    x + 2.0,
+                    p.y - 5.0,
+                    label,
+                    10.0,
+                    "#1d2330",
+                    "start",
+                    "velocity-label",
+                );
+            }
         }
     }
     // Distance lines, above the road: the spatial view's, and raw clauses that say the same.
