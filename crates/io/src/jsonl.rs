@@ -48,11 +48,26 @@ pub struct Decoder {
     attrs: Vec<(u16, Raw)>,
     error: Option<(String, String)>,
     t: Option<f64>,
+    fast: crate::scan::Scratch,
 }
 
 impl Decoder {
     /// Decode one line into `out`.
     pub fn decode(
+        &mut self,
+        layout: &Layout,
+        line: &str,
+        out: &mut SlotFrame,
+    ) -> Result<(), DecodeError> {
+        // The common, well-formed line takes the fast path; anything else the full one.
+        if crate::scan::decode(layout, line, out, &mut self.fast).is_ok() {
+            return Ok(());
+        }
+        self.decode_full(layout, line, out)
+    }
+
+    /// The full decoder: every line, every error named by its field.
+    pub fn decode_full(
         &mut self,
         layout: &Layout,
         line: &str,

@@ -5,6 +5,7 @@
 
 pub mod jsonl;
 pub mod mapping;
+pub mod scan;
 pub mod write;
 
 use std::io::BufRead;

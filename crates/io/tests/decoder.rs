@@ -33,6 +33,26 @@ fn same(a: &SlotFrame, b: &SlotFrame) -> bool {
 }
 
 #[test]
+fn the_fast_path_takes_the_common_line() {
+    let l = layout();
+    let line = include_str!("../../../tests/fixtures/overtaking-nominal.jsonl")
+        .lines()
+        .nth(10)
+        .unwrap();
+    let mut fast = SlotFrame::default();
+    assert!(tscx_io::scan::decode(&l, line, &mut fast, &mut Default::default()).is_ok());
+    let mut full = SlotFrame::default();
+    Decoder::default().decode_full(&l, line, &mut full).unwrap();
+    assert!(same(&fast, &full));
+    // An escape in a string sends the line to the full decoder, which reads it.
+    let escaped = line.replacen("\"van\"", "\"v\\u0061n\"", 1);
+    assert!(tscx_io::scan::decode(&l, &escaped, &mut fast, &mut Default::default()).is_err());
+    let mut d = Decoder::default();
+    d.decode(&l, &escaped, &mut full).unwrap();
+    assert_eq!(full.id(1), "van");
+}
+
+#[test]
 fn decodes_the_contract_in_any_key_order() {
     let l = layout();
     let mut d = Decoder::default();
@@ -52,7 +72,7 @@ fn decodes_the_contract_in_any_key_order() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 600, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 1000, ..ProptestConfig::default() })]
 
     #[test]
     fn mutated_frames_never_panic_and_agree_when_valid(cut in 0usize..400, len in 0usize..12, insert in "[\\PC\"{}\\[\\],:0-9.e-]{0,6}") {
@@ -71,6 +91,27 @@ proptest! {
             if slow.fill(&l, &f).is_ok() && got.is_ok() {
                 prop_assert!(same(&fast, &slow));
             }
+        }
+    }
+
+    /// The fast path accepts a line only if the full decoder does, with the same frame.
+    #[test]
+    fn the_fast_path_accepts_only_what_the_full_decoder_accepts(which in 0..2usize, cut in 0usize..400, len in 0usize..12, insert in "[\\PC\"{}\\[\\],:0-9.eE+-]{0,6}") {
+        // A line of the fixture (no escapes: the fast path's own ground) and the seed.
+        let fixture = include_str!("../../../tests/fixtures/overtaking-nominal.jsonl").lines().nth(200).unwrap();
+        let seed = if which == 0 { fixture } else { SEED };
+        let mut s: Vec<char> = seed.chars().collect();
+        let a = cut.min(s.len());
+        let b = (a + len).min(s.len());
+        s.splice(a..b, insert.chars());
+        let line: String = s.into_iter().collect();
+        let l = layout();
+        let mut fast = SlotFrame::default();
+        if tscx_io::scan::decode(&l, &line, &mut fast, &mut Default::default()).is_ok() {
+            let mut full = SlotFrame::default();
+            let r = Decoder::default().decode_full(&l, &line, &mut full);
+            prop_assert!(r.is_ok(), "fast accepted what the full decoder refuses: {line}: {r:?}");
+            prop_assert!(same(&fast, &full), "{line}");
         }
     }
 

@@ -1,0 +1,365 @@
+//! A fast path for the common frame: a byte scanner for well-formed lines in the native
+//! contract, with no escapes in its strings. Anything it is not sure about — an escape, a
+//! malformed token, a type that does not fit — makes it give up, and the full serde
+//! decoder reads the line instead, so that every error is reported the same way.
+
+use tscx_model::Type;
+use tscx_monitor::layout::{Layout, SlotFrame};
+
+/// Why the fast path stepped aside; the caller falls back to the full decoder.
+pub struct GiveUp;
+
+type R<T> = Result<T, GiveUp>;
+
+#[derive(Clone, Copy)]
+enum Raw {
+    Num(f64),
+    Bool(bool),
+    Vec2(f64, f64),
+}
+
+struct Scan<'a> {
+    b: &'a [u8],
+    i: usize,
+}
+
+impl<'a> Scan<'a> {
+    #[inline]
+    fn ws(&mut self) {
+        while self.i < self.b.len() && matches!(self.b[self.i], b' ' | b'\t' | b'\r' | b'\n') {
+            self.i += 1;
+        }
+    }
+
+    #[inline]
+    fn eat(&mut self, c: u8) -> R<()> {
+        self.ws();
+        if self.b.get(self.i) == Some(&c) {
+            self.i += 1;
+            Ok(())
+        } else {
+            Err(GiveUp)
+        }
+    }
+
+    #[inline]
+    fn peek(&mut self) -> Option<u8> {
+        self.ws();
+        self.b.get(self.i).copied()
+    }
+
+    /// A string without escapes or control characters.
+    #[inline]
+    fn string(&mut self) -> R<&'a str> {
+        self.eat(b'"')?;
+        let start = self.i;
+        while self.i < self.b.len() {
+            match self.b[self.i] {
+                b'"' => {
+                    let s = std::str::from_utf8(&self.b[start..self.i]).map_err(|_| GiveUp)?;
+                    self.i += 1;
+                    return Ok(s);
+                }
+                b'\\' | 0..=0x1f => return Err(GiveUp),
+                _ => self.i += 1,
+            }
+        }
+        Err(GiveUp)
+    }
+
+    /// A JSON number, strictly (no leading zeros, no `+`, digits around the point).
+    #[inline]
+    fn number(&mut self) -> R<f64> {
+        self.ws();
+        let start = self.i;
+        let b = self.b;
+        let mut i = self.i;
+        if b.get(i) == Some(&b'-') {
+            i += 1;
+        }
+        let int_start = i;
+        while i < b.len() && b[i].is_ascii_digit() {
+            i += 1;
+        }
+        let int_len = i - int_start;
+        if int_len == 0 || (int_len > 1 && b[int_start] == b'0') {
+            return Err(GiveUp);
+        }
+        if b.get(i) == Some(&b'.') {
+            i += 1;
+            let f = i;
+            while i < b.len() && b[i].is_ascii_digit() {
+                i += 1;
+            }
+            if i == f {
+                return Err(GiveUp);
+            }
+        }
+        if matches!(b.get(i), Some(b'e' | b'E')) {
+            i += 1;
+            if matches!(b.get(i), Some(b'+' | b'-')) {
+                i += 1;
+            }
+            let e = i;
+            while i < b.len() && b[i].is_ascii_digit() {
+                i += 1;
+            }
+            if i == e {
+                return Err(GiveUp);
+            }
+        }
+        self.i = i;
+        let text = std::str::from_utf8(&b[start..i]).map_err(|_| GiveUp)?;
+        let v: f64 = text.parse().map_err(|_| GiveUp)?;
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(GiveUp)
+        }
+    }
+
+    fn literal(&mut self, word: &[u8]) -> R<()> {
+        self.ws();
+        if self.b[self.i..].starts_with(word) {
+            self.i += word.len();
+            Ok(())
+        } else {
+            Err(GiveUp)
+        }
+    }
+
+    /// Skip any value, checking its structure (nesting bounded).
+    fn skip(&mut self, depth: usize) -> R<()> {
+        if depth > 64 {
+            return Err(GiveUp);
+        }
+        match self.peek().ok_or(GiveUp)? {
+            b'"' => self.string().map(|_| ()),
+            b'{' => {
+                self.i += 1;
+                if self.peek() == Some(b'}') {
+                    self.i += 1;
+                    return Ok(());
+                }
+                loop {
+                    self.string()?;
+                    self.eat(b':')?;
+                    self.skip(depth + 1)?;
+                    match self.peek() {
+                        Some(b',') => self.i += 1,
+                        Some(b'}') => {
+                            self.i += 1;
+                            return Ok(());
+                        }
+                        _ => return Err(GiveUp),
+                    }
+                }
+            }
+            b'[' => {
+                self.i += 1;
+                if self.peek() == Some(b']') {
+                    self.i += 1;
+                    return Ok(());
+                }
+                loop {
+                    self.skip(depth + 1)?;
+                    match self.peek() {
+                        Some(b',') => self.i += 1,
+                        Some(b']') => {
+                            self.i += 1;
+                            return Ok(());
+                        }
+                        _ => return Err(GiveUp),
+                    }
+                }
+            }
+            b't' => self.literal(b"true"),
+            b'f' => self.literal(b"false"),
+            b'n' => self.literal(b"null"),
+            _ => self.number().map(|_| ()),
+        }
+    }
+
+    /// An attribute value; `None` for `null` (a missing signal).
+    fn raw(&mut self) -> R<Option<Raw>> {
+        match self.peek().ok_or(GiveUp)? {
+            b't' => self.literal(b"true").map(|()| Some(Raw::Bool(true))),
+            b'f' => self.literal(b"false").map(|()| Some(Raw::Bool(false))),
+            b'n' => self.literal(b"null").map(|()| None),
+            b'{' => {
+                self.i += 1;
+                let (mut x, mut y) = (None, None);
+                if self.peek() == Some(b'}') {
+                    self.i += 1;
+                } else {
+                    loop {
+                        let k = self.string()?;
+                        self.eat(b':')?;
+                        match k {
+                            "x" | "y" => {
+                                let v = if self.peek() == Some(b'n') {
+                                    self.literal(b"null")?;
+                                    None
+                                } else {
+                                    Some(self.number()?)
+                                };
+                                if k == "x" {
+                                    x = v;
+                                } else {
+                                    y = v;
+                                }
+                            }
+                            _ => self.skip(1)?,
+                        }
+                        match self.peek() {
+                            Some(b',') => self.i += 1,
+                            Some(b'}') => {
+                                self.i += 1;
+                                break;
+                            }
+                            _ => return Err(GiveUp),
+                        }
+                    }
+                }
+                Ok(Some(Raw::Vec2(
+                    x.unwrap_or(f64::NAN),
+                    y.unwrap_or(f64::NAN),
+                )))
+            }
+            b'-' | b'0'..=b'9' => self.number().map(|v| Some(Raw::Num(v))),
+            _ => Err(GiveUp),
+        }
+    }
+}
+
+/// Scratch space reused from line to line.
+#[derive(Default)]
+pub struct Scratch {
+    attrs: Vec<(u16, Raw)>,
+    ego: String,
+}
+
+/// Decode a line on the fast path, or give up. On success `out` holds the same frame the
+/// full decoder would produce.
+pub fn decode(layout: &Layout, line: &str, out: &mut SlotFrame, sc: &mut Scratch) -> R<()> {
+    out.clear(layout);
+    let mut s = Scan {
+        b: line.as_bytes(),
+        i: 0,
+    };
+    let mut t = None;
+    let mut seen_objects = false;
+    sc.ego.clear();
+    sc.ego.push_str("ego");
+    s.eat(b'{')?;
+    if s.peek() == Some(b'}') {
+        return Err(GiveUp);
+    }
+    loop {
+        let key = s.string()?;
+        s.eat(b':')?;
+        match key {
+            "t" => t = Some(s.number()?),
+            "ego" => {
+                let e = s.string()?;
+                sc.ego.clear();
+                sc.ego.push_str(e);
+            }
+            "objects" => {
+                if seen_objects {
+                    return Err(GiveUp);
+                }
+                seen_objects = true;
+                objects(&mut s, layout, out, sc)?;
+            }
+            _ => s.skip(1)?,
+        }
+        match s.peek() {
+            Some(b',') => s.i += 1,
+            Some(b'}') => {
+                s.i += 1;
+                break;
+            }
+            _ => return Err(GiveUp),
+        }
+    }
+    s.ws();
+    if s.i != s.b.len() || !seen_objects {
+        return Err(GiveUp);
+    }
+    out.t = t.ok_or(GiveUp)?;
+    out.ego = out.find(&sc.ego);
+    Ok(())
+}
+
+fn objects(s: &mut Scan, layout: &Layout, out: &mut SlotFrame, sc: &mut Scratch) -> R<()> {
+    s.eat(b'[')?;
+    if s.peek() == Some(b']') {
+        s.i += 1;
+        return Ok(());
+    }
+    loop {
+        object(s, layout, out, sc)?;
+        match s.peek() {
+            Some(b',') => s.i += 1,
+            Some(b']') => {
+                s.i += 1;
+                return Ok(());
+            }
+            _ => return Err(GiveUp),
+        }
+    }
+}
+
+fn object(s: &mut Scan, layout: &Layout, out: &mut SlotFrame, sc: &mut Scratch) -> R<()> {
+    s.eat(b'{')?;
+    let (mut id, mut class) = (None, None);
+    sc.attrs.clear();
+    if s.peek() != Some(b'}') {
+        loop {
+            let key = s.string()?;
+            s.eat(b':')?;
+            match key {
+                "id" => id = Some(s.string()?),
+                "class" => class = Some(s.string()?),
+                _ => match layout.name_id(key) {
+                    Some(n) => {
+                        if let Some(v) = s.raw()? {
+                            sc.attrs.push((n, v));
+                        }
+                    }
+                    None => s.skip(1)?,
+                },
+            }
+            match s.peek() {
+                Some(b',') => s.i += 1,
+                Some(b'}') => break,
+                _ => return Err(GiveUp),
+            }
+        }
+    }
+    s.i += 1;
+    let (Some(id), Some(class)) = (id, class) else {
+        return Err(GiveUp);
+    };
+    let class = layout.class(class).ok_or(GiveUp)?;
+    let o = out.push_object(layout, id, class).map_err(|_| GiveUp)?;
+    let cl = &layout.classes[class.0];
+    for &(n, v) in &sc.attrs {
+        let Some(a) = cl.attr_by_name_id(n) else {
+            continue;
+        };
+        let slot = cl.attr_slot[a];
+        match (cl.attr_ty[a], v) {
+            (Type::Vec2, Raw::Vec2(x, y)) => {
+                out.set(o, slot, x);
+                out.set(o, slot + 1, y);
+            }
+            (Type::Real | Type::Int, Raw::Num(x)) => out.set(o, slot, x),
+            (Type::Bool, Raw::Bool(b)) => out.set(o, slot, f64::from(u8::from(b))),
+            (Type::Bool, Raw::Num(x)) if x == 0.0 || x == 1.0 => out.set(o, slot, x),
+            _ => return Err(GiveUp),
+        }
+    }
+    Ok(())
+}
