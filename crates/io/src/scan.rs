@@ -19,9 +19,15 @@ enum Raw {
 }
 
 struct Scan<'a> {
+    s: &'a str,
     b: &'a [u8],
     i: usize,
 }
+
+/// Powers of ten exactly representable as f64.
+const POW10: [f64; 16] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+];
 
 impl<'a> Scan<'a> {
     #[inline]
@@ -56,7 +62,8 @@ impl<'a> Scan<'a> {
         while self.i < self.b.len() {
             match self.b[self.i] {
                 b'"' => {
-                    let s = std::str::from_utf8(&self.b[start..self.i]).map_err(|_| GiveUp)?;
+                    // Quotes are ASCII, so both ends are character boundaries.
+                    let s = self.s.get(start..self.i).ok_or(GiveUp)?;
                     self.i += 1;
                     return Ok(s);
                 }
@@ -78,22 +85,38 @@ impl<'a> Scan<'a> {
             i += 1;
         }
         let int_start = i;
+        // The mantissa as an integer, for the exact fast path below.
+        let mut mant: u64 = 0;
+        let mut digits = 0u32;
         while i < b.len() && b[i].is_ascii_digit() {
+            mant = mant.wrapping_mul(10).wrapping_add(u64::from(b[i] - b'0'));
+            digits += 1;
             i += 1;
         }
         let int_len = i - int_start;
         if int_len == 0 || (int_len > 1 && b[int_start] == b'0') {
             return Err(GiveUp);
         }
+        let mut frac = 0usize;
         if b.get(i) == Some(&b'.') {
             i += 1;
             let f = i;
             while i < b.len() && b[i].is_ascii_digit() {
+                mant = mant.wrapping_mul(10).wrapping_add(u64::from(b[i] - b'0'));
+                digits += 1;
                 i += 1;
             }
-            if i == f {
+            frac = i - f;
+            if frac == 0 {
                 return Err(GiveUp);
             }
+        }
+        // At most 15 digits and no exponent: mantissa and power of ten are exact in f64,
+        // so one division is correctly rounded, as a full parse would be.
+        if digits <= 15 && frac < POW10.len() && !matches!(b.get(i), Some(b'e' | b'E')) {
+            self.i = i;
+            let v = mant as f64 / POW10[frac];
+            return Ok(if b[start] == b'-' { -v } else { v });
         }
         if matches!(b.get(i), Some(b'e' | b'E')) {
             i += 1;
@@ -109,7 +132,7 @@ impl<'a> Scan<'a> {
             }
         }
         self.i = i;
-        let text = std::str::from_utf8(&b[start..i]).map_err(|_| GiveUp)?;
+        let text = self.s.get(start..i).ok_or(GiveUp)?;
         let v: f64 = text.parse().map_err(|_| GiveUp)?;
         if v.is_finite() {
             Ok(v)
@@ -244,6 +267,7 @@ pub struct Scratch {
 pub fn decode(layout: &Layout, line: &str, out: &mut SlotFrame, sc: &mut Scratch) -> R<()> {
     out.clear(layout);
     let mut s = Scan {
+        s: line,
         b: line.as_bytes(),
         i: 0,
     };
