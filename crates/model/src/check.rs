@@ -90,7 +90,7 @@ impl<'a> Checker<'a> {
         self.class_bodies(file);
         self.symbols(file);
         self.named_nodes(file);
-        self.manoeuvres(file);
+        self.manoeuvres();
         self.explanations(file);
         for item in &file.items {
             match item {
@@ -1112,8 +1112,8 @@ impl<'a> Checker<'a> {
                 }
             },
         };
-        let centre_anchor = self.anchor(centre, span, "a range")?;
-        let _ = centre_anchor;
+        // The range is measured from the centre's position: it must have one.
+        self.anchor(centre, span, "a range")?;
         let rc = self.model.roles[road.0].class;
         let lanes = &self.model.classes[rc.0].lanes;
         let (right, left) = (lf.min(lt), lf.max(lt));
@@ -1715,8 +1715,7 @@ impl<'a> Checker<'a> {
 
     // ---- charts ----
 
-    fn manoeuvres(&mut self, file: &'a ast::SpecFile) {
-        let _ = file;
+    fn manoeuvres(&mut self) {
         let mut idx: Vec<usize> = self.manoeuvre_decls.keys().copied().collect();
         idx.sort();
         for i in idx {

@@ -376,13 +376,12 @@ fn formulas(c: &Common) -> Result<u8, Error> {
         }
         w(&mut out, String::new())?;
     }
-    for (i, s) in model
+    for (_, s) in model
         .situations
         .iter()
         .enumerate()
         .filter(|(i, _)| !listed_s[*i])
     {
-        let _ = i;
         w(&mut out, "// situation in no explanation".into())?;
         block(
             &mut out,
@@ -390,13 +389,12 @@ fn formulas(c: &Common) -> Result<u8, Error> {
             model.node_to_lines(s.node),
         )?;
     }
-    for (i, m) in model
+    for (_, m) in model
         .manoeuvres
         .iter()
         .enumerate()
         .filter(|(i, _)| !listed_m[*i])
     {
-        let _ = i;
         w(&mut out, "// manoeuvre in no explanation".into())?;
         block(
             &mut out,
