@@ -84,7 +84,10 @@ pub struct Monitor {
     states: Vec<ExplState>,
     instances: Vec<Instance>,
     verdicts: Vec<ContextVerdict>,
-    node_truth: Vec<Option<bool>>,
+    /// Node truths of this frame, one table per distinct instance binding: instances that
+    /// bind the same objects (the usual case) evaluate each node once.
+    truth_cache: Vec<(Binding, Vec<Option<bool>>)>,
+    cached: usize,
     frame_no: u64,
     last_t: Option<f64>,
     uncovered: Option<bool>,
@@ -111,7 +114,8 @@ impl Monitor {
             states: vec![ExplState::default(); n],
             instances: Vec::new(),
             verdicts: vec![ContextVerdict::default(); n],
-            node_truth: vec![None; compiled.nodes.len()],
+            truth_cache: Vec::new(),
+            cached: 0,
             frame_no: 0,
             last_t: None,
             uncovered: None,
@@ -372,6 +376,7 @@ impl Monitor {
     }
 
     fn track(&mut self, f: &SlotFrame, out: &mut Vec<Event>) {
+        self.cached = 0;
         let mut k = 0;
         while k < self.instances.len() {
             let done = self.track_one(k, f, out);
@@ -401,22 +406,35 @@ impl Monitor {
             }
         }
         let ei = inst.explanation;
-        for tr in &self.instances[k].trackers {
-            for &n in &tr.nodes {
-                self.node_truth[n] = None;
+        let slot = match self.truth_cache[..self.cached]
+            .iter()
+            .position(|(cb, _)| *cb == b)
+        {
+            Some(i) => i,
+            None => {
+                let n = self.compiled.nodes.len();
+                if self.cached == self.truth_cache.len() {
+                    self.truth_cache.push((b, vec![None; n]));
+                } else {
+                    let entry = &mut self.truth_cache[self.cached];
+                    entry.0 = b;
+                    entry.1.iter_mut().for_each(|t| *t = None);
+                }
+                self.cached += 1;
+                self.cached - 1
             }
-        }
+        };
         self.eval.begin_binding();
         for tr in &self.instances[k].trackers {
             for &n in &tr.nodes {
-                if self.node_truth[n].is_none() {
+                if self.truth_cache[slot].1[n].is_none() {
                     // A node holds only when it is known to hold: unknown is not performed.
                     let v = self.eval.node_shared(&self.compiled, n, f, &b);
-                    self.node_truth[n] = Some(v.truth == Truth::True);
+                    self.truth_cache[slot].1[n] = Some(v.truth == Truth::True);
                 }
             }
         }
-        let truths = &self.node_truth;
+        let truths = &self.truth_cache[slot].1;
         let holds = |n: usize| truths[n] == Some(true);
         let nodes = &self.compiled.nodes;
         let min = |n: usize| nodes[n].min_duration;
