@@ -208,7 +208,7 @@ impl Scenario {
     pub fn parse(name: &str, text: &str) -> Result<Scenario, ScenarioError> {
         let s: Scenario = toml::from_str(text).map_err(|e| {
             let at = e.span().map(|sp| {
-                let before = &text[..sp.start.min(text.len())];
+                let before = text.get(..sp.start.min(text.len())).unwrap_or("");
                 let line = before.matches('\n').count() + 1;
                 let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
                 format!("{line}:{col}: ")
