@@ -240,9 +240,7 @@ impl Mapping {
                 let unit_factor = match &unit {
                     None => 1.0,
                     Some(u) => {
-                        let mut it = u.splitn(2, '/');
-                        let num = it.next().unwrap_or("");
-                        units::parse(num, it.next())
+                        units::parse_written(u)
                             .map_err(|bad| {
                                 err(
                                     locate(text, u),

@@ -722,15 +722,10 @@ impl<'a> Checker<'a> {
         if self.poisoned.contains(&cid) {
             return None;
         }
-        if let Some(sym) = self.model.symbols.classes.get(cid.0) {
-            if let Some((_, a)) = sym.anchors.first() {
-                return Some(*a);
-            }
-        }
         let class = &self.model.classes[cid.0];
-        match class.attr("pos") {
-            Some(a) if class.attrs[a.0].ty == Type::Vec2 => Some(a),
-            _ => {
+        match self.model.position_anchor(cid) {
+            Some(a) => Some(a),
+            None => {
                 let msg = format!(
                     "role `{}` is a `{}`, which has no position for {what}",
                     self.model.roles[role.0].name, class.name
@@ -1091,26 +1086,13 @@ impl<'a> Checker<'a> {
         if self.poisoned.contains(&class) {
             return None;
         }
-        let cls = &self.model.classes[class.0];
-        let anchor = match self
-            .model
-            .symbols
-            .classes
-            .get(class.0)
-            .and_then(|s| s.anchors.first())
-        {
-            Some((_, a)) => *a,
-            None => match cls.attr("pos") {
-                Some(a) if cls.attrs[a.0].ty == Type::Vec2 => a,
-                _ => {
-                    let msg = format!(
-                        "class `{}` has no position, so it cannot be in a lane",
-                        cls.name
-                    );
-                    self.err(Diagnostic::error("attribute-not-in-class", span, msg));
-                    return None;
-                }
-            },
+        let Some(anchor) = self.model.position_anchor(class) else {
+            let msg = format!(
+                "class `{}` has no position, so it cannot be in a lane",
+                self.model.classes[class.0].name
+            );
+            self.err(Diagnostic::error("attribute-not-in-class", span, msg));
+            return None;
         };
         // The range is measured from the centre's position: it must have one.
         self.anchor(centre, span, "a range")?;
@@ -1457,20 +1439,11 @@ impl<'a> Checker<'a> {
                         ));
                         return Typed::Error;
                     }
-                    let p = &self.model.params[p];
-                    let dim = p.unit.as_ref().and_then(|u| {
-                        let mut it = u.splitn(2, '/');
-                        let num = it.next().unwrap_or("");
-                        units::parse(num, it.next()).ok().map(|x| x.1)
-                    });
-                    let id = ParamId(
-                        self.model
-                            .params
-                            .iter()
-                            .position(|q| q.name == head.name)
-                            .unwrap_or(0),
-                    );
-                    return Typed::Num(Term::Param(id), dim);
+                    let dim = self.model.params[p]
+                        .unit
+                        .as_deref()
+                        .and_then(|u| units::parse_written(u).ok().map(|x| x.1));
+                    return Typed::Num(Term::Param(ParamId(p)), dim);
                 } else {
                     return self.unknown_name(segs, scope);
                 }
@@ -1515,11 +1488,10 @@ impl<'a> Checker<'a> {
             return Typed::Error;
         };
         let attr = &class.attrs[a.0];
-        let dim = attr.unit.as_ref().and_then(|u| {
-            let mut it = u.splitn(2, '/');
-            let num = it.next().unwrap_or("");
-            units::parse(num, it.next()).ok().map(|x| x.1)
-        });
+        let dim = attr
+            .unit
+            .as_deref()
+            .and_then(|u| units::parse_written(u).ok().map(|x| x.1));
         let full = format!("{prefix}{}", attr.name);
         match (attr.ty, rest.get(1)) {
             (Type::Vec2, None) => Typed::Vec2(full),

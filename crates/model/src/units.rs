@@ -74,6 +74,12 @@ pub fn parse(num: &str, den: Option<&str>) -> Result<(f64, Dim), String> {
     }
 }
 
+/// A unit as written, `km/h`: factor to SI and dimension, or the part that is unknown.
+pub fn parse_written(unit: &str) -> Result<(f64, Dim), String> {
+    let mut it = unit.splitn(2, '/');
+    parse(it.next().unwrap_or(""), it.next())
+}
+
 /// Whether a declared attribute unit is the SI unit the data must be in.
 pub fn is_si(num: &str, den: Option<&str>) -> bool {
     matches!(
@@ -98,6 +104,7 @@ mod tests {
             }
         );
         assert_eq!(parse("furlong", None), Err("furlong".to_string()));
+        assert_eq!(parse_written("km/h"), parse("km", Some("h")));
         assert!(is_si("m", Some("s")) && !is_si("km", Some("h")));
     }
 }
