@@ -1,32 +1,137 @@
 //! The overtaking case study: the shipped example is clean; the annex as printed has
-//! exactly the defects DESIGN.md lists.
+//! exactly the defects DESIGN.md lists, and the monitor agrees with every witness.
 
+mod common;
+
+use common::*;
 use tscx_analysis::{analyse, Kind, Options};
-use tscx_model::{Model, SourceFile};
+use tscx_model::eval::Truth;
+use tscx_model::Severity;
 
-fn load(path: &str) -> (Model, SourceFile) {
-    let text = std::fs::read_to_string(format!("{}/../../{path}", env!("CARGO_MANIFEST_DIR")))
-        .expect("fixture");
-    let file = SourceFile::new(path, text);
-    let checked = tscx_model::load(&file);
-    (checked.model.expect("the spec checks"), file)
+#[test]
+fn the_shipped_example_has_no_finding() {
+    let (m, _) = load_file("examples/overtaking.tsc");
+    let a = analyse(&m, &Options::default());
+    assert!(a.findings.is_empty(), "{:?}", subjects(&a.findings));
+    assert!(a.skipped.is_empty() && a.undecided.is_empty());
+    assert!(
+        a.query_count > 30,
+        "every check ran: {} queries",
+        a.query_count
+    );
 }
 
 #[test]
-fn print_all() {
-    for p in [
-        "examples/overtaking.tsc",
-        "tests/fixtures/paper-as-printed.tsc",
-    ] {
-        let (m, f) = load(p);
-        let a = analyse(&m, &Options::default());
-        println!(
-            "== {p}: {} queries, skipped {:?}, undecided {:?}",
-            a.query_count, a.skipped, a.undecided
-        );
-        for x in &a.findings {
-            println!("{}", x.to_json(&f));
+fn the_printed_annex_has_exactly_its_known_defects() {
+    let (m, file) = load_file("tests/fixtures/paper-as-printed.tsc");
+    let a = analyse(&m, &Options::default());
+    let s = |k: &str, xs: &[&str]| (k.to_string(), xs.iter().map(|x| x.to_string()).collect());
+    assert_eq!(
+        subjects(&a.findings),
+        vec![
+            s("overlap", &["S1", "C3"]),
+            s("overlap", &["S2", "C3"]),
+            s("overlap", &["C3", "C4"]),
+            s("jump", &["P1_FV1"]),
+        ]
+    );
+    // Without `wellformed` in the file, overlaps are warnings; `--strict` makes them errors.
+    assert!(a.findings.iter().all(|f| f.severity == Severity::Warning));
+    let strict = analyse(
+        &m,
+        &Options {
+            strict: true,
+            ..Options::default()
+        },
+    );
+    assert!(strict
+        .findings
+        .iter()
+        .filter(|f| f.kind == Kind::Overlap)
+        .all(|f| f.severity == Severity::Error));
+
+    for f in a.findings.iter().filter(|f| f.kind == Kind::Overlap) {
+        assert_eq!(f.witness.len(), 1);
+        assert_eq!(f.confirmed, Some(true));
+        for ctx in &f.subjects {
+            assert_eq!(
+                monitor_context(&m, &f.witness[0], ctx),
+                Truth::True,
+                "{ctx} in {:?}",
+                f.subjects
+            );
         }
-        let _ = Kind::Overlap;
+        // The witness is a frame of the JSON Lines contract.
+        let line = f.witness[0].to_json().to_string();
+        assert_eq!(
+            tscx_model::frame::Frame::from_json(&line).as_ref(),
+            Ok(&f.witness[0])
+        );
     }
+
+    // The jump names the two contradicting lateral clauses and the road's invariant.
+    let jump = &a.findings[3];
+    let texts: Vec<(usize, &str)> = jump
+        .clauses
+        .iter()
+        .map(|c| (file.line_col(c.span.start).line, c.text.as_str()))
+        .collect();
+    assert_eq!(texts.len(), 3, "{texts:?}");
+    assert!(texts.iter().any(|(_, t)| *t == "ego.pos.y > lane.yM"));
+    assert!(texts.iter().any(|(_, t)| *t == "ego.pos.y < lane.yR"));
+    assert!(texts
+        .iter()
+        .any(|(_, t)| t.starts_with("invariant yR < yM")));
+    assert!(jump.witness.is_empty());
+}
+
+#[test]
+fn findings_are_json_lines_of_the_documented_shape() {
+    let (m, file) = load_file("tests/fixtures/paper-as-printed.tsc");
+    let a = analyse(&m, &Options::default());
+    for f in &a.findings {
+        let v = f.to_json(&file);
+        for key in [
+            "kind", "severity", "subjects", "message", "clauses", "witness",
+        ] {
+            assert!(v.get(key).is_some(), "{key} missing in {v}");
+        }
+        assert!(v["clauses"].as_array().is_some_and(|c| !c.is_empty()));
+        assert!(v["clauses"][0]["line"].as_u64().is_some_and(|l| l > 0));
+    }
+}
+
+#[test]
+fn every_query_can_be_emitted_as_smt_lib() {
+    let (m, _) = load_file("tests/fixtures/paper-as-printed.tsc");
+    let a = analyse(
+        &m,
+        &Options {
+            emit_smt2: true,
+            ..Options::default()
+        },
+    );
+    assert!(!a.queries.is_empty());
+    for q in &a.queries {
+        assert!(q.smt2.contains("(check-sat)"), "{}", q.name);
+        assert!(q.smt2.contains("declare-fun"), "{}", q.name);
+    }
+    let overlap = a
+        .queries
+        .iter()
+        .find(|q| q.name == "overlap-S1-C3")
+        .expect("named query");
+    assert_eq!(overlap.answer, "sat");
+    // The emitted script is the query: z3 gives the same answer when it reads it back.
+    let solver = z3::Solver::new();
+    solver.from_string(overlap.smt2.as_str());
+    assert_eq!(solver.check(), z3::SatResult::Sat);
+    let jump = a
+        .queries
+        .iter()
+        .find(|q| q.name.starts_with("jump-P1_FV1"))
+        .expect("jump query");
+    let solver = z3::Solver::new();
+    solver.from_string(jump.smt2.as_str());
+    assert_eq!(solver.check(), z3::SatResult::Unsat);
 }

@@ -13,9 +13,13 @@ const USAGE: &str = "\
 tscx — context-aware, ante-hoc explanations of driving behaviour from Traffic Sequence Charts
 
 Usage:
-  tscx check SPEC [--param NAME=VALUE]... [--format text|json]
-      Check a spec: names, types, linearity, explanations. Exit 0 clean, 1 spec errors,
-      2 usage or I/O error.
+  tscx check SPEC [--param NAME=VALUE]... [--format text|json] [--strict]
+             [--emit-smt2 DIR] [--extra-objects N] [--no-analysis]
+      Check a spec: names, types, linearity, explanations; then analyse it with the SMT
+      solver: overlapping contexts, vacuous nodes, sequences that need a jump, ambiguous
+      manoeuvres, situations of the domain no context covers, each with a witness.
+      --strict makes overlaps errors. Exit 0 clean or warnings only, 1 errors, 2 usage
+      or I/O error.
   tscx formulas SPEC [--param NAME=VALUE]... [--format text|json]
       Print every context and every manoeuvre as a formula in the paper's notation.
   tscx monitor SPEC --input FILE|- [--map MAPPING.toml] [--input-format jsonl|csv]
@@ -111,6 +115,10 @@ pub struct Common {
     pub report: Option<String>,
     pub png: bool,
     pub plot: Option<String>,
+    pub strict: bool,
+    pub emit_smt2: Option<String>,
+    pub extra_objects: Option<usize>,
+    pub no_analysis: bool,
     /// Further positional arguments after SPEC (e.g. the name for `explain`).
     pub rest: Vec<String>,
 }
@@ -175,6 +183,10 @@ pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
         report: None,
         png: false,
         plot: None,
+        strict: false,
+        emit_smt2: None,
+        extra_objects: None,
+        no_analysis: false,
         rest: Vec::new(),
     };
     while let Some(arg) = parser.next()? {
@@ -233,6 +245,16 @@ pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
             Long("headless") => common.headless = true,
             Long("png") => common.png = true,
             Long("plot") => common.plot = Some(parser.value()?.string()?),
+            Long("strict") => common.strict = true,
+            Long("no-analysis") => common.no_analysis = true,
+            Long("emit-smt2") => common.emit_smt2 = Some(parser.value()?.string()?),
+            Long("extra-objects") => {
+                let v = parser.value()?.string()?;
+                common.extra_objects = Some(
+                    v.parse()
+                        .map_err(|_| format!("--extra-objects takes a whole number, not `{v}`"))?,
+                );
+            }
             Long("help") | Short('h') => {
                 print!("{USAGE}");
                 return Ok(EXIT_OK);
@@ -264,58 +286,7 @@ pub fn spec_path(c: &Common) -> Result<&str, Error> {
 }
 
 fn check(c: &Common) -> Result<u8, Error> {
-    let path = spec_path(c)?;
-    if c.format == Format::Json {
-        let file = match spec::read(path) {
-            Ok(f) => f,
-            Err(e) if e.contains("error[not-utf8]") => {
-                println!(
-                    "{}",
-                    serde_json::json!({"kind": "not-utf8", "severity": "error", "message": e})
-                );
-                return Ok(EXIT_SPEC);
-            }
-            Err(e) => return Err(e.into()),
-        };
-        let checked = tscx_model::load(&file);
-        let mut out = std::io::stdout().lock();
-        for d in &checked.diagnostics {
-            let lc = file.line_col(d.span.start);
-            let end = file.line_col(d.span.end);
-            let line = serde_json::json!({
-                "kind": d.code,
-                "severity": d.severity.to_string(),
-                "message": d.message,
-                "help": d.help,
-                "file": file.name(),
-                "clauses": [{"line": lc.line, "col": lc.col, "end_line": end.line, "end_col": end.col}],
-            });
-            writeln!(out, "{line}")?;
-        }
-        return Ok(if checked.model.is_some() {
-            EXIT_OK
-        } else {
-            EXIT_SPEC
-        });
-    }
-    match spec::load(path, &c.params, false)? {
-        Loaded::SpecErrors => Ok(EXIT_SPEC),
-        Loaded::Model(model, file, diags) => {
-            let warnings = diags.len();
-            let mut line = format!(
-                "{}: ok: {} explanations, {} manoeuvres, {} nodes",
-                file.name(),
-                model.explanations.len(),
-                model.manoeuvres.len(),
-                model.node_count()
-            );
-            if warnings > 0 {
-                line.push_str(&format!(", {warnings} warning(s)"));
-            }
-            println!("{line}");
-            Ok(EXIT_OK)
-        }
-    }
+    crate::analysis::check(c, c.format == Format::Json)
 }
 
 fn formulas(c: &Common) -> Result<u8, Error> {

@@ -2,6 +2,7 @@
 //! Sequence Charts. A thin command line over the library crates; it is the only place
 //! where errors become reports and exit codes.
 
+mod analysis;
 mod cli;
 mod demo;
 mod monitor;
