@@ -30,11 +30,21 @@ pub fn analyse(model: &Model, options: &Options) -> Analysis {
         skipped: Vec::new(),
         users: node_users(model),
     };
-    let vacuous = cx.vacuous();
-    cx.overlaps(&vacuous);
-    cx.jumps(&vacuous);
-    cx.ambiguities();
-    cx.uncovered();
+    let on = |k: Kind| options.checks.contains(&k);
+    // Vacuous nodes are left out of the other checks, so they are always looked for.
+    let vacuous = cx.vacuous(on(Kind::Vacuous));
+    if on(Kind::Overlap) {
+        cx.overlaps(&vacuous);
+    }
+    if on(Kind::Jump) {
+        cx.jumps(&vacuous);
+    }
+    if on(Kind::Ambiguous) {
+        cx.ambiguities();
+    }
+    if on(Kind::Uncovered) {
+        cx.uncovered();
+    }
     let mut findings = cx.findings;
     findings.sort_by_key(|f| (f.kind, f.span.start, f.subjects.clone()));
     Analysis {
@@ -109,6 +119,18 @@ struct Tracked {
 }
 
 impl<'m> Cx<'m> {
+    /// A solver for linear real arithmetic (and integers when the model has them): the
+    /// dedicated solver answers these small queries several times faster than the
+    /// general one.
+    fn solver(&self) -> Solver {
+        let ints = self
+            .model
+            .classes
+            .iter()
+            .any(|c| c.attrs.iter().any(|a| a.ty == tscx_model::Type::Int));
+        Solver::new_for_logic(if ints { "QF_LIRA" } else { "QF_LRA" }).unwrap_or_default()
+    }
+
     /// `node in_left_lane_behind`, or `node 2 of P1_FV1` for an anonymous one.
     fn node_label(&self, n: NodeId) -> String {
         let model = self.model;
@@ -209,8 +231,9 @@ impl<'m> Cx<'m> {
 
     // ---- vacuous ----
 
-    fn vacuous(&mut self) -> HashSet<NodeId> {
+    fn vacuous(&mut self, report: bool) -> HashSet<NodeId> {
         let mut out = HashSet::new();
+        let before = self.findings.len();
         for i in 0..self.model.nodes.len() {
             let n = NodeId(i);
             match self.vacuous_node(n) {
@@ -223,6 +246,9 @@ impl<'m> Cx<'m> {
                     .push(format!("{}: {}", self.node_label(n), e.0)),
             }
         }
+        if !report {
+            self.findings.truncate(before);
+        }
         out
     }
 
@@ -232,7 +258,7 @@ impl<'m> Cx<'m> {
         let u = Universe::new(model, &node.roles(), &[]);
         let vars = Vars::new(model, &u, "", None);
         let b: Binding = u.role_object.clone();
-        let solver = Solver::new();
+        let solver = self.solver();
         let subject = self.users[n.0]
             .first()
             .cloned()
@@ -368,7 +394,7 @@ impl<'m> Cx<'m> {
     fn family(&mut self, roles: &[RoleId]) -> Result<Family, EncodeError> {
         let universe = Universe::new(self.model, roles, &[]);
         let vars = Vars::new(self.model, &universe, "", None);
-        let solver = Solver::new();
+        let solver = self.solver();
         self.invariants(&universe, &[&vars], &solver, None)?;
         Ok(Family {
             universe,
@@ -415,7 +441,7 @@ impl<'m> Cx<'m> {
         let first = Vars::new(model, &u, "before.", None);
         let second = Vars::new(model, &u, "after.", Some(&first));
         let bind = u.role_object.clone();
-        let solver = Solver::new();
+        let solver = self.solver();
         let mut tracked = Vec::new();
         for (which, n, vars) in [("before", a, &first), ("after", b, &second)] {
             for (k, e) in model.nodes[n.0].elements.iter().enumerate() {
@@ -499,7 +525,7 @@ impl<'m> Cx<'m> {
                 .map(|k| Vars::new(model, &u, &format!("f{k}."), None))
                 .collect();
             let times: Vec<Real> = (0..len).map(|k| Real::new_const(format!("t{k}"))).collect();
-            let solver = Solver::new();
+            let solver = self.solver();
             let refs: Vec<&Vars> = frames.iter().collect();
             self.invariants(&u, &refs, &solver, None)?;
             solver.assert(times[0].eq(Real::from_int(&z3::ast::Int::from_i64(0))));
@@ -596,7 +622,7 @@ impl<'m> Cx<'m> {
             .collect();
         let u = Universe::new(model, &union_roles(model, &nodes), &extra);
         let vars = Vars::new(model, &u, "", None);
-        let solver = Solver::new();
+        let solver = self.solver();
         self.invariants(&u, &[&vars], &solver, None)?;
         solver.assert(self.exact.situation(domain, &u, &vars)?);
         for (s, _) in &ctxs {

@@ -37,6 +37,14 @@ pub enum Kind {
 }
 
 impl Kind {
+    pub const ALL: [Kind; 5] = [
+        Kind::Overlap,
+        Kind::Vacuous,
+        Kind::Jump,
+        Kind::Ambiguous,
+        Kind::Uncovered,
+    ];
+
     pub fn name(self) -> &'static str {
         match self {
             Kind::Overlap => "overlap",
@@ -60,6 +68,8 @@ pub struct Options {
     pub frame_period: f64,
     /// Keep every query as SMT-LIB 2 (`Analysis::queries`).
     pub emit_smt2: bool,
+    /// The checks to run; all five by default.
+    pub checks: Vec<Kind>,
 }
 
 impl Default for Options {
@@ -70,6 +80,7 @@ impl Default for Options {
             frames_per_node: 2,
             frame_period: 0.05,
             emit_smt2: false,
+            checks: Kind::ALL.to_vec(),
         }
     }
 }

@@ -85,14 +85,7 @@ pub fn check(c: &Common, json: bool) -> Result<u8, Error> {
 
 /// `analysis: no findings (47 queries, 0.08 s)` or the count of each kind.
 fn summary(a: &Analysis, secs: f64) -> String {
-    let kinds = [
-        Kind::Overlap,
-        Kind::Vacuous,
-        Kind::Jump,
-        Kind::Ambiguous,
-        Kind::Uncovered,
-    ];
-    let parts: Vec<String> = kinds
+    let parts: Vec<String> = Kind::ALL
         .iter()
         .filter_map(|k| {
             let n = a.findings.iter().filter(|f| f.kind == *k).count();

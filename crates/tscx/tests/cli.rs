@@ -24,10 +24,13 @@ fn tscx(args: &[&str]) -> (i32, String, String) {
 fn check_on_the_case_study_is_clean_with_a_summary() {
     let (code, out, err) = tscx(&["check", "examples/overtaking.tsc"]);
     assert_eq!(code, 0, "{err}");
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), 2, "{out}");
     assert_eq!(
-        out,
-        "examples/overtaking.tsc: ok: 4 explanations, 9 manoeuvres, 18 nodes\n"
+        lines[0],
+        "examples/overtaking.tsc: ok: 4 explanations, 9 manoeuvres, 18 nodes"
     );
+    assert!(lines[1].starts_with("analysis: no findings ("), "{out}");
     assert_eq!(err, "");
 }
 
