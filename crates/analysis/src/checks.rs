@@ -392,7 +392,20 @@ impl<'m> Cx<'m> {
     }
 
     fn family(&mut self, roles: &[RoleId]) -> Result<Family, EncodeError> {
-        let universe = Universe::new(self.model, roles, &[]);
+        let mut classes: Vec<ClassId> = roles
+            .iter()
+            .filter(|r| **r != tscx_model::EGO)
+            .map(|r| self.model.roles[r.0].class)
+            // One road: a second one with other lane lines would put ego in two lanes.
+            .filter(|c| self.model.classes[c.0].lanes.is_empty())
+            .collect();
+        classes.sort();
+        classes.dedup();
+        let extra: Vec<(ClassId, usize)> = classes
+            .into_iter()
+            .map(|c| (c, self.options.overlap_objects))
+            .collect();
+        let universe = Universe::new(self.model, roles, &extra);
         let vars = Vars::new(self.model, &universe, "", None);
         let solver = self.solver();
         self.invariants(&universe, &[&vars], &solver, None)?;

@@ -62,6 +62,10 @@ pub struct Options {
     pub strict: bool,
     /// Extra objects of each counted class in the coverage check, beyond the roles.
     pub extra_objects: usize,
+    /// Extra objects of each role's class in the overlap check, roads excepted: with 1,
+    /// two contexts that hold for different cars at once (one 40 m ahead, one 10 m
+    /// ahead) are found too.
+    pub overlap_objects: usize,
     /// Longest ambiguity witness, in frames per node of the longer manoeuvre.
     pub frames_per_node: usize,
     /// The shortest time between two frames of a trace witness (20 Hz: 0.05 s).
@@ -77,6 +81,7 @@ impl Default for Options {
         Options {
             strict: false,
             extra_objects: 1,
+            overlap_objects: 0,
             frames_per_node: 2,
             frame_period: 0.05,
             emit_smt2: false,

@@ -135,3 +135,30 @@ fn every_query_can_be_emitted_as_smt_lib() {
     solver.from_string(jump.smt2.as_str());
     assert_eq!(solver.check(), z3::SatResult::Unsat);
 }
+
+#[test]
+fn with_one_more_car_the_example_has_approaching_and_closing_gap_at_once() {
+    // Role names bind one object each by default. With an extra car, S1 can hold for a
+    // slower car 40 m ahead while S2 holds for another 10 m ahead: the monitor then
+    // presents two explanations. The example accepts that; the option shows it.
+    let (m, _) = load_file("examples/overtaking.tsc");
+    let a = analyse(
+        &m,
+        &Options {
+            overlap_objects: 1,
+            checks: vec![Kind::Overlap],
+            ..Options::default()
+        },
+    );
+    assert_eq!(
+        subjects(&a.findings),
+        vec![(
+            "overlap".to_string(),
+            vec!["S1".to_string(), "S2".to_string()]
+        )]
+    );
+    let w = &a.findings[0].witness[0];
+    assert_eq!(w.objects.len(), 4, "ego, other, a second car, the road");
+    assert_eq!(monitor_context(&m, w, "S1"), Truth::True);
+    assert_eq!(monitor_context(&m, w, "S2"), Truth::True);
+}

@@ -19,6 +19,9 @@ fn options(c: &Common) -> Options {
     if let Some(n) = c.extra_objects {
         o.extra_objects = n;
     }
+    if let Some(n) = c.overlap_objects {
+        o.overlap_objects = n;
+    }
     o
 }
 

@@ -14,11 +14,12 @@ tscx — context-aware, ante-hoc explanations of driving behaviour from Traffic 
 
 Usage:
   tscx check SPEC [--param NAME=VALUE]... [--format text|json] [--strict]
-             [--emit-smt2 DIR] [--extra-objects N] [--no-analysis]
+             [--emit-smt2 DIR] [--extra-objects N] [--overlap-objects N] [--no-analysis]
       Check a spec: names, types, linearity, explanations; then analyse it with the SMT
       solver: overlapping contexts, vacuous nodes, sequences that need a jump, ambiguous
       manoeuvres, situations of the domain no context covers, each with a witness.
-      --strict makes overlaps errors. Exit 0 clean or warnings only, 1 errors, 2 usage
+      --strict makes overlaps errors; --overlap-objects 1 also looks for contexts that
+      hold at once for different objects (two cars ahead). Exit 0 clean or warnings only, 1 errors, 2 usage
       or I/O error.
   tscx formulas SPEC [--param NAME=VALUE]... [--format text|json]
       Print every context and every manoeuvre as a formula in the paper's notation.
@@ -118,6 +119,7 @@ pub struct Common {
     pub strict: bool,
     pub emit_smt2: Option<String>,
     pub extra_objects: Option<usize>,
+    pub overlap_objects: Option<usize>,
     pub no_analysis: bool,
     /// Further positional arguments after SPEC (e.g. the name for `explain`).
     pub rest: Vec<String>,
@@ -186,6 +188,7 @@ pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
         strict: false,
         emit_smt2: None,
         extra_objects: None,
+        overlap_objects: None,
         no_analysis: false,
         rest: Vec::new(),
     };
