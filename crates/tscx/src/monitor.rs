@@ -81,7 +81,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
             return Ok(EXIT_SPEC);
         }
     };
-    let mut src = open_input(c, monitor.layout())?;
+    let mut src = open_input(c, &model, monitor.layout())?;
     let mut sink = Sink::open(c)?;
     let started = Instant::now();
     let mut frame = SlotFrame::default();
@@ -111,16 +111,63 @@ pub fn run(c: &Common) -> Result<u8, Error> {
     Ok(EXIT_OK)
 }
 
-/// Read the next line into the monitor; its events replace `events`. `None` at the end;
-/// `Some(true)` when a frame was evaluated, `Some(false)` for a bad line (reported with its
-/// line number).
+/// The frames of `--input`: lines (JSON Lines, CSV) or a ROS 2 bag.
+pub enum Frames {
+    Lines(Input<Box<dyn BufRead>>),
+    Bag {
+        source: Box<tscx_ros2::BagSource>,
+        /// Frames and bad messages so far: the number events carry.
+        count: u64,
+    },
+}
+
+/// Read the next frame into the monitor; its events replace `events`. `None` at the end;
+/// `Some(true)` when a frame was evaluated, `Some(false)` for a bad line or message
+/// (reported with its number).
 pub fn next_into(
-    src: &mut Input<Box<dyn BufRead>>,
+    src: &mut Frames,
     monitor: &mut Monitor,
     frame: &mut SlotFrame,
     events: &mut Vec<Event>,
 ) -> std::io::Result<Option<bool>> {
     events.clear();
+    let (source, count) = match src {
+        Frames::Lines(src) => return next_line_into(src, monitor, frame, events),
+        Frames::Bag { source, count } => (source, count),
+    };
+    let item = source
+        .next()
+        .map_err(|e| std::io::Error::other(e.to_string()))?;
+    let Some(item) = item else { return Ok(None) };
+    *count += 1;
+    match item {
+        tscx_ros2::Item::Frame(f) => match frame.fill(monitor.layout(), &f) {
+            Ok(()) => {
+                monitor.step(frame, events);
+                let bad = events.first().is_some_and(|e| e.kind == tscx_monitor::Kind::BadFrame);
+                Ok(Some(!bad))
+            }
+            Err(e) => {
+                monitor.bad_frame(Some(f.t), "", e.to_string(), events);
+                Ok(Some(false))
+            }
+        },
+        tscx_ros2::Item::Bad { t, field, message } => {
+            monitor.bad_frame(t, field, message, events);
+            if let Some(e) = events.last_mut() {
+                e.frame = *count;
+            }
+            Ok(Some(false))
+        }
+    }
+}
+
+fn next_line_into(
+    src: &mut Input<Box<dyn BufRead>>,
+    monitor: &mut Monitor,
+    frame: &mut SlotFrame,
+    events: &mut Vec<Event>,
+) -> std::io::Result<Option<bool>> {
     match src.next(monitor.layout(), frame)? {
         Next::End => Ok(None),
         Next::Frame => {
@@ -155,12 +202,16 @@ pub fn next_into(
 /// The frames of `--input`: JSON Lines, or CSV through `--map`.
 pub fn open_input(
     c: &Common,
+    model: &tscx_model::Model,
     layout: &tscx_monitor::Layout,
-) -> Result<Input<Box<dyn BufRead>>, Error> {
+) -> Result<Frames, Error> {
     let input = c
         .input
         .as_deref()
         .ok_or_else(|| "monitor needs --input FILE (or - for standard input)".to_string())?;
+    if tscx_ros2::is_bag(input) {
+        return open_bag(c, model, input);
+    }
     let format = match c.input_format.as_deref() {
         Some("csv") => Format::Csv,
         Some("jsonl") | Some("json") => Format::Jsonl,
@@ -195,5 +246,28 @@ pub fn open_input(
             Input::csv(reader, mapping, layout).map_err(|e| format!("{input}: {e}"))?
         }
     };
-    Ok(src)
+    Ok(Frames::Lines(src))
+}
+
+/// A ROS 2 bag through a ROS 2 mapping (`--map`, e.g. examples/carla.toml).
+fn open_bag(c: &Common, model: &tscx_model::Model, input: &str) -> Result<Frames, Error> {
+    let map_path = c.map.as_deref().ok_or_else(|| {
+        "a ROS 2 bag needs --map MAPPING.toml: it says which topic and field feed which attribute (examples/carla.toml is one for the CARLA bridge)".to_string()
+    })?;
+    let text =
+        std::fs::read_to_string(map_path).map_err(|e| format!("cannot read `{map_path}`: {e}"))?;
+    let mut mapping =
+        tscx_ros2::RosMapping::parse(map_path, &text, model).map_err(|e| e.to_string())?;
+    if let Some(r) = c.rate {
+        if !(r > 0.0 && r <= 1000.0) {
+            return Err(format!("--rate {r} must be between 0 and 1000").into());
+        }
+        mapping.clock = tscx_ros2::Clock::Rate(r);
+    }
+    let source = tscx_ros2::BagSource::open(std::path::Path::new(input), mapping)
+        .map_err(|e| e.to_string())?;
+    Ok(Frames::Bag {
+        source: Box::new(source),
+        count: 0,
+    })
 }

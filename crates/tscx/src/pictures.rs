@@ -350,7 +350,7 @@ pub fn report(c: &Common) -> Result<u8, Error> {
             return Ok(EXIT_SPEC);
         }
     };
-    let mut src = crate::monitor::open_input(c, monitor.layout())?;
+    let mut src = crate::monitor::open_input(c, &model, monitor.layout())?;
     let layout = monitor.layout().clone();
     let mut rec = Recorder::new(c, &layout)?;
     let mut frame = tscx_monitor::SlotFrame::default();

@@ -40,7 +40,17 @@ pub fn run(c: &Common) -> Result<u8, Error> {
     let out = c
         .out
         .as_deref()
-        .ok_or_else(|| "simulate needs --out FILE (.jsonl or .csv)".to_string())?;
+        .ok_or_else(|| "simulate needs --out FILE (.jsonl, .csv or .mcap)".to_string())?;
+    if out.ends_with(".mcap") {
+        // A ROS 2 bag of the CARLA bridge's topics; read it back with examples/carla.toml.
+        let mut sim = tscx_sim::Simulation::new(s, c.seed);
+        let name = sim.scenario().name.clone();
+        let frames = std::iter::from_fn(|| sim.next_frame());
+        let n = tscx_ros2::write_carla_bag(std::path::Path::new(out), frames)
+            .map_err(|e| e.to_string())?;
+        eprintln!("{out}: {n} frames of scenario `{name}` as a ROS 2 bag (CARLA bridge topics)");
+        return Ok(EXIT_OK);
+    }
     let file = std::fs::File::create(out).map_err(|e| format!("cannot write `{out}`: {e}"))?;
     let mut w = BufWriter::new(file);
     let mut sim = tscx_sim::Simulation::new(s, c.seed);

@@ -1,0 +1,335 @@
+//! Frames from messages: each topic's latest value is held; a frame is cut at a fixed
+//! rate or at every message of a trigger topic, once every message up to its time has
+//! been seen. A value older than its topic's staleness limit is a missing signal, so the
+//! monitor's verdicts that need it become unknown.
+
+use std::collections::{BTreeMap, HashMap, HashSet, VecDeque};
+use std::path::Path;
+use std::rc::Rc;
+
+use tscx_io::MappingError;
+use tscx_model::frame::{Frame, Object, Value as FrameValue};
+
+use crate::bag::{BagError, BagReader};
+use crate::mapping::{Clock, RosMapping, Source};
+use crate::schema::{get, number, Value};
+
+/// What the source gives next.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Item {
+    Frame(Frame),
+    /// A message that could not be decoded: reported, and reading goes on.
+    Bad {
+        t: Option<f64>,
+        field: String,
+        message: String,
+    },
+}
+
+/// Holds the latest message of every topic and cuts frames.
+pub struct Assembler {
+    map: RosMapping,
+    latest: HashMap<String, (u64, Rc<Value>)>,
+    start: Option<u64>,
+    last: u64,
+    next_frame: u64,
+    period: u64,
+    pending: Option<u64>,
+    /// Element ids → object ids, from the bag (`tscx.names`); the mapping's win.
+    pub bag_names: BTreeMap<String, String>,
+}
+
+impl Assembler {
+    pub fn new(map: RosMapping) -> Assembler {
+        let period = match map.clock {
+            Clock::Rate(r) => (1e9 / r).round() as u64,
+            Clock::Trigger(_) => 0,
+        };
+        Assembler {
+            map,
+            latest: HashMap::new(),
+            start: None,
+            last: 0,
+            next_frame: 0,
+            period: period.max(1),
+            pending: None,
+            bag_names: BTreeMap::new(),
+        }
+    }
+
+    pub fn mapping(&self) -> &RosMapping {
+        &self.map
+    }
+
+    /// Feed one decoded message (time in nanoseconds); frames completed before it are
+    /// appended to `out`.
+    pub fn message(&mut self, topic: &str, ns: u64, v: Value, out: &mut Vec<Frame>) {
+        let start = *self.start.get_or_insert(ns);
+        if self.next_frame == 0 {
+            self.next_frame = start;
+        }
+        match &self.map.clock {
+            Clock::Rate(_) => {
+                while self.next_frame < ns {
+                    out.push(self.frame(self.next_frame));
+                    self.next_frame += self.period;
+                }
+            }
+            Clock::Trigger(_) => {
+                if let Some(p) = self.pending {
+                    if ns > p {
+                        out.push(self.frame(p));
+                        self.pending = None;
+                    }
+                }
+            }
+        }
+        self.latest.insert(topic.to_string(), (ns, Rc::new(v)));
+        self.last = self.last.max(ns);
+        if let Clock::Trigger(t) = &self.map.clock {
+            if t == topic {
+                self.pending = Some(ns);
+            }
+        }
+    }
+
+    /// The frames still due at the end of the stream.
+    pub fn finish(&mut self, out: &mut Vec<Frame>) {
+        if self.start.is_none() {
+            return;
+        }
+        match &self.map.clock {
+            Clock::Rate(_) => {
+                while self.next_frame <= self.last {
+                    out.push(self.frame(self.next_frame));
+                    self.next_frame += self.period;
+                }
+            }
+            Clock::Trigger(_) => {
+                if let Some(p) = self.pending.take() {
+                    out.push(self.frame(p));
+                }
+            }
+        }
+    }
+
+    pub fn time(&self, ns: u64) -> f64 {
+        if self.map.absolute_time {
+            ns as f64 / 1e9
+        } else {
+            ns.saturating_sub(self.start.unwrap_or(ns)) as f64 / 1e9
+        }
+    }
+
+    /// The latest message of a topic, unless it is stale at `ns`.
+    fn fresh(&self, topic: &str, ns: u64) -> Option<&Value> {
+        let (at, v) = self.latest.get(topic)?;
+        let age = ns.saturating_sub(*at) as f64 / 1e9;
+        (age <= self.map.stale_after(topic)).then_some(&**v)
+    }
+
+    fn read(&self, s: &Source, msg: &Value) -> Option<(String, FrameValue)> {
+        let v = get(msg, &s.field)?;
+        let value = if s.transform {
+            let x = number(get(v, "x")?)?;
+            let y = number(get(v, "y")?)?;
+            let (x0, y0, c, sn) = self.map.transform;
+            let (dx, dy) = (x - x0, y - y0);
+            FrameValue::Vec2(c * dx + sn * dy, -sn * dx + c * dy)
+        } else if s.norm {
+            let x = number(get(v, "x")?)?;
+            let y = number(get(v, "y")?)?;
+            FrameValue::Num(x.hypot(y) * s.scale + s.offset)
+        } else if s.ty == tscx_model::Type::Bool {
+            let b = match (v, s.mask) {
+                (Value::Bool(b), _) => *b,
+                (v, Some(m)) => (number(v)? as u64) & m != 0,
+                (v, None) => number(v)? != 0.0,
+            };
+            FrameValue::Bool(b)
+        } else {
+            FrameValue::Num(number(v)? * s.scale + s.offset)
+        };
+        Some((s.attr.clone(), value))
+    }
+
+    fn element_id(&self, raw: &Value) -> Option<String> {
+        match raw {
+            Value::String(s) => Some(s.clone()),
+            v => number(v).map(|n| format!("{}", n as i64)),
+        }
+    }
+
+    /// The frame at `ns`: ego, the array elements, the other objects.
+    pub fn frame(&self, ns: u64) -> Frame {
+        let mut objects = Vec::new();
+        let fixed = |o: &crate::mapping::Object| {
+            let mut attrs: Vec<(String, FrameValue)> = Vec::new();
+            for (topic, s) in &o.sources {
+                if let Some(kv) = self.fresh(topic, ns).and_then(|m| self.read(s, m)) {
+                    attrs.push(kv);
+                }
+            }
+            attrs.extend(o.constants.iter().cloned());
+            Object {
+                id: o.id.clone(),
+                class: o.class.clone(),
+                attrs,
+            }
+        };
+        for o in self.map.objects.iter().filter(|o| o.id == self.map.ego) {
+            objects.push(fixed(o));
+        }
+        for a in &self.map.arrays {
+            // A stale array still says which objects there were: their attributes are
+            // missing, so verdicts about them are unknown rather than false.
+            let Some((at, msg)) = self.latest.get(&a.topic) else { continue };
+            let stale = ns.saturating_sub(*at) as f64 / 1e9 > self.map.stale_after(&a.topic);
+            let elements = match get(msg, &a.elements) {
+                Some(Value::Sequence(xs) | Value::Array(xs)) => xs.as_slice(),
+                _ => &[],
+            };
+            for e in elements {
+                let Some(raw) = get(e, &a.id).and_then(|v| self.element_id(v)) else { continue };
+                let id = a
+                    .names
+                    .get(&raw)
+                    .or_else(|| self.bag_names.get(&raw))
+                    .cloned()
+                    .unwrap_or_else(|| format!("{}{raw}", a.id_prefix));
+                let attrs = if stale {
+                    Vec::new()
+                } else {
+                    a.sources.iter().filter_map(|s| self.read(s, e)).collect()
+                };
+                objects.push(Object {
+                    id,
+                    class: a.class.clone(),
+                    attrs,
+                });
+            }
+        }
+        for o in self.map.objects.iter().filter(|o| o.id != self.map.ego) {
+            objects.push(fixed(o));
+        }
+        Frame {
+            t: self.time(ns),
+            ego: self.map.ego.clone(),
+            objects,
+        }
+    }
+}
+
+/// Why a bag cannot be monitored.
+#[derive(Debug)]
+pub enum SourceError {
+    Bag(BagError),
+    Mapping(MappingError),
+}
+
+impl std::fmt::Display for SourceError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SourceError::Bag(e) => write!(f, "{e}"),
+            SourceError::Mapping(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for SourceError {}
+
+impl From<BagError> for SourceError {
+    fn from(e: BagError) -> SourceError {
+        SourceError::Bag(e)
+    }
+}
+
+/// Frames from a recorded bag through a mapping.
+pub struct BagSource {
+    reader: BagReader,
+    asm: Assembler,
+    wanted: HashSet<String>,
+    checked: HashSet<u16>,
+    queue: VecDeque<Item>,
+    frames: Vec<Frame>,
+    done: bool,
+    file: String,
+}
+
+impl BagSource {
+    pub fn open(path: &Path, mapping: RosMapping) -> Result<BagSource, SourceError> {
+        let reader = BagReader::open(path)?;
+        Ok(BagSource {
+            reader,
+            wanted: mapping.topics().into_iter().collect(),
+            asm: Assembler::new(mapping),
+            checked: HashSet::new(),
+            queue: VecDeque::new(),
+            frames: Vec::new(),
+            done: false,
+            file: path.display().to_string(),
+        })
+    }
+
+    /// The next frame or bad message; `None` at the end of the bag.
+    pub fn next(&mut self) -> Result<Option<Item>, SourceError> {
+        loop {
+            if let Some(item) = self.queue.pop_front() {
+                return Ok(Some(item));
+            }
+            if self.done {
+                return Ok(None);
+            }
+            let Some(m) = self.reader.next_message()? else {
+                self.asm.finish(&mut self.frames);
+                self.queue.extend(self.frames.drain(..).map(Item::Frame));
+                self.done = true;
+                continue;
+            };
+            let Some(ch) = self.reader.channels.get(&m.channel) else {
+                self.queue.push_back(Item::Bad {
+                    t: Some(self.asm.time(m.log_time)),
+                    field: String::new(),
+                    message: format!("{}: a message on unknown channel {}", self.file, m.channel),
+                });
+                continue;
+            };
+            if !self.wanted.contains(&ch.topic) {
+                continue;
+            }
+            let schema = match &ch.schema {
+                Ok(s) => s.clone(),
+                Err(why) => {
+                    return Err(SourceError::Bag(BagError {
+                        file: self.file.clone(),
+                        message: format!(
+                            "topic `{}` (type `{}`) is mapped, but its messages cannot be read: {why}",
+                            ch.topic, ch.type_name
+                        ),
+                    }))
+                }
+            };
+            if self.checked.insert(m.channel) {
+                self.asm
+                    .mapping()
+                    .check_topic(&ch.topic, &schema)
+                    .map_err(SourceError::Mapping)?;
+            }
+            if self.asm.bag_names.len() != self.reader.names.len() {
+                self.asm.bag_names = self.reader.names.clone();
+            }
+            let topic = ch.topic.clone();
+            match schema.decode(&m.data) {
+                Ok(v) => {
+                    self.asm.message(&topic, m.log_time, v, &mut self.frames);
+                    self.queue.extend(self.frames.drain(..).map(Item::Frame));
+                }
+                Err(e) => self.queue.push_back(Item::Bad {
+                    t: Some(self.asm.time(m.log_time)),
+                    field: topic,
+                    message: e,
+                }),
+            }
+        }
+    }
+}

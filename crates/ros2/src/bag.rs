@@ -1,0 +1,319 @@
+//! rosbag2 MCAP files: streamed record by record in bounded memory (a bag is never read
+//! whole), as a bare `.mcap` or a rosbag2 directory (`metadata.yaml` and its `.mcap`
+//! files in order); and written, with schemas and channels, for the simulator's runs.
+
+use std::collections::{BTreeMap, HashMap};
+use std::fs::File;
+use std::io::{BufWriter, Read};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use mcap::records::{MessageHeader, Record};
+use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader};
+
+use crate::schema::{Schema, Value};
+
+/// A bag that cannot be read, naming the file and where.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BagError {
+    pub file: String,
+    pub message: String,
+}
+
+impl std::fmt::Display for BagError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.file, self.message)
+    }
+}
+
+impl std::error::Error for BagError {}
+
+/// A channel's topic and how its messages are to be read.
+#[derive(Debug, Clone)]
+pub struct Channel {
+    pub topic: String,
+    /// The schema's type name, e.g. `nav_msgs/msg/Odometry`.
+    pub type_name: String,
+    /// `Ok` when the messages are CDR with a `ros2msg` schema; otherwise why not.
+    pub schema: Result<Arc<Schema>, String>,
+}
+
+/// One message as stored.
+#[derive(Debug, Clone)]
+pub struct Message {
+    pub channel: u16,
+    /// Nanoseconds (the bag's receive time).
+    pub log_time: u64,
+    pub data: Vec<u8>,
+}
+
+/// The `.mcap` files of a bag, in order.
+pub fn files(path: &Path) -> Result<Vec<PathBuf>, BagError> {
+    let err = |m: String| BagError {
+        file: path.display().to_string(),
+        message: m,
+    };
+    if !path.is_dir() {
+        return Ok(vec![path.to_path_buf()]);
+    }
+    let meta = path.join("metadata.yaml");
+    let text = std::fs::read_to_string(&meta).map_err(|e| {
+        err(format!(
+            "a rosbag2 directory holds metadata.yaml, and this one cannot be read: {e}"
+        ))
+    })?;
+    if let Some(id) = text
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("storage_identifier:"))
+        .map(str::trim)
+    {
+        if id != "mcap" {
+            return Err(err(format!(
+                "the bag is stored as `{id}`; tscx reads MCAP (convert it: `ros2 bag convert -i {} -o out.yaml` with `storage_id: mcap`)",
+                path.display()
+            )));
+        }
+    }
+    // relative_file_paths:\n  - name_0.mcap\n  - name_1.mcap
+    let mut out = Vec::new();
+    let mut in_list = false;
+    for line in text.lines() {
+        let t = line.trim();
+        if t.starts_with("relative_file_paths:") {
+            in_list = true;
+            continue;
+        }
+        if in_list {
+            match t.strip_prefix("- ") {
+                Some(f) => out.push(path.join(f.trim().trim_matches('"').trim_matches('\''))),
+                None => in_list = false,
+            }
+        }
+    }
+    if out.is_empty() {
+        // No list: every .mcap file, ordered by the split index rosbag2 appends.
+        let mut found: Vec<PathBuf> = std::fs::read_dir(path)
+            .map_err(|e| err(e.to_string()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "mcap"))
+            .collect();
+        let index = |p: &PathBuf| {
+            p.file_stem()
+                .and_then(|s| s.to_str())
+                .and_then(|s| s.rsplit('_').next())
+                .and_then(|n| n.parse::<u64>().ok())
+                .unwrap_or(0)
+        };
+        found.sort_by_key(|p| (index(p), p.clone()));
+        out = found;
+    }
+    if out.is_empty() {
+        return Err(err("the rosbag2 directory lists no .mcap file".into()));
+    }
+    Ok(out)
+}
+
+/// Reads the messages of one or more `.mcap` files in order, in bounded memory.
+pub struct BagReader {
+    files: Vec<PathBuf>,
+    current: Option<(String, File, LinearReader)>,
+    pub channels: HashMap<u16, Channel>,
+    schemas: HashMap<u16, (String, Result<Arc<Schema>, String>)>,
+    /// `tscx.names` metadata: array element id → object id.
+    pub names: BTreeMap<String, String>,
+    /// Bytes read so far from the current file, for error positions.
+    offset: u64,
+}
+
+impl BagReader {
+    pub fn open(path: &Path) -> Result<BagReader, BagError> {
+        let mut files = files(path)?;
+        files.reverse();
+        let mut r = BagReader {
+            files,
+            current: None,
+            channels: HashMap::new(),
+            schemas: HashMap::new(),
+            names: BTreeMap::new(),
+            offset: 0,
+        };
+        r.next_file()?;
+        Ok(r)
+    }
+
+    fn next_file(&mut self) -> Result<bool, BagError> {
+        let Some(p) = self.files.pop() else {
+            self.current = None;
+            return Ok(false);
+        };
+        let name = p.display().to_string();
+        let f = File::open(&p).map_err(|e| BagError {
+            file: name.clone(),
+            message: format!("cannot open: {e}"),
+        })?;
+        // Channel and schema ids are per file.
+        self.channels.clear();
+        self.schemas.clear();
+        self.offset = 0;
+        self.current = Some((name, f, LinearReader::new()));
+        Ok(true)
+    }
+
+    /// The next message of any channel, or `None` at the end of the last file.
+    pub fn next_message(&mut self) -> Result<Option<Message>, BagError> {
+        loop {
+            let Some((name, file, reader)) = &mut self.current else {
+                return Ok(None);
+            };
+            let err = |m: String, at: u64| BagError {
+                file: name.clone(),
+                message: format!("{m} (near byte {at})"),
+            };
+            let Some(event) = reader.next_event() else {
+                if !self.next_file()? {
+                    return Ok(None);
+                }
+                continue;
+            };
+            match event.map_err(|e| err(format!("not a readable MCAP file: {e}"), self.offset))? {
+                LinearReadEvent::ReadRequest(need) => {
+                    let buf = reader.insert(need);
+                    let n = file
+                        .read(buf)
+                        .map_err(|e| err(format!("read error: {e}"), self.offset))?;
+                    reader.notify_read(n);
+                    self.offset += n as u64;
+                }
+                LinearReadEvent::Record { opcode, data } => {
+                    let record = mcap::parse_record(opcode, data)
+                        .map_err(|e| err(format!("a damaged record: {e}"), self.offset))?;
+                    match record {
+                        Record::Schema { header, data } => {
+                            let schema = if header.encoding == "ros2msg" {
+                                match std::str::from_utf8(&data) {
+                                    Ok(text) => Schema::parse(&header.name, text).map(Arc::new),
+                                    Err(_) => Err("the schema text is not UTF-8".into()),
+                                }
+                            } else {
+                                Err(format!(
+                                    "schema encoding `{}` (tscx reads ROS 2 `ros2msg` schemas)",
+                                    header.encoding
+                                ))
+                            };
+                            self.schemas.insert(header.id, (header.name, schema));
+                        }
+                        Record::Channel(c) => {
+                            let (type_name, schema) = match self.schemas.get(&c.schema_id) {
+                                Some((n, s)) => (n.clone(), s.clone()),
+                                None => (String::new(), Err("the channel has no schema".to_string())),
+                            };
+                            let schema = if c.message_encoding == "cdr" {
+                                schema
+                            } else {
+                                Err(format!(
+                                    "message encoding `{}` (tscx reads ROS 2 CDR)",
+                                    c.message_encoding
+                                ))
+                            };
+                            self.channels.insert(
+                                c.id,
+                                Channel {
+                                    topic: c.topic,
+                                    type_name,
+                                    schema,
+                                },
+                            );
+                        }
+                        Record::Message { header, data } => {
+                            return Ok(Some(Message {
+                                channel: header.channel_id,
+                                log_time: header.log_time,
+                                data: data.into_owned(),
+                            }));
+                        }
+                        Record::Metadata(m) if m.name == "tscx.names" => {
+                            self.names.extend(m.metadata);
+                        }
+                        _ => {}
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Writes a bag: one channel per topic, CDR messages, `ros2msg` schemas with their
+/// dependencies, zstd-compressed chunks as `ros2 bag record --storage mcap` writes them.
+pub struct BagWriter {
+    inner: mcap::Writer<BufWriter<File>>,
+    channels: HashMap<String, (u16, Arc<Schema>)>,
+}
+
+impl BagWriter {
+    pub fn create(path: &Path) -> Result<BagWriter, BagError> {
+        let err = |m: String| BagError {
+            file: path.display().to_string(),
+            message: m,
+        };
+        let f = File::create(path).map_err(|e| err(format!("cannot create: {e}")))?;
+        let inner = mcap::WriteOptions::new()
+            .profile("ros2")
+            .library("tscx")
+            .create(BufWriter::new(f))
+            .map_err(|e| err(e.to_string()))?;
+        Ok(BagWriter {
+            inner,
+            channels: HashMap::new(),
+        })
+    }
+
+    /// Add a topic of a type whose schema text is given.
+    pub fn topic(&mut self, topic: &str, type_name: &str, schema_text: &str) -> Result<(), String> {
+        let schema = Arc::new(Schema::parse(type_name, schema_text)?);
+        let sid = self
+            .inner
+            .add_schema(type_name, "ros2msg", schema_text.as_bytes())
+            .map_err(|e| e.to_string())?;
+        let mut meta = BTreeMap::new();
+        meta.insert("offered_qos_profiles".to_string(), String::new());
+        let cid = self
+            .inner
+            .add_channel(sid, topic, "cdr", &meta)
+            .map_err(|e| e.to_string())?;
+        self.channels.insert(topic.to_string(), (cid, schema));
+        Ok(())
+    }
+
+    /// Names for array elements, read back by tscx (`tscx.names` metadata).
+    pub fn names(&mut self, names: &BTreeMap<String, String>) -> Result<(), String> {
+        self.inner
+            .write_metadata(&mcap::records::Metadata {
+                name: "tscx.names".into(),
+                metadata: names.clone(),
+            })
+            .map_err(|e| e.to_string())
+    }
+
+    pub fn write(&mut self, topic: &str, log_time: u64, v: &Value) -> Result<(), String> {
+        let (cid, schema) = self
+            .channels
+            .get(topic)
+            .ok_or_else(|| format!("topic `{topic}` was not added"))?;
+        let data = schema.encode(v)?;
+        self.inner
+            .write_to_known_channel(
+                &MessageHeader {
+                    channel_id: *cid,
+                    sequence: 0,
+                    log_time,
+                    publish_time: log_time,
+                },
+                &data,
+            )
+            .map_err(|e| e.to_string())
+    }
+
+    pub fn finish(mut self) -> Result<(), String> {
+        self.inner.finish().map(|_| ()).map_err(|e| e.to_string())
+    }
+}

@@ -1,0 +1,443 @@
+//! The ROS 2 part of the semantic interface: which topic and field feed which object
+//! attribute, the transform from the map frame to the road frame, arrays of objects, and
+//! each topic's staleness limit. Checked against the spec when read, and against each
+//! topic's schema when the bag or the network names it.
+
+use std::collections::BTreeMap;
+
+use serde::Deserialize;
+use tscx_io::MappingError;
+use tscx_model::{units, ClassId, Model, Type};
+
+use crate::schema::{Leaf, Schema};
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Spec {
+    #[serde(default = "default_ego")]
+    ego: String,
+    rate: Option<f64>,
+    trigger: Option<String>,
+    stale_after: Option<f64>,
+    time: Option<String>,
+    #[serde(default)]
+    transform: TransformSpec,
+    #[serde(default)]
+    objects: BTreeMap<String, ObjSpec>,
+    #[serde(default)]
+    arrays: BTreeMap<String, ArraySpec>,
+    #[serde(default)]
+    topics: BTreeMap<String, TopicSpec>,
+}
+
+fn default_ego() -> String {
+    "ego".into()
+}
+
+#[derive(Deserialize, Default, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+struct TransformSpec {
+    #[serde(default)]
+    x: f64,
+    #[serde(default)]
+    y: f64,
+    /// Degrees, counter-clockwise: the road's driving direction in the map frame.
+    #[serde(default)]
+    yaw: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ObjSpec {
+    class: String,
+    #[serde(default)]
+    attributes: BTreeMap<String, SourceSpec>,
+    #[serde(default)]
+    constants: BTreeMap<String, toml::Value>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ArraySpec {
+    topic: String,
+    elements: String,
+    id: String,
+    class: String,
+    id_prefix: Option<String>,
+    #[serde(default)]
+    names: BTreeMap<String, String>,
+    #[serde(default)]
+    attributes: BTreeMap<String, SourceSpec>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TopicSpec {
+    stale_after: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SourceSpec {
+    topic: Option<String>,
+    field: String,
+    unit: Option<String>,
+    scale: Option<f64>,
+    offset: Option<f64>,
+    /// A boolean from the bits of an integer field: `value & mask != 0`.
+    mask: Option<u64>,
+    /// The length of a vector field's (x, y): a speed from a velocity.
+    #[serde(default)]
+    norm: bool,
+    /// A point (x, y) in the map frame, taken to the road frame.
+    #[serde(default)]
+    transform: bool,
+}
+
+/// How one attribute is read from a message.
+#[derive(Debug, Clone)]
+pub struct Source {
+    pub attr: String,
+    pub ty: Type,
+    pub field: String,
+    pub scale: f64,
+    pub offset: f64,
+    pub mask: Option<u64>,
+    pub norm: bool,
+    pub transform: bool,
+    /// Where the attribute is in the mapping file, for messages.
+    pub at: Option<(usize, usize)>,
+}
+
+#[derive(Debug, Clone)]
+pub struct Object {
+    pub id: String,
+    pub class: String,
+    /// (topic, source) per mapped attribute.
+    pub sources: Vec<(String, Source)>,
+    pub constants: Vec<(String, tscx_model::frame::Value)>,
+}
+
+#[derive(Debug, Clone)]
+pub struct Array {
+    pub name: String,
+    pub topic: String,
+    pub elements: String,
+    pub id: String,
+    pub id_prefix: String,
+    pub class: String,
+    pub names: BTreeMap<String, String>,
+    pub sources: Vec<Source>,
+}
+
+/// How frames are cut from the message stream.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Clock {
+    /// Frames at a fixed rate, each holding the latest value of every topic.
+    Rate(f64),
+    /// A frame at every message of this topic.
+    Trigger(String),
+}
+
+/// A resolved ROS 2 mapping.
+#[derive(Debug, Clone)]
+pub struct RosMapping {
+    pub file: String,
+    pub ego: String,
+    pub clock: Clock,
+    /// Time stamps from the start of the bag (default), or as recorded.
+    pub absolute_time: bool,
+    /// Map frame → road frame: (x0, y0, cos, sin).
+    pub transform: (f64, f64, f64, f64),
+    pub objects: Vec<Object>,
+    pub arrays: Vec<Array>,
+    pub stale: BTreeMap<String, f64>,
+    pub default_stale: f64,
+}
+
+fn position(text: &str, offset: usize) -> (usize, usize) {
+    let before = text.get(..offset.min(text.len())).unwrap_or("");
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+/// Where `needle` first appears after the table header `section`, for messages.
+fn locate(text: &str, section: &str, needle: &str) -> Option<(usize, usize)> {
+    let from = text.find(section).unwrap_or(0);
+    text[from..]
+        .find(needle)
+        .map(|i| position(text, from + i))
+        .or_else(|| text.find(section).map(|i| position(text, i)))
+}
+
+impl RosMapping {
+    /// Parse a mapping file and check it against the spec's object model.
+    pub fn parse(file: &str, text: &str, model: &Model) -> Result<RosMapping, MappingError> {
+        let err = |at: Option<(usize, usize)>, message: String| MappingError {
+            file: file.to_string(),
+            at,
+            message,
+        };
+        let spec: Spec = toml::from_str(text).map_err(|e| {
+            let at = e.span().map(|s| position(text, s.start));
+            err(at, e.message().to_string())
+        })?;
+        let clock = match (&spec.rate, &spec.trigger) {
+            (Some(_), Some(_)) => {
+                return Err(err(
+                    locate(text, "", "trigger"),
+                    "give either `rate` or `trigger`, not both".into(),
+                ))
+            }
+            (Some(r), None) if !(r.is_finite() && *r > 0.0 && *r <= 1000.0) => {
+                return Err(err(
+                    locate(text, "", "rate"),
+                    format!("`rate = {r}` must be between 0 and 1000 frames per second"),
+                ))
+            }
+            (Some(r), None) => Clock::Rate(*r),
+            (None, Some(t)) => Clock::Trigger(t.clone()),
+            (None, None) => Clock::Rate(20.0),
+        };
+        let absolute_time = match spec.time.as_deref() {
+            None | Some("relative") => false,
+            Some("absolute") => true,
+            Some(other) => {
+                return Err(err(
+                    locate(text, "", "time"),
+                    format!("`time = \"{other}\"`: use \"relative\" (from the bag's first message) or \"absolute\""),
+                ))
+            }
+        };
+        let yaw = spec.transform.yaw.to_radians();
+        // Road coordinates of a map point p: R(−yaw)·(p − origin).
+        let transform = (spec.transform.x, spec.transform.y, yaw.cos(), yaw.sin());
+        let class_of = |name: &str, section: &str| -> Result<ClassId, MappingError> {
+            model.class(name).ok_or_else(|| {
+                let names: Vec<&str> = model.classes.iter().map(|c| c.name.as_str()).collect();
+                err(
+                    locate(text, section, name),
+                    format!("class `{name}` is not in the spec (it has {})", names.join(", ")),
+                )
+            })
+        };
+        let source = |class: ClassId, key: &str, s: &SourceSpec, section: &str| -> Result<Source, MappingError> {
+            let at = locate(text, section, key);
+            let c = &model.classes[class.0];
+            let attr = c.attrs.iter().find(|a| a.name == key).ok_or_else(|| {
+                let names: Vec<&str> = c.attrs.iter().map(|a| a.name.as_str()).collect();
+                err(
+                    at,
+                    format!(
+                        "class `{}` has no attribute `{key}` (it has {}); a vec2 attribute is mapped whole, from a point",
+                        c.name,
+                        names.join(", ")
+                    ),
+                )
+            })?;
+            if attr.ty == Type::Vec2 && !s.transform {
+                return Err(err(
+                    at,
+                    format!("`{key}` is a vec2: map it from a point field with `transform = true` (use `[transform]` for the identity)"),
+                ));
+            }
+            if attr.ty != Type::Vec2 && s.transform {
+                return Err(err(at, format!("`transform` applies to a vec2 attribute; `{key}` is {}", attr.ty.name())));
+            }
+            if s.mask.is_some() && attr.ty != Type::Bool {
+                return Err(err(at, format!("`mask` gives a boolean; `{key}` is {}", attr.ty.name())));
+            }
+            let factor = match &s.unit {
+                None => 1.0,
+                Some(u) => units::parse_written(u)
+                    .map_err(|bad| err(at, format!("`{key}`: unknown unit `{bad}`")))?
+                    .0,
+            };
+            Ok(Source {
+                attr: key.to_string(),
+                ty: attr.ty,
+                field: s.field.clone(),
+                scale: s.scale.unwrap_or(1.0) * factor,
+                offset: s.offset.unwrap_or(0.0),
+                mask: s.mask,
+                norm: s.norm,
+                transform: s.transform,
+                at,
+            })
+        };
+        let mut objects = Vec::new();
+        for (id, o) in &spec.objects {
+            let section = format!("[objects.{id}");
+            let class = class_of(&o.class, &section)?;
+            let mut sources = Vec::new();
+            for (key, s) in &o.attributes {
+                let Some(topic) = &s.topic else {
+                    return Err(err(
+                        locate(text, &section, key),
+                        format!("`objects.{id}.attributes.{key}` needs a `topic`"),
+                    ));
+                };
+                sources.push((topic.clone(), source(class, key, s, &section)?));
+            }
+            let mut constants = Vec::new();
+            for (key, v) in &o.constants {
+                let c = &model.classes[class.0];
+                let attr = c.attrs.iter().find(|a| &a.name == key).ok_or_else(|| {
+                    err(locate(text, &section, key), format!("class `{}` has no attribute `{key}`", c.name))
+                })?;
+                let value = match (attr.ty, v) {
+                    (Type::Bool, toml::Value::Boolean(b)) => tscx_model::frame::Value::Bool(*b),
+                    (Type::Real | Type::Int, toml::Value::Float(x)) => tscx_model::frame::Value::Num(*x),
+                    (Type::Real | Type::Int, toml::Value::Integer(x)) => tscx_model::frame::Value::Num(*x as f64),
+                    _ => {
+                        return Err(err(
+                            locate(text, &section, key),
+                            format!("constant `{key}` must be a {}", attr.ty.name()),
+                        ))
+                    }
+                };
+                constants.push((key.clone(), value));
+            }
+            objects.push(Object {
+                id: id.clone(),
+                class: o.class.clone(),
+                sources,
+                constants,
+            });
+        }
+        let mut arrays = Vec::new();
+        for (name, a) in &spec.arrays {
+            let section = format!("[arrays.{name}");
+            let class = class_of(&a.class, &section)?;
+            let mut sources = Vec::new();
+            for (key, s) in &a.attributes {
+                if s.topic.is_some() {
+                    return Err(err(
+                        locate(text, &section, key),
+                        format!("`arrays.{name}.attributes.{key}`: fields of an array element come from the array's topic; leave out `topic`"),
+                    ));
+                }
+                sources.push(source(class, key, s, &section)?);
+            }
+            arrays.push(Array {
+                name: name.clone(),
+                topic: a.topic.clone(),
+                elements: a.elements.clone(),
+                id: a.id.clone(),
+                id_prefix: a.id_prefix.clone().unwrap_or_else(|| format!("{name}_")),
+                class: a.class.clone(),
+                names: a.names.clone(),
+                sources,
+            });
+        }
+        if !objects.iter().any(|o| o.id == spec.ego) {
+            return Err(err(
+                None,
+                format!("no object `{}` for ego: add `[objects.{}]` or set `ego`", spec.ego, spec.ego),
+            ));
+        }
+        let mut stale = BTreeMap::new();
+        for (topic, t) in &spec.topics {
+            if let Some(s) = t.stale_after {
+                stale.insert(topic.clone(), s);
+            }
+        }
+        Ok(RosMapping {
+            file: file.to_string(),
+            ego: spec.ego,
+            clock,
+            absolute_time,
+            transform,
+            objects,
+            arrays,
+            stale,
+            default_stale: spec.stale_after.unwrap_or(f64::INFINITY),
+        })
+    }
+
+    /// Every topic the mapping reads.
+    pub fn topics(&self) -> Vec<String> {
+        let mut t: Vec<String> = self
+            .objects
+            .iter()
+            .flat_map(|o| o.sources.iter().map(|(t, _)| t.clone()))
+            .chain(self.arrays.iter().map(|a| a.topic.clone()))
+            .chain(match &self.clock {
+                Clock::Trigger(t) => Some(t.clone()),
+                Clock::Rate(_) => None,
+            })
+            .collect();
+        t.sort();
+        t.dedup();
+        t
+    }
+
+    pub fn stale_after(&self, topic: &str) -> f64 {
+        self.stale.get(topic).copied().unwrap_or(self.default_stale)
+    }
+
+    /// Check every field path of a topic against its schema.
+    pub fn check_topic(&self, topic: &str, schema: &Schema) -> Result<(), MappingError> {
+        let err = |at, message: String| MappingError {
+            file: self.file.clone(),
+            at,
+            message,
+        };
+        for o in &self.objects {
+            for (t, s) in &o.sources {
+                if t == topic {
+                    check_source(schema, s).map_err(|m| {
+                        err(s.at, format!("`{}.{}` from `{topic}` ({}): {m}", o.id, s.attr, schema.name))
+                    })?;
+                }
+            }
+        }
+        for a in self.arrays.iter().filter(|a| a.topic == topic) {
+            let elem = match schema.leaf(&a.elements) {
+                Ok(Leaf::Array(ty)) => ty,
+                Ok(other) => {
+                    return Err(err(None, format!("array `{}`: `{}` of {} is {other:?}, not an array of messages", a.name, a.elements, schema.name)))
+                }
+                Err(m) => return Err(err(None, format!("array `{}`: {m}", a.name))),
+            };
+            let es = schema
+                .element_schema(&elem)
+                .ok_or_else(|| err(None, format!("array `{}`: type {elem} is not in the schema", a.name)))?;
+            match es.leaf(&a.id) {
+                Ok(Leaf::Number | Leaf::Text) => {}
+                Ok(other) => return Err(err(None, format!("array `{}`: id `{}` is {other:?}, not a number or a string", a.name, a.id))),
+                Err(m) => return Err(err(None, format!("array `{}`, id: {m}", a.name))),
+            }
+            for s in &a.sources {
+                check_source(&es, s).map_err(|m| err(s.at, format!("array `{}`, `{}` ({elem}): {m}", a.name, s.attr)))?;
+            }
+        }
+        Ok(())
+    }
+}
+
+fn check_source(schema: &Schema, s: &Source) -> Result<(), String> {
+    let leaf = schema.leaf(&s.field)?;
+    let ok = match (&leaf, s.ty) {
+        (Leaf::Message(_), Type::Vec2) => s.transform,
+        (Leaf::Message(_), Type::Real) => s.norm,
+        (Leaf::Number, Type::Real | Type::Int) => !s.norm,
+        (Leaf::Number, Type::Bool) => true,
+        (Leaf::Bool, Type::Bool) => s.mask.is_none(),
+        _ => false,
+    };
+    if ok {
+        Ok(())
+    } else {
+        Err(format!(
+            "field `{}` is {leaf:?}, which does not give a {} attribute{}",
+            s.field,
+            s.ty.name(),
+            match (&leaf, s.ty) {
+                (Leaf::Message(_), Type::Real) => " (add `norm = true` for the length of a vector)",
+                _ => "",
+            }
+        ))
+    }
+}
