@@ -11,7 +11,7 @@ use tscx_io::MappingError;
 use tscx_model::frame::{Frame, Object, Value as FrameValue};
 
 use crate::bag::{BagError, BagReader};
-use crate::mapping::{Clock, RosMapping, Source};
+use crate::mapping::{Clock, RosMapping, Source, TimeBase};
 use crate::schema::{get, number, Value};
 
 /// What the source gives next.
@@ -35,6 +35,8 @@ pub struct Assembler {
     next_frame: u64,
     period: u64,
     pending: Option<u64>,
+    /// The header stamp of the pending trigger message, in nanoseconds.
+    pending_stamp: Option<u64>,
     /// Element ids → object ids, from the bag (`tscx.names`); the mapping's win.
     pub bag_names: BTreeMap<String, String>,
 }
@@ -53,6 +55,7 @@ impl Assembler {
             next_frame: 0,
             period: period.max(1),
             pending: None,
+            pending_stamp: None,
             bag_names: BTreeMap::new(),
         }
     }
@@ -78,19 +81,20 @@ impl Assembler {
             Clock::Trigger(_) => {
                 if let Some(p) = self.pending {
                     if ns > p {
-                        out.push(self.frame(p));
+                        out.push(self.frame_stamped(p, self.pending_stamp));
                         self.pending = None;
                     }
                 }
             }
         }
-        self.latest.insert(topic.to_string(), (ns, Rc::new(v)));
-        self.last = self.last.max(ns);
         if let Clock::Trigger(t) = &self.map.clock {
             if t == topic {
                 self.pending = Some(ns);
+                self.pending_stamp = stamp(&v);
             }
         }
+        self.latest.insert(topic.to_string(), (ns, Rc::new(v)));
+        self.last = self.last.max(ns);
     }
 
     /// The frames still due at the end of the stream.
@@ -107,18 +111,28 @@ impl Assembler {
             }
             Clock::Trigger(_) => {
                 if let Some(p) = self.pending.take() {
-                    out.push(self.frame(p));
+                    out.push(self.frame_stamped(p, self.pending_stamp));
                 }
             }
         }
     }
 
     pub fn time(&self, ns: u64) -> f64 {
-        if self.map.absolute_time {
-            ns as f64 / 1e9
-        } else {
-            ns.saturating_sub(self.start.unwrap_or(ns)) as f64 / 1e9
+        match self.map.time {
+            TimeBase::Absolute => ns as f64 / 1e9,
+            TimeBase::Relative | TimeBase::Stamp => {
+                ns.saturating_sub(self.start.unwrap_or(ns)) as f64 / 1e9
+            }
         }
+    }
+
+    fn frame_stamped(&self, ns: u64, stamp: Option<u64>) -> Frame {
+        let mut f = self.frame(ns);
+        if let (TimeBase::Stamp, Some(s)) = (self.map.time, stamp) {
+            // Whole nanoseconds, divided once: the same time as the stamp's decimal.
+            f.t = s as f64 / 1e9;
+        }
+        f
     }
 
     /// The latest message of a topic, unless it is stale at `ns`.
@@ -183,14 +197,18 @@ impl Assembler {
         for a in &self.map.arrays {
             // A stale array still says which objects there were: their attributes are
             // missing, so verdicts about them are unknown rather than false.
-            let Some((at, msg)) = self.latest.get(&a.topic) else { continue };
+            let Some((at, msg)) = self.latest.get(&a.topic) else {
+                continue;
+            };
             let stale = ns.saturating_sub(*at) as f64 / 1e9 > self.map.stale_after(&a.topic);
             let elements = match get(msg, &a.elements) {
                 Some(Value::Sequence(xs) | Value::Array(xs)) => xs.as_slice(),
                 _ => &[],
             };
             for e in elements {
-                let Some(raw) = get(e, &a.id).and_then(|v| self.element_id(v)) else { continue };
+                let Some(raw) = get(e, &a.id).and_then(|v| self.element_id(v)) else {
+                    continue;
+                };
                 let id = a
                     .names
                     .get(&raw)
@@ -218,6 +236,13 @@ impl Assembler {
             objects,
         }
     }
+}
+
+/// `header.stamp` in nanoseconds, when the message has one.
+fn stamp(v: &Value) -> Option<u64> {
+    let sec = number(get(v, "header.stamp.sec")?)?;
+    let nsec = number(get(v, "header.stamp.nanosec")?)?;
+    (sec >= 0.0).then(|| sec as u64 * 1_000_000_000 + nsec as u64)
 }
 
 /// Why a bag cannot be monitored.
@@ -272,7 +297,7 @@ impl BagSource {
     }
 
     /// The next frame or bad message; `None` at the end of the bag.
-    pub fn next(&mut self) -> Result<Option<Item>, SourceError> {
+    pub fn next_item(&mut self) -> Result<Option<Item>, SourceError> {
         loop {
             if let Some(item) = self.queue.pop_front() {
                 return Ok(Some(item));
@@ -303,9 +328,9 @@ impl BagSource {
                     return Err(SourceError::Bag(BagError {
                         file: self.file.clone(),
                         message: format!(
-                            "topic `{}` (type `{}`) is mapped, but its messages cannot be read: {why}",
-                            ch.topic, ch.type_name
-                        ),
+                        "topic `{}` (type `{}`) is mapped, but its messages cannot be read: {why}",
+                        ch.topic, ch.type_name
+                    ),
                     }))
                 }
             };

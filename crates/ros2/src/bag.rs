@@ -205,7 +205,9 @@ impl BagReader {
                         Record::Channel(c) => {
                             let (type_name, schema) = match self.schemas.get(&c.schema_id) {
                                 Some((n, s)) => (n.clone(), s.clone()),
-                                None => (String::new(), Err("the channel has no schema".to_string())),
+                                None => {
+                                    (String::new(), Err("the channel has no schema".to_string()))
+                                }
                             };
                             let schema = if c.message_encoding == "cdr" {
                                 schema

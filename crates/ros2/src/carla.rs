@@ -59,7 +59,10 @@ const DEFINITIONS: &[(&str, &str)] = &[
 ];
 
 fn definition(name: &str) -> Option<&'static str> {
-    DEFINITIONS.iter().find(|(n, _)| *n == name).map(|(_, d)| *d)
+    DEFINITIONS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, d)| *d)
 }
 
 /// The types a definition's fields name, fully qualified.
@@ -69,7 +72,13 @@ fn field_types(pkg: &str, def: &str) -> Vec<String> {
         .filter(|ty| !ty.contains('='))
         .map(|ty| ty.split('[').next().unwrap_or(ty))
         .filter(|ty| ty.chars().next().is_some_and(|c| c.is_ascii_uppercase()) || ty.contains('/'))
-        .map(|ty| if ty.contains('/') { ty.to_string() } else { format!("{pkg}/{ty}") })
+        .map(|ty| {
+            if ty.contains('/') {
+                ty.to_string()
+            } else {
+                format!("{pkg}/{ty}")
+            }
+        })
         .collect()
 }
 
@@ -134,8 +143,16 @@ fn flag(o: &tscx_model::frame::Object, name: &str) -> bool {
 }
 
 fn stamp(v: &mut Value, t_ns: u64) {
-    set(v, "header.stamp.sec", Value::I32((t_ns / 1_000_000_000) as i32));
-    set(v, "header.stamp.nanosec", Value::U32((t_ns % 1_000_000_000) as u32));
+    set(
+        v,
+        "header.stamp.sec",
+        Value::I32((t_ns / 1_000_000_000) as i32),
+    );
+    set(
+        v,
+        "header.stamp.nanosec",
+        Value::U32((t_ns % 1_000_000_000) as u32),
+    );
     set(v, "header.frame_id", Value::String("map".into()));
 }
 
@@ -149,12 +166,21 @@ pub struct FrameMessages {
 }
 
 /// Messages for a frame of the simulator; `ids` gives each non-ego car its numeric id.
-pub fn messages(schemas: &[Schema; 4], frame: &Frame, t_ns: u64, ids: &dyn Fn(&str) -> u32) -> FrameMessages {
+pub fn messages(
+    schemas: &[Schema; 4],
+    frame: &Frame,
+    t_ns: u64,
+    ids: &dyn Fn(&str) -> u32,
+) -> FrameMessages {
     let [odo_s, arr_s, status_s, lights_s] = schemas;
     let ego = frame.object(&frame.ego).map(|i| &frame.objects[i]);
     let mut odometry = odo_s.zero();
     stamp(&mut odometry, t_ns);
-    set(&mut odometry, "child_frame_id", Value::String("ego_vehicle".into()));
+    set(
+        &mut odometry,
+        "child_frame_id",
+        Value::String("ego_vehicle".into()),
+    );
     let mut status = status_s.zero();
     stamp(&mut status, t_ns);
     let mut lights = lights_s.zero();
@@ -167,8 +193,15 @@ pub fn messages(schemas: &[Schema; 4], frame: &Frame, t_ns: u64, ids: &dyn Fn(&s
         set(&mut odometry, "twist.twist.linear.x", f64v(num(e, "v")));
         set(&mut status, "velocity", Value::F32(num(e, "v") as f32));
         set(&mut status, "orientation.w", f64v(1.0));
-        let bits = if flag(e, "indicators_left") { LEFT_BLINKER } else { 0 }
-            | if flag(e, "indicators_right") { RIGHT_BLINKER } else { 0 };
+        let bits = if flag(e, "indicators_left") {
+            LEFT_BLINKER
+        } else {
+            0
+        } | if flag(e, "indicators_right") {
+            RIGHT_BLINKER
+        } else {
+            0
+        };
         set(&mut lights, "data", Value::U32(bits));
     }
     let mut objects = arr_s.zero();
@@ -196,7 +229,9 @@ pub fn messages(schemas: &[Schema; 4], frame: &Frame, t_ns: u64, ids: &dyn Fn(&s
         set(
             &mut m,
             "shape.dimensions",
-            Value::PrimitiveSeq(re_ros_msg::deserialize::primitive_array::PrimitiveArray::F64(vec![4.5, 1.8, 1.5])),
+            Value::PrimitiveSeq(
+                re_ros_msg::deserialize::primitive_array::PrimitiveArray::F64(vec![4.5, 1.8, 1.5]),
+            ),
         );
         set(&mut m, "classification", Value::U8(6));
         set(&mut m, "classification_certainty", Value::U8(255));

@@ -52,8 +52,10 @@ pub fn write_carla_bag(
                 ids.entry(o.id.clone()).or_insert(k);
             }
         }
-        let names: BTreeMap<String, String> =
-            ids.iter().map(|(name, id)| (id.to_string(), name.clone())).collect();
+        let names: BTreeMap<String, String> = ids
+            .iter()
+            .map(|(name, id)| (id.to_string(), name.clone()))
+            .collect();
         w.names(&names).map_err(err)?;
     }
     for f in frames {

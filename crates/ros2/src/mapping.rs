@@ -139,14 +139,25 @@ pub enum Clock {
     Trigger(String),
 }
 
+/// Where a frame's time stamp comes from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TimeBase {
+    /// Seconds since the first message (log times).
+    Relative,
+    /// Log times as recorded, in seconds.
+    Absolute,
+    /// The trigger message's `header.stamp` (the bridge's simulation time); with a fixed
+    /// rate, as `Relative`.
+    Stamp,
+}
+
 /// A resolved ROS 2 mapping.
 #[derive(Debug, Clone)]
 pub struct RosMapping {
     pub file: String,
     pub ego: String,
     pub clock: Clock,
-    /// Time stamps from the start of the bag (default), or as recorded.
-    pub absolute_time: bool,
+    pub time: TimeBase,
     /// Map frame → road frame: (x0, y0, cos, sin).
     pub transform: (f64, f64, f64, f64),
     pub objects: Vec<Object>,
@@ -200,13 +211,14 @@ impl RosMapping {
             (None, Some(t)) => Clock::Trigger(t.clone()),
             (None, None) => Clock::Rate(20.0),
         };
-        let absolute_time = match spec.time.as_deref() {
-            None | Some("relative") => false,
-            Some("absolute") => true,
+        let time = match spec.time.as_deref() {
+            None | Some("relative") => TimeBase::Relative,
+            Some("absolute") => TimeBase::Absolute,
+            Some("stamp") => TimeBase::Stamp,
             Some(other) => {
                 return Err(err(
-                    locate(text, "", "time"),
-                    format!("`time = \"{other}\"`: use \"relative\" (from the bag's first message) or \"absolute\""),
+                    locate(text, "", "time ="),
+                    format!("`time = \"{other}\"`: use \"relative\" (from the first message), \"absolute\" (log times) or \"stamp\" (the trigger message's header.stamp)"),
                 ))
             }
         };
@@ -218,11 +230,18 @@ impl RosMapping {
                 let names: Vec<&str> = model.classes.iter().map(|c| c.name.as_str()).collect();
                 err(
                     locate(text, section, name),
-                    format!("class `{name}` is not in the spec (it has {})", names.join(", ")),
+                    format!(
+                        "class `{name}` is not in the spec (it has {})",
+                        names.join(", ")
+                    ),
                 )
             })
         };
-        let source = |class: ClassId, key: &str, s: &SourceSpec, section: &str| -> Result<Source, MappingError> {
+        let source = |class: ClassId,
+                      key: &str,
+                      s: &SourceSpec,
+                      section: &str|
+         -> Result<Source, MappingError> {
             let at = locate(text, section, key);
             let c = &model.classes[class.0];
             let attr = c.attrs.iter().find(|a| a.name == key).ok_or_else(|| {
@@ -243,16 +262,27 @@ impl RosMapping {
                 ));
             }
             if attr.ty != Type::Vec2 && s.transform {
-                return Err(err(at, format!("`transform` applies to a vec2 attribute; `{key}` is {}", attr.ty.name())));
+                return Err(err(
+                    at,
+                    format!(
+                        "`transform` applies to a vec2 attribute; `{key}` is {}",
+                        attr.ty.name()
+                    ),
+                ));
             }
             if s.mask.is_some() && attr.ty != Type::Bool {
-                return Err(err(at, format!("`mask` gives a boolean; `{key}` is {}", attr.ty.name())));
+                return Err(err(
+                    at,
+                    format!("`mask` gives a boolean; `{key}` is {}", attr.ty.name()),
+                ));
             }
             let factor = match &s.unit {
                 None => 1.0,
-                Some(u) => units::parse_written(u)
-                    .map_err(|bad| err(at, format!("`{key}`: unknown unit `{bad}`")))?
-                    .0,
+                Some(u) => {
+                    units::parse_written(u)
+                        .map_err(|bad| err(at, format!("`{key}`: unknown unit `{bad}`")))?
+                        .0
+                }
             };
             Ok(Source {
                 attr: key.to_string(),
@@ -284,12 +314,19 @@ impl RosMapping {
             for (key, v) in &o.constants {
                 let c = &model.classes[class.0];
                 let attr = c.attrs.iter().find(|a| &a.name == key).ok_or_else(|| {
-                    err(locate(text, &section, key), format!("class `{}` has no attribute `{key}`", c.name))
+                    err(
+                        locate(text, &section, key),
+                        format!("class `{}` has no attribute `{key}`", c.name),
+                    )
                 })?;
                 let value = match (attr.ty, v) {
                     (Type::Bool, toml::Value::Boolean(b)) => tscx_model::frame::Value::Bool(*b),
-                    (Type::Real | Type::Int, toml::Value::Float(x)) => tscx_model::frame::Value::Num(*x),
-                    (Type::Real | Type::Int, toml::Value::Integer(x)) => tscx_model::frame::Value::Num(*x as f64),
+                    (Type::Real | Type::Int, toml::Value::Float(x)) => {
+                        tscx_model::frame::Value::Num(*x)
+                    }
+                    (Type::Real | Type::Int, toml::Value::Integer(x)) => {
+                        tscx_model::frame::Value::Num(*x as f64)
+                    }
                     _ => {
                         return Err(err(
                             locate(text, &section, key),
@@ -334,7 +371,10 @@ impl RosMapping {
         if !objects.iter().any(|o| o.id == spec.ego) {
             return Err(err(
                 None,
-                format!("no object `{}` for ego: add `[objects.{}]` or set `ego`", spec.ego, spec.ego),
+                format!(
+                    "no object `{}` for ego: add `[objects.{}]` or set `ego`",
+                    spec.ego, spec.ego
+                ),
             ));
         }
         let mut stale = BTreeMap::new();
@@ -347,7 +387,7 @@ impl RosMapping {
             file: file.to_string(),
             ego: spec.ego,
             clock,
-            absolute_time,
+            time,
             transform,
             objects,
             arrays,
@@ -388,7 +428,13 @@ impl RosMapping {
             for (t, s) in &o.sources {
                 if t == topic {
                     check_source(schema, s).map_err(|m| {
-                        err(s.at, format!("`{}.{}` from `{topic}` ({}): {m}", o.id, s.attr, schema.name))
+                        err(
+                            s.at,
+                            format!(
+                                "`{}.{}` from `{topic}` ({}): {m}",
+                                o.id, s.attr, schema.name
+                            ),
+                        )
                     })?;
                 }
             }
@@ -397,20 +443,42 @@ impl RosMapping {
             let elem = match schema.leaf(&a.elements) {
                 Ok(Leaf::Array(ty)) => ty,
                 Ok(other) => {
-                    return Err(err(None, format!("array `{}`: `{}` of {} is {other:?}, not an array of messages", a.name, a.elements, schema.name)))
+                    return Err(err(
+                        None,
+                        format!(
+                            "array `{}`: `{}` of {} is {other:?}, not an array of messages",
+                            a.name, a.elements, schema.name
+                        ),
+                    ))
                 }
                 Err(m) => return Err(err(None, format!("array `{}`: {m}", a.name))),
             };
-            let es = schema
-                .element_schema(&elem)
-                .ok_or_else(|| err(None, format!("array `{}`: type {elem} is not in the schema", a.name)))?;
+            let es = schema.element_schema(&elem).ok_or_else(|| {
+                err(
+                    None,
+                    format!("array `{}`: type {elem} is not in the schema", a.name),
+                )
+            })?;
             match es.leaf(&a.id) {
                 Ok(Leaf::Number | Leaf::Text) => {}
-                Ok(other) => return Err(err(None, format!("array `{}`: id `{}` is {other:?}, not a number or a string", a.name, a.id))),
+                Ok(other) => {
+                    return Err(err(
+                        None,
+                        format!(
+                            "array `{}`: id `{}` is {other:?}, not a number or a string",
+                            a.name, a.id
+                        ),
+                    ))
+                }
                 Err(m) => return Err(err(None, format!("array `{}`, id: {m}", a.name))),
             }
             for s in &a.sources {
-                check_source(&es, s).map_err(|m| err(s.at, format!("array `{}`, `{}` ({elem}): {m}", a.name, s.attr)))?;
+                check_source(&es, s).map_err(|m| {
+                    err(
+                        s.at,
+                        format!("array `{}`, `{}` ({elem}): {m}", a.name, s.attr),
+                    )
+                })?;
             }
         }
         Ok(())

@@ -6,8 +6,8 @@ use std::collections::{BTreeMap, HashMap};
 
 use re_cdr::{BigEndian, CdrReader, CdrWriter, LittleEndian};
 use re_ros_msg::deserialize::primitive_array::PrimitiveArray;
-use re_ros_msg::deserialize::{decode_message, TypeResolver};
 pub use re_ros_msg::deserialize::Value;
+use re_ros_msg::deserialize::{decode_message, TypeResolver};
 use re_ros_msg::message_spec::{
     message_package, ArraySize, BuiltInType, ComplexType, MessageSpecification, Type,
 };
@@ -69,7 +69,11 @@ impl Schema {
 
     /// Every referenced type must be defined: a schema without its `MSG:` dependencies
     /// cannot be decoded, and saying so now beats failing on the first message.
-    fn check_complete(&self, spec: &MessageSpecification, seen: &mut Vec<String>) -> Result<(), String> {
+    fn check_complete(
+        &self,
+        spec: &MessageSpecification,
+        seen: &mut Vec<String>,
+    ) -> Result<(), String> {
         if seen.contains(&spec.name) {
             return Ok(());
         }
@@ -95,14 +99,21 @@ impl Schema {
         Ok(())
     }
 
-    fn lookup_type(&self, scope: &MessageSpecification, ty: &ComplexType) -> Option<&MessageSpecification> {
+    fn lookup_type(
+        &self,
+        scope: &MessageSpecification,
+        ty: &ComplexType,
+    ) -> Option<&MessageSpecification> {
         self.types.get(&normalise(&complex_name(scope, ty)))
     }
 
     /// Decode a CDR payload: 4 bytes of encapsulation, then the message.
     pub fn decode(&self, payload: &[u8]) -> Result<Value, String> {
         if payload.len() < 4 {
-            return Err(format!("{} bytes are too few for a CDR message", payload.len()));
+            return Err(format!(
+                "{} bytes are too few for a CDR message",
+                payload.len()
+            ));
         }
         let body = &payload[4..];
         let r = match payload[1] {
@@ -341,7 +352,9 @@ fn zero_scalar(b: &BuiltInType) -> Value {
 fn zero_array(b: &BuiltInType, n: usize) -> PrimitiveArray {
     match b {
         BuiltInType::Bool => PrimitiveArray::Bool(vec![false; n]),
-        BuiltInType::Byte | BuiltInType::Char | BuiltInType::UInt8 => PrimitiveArray::U8(vec![0; n]),
+        BuiltInType::Byte | BuiltInType::Char | BuiltInType::UInt8 => {
+            PrimitiveArray::U8(vec![0; n])
+        }
         BuiltInType::Int8 => PrimitiveArray::I8(vec![0; n]),
         BuiltInType::Int16 => PrimitiveArray::I16(vec![0; n]),
         BuiltInType::UInt16 => PrimitiveArray::U16(vec![0; n]),
@@ -351,7 +364,9 @@ fn zero_array(b: &BuiltInType, n: usize) -> PrimitiveArray {
         BuiltInType::UInt64 => PrimitiveArray::U64(vec![0; n]),
         BuiltInType::Float32 => PrimitiveArray::F32(vec![0.0; n]),
         BuiltInType::Float64 => PrimitiveArray::F64(vec![0.0; n]),
-        BuiltInType::String(_) | BuiltInType::WString(_) => PrimitiveArray::String(vec![String::new(); n]),
+        BuiltInType::String(_) | BuiltInType::WString(_) => {
+            PrimitiveArray::String(vec![String::new(); n])
+        }
     }
 }
 
@@ -373,7 +388,11 @@ fn prim_len(a: &PrimitiveArray) -> usize {
 }
 
 /// Every scalar is written with its own alignment (CDR aligns each primitive to its size).
-fn encode_scalar(w: &mut CdrWriter<'_, LittleEndian>, b: &BuiltInType, v: &Value) -> Result<(), String> {
+fn encode_scalar(
+    w: &mut CdrWriter<'_, LittleEndian>,
+    b: &BuiltInType,
+    v: &Value,
+) -> Result<(), String> {
     let n = number(v);
     let bad = || format!("{v:?} does not fit {b:?}");
     match b {
@@ -381,7 +400,9 @@ fn encode_scalar(w: &mut CdrWriter<'_, LittleEndian>, b: &BuiltInType, v: &Value
             Value::Bool(x) => w.write_bool(*x),
             _ => return Err(bad()),
         },
-        BuiltInType::Byte | BuiltInType::Char | BuiltInType::UInt8 => w.write_u8(n.ok_or_else(bad)? as u8),
+        BuiltInType::Byte | BuiltInType::Char | BuiltInType::UInt8 => {
+            w.write_u8(n.ok_or_else(bad)? as u8)
+        }
         BuiltInType::Int8 => w.write_i8(n.ok_or_else(bad)? as i8),
         BuiltInType::Int16 => w.write_i16(n.ok_or_else(bad)? as i16),
         BuiltInType::UInt16 => w.write_u16(n.ok_or_else(bad)? as u16),

@@ -113,7 +113,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
 
 /// The frames of `--input`: lines (JSON Lines, CSV) or a ROS 2 bag.
 pub enum Frames {
-    Lines(Input<Box<dyn BufRead>>),
+    Lines(Box<Input<Box<dyn BufRead>>>),
     Bag {
         source: Box<tscx_ros2::BagSource>,
         /// Frames and bad messages so far: the number events carry.
@@ -136,7 +136,7 @@ pub fn next_into(
         Frames::Bag { source, count } => (source, count),
     };
     let item = source
-        .next()
+        .next_item()
         .map_err(|e| std::io::Error::other(e.to_string()))?;
     let Some(item) = item else { return Ok(None) };
     *count += 1;
@@ -144,7 +144,9 @@ pub fn next_into(
         tscx_ros2::Item::Frame(f) => match frame.fill(monitor.layout(), &f) {
             Ok(()) => {
                 monitor.step(frame, events);
-                let bad = events.first().is_some_and(|e| e.kind == tscx_monitor::Kind::BadFrame);
+                let bad = events
+                    .first()
+                    .is_some_and(|e| e.kind == tscx_monitor::Kind::BadFrame);
                 Ok(Some(!bad))
             }
             Err(e) => {
@@ -246,7 +248,7 @@ pub fn open_input(
             Input::csv(reader, mapping, layout).map_err(|e| format!("{input}: {e}"))?
         }
     };
-    Ok(Frames::Lines(src))
+    Ok(Frames::Lines(Box::new(src)))
 }
 
 /// A ROS 2 bag through a ROS 2 mapping (`--map`, e.g. examples/carla.toml).

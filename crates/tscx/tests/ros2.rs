@@ -1,0 +1,181 @@
+//! ROS 2 bags through the command line: the simulator's bags give the same events as its
+//! JSON Lines, a bag written by an independent implementation (PyPI's mcap and
+//! mcap-ros2-support, `tests/fixtures/ros2/make_bag.py`) gives the events of the same
+//! trace read as CSV, and damaged bags are errors that keep what was already printed.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use serde_json::Value;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn tscx(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_tscx"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("tscx runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn temp(name: &str) -> String {
+    let d = std::env::temp_dir().join(format!("tscx-cli-ros2-{}", std::process::id()));
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d.join(name).to_string_lossy().into_owned()
+}
+
+fn events(out: &str) -> Vec<Value> {
+    out.lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
+        .collect()
+}
+
+#[test]
+fn sim_to_bag_to_monitor_equals_sim_to_jsonl_to_monitor_event_for_event() {
+    for scenario in ["overtaking", "overtake-right", "abort", "blocked", "noisy"] {
+        let bag = temp(&format!("{scenario}.mcap"));
+        let jsonl = temp(&format!("{scenario}.jsonl"));
+        for out in [&bag, &jsonl] {
+            let (code, _, err) = tscx(&["simulate", "--scenario", scenario, "--out", out]);
+            assert_eq!(code, 0, "{err}");
+        }
+        let spec = "examples/overtaking.tsc";
+        let (c1, from_bag, e1) = tscx(&[
+            "monitor",
+            spec,
+            "--input",
+            &bag,
+            "--map",
+            "examples/carla.toml",
+            "--format",
+            "jsonl",
+        ]);
+        let (c2, from_jsonl, e2) = tscx(&["monitor", spec, "--input", &jsonl, "--format", "jsonl"]);
+        assert_eq!((c1, c2), (0, 0), "{e1}{e2}");
+        let (a, b) = (events(&from_bag), events(&from_jsonl));
+        assert!(a.len() >= 4, "{scenario}: {from_bag}");
+        assert_eq!(a, b, "{scenario}");
+    }
+}
+
+#[test]
+fn a_bag_from_an_independent_writer_gives_the_events_of_the_same_trace_as_csv() {
+    let spec = "examples/overtaking.tsc";
+    let (c1, from_bag, e1) = tscx(&[
+        "monitor",
+        spec,
+        "--input",
+        "tests/fixtures/ros2/highway_overtake.mcap",
+        "--map",
+        "tests/fixtures/ros2/highway-env.toml",
+        "--format",
+        "jsonl",
+    ]);
+    let (c2, from_csv, e2) = tscx(&[
+        "monitor",
+        spec,
+        "--input",
+        "tests/fixtures/highway_overtake_20hz.csv",
+        "--map",
+        "examples/highway-env.toml",
+        "--format",
+        "jsonl",
+    ]);
+    assert_eq!((c1, c2), (0, 0), "{e1}{e2}");
+    let ev = events(&from_bag);
+    assert_eq!(ev, events(&from_csv));
+    let entered: Vec<(&str, f64)> = ev
+        .iter()
+        .filter(|e| e["event"] == "enter")
+        .map(|e| {
+            (
+                e["explanation"].as_str().unwrap_or(""),
+                e["t"].as_f64().unwrap_or(-1.0),
+            )
+        })
+        .collect();
+    assert_eq!(
+        entered,
+        vec![
+            ("approaching", 0.0),
+            ("lane_change", 10.9),
+            ("overtaking", 13.35)
+        ]
+    );
+    let outcomes: Vec<&str> = ev
+        .iter()
+        .filter(|e| e["event"] == "outcome")
+        .map(|e| e["kind"].as_str().unwrap_or(""))
+        .collect();
+    assert_eq!(outcomes, vec!["expectable"; 3]);
+    // The bindings carry the names the mapping gave the actor ids.
+    assert!(ev
+        .iter()
+        .filter(|e| e["event"] == "enter")
+        .all(|e| e["binding"]["other"] == "other"));
+}
+
+#[test]
+fn report_takes_a_bag() {
+    let out = temp("bag-report.html");
+    let (code, _, err) = tscx(&[
+        "report",
+        "examples/overtaking.tsc",
+        "--input",
+        "tests/fixtures/ros2/highway_overtake.mcap",
+        "--map",
+        "tests/fixtures/ros2/highway-env.toml",
+        "--out",
+        &out,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let html = std::fs::read_to_string(&out).expect("report");
+    assert!(
+        html.contains("lane_change") && html.contains("<svg"),
+        "report content"
+    );
+}
+
+#[test]
+fn bags_need_a_mapping_and_damaged_bags_keep_what_was_printed() {
+    let (code, _, err) = tscx(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        "tests/fixtures/ros2/highway_overtake.mcap",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--map") && err.contains("carla.toml"), "{err}");
+
+    // The sim's bag cut in half: the events of the first half, then an error.
+    let bag = temp("cut-source.mcap");
+    let (code, _, err) = tscx(&["simulate", "--scenario", "overtaking", "--out", &bag]);
+    assert_eq!(code, 0, "{err}");
+    let bytes = std::fs::read(&bag).expect("bag");
+    let cut = temp("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).expect("write");
+    let (code, out, err) = tscx(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        &cut,
+        "--map",
+        "examples/carla.toml",
+        "--format",
+        "jsonl",
+    ]);
+    assert_eq!(code, 2, "{out}{err}");
+    assert!(err.contains("cut.mcap"), "{err}");
+    let ev = events(&out);
+    assert!(
+        ev.iter().any(|e| e["event"] == "enter"),
+        "events before the damage are kept: {out}"
+    );
+}
