@@ -26,10 +26,31 @@ pub enum Item {
     },
 }
 
-/// Holds the latest message of every topic and cuts frames.
+/// A held message: when it was received (log time), its header stamp if it has one.
+#[derive(Debug, Clone)]
+struct Held {
+    recv: u64,
+    stamp: Option<u64>,
+    value: Rc<Value>,
+}
+
+/// How many messages of a topic are kept, for frames aligned on header stamps.
+const HISTORY: usize = 8;
+
+/// Which messages make up a frame.
+#[derive(Debug, Clone, Copy)]
+struct Cut {
+    /// The frame's (log) time: staleness of unstamped topics is measured from it.
+    recv: u64,
+    /// With `time = "stamp"` and a trigger: the trigger's header stamp. A stamped topic
+    /// then contributes its latest message stamped at or before it, whenever it arrived.
+    stamp: Option<u64>,
+}
+
+/// Holds the latest messages of every topic and cuts frames.
 pub struct Assembler {
     map: RosMapping,
-    latest: HashMap<String, (u64, Rc<Value>)>,
+    latest: HashMap<String, VecDeque<Held>>,
     start: Option<u64>,
     last: u64,
     next_frame: u64,
@@ -37,6 +58,10 @@ pub struct Assembler {
     pending: Option<u64>,
     /// The header stamp of the pending trigger message, in nanoseconds.
     pending_stamp: Option<u64>,
+    /// Cut trigger frames on header stamps: a frame is complete when the next trigger
+    /// message (a later stamp) arrives, so that messages of the same step that arrive
+    /// after the trigger still belong to it.
+    aligned: bool,
     /// Element ids → object ids, from the bag (`tscx.names`); the mapping's win.
     pub bag_names: BTreeMap<String, String>,
 }
@@ -47,6 +72,7 @@ impl Assembler {
             Clock::Rate(r) => (1e9 / r).round() as u64,
             Clock::Trigger(_) => 0,
         };
+        let aligned = matches!(map.clock, Clock::Trigger(_)) && map.time == TimeBase::Stamp;
         Assembler {
             map,
             latest: HashMap::new(),
@@ -56,6 +82,7 @@ impl Assembler {
             period: period.max(1),
             pending: None,
             pending_stamp: None,
+            aligned,
             bag_names: BTreeMap::new(),
         }
     }
@@ -71,30 +98,75 @@ impl Assembler {
         if self.next_frame == 0 {
             self.next_frame = start;
         }
+        let msg_stamp = stamp(&v);
+        let is_trigger = matches!(&self.map.clock, Clock::Trigger(t) if t == topic);
         match &self.map.clock {
             Clock::Rate(_) => {
                 while self.next_frame < ns {
-                    out.push(self.frame(self.next_frame));
+                    out.push(self.cut(Cut {
+                        recv: self.next_frame,
+                        stamp: None,
+                    }));
                     self.next_frame += self.period;
+                }
+            }
+            Clock::Trigger(_) if self.aligned => {
+                if let (true, Some(p)) = (is_trigger, self.pending) {
+                    // A trigger of the same stamp is the same step, published again.
+                    let later = match (msg_stamp, self.pending_stamp) {
+                        (Some(s), Some(ps)) => s > ps,
+                        _ => ns > p,
+                    };
+                    if later {
+                        out.push(self.cut(Cut {
+                            recv: ns.max(p),
+                            stamp: self.pending_stamp,
+                        }));
+                        self.pending = None;
+                    }
                 }
             }
             Clock::Trigger(_) => {
                 if let Some(p) = self.pending {
                     if ns > p {
-                        out.push(self.frame_stamped(p, self.pending_stamp));
+                        out.push(self.cut(Cut {
+                            recv: p,
+                            stamp: None,
+                        }));
                         self.pending = None;
                     }
                 }
             }
         }
-        if let Clock::Trigger(t) = &self.map.clock {
-            if t == topic {
-                self.pending = Some(ns);
-                self.pending_stamp = stamp(&v);
-            }
+        if is_trigger {
+            self.pending = Some(ns);
+            self.pending_stamp = msg_stamp;
         }
-        self.latest.insert(topic.to_string(), (ns, Rc::new(v)));
+        let held = self.latest.entry(topic.to_string()).or_default();
+        if held.len() == HISTORY {
+            held.pop_front();
+        }
+        held.push_back(Held {
+            recv: ns,
+            stamp: msg_stamp,
+            value: Rc::new(v),
+        });
         self.last = self.last.max(ns);
+    }
+
+    /// A pending trigger frame, now, without waiting for the next trigger (live topics
+    /// that went quiet).
+    pub fn flush(&mut self, out: &mut Vec<Frame>) {
+        if let Some(p) = self.pending.take() {
+            out.push(self.cut(Cut {
+                recv: self.last.max(p),
+                stamp: if self.aligned {
+                    self.pending_stamp
+                } else {
+                    None
+                },
+            }));
+        }
     }
 
     /// The frames still due at the end of the stream.
@@ -105,15 +177,14 @@ impl Assembler {
         match &self.map.clock {
             Clock::Rate(_) => {
                 while self.next_frame <= self.last {
-                    out.push(self.frame(self.next_frame));
+                    out.push(self.cut(Cut {
+                        recv: self.next_frame,
+                        stamp: None,
+                    }));
                     self.next_frame += self.period;
                 }
             }
-            Clock::Trigger(_) => {
-                if let Some(p) = self.pending.take() {
-                    out.push(self.frame_stamped(p, self.pending_stamp));
-                }
-            }
+            Clock::Trigger(_) => self.flush(out),
         }
     }
 
@@ -126,20 +197,44 @@ impl Assembler {
         }
     }
 
-    fn frame_stamped(&self, ns: u64, stamp: Option<u64>) -> Frame {
-        let mut f = self.frame(ns);
-        if let (TimeBase::Stamp, Some(s)) = (self.map.time, stamp) {
+    fn cut(&self, at: Cut) -> Frame {
+        let mut f = self.frame_at(at);
+        if let (TimeBase::Stamp, Some(s)) = (self.map.time, at.stamp.or(self.pending_stamp)) {
             // Whole nanoseconds, divided once: the same time as the stamp's decimal.
             f.t = s as f64 / 1e9;
         }
         f
     }
 
-    /// The latest message of a topic, unless it is stale at `ns`.
-    fn fresh(&self, topic: &str, ns: u64) -> Option<&Value> {
-        let (at, v) = self.latest.get(topic)?;
-        let age = ns.saturating_sub(*at) as f64 / 1e9;
-        (age <= self.map.stale_after(topic)).then_some(&**v)
+    /// A topic's message for a frame: with a stamp to align on, the latest stamped at or
+    /// before it; otherwise the latest received. `None` when there is none or it is
+    /// stale (its age is measured in stamps when aligned, in log time otherwise).
+    fn pick(&self, topic: &str, at: Cut) -> Option<(&Held, bool)> {
+        let held = self.latest.get(topic)?;
+        let chosen = match at.stamp {
+            Some(s) if held.back().is_some_and(|h| h.stamp.is_some()) => held
+                .iter()
+                .rev()
+                .find(|h| h.stamp.is_some_and(|hs| hs <= s))?,
+            _ => held
+                .iter()
+                .rev()
+                .find(|h| h.recv <= at.recv)
+                .or(held.back())?,
+        };
+        let age = match (at.stamp, chosen.stamp) {
+            (Some(s), Some(hs)) => s.saturating_sub(hs),
+            _ => at.recv.saturating_sub(chosen.recv),
+        } as f64
+            / 1e9;
+        Some((chosen, age > self.map.stale_after(topic)))
+    }
+
+    fn fresh(&self, topic: &str, at: Cut) -> Option<&Value> {
+        match self.pick(topic, at)? {
+            (h, false) => Some(&*h.value),
+            (_, true) => None,
+        }
     }
 
     fn read(&self, s: &Source, msg: &Value) -> Option<(String, FrameValue)> {
@@ -174,13 +269,22 @@ impl Assembler {
         }
     }
 
-    /// The frame at `ns`: ego, the array elements, the other objects.
+    /// The frame at log time `ns`, from the latest message of every topic.
     pub fn frame(&self, ns: u64) -> Frame {
+        self.frame_at(Cut {
+            recv: ns,
+            stamp: None,
+        })
+    }
+
+    /// The frame of a cut: ego, the array elements, the other objects.
+    fn frame_at(&self, at: Cut) -> Frame {
+        let ns = at.recv;
         let mut objects = Vec::new();
         let fixed = |o: &crate::mapping::Object| {
             let mut attrs: Vec<(String, FrameValue)> = Vec::new();
             for (topic, s) in &o.sources {
-                if let Some(kv) = self.fresh(topic, ns).and_then(|m| self.read(s, m)) {
+                if let Some(kv) = self.fresh(topic, at).and_then(|m| self.read(s, m)) {
                     attrs.push(kv);
                 }
             }
@@ -197,11 +301,10 @@ impl Assembler {
         for a in &self.map.arrays {
             // A stale array still says which objects there were: their attributes are
             // missing, so verdicts about them are unknown rather than false.
-            let Some((at, msg)) = self.latest.get(&a.topic) else {
+            let Some((held, stale)) = self.pick(&a.topic, at) else {
                 continue;
             };
-            let stale = ns.saturating_sub(*at) as f64 / 1e9 > self.map.stale_after(&a.topic);
-            let elements = match get(msg, &a.elements) {
+            let elements = match get(&held.value, &a.elements) {
                 Some(Value::Sequence(xs) | Value::Array(xs)) => xs.as_slice(),
                 _ => &[],
             };

@@ -237,6 +237,40 @@ fn frames_come_at_the_rate_or_on_the_trigger_and_stale_values_go_missing() {
     asm.finish(&mut out);
     let ts: Vec<f64> = out.iter().map(|f| f.t).collect();
     assert_eq!(ts, vec![100.0, 100.1, 100.2, 100.3, 100.4]);
+
+    // Aligned on stamps, a step's object array that arrives after its odometry (as the
+    // log times of a recorded bridge have it) still belongs to that step's frame.
+    let arr = carla::schema("derived_object_msgs/msg/ObjectArray");
+    let elem = arr
+        .element_schema("derived_object_msgs/Object")
+        .expect("element");
+    let mut asm = Assembler::new(carla_map(""));
+    let mut out = Vec::new();
+    for k in 0..3u64 {
+        let stamped = |mut v: Value| {
+            set(&mut v, "header.stamp.sec", Value::I32(0));
+            set(
+                &mut v,
+                "header.stamp.nanosec",
+                Value::U32(k as u32 * 50_000_000),
+            );
+            v
+        };
+        let mut car = elem.zero();
+        set(&mut car, "id", Value::U32(1));
+        set(&mut car, "pose.position.x", Value::F64(10.0 * k as f64));
+        let mut objects = arr.zero();
+        set(&mut objects, "objects", Value::Sequence(vec![car]));
+        let t = k * 50_000_000;
+        asm.message(carla::ODOMETRY, t, stamped(odo(k as f64)), &mut out);
+        asm.message(carla::OBJECTS, t + 10_000_000, stamped(objects), &mut out);
+    }
+    asm.finish(&mut out);
+    let xs: Vec<Option<f64>> = out
+        .iter()
+        .map(|f| pos(f, "vehicle_1").map(|p| p.0))
+        .collect();
+    assert_eq!(xs, vec![Some(0.0), Some(10.0), Some(20.0)]);
 }
 
 #[test]
@@ -367,6 +401,8 @@ fn damaged_bags_are_errors_and_bad_messages_are_reported_and_skipped() {
     );
     let mut m = carla_map("");
     m.clock = Clock::Trigger(carla::ODOMETRY.into());
+    // Every message here has the stamp 0: frames go by log time.
+    m.time = tscx_ros2::mapping::TimeBase::Relative;
     let (frames, bad) = frames_of(&path, m);
     assert_eq!(frames.len(), 2, "the two good messages");
     assert_eq!(bad.len(), 2, "{bad:?}");
