@@ -8,8 +8,11 @@
 pub mod assemble;
 pub mod bag;
 pub mod carla;
+#[cfg(feature = "live")]
+pub mod live;
 pub mod mapping;
 pub mod schema;
+pub mod serde_cdr;
 
 use std::collections::BTreeMap;
 use std::path::Path;

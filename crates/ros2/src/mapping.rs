@@ -74,6 +74,12 @@ struct ArraySpec {
 #[serde(deny_unknown_fields)]
 struct TopicSpec {
     stale_after: Option<f64>,
+    /// The message type, for live topics (`nav_msgs/msg/Odometry`): DDS does not carry
+    /// the definition, so it must be a type tscx knows or come with `schema`.
+    #[serde(rename = "type")]
+    ty: Option<String>,
+    /// A file with the type's definition and its dependencies, as rosbag2 stores it.
+    schema: Option<String>,
 }
 
 #[derive(Deserialize)]
@@ -164,6 +170,8 @@ pub struct RosMapping {
     pub arrays: Vec<Array>,
     pub stale: BTreeMap<String, f64>,
     pub default_stale: f64,
+    /// Declared message types of topics: (type, schema file).
+    pub types: BTreeMap<String, (String, Option<String>)>,
 }
 
 fn position(text: &str, offset: usize) -> (usize, usize) {
@@ -378,9 +386,13 @@ impl RosMapping {
             ));
         }
         let mut stale = BTreeMap::new();
+        let mut types = BTreeMap::new();
         for (topic, t) in &spec.topics {
             if let Some(s) = t.stale_after {
                 stale.insert(topic.clone(), s);
+            }
+            if let Some(ty) = &t.ty {
+                types.insert(topic.clone(), (ty.clone(), t.schema.clone()));
             }
         }
         Ok(RosMapping {
@@ -393,6 +405,7 @@ impl RosMapping {
             arrays,
             stale,
             default_stale: spec.stale_after.unwrap_or(f64::INFINITY),
+            types,
         })
     }
 

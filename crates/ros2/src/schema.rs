@@ -99,6 +99,18 @@ impl Schema {
         Ok(())
     }
 
+    pub(crate) fn main_spec(&self) -> &MessageSpecification {
+        &self.main
+    }
+
+    pub(crate) fn resolve_type(
+        &self,
+        scope: &MessageSpecification,
+        ty: &ComplexType,
+    ) -> Option<&MessageSpecification> {
+        self.lookup_type(scope, ty)
+    }
+
     fn lookup_type(
         &self,
         scope: &MessageSpecification,

@@ -468,3 +468,68 @@ fn a_rosbag2_directory_is_read_through_its_metadata() {
     );
     let _ = BTreeMap::<String, String>::new();
 }
+
+#[test]
+fn serde_encoding_matches_the_schema_codec_for_the_dds_path() {
+    // Live topics go through serde (rustdds takes a Serialize and a DeserializeSeed); the
+    // bytes must be the ones the schema codec writes and reads for bags.
+    use std::sync::Arc;
+    use tscx_ros2::serde_cdr::{Encoded, MessageSeed};
+    let frames = {
+        let sc = tscx_sim::BUILTIN
+            .iter()
+            .find(|(n, _)| *n == "blocked")
+            .expect("scenario");
+        tscx_sim::run(
+            &tscx_sim::Scenario::parse(sc.0, sc.1).expect("parses"),
+            None,
+        )
+    };
+    let schemas = carla::TOPICS.map(|(_, ty)| carla::schema(ty));
+    let m = carla::messages(&schemas, &frames[40], 2_000_000_000, &|_| 3);
+    for (schema, v) in schemas
+        .iter()
+        .zip([&m.odometry, &m.objects, &m.status, &m.lights])
+    {
+        let schema = Arc::new(schema.clone());
+        let codec = schema.encode(v).expect("codec encodes");
+        let via_serde = re_cdr::to_vec::<_, re_cdr::LittleEndian>(&Encoded {
+            schema: schema.clone(),
+            value: v.clone(),
+        })
+        .expect("serde encodes");
+        assert_eq!(&codec[4..], &via_serde[..], "{}", schema.name);
+        let (back, used) = re_cdr::from_bytes_with::<_, re_cdr::LittleEndian>(
+            &codec[4..],
+            MessageSeed(schema.clone()),
+        )
+        .expect("serde decodes");
+        assert_eq!(used, codec.len() - 4);
+        let decoded = schema.decode(&codec).expect("codec decodes");
+        // Both readings give the same numbers at every path the mapping uses.
+        for path in [
+            "pose.pose.position.x",
+            "pose.pose.position.y",
+            "twist.twist.linear.x",
+            "velocity",
+            "data",
+        ] {
+            assert_eq!(
+                get(&back, path).and_then(number),
+                get(&decoded, path).and_then(number),
+                "{path}"
+            );
+        }
+        if let (Some(Value::Sequence(a)), Some(Value::Sequence(b))) =
+            (get(&back, "objects"), get(&decoded, "objects"))
+        {
+            assert_eq!(a.len(), b.len());
+            for (x, y) in a.iter().zip(b) {
+                assert_eq!(
+                    get(x, "pose.position.x").and_then(number),
+                    get(y, "pose.position.x").and_then(number)
+                );
+            }
+        }
+    }
+}

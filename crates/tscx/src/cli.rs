@@ -28,11 +28,17 @@ Usage:
                [--debounce S] [--hysteresis M] [--stats] [--param NAME=VALUE]...
       Recognise contexts in a stream of frames; print enter, leave, uncovered, covered,
       outcome (expectable, unexpectable, none, with lead time), unknown and bad_frame
-      events. JSON Lines frames by default; a .csv input is read through --map.
+      events. JSON Lines frames by default; a .csv input is read through --map, and so
+      is a ROS 2 bag (.mcap or a rosbag2 directory; examples/carla.toml for the CARLA
+      bridge). With --ros2 [--domain N] [--discovery localhost|network] [--idle S] the
+      frames come from live ROS 2 topics, and every event goes out on /tscx/events
+      (std_msgs/String, the event's JSON). Live topics need a build with --features ros2.
 
   tscx simulate --scenario NAME|FILE.toml [--rate 20] [--duration S] [--seed N] --out FILE
-      Run the embedded overtaking simulator; writes JSON Lines frames, or CSV when FILE
-      ends in .csv. Scenarios: overtaking, overtake-right, abort, blocked, noisy.
+      Run the embedded overtaking simulator; writes JSON Lines frames, CSV when FILE ends
+      in .csv, a ROS 2 bag of the CARLA bridge's topics when it ends in .mcap. With
+      --ros2 [--speed 1.0] [--wait S] it publishes those topics live instead.
+      Scenarios: overtaking, overtake-right, abort, blocked, noisy.
   tscx demo [--scenario NAME] [--spec FILE] [--port 8080] [--bind ADDR] [--speed 1.0]
             [--headless] [--debounce S] [--hysteresis M]
       Simulate at real time × speed, monitor every frame, and serve a live page with the
@@ -121,6 +127,11 @@ pub struct Common {
     pub extra_objects: Option<usize>,
     pub overlap_objects: Option<usize>,
     pub no_analysis: bool,
+    pub ros2: bool,
+    pub domain: Option<u16>,
+    pub discovery: Option<String>,
+    pub idle: Option<f64>,
+    pub wait: Option<f64>,
     /// Further positional arguments after SPEC (e.g. the name for `explain`).
     pub rest: Vec<String>,
 }
@@ -190,6 +201,11 @@ pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
         extra_objects: None,
         overlap_objects: None,
         no_analysis: false,
+        ros2: false,
+        domain: None,
+        discovery: None,
+        idle: None,
+        wait: None,
         rest: Vec::new(),
     };
     while let Some(arg) = parser.next()? {
@@ -250,6 +266,17 @@ pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
             Long("plot") => common.plot = Some(parser.value()?.string()?),
             Long("strict") => common.strict = true,
             Long("no-analysis") => common.no_analysis = true,
+            Long("ros2") => common.ros2 = true,
+            Long("idle") => common.idle = Some(seconds(&mut parser, "--idle")?),
+            Long("wait") => common.wait = Some(seconds(&mut parser, "--wait")?),
+            Long("discovery") => common.discovery = Some(parser.value()?.string()?),
+            Long("domain") => {
+                let v = parser.value()?.string()?;
+                common.domain =
+                    Some(v.parse().ok().filter(|d: &u16| *d <= 232).ok_or_else(|| {
+                        format!("--domain takes a ROS domain id between 0 and 232, not `{v}`")
+                    })?);
+            }
             Long("emit-smt2") => common.emit_smt2 = Some(parser.value()?.string()?),
             Long("extra-objects") => {
                 let v = parser.value()?.string()?;

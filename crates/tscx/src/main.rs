@@ -5,6 +5,7 @@
 mod analysis;
 mod cli;
 mod demo;
+mod live;
 mod monitor;
 mod pictures;
 mod simulate;

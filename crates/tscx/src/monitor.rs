@@ -94,12 +94,14 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         for e in &events {
             sink.event(e)?;
         }
+        src.publish(&events)?;
     }
     events.clear();
     monitor.finish(&mut events);
     for e in &events {
         sink.event(e)?;
     }
+    src.publish(&events)?;
     if c.stats {
         let wall = started.elapsed().as_secs_f64();
         if sink.is_text() {
@@ -119,6 +121,27 @@ pub enum Frames {
         /// Frames and bad messages so far: the number events carry.
         count: u64,
     },
+    #[cfg(feature = "ros2")]
+    Live {
+        source: Box<crate::live::LiveSource>,
+        /// Every event goes out on /tscx/events.
+        events: Box<crate::live::LivePublisher>,
+        count: u64,
+    },
+}
+
+impl Frames {
+    /// Send events on to the ROS 2 graph when the frames come from it.
+    pub fn publish(&self, events: &[Event]) -> Result<(), Error> {
+        #[cfg(feature = "ros2")]
+        if let Frames::Live { events: p, .. } = self {
+            for e in events {
+                p.publish_string(crate::live::EVENTS_TOPIC, &e.to_json().to_string())?;
+            }
+        }
+        let _ = events;
+        Ok(())
+    }
 }
 
 /// Read the next frame into the monitor; its events replace `events`. `None` at the end;
@@ -131,13 +154,19 @@ pub fn next_into(
     events: &mut Vec<Event>,
 ) -> std::io::Result<Option<bool>> {
     events.clear();
-    let (source, count) = match src {
+    let (item, count) = match src {
         Frames::Lines(src) => return next_line_into(src, monitor, frame, events),
-        Frames::Bag { source, count } => (source, count),
+        Frames::Bag { source, count } => (
+            source
+                .next_item()
+                .map_err(|e| std::io::Error::other(e.to_string()))?,
+            count,
+        ),
+        #[cfg(feature = "ros2")]
+        Frames::Live { source, count, .. } => {
+            (source.next_item().map_err(std::io::Error::other)?, count)
+        }
     };
-    let item = source
-        .next_item()
-        .map_err(|e| std::io::Error::other(e.to_string()))?;
     let Some(item) = item else { return Ok(None) };
     *count += 1;
     match item {
@@ -207,12 +236,20 @@ pub fn open_input(
     model: &tscx_model::Model,
     layout: &tscx_monitor::Layout,
 ) -> Result<Frames, Error> {
+    if c.ros2 && c.input.is_none() {
+        return open_live(c, model);
+    }
     let input = c
         .input
         .as_deref()
         .ok_or_else(|| "monitor needs --input FILE (or - for standard input)".to_string())?;
     if tscx_ros2::is_bag(input) {
         return open_bag(c, model, input);
+    }
+    if c.ros2 {
+        return Err("--ros2 reads live topics: leave out --input"
+            .to_string()
+            .into());
     }
     let format = match c.input_format.as_deref() {
         Some("csv") => Format::Csv,
@@ -251,10 +288,9 @@ pub fn open_input(
     Ok(Frames::Lines(Box::new(src)))
 }
 
-/// A ROS 2 bag through a ROS 2 mapping (`--map`, e.g. examples/carla.toml).
-fn open_bag(c: &Common, model: &tscx_model::Model, input: &str) -> Result<Frames, Error> {
+fn ros2_mapping(c: &Common, model: &tscx_model::Model) -> Result<tscx_ros2::RosMapping, Error> {
     let map_path = c.map.as_deref().ok_or_else(|| {
-        "a ROS 2 bag needs --map MAPPING.toml: it says which topic and field feed which attribute (examples/carla.toml is one for the CARLA bridge)".to_string()
+        "ROS 2 data needs --map MAPPING.toml: it says which topic and field feed which attribute (examples/carla.toml is one for the CARLA bridge)".to_string()
     })?;
     let text =
         std::fs::read_to_string(map_path).map_err(|e| format!("cannot read `{map_path}`: {e}"))?;
@@ -266,6 +302,34 @@ fn open_bag(c: &Common, model: &tscx_model::Model, input: &str) -> Result<Frames
         }
         mapping.clock = tscx_ros2::Clock::Rate(r);
     }
+    Ok(mapping)
+}
+
+/// Live ROS 2 topics through a ROS 2 mapping; events go out on /tscx/events.
+fn open_live(c: &Common, model: &tscx_model::Model) -> Result<Frames, Error> {
+    #[cfg(feature = "ros2")]
+    {
+        let mapping = ros2_mapping(c, model)?;
+        let options = crate::live::options(c)?;
+        let mut events = crate::live::LivePublisher::new(&options, "tscx_events")?;
+        events.string_topic(crate::live::EVENTS_TOPIC)?;
+        let source = crate::live::LiveSource::open(mapping, options)?;
+        Ok(Frames::Live {
+            source: Box::new(source),
+            events: Box::new(events),
+            count: 0,
+        })
+    }
+    #[cfg(not(feature = "ros2"))]
+    {
+        let _ = (c, model);
+        Err(crate::live::unavailable())
+    }
+}
+
+/// A ROS 2 bag through a ROS 2 mapping (`--map`, e.g. examples/carla.toml).
+fn open_bag(c: &Common, model: &tscx_model::Model, input: &str) -> Result<Frames, Error> {
+    let mapping = ros2_mapping(c, model)?;
     let source = tscx_ros2::BagSource::open(std::path::Path::new(input), mapping)
         .map_err(|e| e.to_string())?;
     Ok(Frames::Bag {

@@ -37,6 +37,12 @@ pub fn scenario(c: &Common, default: &str) -> Result<Scenario, Error> {
 
 pub fn run(c: &Common) -> Result<u8, Error> {
     let s = scenario(c, "overtaking")?;
+    if c.ros2 {
+        #[cfg(feature = "ros2")]
+        return crate::live::simulate(c, s);
+        #[cfg(not(feature = "ros2"))]
+        return Err(crate::live::unavailable());
+    }
     let out = c
         .out
         .as_deref()
