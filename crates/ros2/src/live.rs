@@ -19,6 +19,8 @@ use ros2_client::{
 use rustdds::mio1::{Events, Interest, Poll, Token};
 use rustdds::DomainParticipantBuilder;
 
+pub use ros2_client;
+
 use crate::assemble::{Assembler, Item};
 use crate::carla;
 use crate::mapping::RosMapping;

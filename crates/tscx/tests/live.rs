@@ -1,0 +1,217 @@
+//! Live ROS 2, end to end: the simulator publishes the CARLA bridge's topics in one
+//! process, `tscx monitor --ros2` monitors them in another, and the events equal those of
+//! the same run read from a file; every event also arrives on /tscx/events.
+//!
+//! DDS discovery uses multicast, which must never leave the machine: these tests run
+//! only inside a network namespace with nothing but loopback, which `.ci/run` creates
+//! (`ip netns add tscx-test`) and names in `TSCX_NETNS`. Anywhere else they refuse to run.
+#![cfg(feature = "ros2")]
+
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use tscx_ros2::live::ros2_client::{
+    Context, MessageTypeName, Name, NodeName, NodeOptions, QosProfile,
+};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// True only in an isolated namespace: `TSCX_NETNS` set and no interface but `lo`.
+fn isolated() -> bool {
+    if std::env::var_os("TSCX_NETNS").is_none() {
+        eprintln!(
+            "not run: live ROS 2 tests run only in the namespace .ci/run creates (TSCX_NETNS)"
+        );
+        return false;
+    }
+    let dev = std::fs::read_to_string("/proc/net/dev").expect("/proc/net/dev");
+    let ifaces: Vec<&str> = dev
+        .lines()
+        .skip(2)
+        .filter_map(|l| l.split(':').next())
+        .map(str::trim)
+        .collect();
+    assert_eq!(
+        ifaces,
+        vec!["lo"],
+        "TSCX_NETNS is set, but this namespace has more than loopback"
+    );
+    true
+}
+
+fn tscx() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_tscx"));
+    c.current_dir(root());
+    c
+}
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("tscx-live-{}", std::process::id()));
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d.join(name)
+}
+
+/// carla.toml with the simulator's actor ids named, as `simulate --ros2` prints them.
+fn mapping(names: &[(&str, &str)]) -> PathBuf {
+    let text = std::fs::read_to_string(root().join("examples/carla.toml")).expect("carla.toml");
+    let list: String = names
+        .iter()
+        .map(|(k, v)| format!("{k} = \"{v}\"\n"))
+        .collect();
+    let text = text.replace("# 42 = \"other\"\n", &list);
+    let p = temp("carla-named.toml");
+    std::fs::write(&p, text).expect("mapping");
+    p
+}
+
+fn file_events(scenario: &str) -> String {
+    let jsonl = temp(&format!("{scenario}.jsonl"));
+    let s = tscx()
+        .args(["simulate", "--scenario", scenario, "--out"])
+        .arg(&jsonl)
+        .status()
+        .expect("simulate");
+    assert!(s.success());
+    let out = tscx()
+        .args([
+            "monitor",
+            "examples/overtaking.tsc",
+            "--format",
+            "jsonl",
+            "--input",
+        ])
+        .arg(&jsonl)
+        .output()
+        .expect("monitor");
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+#[test]
+fn live_topics_give_the_events_of_the_same_run_from_a_file() {
+    if !isolated() {
+        return;
+    }
+    // A listener on /tscx/events, as an HMI would be.
+    let ctx = Context::new().expect("DDS");
+    let mut node = ctx
+        .new_node(
+            NodeName::new("/", "hmi").expect("name"),
+            NodeOptions::new().enable_rosout(false),
+        )
+        .expect("node");
+    let qos = QosProfile::publisher_default()
+        .history(tscx_ros2::live::ros2_client::qos::History::KeepLast { depth: 1000 });
+    let topic = node
+        .create_topic(
+            &Name::new("/tscx", "events").expect("name"),
+            MessageTypeName::new("std_msgs", "String"),
+            &qos,
+        )
+        .expect("topic");
+    let sub = node
+        .create_subscription::<String>(&topic, Some(qos))
+        .expect("subscription");
+
+    for (scenario, names) in [
+        ("overtaking", vec![("1", "van")]),
+        ("blocked", vec![("1", "van"), ("2", "car")]),
+    ] {
+        let map = mapping(&names);
+        let monitor = tscx()
+            .args([
+                "monitor",
+                "examples/overtaking.tsc",
+                "--ros2",
+                "--idle",
+                "3",
+                "--format",
+                "jsonl",
+                "--map",
+            ])
+            .arg(&map)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("monitor --ros2");
+        let sim = tscx()
+            .args([
+                "simulate",
+                "--scenario",
+                scenario,
+                "--ros2",
+                "--speed",
+                "10",
+                "--wait",
+                "20",
+            ])
+            .output()
+            .expect("simulate --ros2");
+        let sim_err = String::from_utf8_lossy(&sim.stderr).into_owned();
+        assert!(sim.status.success(), "{sim_err}");
+        assert!(
+            !sim_err.contains("publishing anyway"),
+            "the monitor was not discovered: {sim_err}"
+        );
+        let out = monitor
+            .wait_with_output()
+            .expect("monitor ends after --idle");
+        let live = String::from_utf8_lossy(&out.stdout).into_owned();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert_eq!(live, file_events(scenario), "{scenario}");
+
+        // The same events, on the ROS 2 graph.
+        let want: Vec<&str> = live.lines().collect();
+        let mut got: Vec<String> = Vec::new();
+        let until = Instant::now() + Duration::from_secs(5);
+        while got.len() < want.len() && Instant::now() < until {
+            match sub.take() {
+                Ok(Some((s, _))) => got.push(s),
+                _ => std::thread::sleep(Duration::from_millis(10)),
+            }
+        }
+        assert_eq!(got, want, "{scenario}: /tscx/events");
+    }
+}
+
+#[test]
+fn live_mode_needs_a_mapping_and_names_missing_types() {
+    if !isolated() {
+        return;
+    }
+    let out = tscx()
+        .args(["monitor", "examples/overtaking.tsc", "--ros2"])
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--map"));
+    let text = std::fs::read_to_string(root().join("examples/carla.toml"))
+        .expect("carla.toml")
+        .replace("/carla/ego_vehicle/light_state", "/my/lights");
+    let map = temp("unknown-type.toml");
+    std::fs::write(&map, text).expect("mapping");
+    let out = tscx()
+        .args([
+            "monitor",
+            "examples/overtaking.tsc",
+            "--ros2",
+            "--idle",
+            "1",
+            "--map",
+        ])
+        .arg(&map)
+        .output()
+        .expect("runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("/my/lights") && err.contains("type ="),
+        "{err}"
+    );
+}
