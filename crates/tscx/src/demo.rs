@@ -111,7 +111,11 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         Loaded::SpecErrors => return Ok(EXIT_SPEC),
         Loaded::Model(m, _, _) => m,
     };
-    let scenario = crate::simulate::scenario(c, "overtaking")?;
+    let mut scenario = crate::simulate::scenario(c, "overtaking")?;
+    if c.ros2 {
+        scenario.name = "live ROS 2 topics".into();
+        scenario.description = "frames from the ROS 2 graph, through --map".into();
+    }
     let speed = c.speed.unwrap_or(1.0);
     if !(speed > 0.0 && speed.is_finite()) {
         return Err(format!("--speed {speed} must be positive").into());
@@ -144,6 +148,9 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         scenario.name
     )?;
     stdout.flush()?;
+    if c.ros2 {
+        return live(c, &model, &hub, new_monitor()?, color);
+    }
     let mut round = 0u64;
     loop {
         round += 1;
@@ -195,6 +202,38 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         writeln!(stdout, "— end of the drive; it starts again in 5 s —")?;
         std::thread::sleep(Duration::from_secs_f64(5.0 / speed.max(1.0)));
     }
+}
+
+/// `tscx demo --ros2`: the page fed by live topics; events also go out on /tscx/events.
+fn live(
+    c: &Common,
+    model: &Model,
+    hub: &Hub,
+    mut monitor: Monitor,
+    color: bool,
+) -> Result<u8, Error> {
+    let mut src = crate::monitor::open_input(c, model, monitor.layout())?;
+    let mut stdout = std::io::stdout();
+    hub.reset(&json!({"round": 1}).to_string());
+    let (mut sf, mut events) = (SlotFrame::default(), Vec::new());
+    while crate::monitor::next_into(&mut src, &mut monitor, &mut sf, &mut events)?.is_some() {
+        for e in &events {
+            print_event(&mut stdout, e, color)?;
+            hub.event(&e.to_json().to_string());
+        }
+        src.publish(&events)?;
+        if let Some(f) = src.last_frame() {
+            hub.frame(&frame_json(f));
+        }
+    }
+    events.clear();
+    monitor.finish(&mut events);
+    for e in &events {
+        print_event(&mut stdout, e, color)?;
+        hub.event(&e.to_json().to_string());
+    }
+    src.publish(&events)?;
+    Ok(EXIT_OK)
 }
 
 fn headless(

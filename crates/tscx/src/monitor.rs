@@ -120,6 +120,7 @@ pub enum Frames {
         source: Box<tscx_ros2::BagSource>,
         /// Frames and bad messages so far: the number events carry.
         count: u64,
+        last: Option<tscx_model::frame::Frame>,
     },
     #[cfg(feature = "ros2")]
     Live {
@@ -127,10 +128,21 @@ pub enum Frames {
         /// Every event goes out on /tscx/events.
         events: Box<crate::live::LivePublisher>,
         count: u64,
+        last: Option<tscx_model::frame::Frame>,
     },
 }
 
 impl Frames {
+    /// The last frame read, for pictures of it (ROS 2 sources only).
+    pub fn last_frame(&self) -> Option<&tscx_model::frame::Frame> {
+        match self {
+            Frames::Lines(_) => None,
+            Frames::Bag { last, .. } => last.as_ref(),
+            #[cfg(feature = "ros2")]
+            Frames::Live { last, .. } => last.as_ref(),
+        }
+    }
+
     /// Send events on to the ROS 2 graph when the frames come from it.
     pub fn publish(&self, events: &[Event]) -> Result<(), Error> {
         #[cfg(feature = "ros2")]
@@ -154,35 +166,51 @@ pub fn next_into(
     events: &mut Vec<Event>,
 ) -> std::io::Result<Option<bool>> {
     events.clear();
-    let (item, count) = match src {
+    let (item, count, last) = match src {
         Frames::Lines(src) => return next_line_into(src, monitor, frame, events),
-        Frames::Bag { source, count } => (
+        Frames::Bag {
+            source,
+            count,
+            last,
+        } => (
             source
                 .next_item()
                 .map_err(|e| std::io::Error::other(e.to_string()))?,
             count,
+            last,
         ),
         #[cfg(feature = "ros2")]
-        Frames::Live { source, count, .. } => {
-            (source.next_item().map_err(std::io::Error::other)?, count)
-        }
+        Frames::Live {
+            source,
+            count,
+            last,
+            ..
+        } => (
+            source.next_item().map_err(std::io::Error::other)?,
+            count,
+            last,
+        ),
     };
     let Some(item) = item else { return Ok(None) };
     *count += 1;
     match item {
-        tscx_ros2::Item::Frame(f) => match frame.fill(monitor.layout(), &f) {
-            Ok(()) => {
-                monitor.step(frame, events);
-                let bad = events
-                    .first()
-                    .is_some_and(|e| e.kind == tscx_monitor::Kind::BadFrame);
-                Ok(Some(!bad))
-            }
-            Err(e) => {
-                monitor.bad_frame(Some(f.t), "", e.to_string(), events);
-                Ok(Some(false))
-            }
-        },
+        tscx_ros2::Item::Frame(f) => {
+            let r = match frame.fill(monitor.layout(), &f) {
+                Ok(()) => {
+                    monitor.step(frame, events);
+                    let bad = events
+                        .first()
+                        .is_some_and(|e| e.kind == tscx_monitor::Kind::BadFrame);
+                    Ok(Some(!bad))
+                }
+                Err(e) => {
+                    monitor.bad_frame(Some(f.t), "", e.to_string(), events);
+                    Ok(Some(false))
+                }
+            };
+            *last = Some(f);
+            r
+        }
         tscx_ros2::Item::Bad { t, field, message } => {
             monitor.bad_frame(t, field, message, events);
             if let Some(e) = events.last_mut() {
@@ -318,6 +346,7 @@ fn open_live(c: &Common, model: &tscx_model::Model) -> Result<Frames, Error> {
             source: Box::new(source),
             events: Box::new(events),
             count: 0,
+            last: None,
         })
     }
     #[cfg(not(feature = "ros2"))]
@@ -335,5 +364,6 @@ fn open_bag(c: &Common, model: &tscx_model::Model, input: &str) -> Result<Frames
     Ok(Frames::Bag {
         source: Box::new(source),
         count: 0,
+        last: None,
     })
 }

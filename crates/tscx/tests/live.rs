@@ -19,6 +19,13 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
+/// One test at a time: they share the ROS 2 graph of the namespace.
+static GRAPH: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    GRAPH.lock().unwrap_or_else(|p| p.into_inner())
+}
+
 /// True only in an isolated namespace: `TSCX_NETNS` set and no interface but `lo`.
 fn isolated() -> bool {
     if std::env::var_os("TSCX_NETNS").is_none() {
@@ -94,6 +101,7 @@ fn live_topics_give_the_events_of_the_same_run_from_a_file() {
     if !isolated() {
         return;
     }
+    let _graph = serial();
     // A listener on /tscx/events, as an HMI would be.
     let ctx = Context::new().expect("DDS");
     let mut node = ctx
@@ -185,6 +193,7 @@ fn live_mode_needs_a_mapping_and_names_missing_types() {
     if !isolated() {
         return;
     }
+    let _graph = serial();
     let out = tscx()
         .args(["monitor", "examples/overtaking.tsc", "--ros2"])
         .output()
@@ -214,4 +223,81 @@ fn live_mode_needs_a_mapping_and_names_missing_types() {
         err.contains("/my/lights") && err.contains("type ="),
         "{err}"
     );
+}
+
+#[test]
+fn the_demo_page_shows_live_topics() {
+    if !isolated() {
+        return;
+    }
+    let _graph = serial();
+    let map = mapping(&[("1", "van")]);
+    let demo = tscx()
+        .args(["demo", "--ros2", "--idle", "3", "--port", "8097", "--map"])
+        .arg(&map)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("demo --ros2");
+    let sim = tscx()
+        .args([
+            "simulate",
+            "--scenario",
+            "overtaking",
+            "--ros2",
+            "--speed",
+            "10",
+            "--wait",
+            "20",
+        ])
+        .output()
+        .expect("simulate --ros2");
+    assert!(
+        sim.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sim.stderr)
+    );
+    // The page's history holds every event, numbered, while the demo still serves.
+    let history = http_get("127.0.0.1:8097", "/api/history");
+    let events: Vec<serde_json::Value> = serde_json::from_str(&history).expect("history JSON");
+    let want: Vec<serde_json::Value> = file_events("overtaking")
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("event"))
+        .collect();
+    let strip = |mut e: serde_json::Value| {
+        if let Some(o) = e.as_object_mut() {
+            o.remove("seq");
+        }
+        e
+    };
+    let got: Vec<serde_json::Value> = events.into_iter().map(strip).collect();
+    // Outcomes at the end of the stream come after the page was read; the rest match.
+    assert!(
+        got.len() >= want.len() - 2,
+        "{} of {} events",
+        got.len(),
+        want.len()
+    );
+    assert_eq!(got[..], want[..got.len()]);
+    let out = demo.wait_with_output().expect("demo ends after --idle");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn http_get(addr: &str, path: &str) -> String {
+    use std::io::{Read, Write};
+    let mut s = std::net::TcpStream::connect(addr).expect("the demo serves");
+    write!(
+        s,
+        "GET {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n\r\n"
+    )
+    .expect("request");
+    let mut body = String::new();
+    s.read_to_string(&mut body).expect("response");
+    body.split_once("\r\n\r\n")
+        .map(|(_, b)| b.to_string())
+        .unwrap_or_default()
 }
