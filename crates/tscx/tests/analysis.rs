@@ -1,27 +1,13 @@
 //! `tscx check` with the SMT analysis, as a user runs it: findings as JSON lines and as
 //! reports, witnesses that `tscx monitor` replays, SMT-LIB files, exit codes.
 
+mod common;
+
 use std::path::PathBuf;
-use std::process::Command;
+
+use common::{root, tscx};
 
 use serde_json::Value;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn tscx(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tscx"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("tscx runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 fn temp_dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("tscx-analysis-{}-{name}", std::process::id()));

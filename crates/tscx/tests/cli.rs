@@ -1,24 +1,8 @@
 //! The command line, run as a user runs it.
 
-use std::path::PathBuf;
-use std::process::Command;
+mod common;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn tscx(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tscx"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("tscx runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+use common::{root, tscx};
 
 #[test]
 fn check_on_the_case_study_is_clean_with_a_summary() {

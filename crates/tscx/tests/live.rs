@@ -7,17 +7,17 @@
 //! (`ip netns add tscx-test`) and names in `TSCX_NETNS`. Anywhere else they refuse to run.
 #![cfg(feature = "ros2")]
 
+mod common;
+
+use common::{command as tscx, root, temp};
+
 use std::path::PathBuf;
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 use tscx_ros2::live::ros2_client::{
     Context, MessageTypeName, Name, NodeName, NodeOptions, QosProfile,
 };
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 /// One test at a time: they share the ROS 2 graph of the namespace.
 static GRAPH: std::sync::Mutex<()> = std::sync::Mutex::new(());
@@ -47,18 +47,6 @@ fn isolated() -> bool {
         "TSCX_NETNS is set, but this namespace has more than loopback"
     );
     true
-}
-
-fn tscx() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_tscx"));
-    c.current_dir(root());
-    c
-}
-
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tscx-live-{}", std::process::id()));
-    std::fs::create_dir_all(&d).expect("temp dir");
-    d.join(name)
 }
 
 /// carla.toml with the simulator's actor ids named, as `simulate --ros2` prints them.

@@ -3,32 +3,14 @@
 //! mcap-ros2-support, `tests/fixtures/ros2/make_bag.py`) gives the events of the same
 //! trace read as CSV, and damaged bags are errors that keep what was already printed.
 
-use std::path::PathBuf;
-use std::process::Command;
+mod common;
+
+use common::tscx;
 
 use serde_json::Value;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn tscx(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tscx"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("tscx runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
 fn temp(name: &str) -> String {
-    let d = std::env::temp_dir().join(format!("tscx-cli-ros2-{}", std::process::id()));
-    std::fs::create_dir_all(&d).expect("temp dir");
-    d.join(name).to_string_lossy().into_owned()
+    common::temp(name).to_string_lossy().into_owned()
 }
 
 fn events(out: &str) -> Vec<Value> {
