@@ -9,9 +9,12 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use mcap::records::{MessageHeader, Record};
-use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader};
+use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
 
 use crate::schema::{Schema, Value};
+
+/// The longest record (a chunk, a message) tscx reads: 256 MiB.
+pub const MAX_RECORD: usize = 256 << 20;
 
 /// A bag that cannot be read, naming the file and where.
 #[derive(Debug, Clone, PartialEq)]
@@ -155,7 +158,9 @@ impl BagReader {
         self.channels.clear();
         self.schemas.clear();
         self.offset = 0;
-        self.current = Some((name, f, LinearReader::new()));
+        // A damaged length field must not make the reader allocate without bound.
+        let options = LinearReaderOptions::default().with_record_length_limit(MAX_RECORD);
+        self.current = Some((name, f, LinearReader::new_with_options(options)));
         Ok(true)
     }
 

@@ -161,3 +161,65 @@ fn bags_need_a_mapping_and_damaged_bags_keep_what_was_printed() {
         "events before the damage are kept: {out}"
     );
 }
+
+#[test]
+fn a_topic_that_goes_quiet_makes_the_verdicts_that_need_it_unknown() {
+    use tscx_ros2::carla;
+    // The simulator's first 10 s as a bag whose light state stops after 2 s: its limit in
+    // carla.toml is 1 s, so from 3 s on ego's indicators are missing.
+    let sc = tscx_sim::BUILTIN
+        .iter()
+        .find(|(n, _)| *n == "overtaking")
+        .expect("scenario");
+    let mut scenario = tscx_sim::Scenario::parse(sc.0, sc.1).expect("parses");
+    scenario.duration = 10.0;
+    let frames = tscx_sim::run(&scenario, None);
+    let path = temp("quiet-lights.mcap");
+    let mut w = tscx_ros2::BagWriter::create(std::path::Path::new(&path)).expect("bag");
+    let schemas = carla::TOPICS.map(|(_, ty)| carla::schema(ty));
+    for (topic, ty) in carla::TOPICS {
+        w.topic(topic, ty, &carla::schema_text(ty).expect("schema"))
+            .expect("topic");
+    }
+    let mut names = std::collections::BTreeMap::new();
+    names.insert("1".to_string(), "van".to_string());
+    w.names(&names).expect("names");
+    for f in &frames {
+        let ns = (f.t * 1e9).round() as u64;
+        let m = carla::messages(&schemas, f, ns, &|_| 1);
+        w.write(carla::ODOMETRY, ns, &m.odometry).expect("write");
+        w.write(carla::OBJECTS, ns, &m.objects).expect("write");
+        if f.t <= 2.0 {
+            w.write(carla::LIGHTS, ns, &m.lights).expect("write");
+        }
+    }
+    w.finish().expect("finish");
+    let (code, out, err) = tscx(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        &path,
+        "--map",
+        "examples/carla.toml",
+        "--format",
+        "jsonl",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let ev = events(&out);
+    let unknown: Vec<&Value> = ev.iter().filter(|e| e["event"] == "unknown").collect();
+    assert!(!unknown.is_empty(), "{out}");
+    let first = unknown[0];
+    let t = first["t"].as_f64().unwrap_or(0.0);
+    assert!(
+        (3.0..3.2).contains(&t),
+        "unknown from just after 3 s, not at {t}"
+    );
+    assert!(
+        first["missing"].to_string().contains("indicators_left"),
+        "{first}"
+    );
+    // Until then the approach was recognised as usual.
+    assert!(ev
+        .iter()
+        .any(|e| e["event"] == "enter" && e["explanation"] == "approaching" && e["t"] == 0.0));
+}
