@@ -119,8 +119,34 @@ impl Schema {
         self.types.get(&normalise(&complex_name(scope, ty)))
     }
 
-    /// Decode a CDR payload: 4 bytes of encapsulation, then the message.
+    /// Decode a CDR payload: 4 bytes of encapsulation, then the message. Arrays grow
+    /// element by element, so a damaged length cannot make the decoder allocate ahead
+    /// of what the payload holds.
     pub fn decode(&self, payload: &[u8]) -> Result<Value, String> {
+        if payload.len() < 4 {
+            return Err(format!(
+                "{} bytes are too few for a CDR message",
+                payload.len()
+            ));
+        }
+        let body = &payload[4..];
+        let seed = crate::serde_cdr::SchemaSeed(self);
+        let r = match payload[1] {
+            0x01 => re_cdr::from_bytes_with::<_, LittleEndian>(body, seed),
+            0x00 => re_cdr::from_bytes_with::<_, BigEndian>(body, seed),
+            other => {
+                return Err(format!(
+                    "CDR encapsulation 0x{:02x}{other:02x} is not plain CDR (only CDR_LE and CDR_BE are read)",
+                    payload[0]
+                ))
+            }
+        };
+        r.map(|(v, _)| v)
+            .map_err(|e| format!("cannot decode {}: {e}", self.name))
+    }
+
+    /// The same through re_ros_msg's decoder, which reads the schema directly.
+    pub fn decode_direct(&self, payload: &[u8]) -> Result<Value, String> {
         if payload.len() < 4 {
             return Err(format!(
                 "{} bytes are too few for a CDR message",
@@ -133,7 +159,7 @@ impl Schema {
             0x00 => decode_message(&mut CdrReader::<BigEndian>::new(body), &self.main, self),
             other => {
                 return Err(format!(
-                    "CDR encapsulation 0x{:02x}{other:02x} is not plain CDR (only CDR_LE and CDR_BE are read)",
+                    "CDR encapsulation 0x{:02x}{other:02x} is not plain CDR",
                     payload[0]
                 ))
             }

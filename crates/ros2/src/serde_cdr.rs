@@ -27,6 +27,21 @@ impl<'de> DeserializeSeed<'de> for MessageSeed {
     }
 }
 
+/// Decodes one message of a borrowed schema's main type.
+#[derive(Clone, Copy)]
+pub struct SchemaSeed<'s>(pub &'s Schema);
+
+impl<'de> DeserializeSeed<'de> for SchemaSeed<'_> {
+    type Value = Value;
+    fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<Value, D::Error> {
+        SpecSeed {
+            schema: self.0,
+            spec: self.0.main_spec(),
+        }
+        .deserialize(d)
+    }
+}
+
 struct SpecSeed<'s> {
     schema: &'s Schema,
     spec: &'s MessageSpecification,
