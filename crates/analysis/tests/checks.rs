@@ -15,6 +15,10 @@ fn findings(body: &str) -> (tscx_model::Model, tscx_analysis::Analysis) {
     (m, a)
 }
 
+fn of_kind(a: &tscx_analysis::Analysis, k: Kind) -> Vec<&tscx_analysis::Finding> {
+    a.findings.iter().filter(|f| f.kind == k).collect()
+}
+
 fn x_of(f: &tscx_model::frame::Frame, id: &str) -> f64 {
     let o = &f.objects[f.object(id).expect("object")];
     match o.get("pos") {
@@ -40,11 +44,7 @@ explanation far {{ context Far  expectable keep  unexpectable leave }}
 #[test]
 fn closed_bounds_meet_at_exactly_25_m() {
     let (m, a) = findings(&two_distances("<= 25 m", ">= 25 m"));
-    let overlaps: Vec<_> = a
-        .findings
-        .iter()
-        .filter(|f| f.kind == Kind::Overlap)
-        .collect();
+    let overlaps: Vec<_> = of_kind(&a, Kind::Overlap);
     assert_eq!(overlaps.len(), 1, "{:?}", subjects(&a.findings));
     let w = &overlaps[0].witness[0];
     assert_eq!(
@@ -131,11 +131,7 @@ explanation never { context Never  expectable keep  unexpectable leave }
 ";
     let file = tscx_model::SourceFile::new("test.tsc", format!("{PRELUDE}{body}"));
     let (_, a) = findings(body);
-    let v: Vec<_> = a
-        .findings
-        .iter()
-        .filter(|f| f.kind == Kind::Vacuous)
-        .collect();
+    let v: Vec<_> = of_kind(&a, Kind::Vacuous);
     assert_eq!(v.len(), 1, "{:?}", subjects(&a.findings));
     assert_eq!(v[0].severity, Severity::Error);
     assert_eq!(v[0].subjects, vec!["Never".to_string()]);
@@ -156,11 +152,7 @@ manoeuvre leave = node { ego.v < 0 m/s }
 explanation e { context S  expectable keep  unexpectable leave }
 ";
     let (_, a) = findings(body);
-    let v: Vec<_> = a
-        .findings
-        .iter()
-        .filter(|f| f.kind == Kind::Vacuous)
-        .collect();
+    let v: Vec<_> = of_kind(&a, Kind::Vacuous);
     assert_eq!(v.len(), 2, "{:?}", subjects(&a.findings));
     assert!(v
         .iter()
@@ -177,7 +169,7 @@ manoeuvre blink = node { ego.indicators_left  ego.v > 10 m/s } ; node { not ego.
 explanation e { context S  expectable blink  unexpectable swerve }
 ";
     let (_, a) = findings(body);
-    let jumps: Vec<_> = a.findings.iter().filter(|f| f.kind == Kind::Jump).collect();
+    let jumps: Vec<_> = of_kind(&a, Kind::Jump);
     // From the right lane into the left one is continuous (they meet on the dashed
     // line); a metre right of the road's edge is not. Booleans may switch between
     // frames, and speeds meet at 10 m/s: `blink` is no jump.
@@ -197,11 +189,7 @@ manoeuvre tailgate = node { ego in lane right  distance ego -> other < 10 m }
 explanation e { context S  expectable slow_down  unexpectable tailgate }
 ";
     let (m, a) = findings(body);
-    let amb: Vec<_> = a
-        .findings
-        .iter()
-        .filter(|f| f.kind == Kind::Ambiguous)
-        .collect();
+    let amb: Vec<_> = of_kind(&a, Kind::Ambiguous);
     assert_eq!(amb.len(), 1, "{:?}", subjects(&a.findings));
     let trace = &amb[0].witness;
     assert!(
@@ -262,11 +250,7 @@ explanation free { context Free  expectable keep  unexpectable leave }
 explanation follow { context Follow  expectable keep  unexpectable leave }
 ";
     let (m, a) = findings(body);
-    let gaps: Vec<_> = a
-        .findings
-        .iter()
-        .filter(|f| f.kind == Kind::Uncovered)
-        .collect();
+    let gaps: Vec<_> = of_kind(&a, Kind::Uncovered);
     assert_eq!(gaps.len(), 1, "{:?}", subjects(&a.findings));
     let w = &gaps[0].witness[0];
     assert_eq!(gaps[0].confirmed, Some(true));

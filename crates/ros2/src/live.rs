@@ -102,6 +102,12 @@ fn qos() -> QosProfile {
     QosProfile::publisher_default().history(ros2_client::qos::History::KeepLast { depth: 1000 })
 }
 
+/// For `/tscx/events`: also kept for subscribers that join late (an HMI started after
+/// the monitor still gets the explanations so far), up to the last 1,000.
+pub fn events_qos() -> QosProfile {
+    qos().durability(ros2_client::qos::Durability::TransientLocal)
+}
+
 /// The type and schema of a mapped topic: declared in the mapping (`[topics."T"] type`,
 /// with `schema` for a type tscx does not know), or the CARLA bridge's.
 pub fn topic_schema(map: &RosMapping, topic: &str) -> Result<(String, Schema), String> {
@@ -357,12 +363,12 @@ impl LivePublisher {
             .create_topic(
                 &topic_name(topic)?,
                 MessageTypeName::new("std_msgs", "String"),
-                &qos(),
+                &events_qos(),
             )
             .map_err(|e| format!("topic `{topic}`: {e:?}"))?;
         let p = self
             .node
-            .create_publisher::<String>(&t, Some(qos()))
+            .create_publisher::<String>(&t, Some(events_qos()))
             .map_err(|e| format!("cannot publish `{topic}`: {e:?}"))?;
         self.strings.insert(topic.to_string(), p);
         Ok(())

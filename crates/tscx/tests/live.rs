@@ -15,9 +15,7 @@ use std::path::PathBuf;
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-use tscx_ros2::live::ros2_client::{
-    Context, MessageTypeName, Name, NodeName, NodeOptions, QosProfile,
-};
+use tscx_ros2::live::ros2_client::{Context, MessageTypeName, Name, NodeName, NodeOptions};
 
 /// One test at a time: they share the ROS 2 graph of the namespace.
 static GRAPH: std::sync::Mutex<()> = std::sync::Mutex::new(());
@@ -62,6 +60,23 @@ fn mapping(names: &[(&str, &str)]) -> PathBuf {
     p
 }
 
+/// `tscx simulate --ros2` at 10× real time, once the monitor is discovered.
+fn publish(scenario: &str) -> std::process::Output {
+    tscx()
+        .args([
+            "simulate",
+            "--scenario",
+            scenario,
+            "--ros2",
+            "--speed",
+            "10",
+            "--wait",
+            "20",
+        ])
+        .output()
+        .expect("simulate --ros2")
+}
+
 fn file_events(scenario: &str) -> String {
     let jsonl = temp(&format!("{scenario}.jsonl"));
     let s = tscx()
@@ -98,8 +113,7 @@ fn live_topics_give_the_events_of_the_same_run_from_a_file() {
             NodeOptions::new().enable_rosout(false),
         )
         .expect("node");
-    let qos = QosProfile::publisher_default()
-        .history(tscx_ros2::live::ros2_client::qos::History::KeepLast { depth: 1000 });
+    let qos = tscx_ros2::live::events_qos();
     let topic = node
         .create_topic(
             &Name::new("/tscx", "events").expect("name"),
@@ -132,19 +146,7 @@ fn live_topics_give_the_events_of_the_same_run_from_a_file() {
             .stderr(Stdio::piped())
             .spawn()
             .expect("monitor --ros2");
-        let sim = tscx()
-            .args([
-                "simulate",
-                "--scenario",
-                scenario,
-                "--ros2",
-                "--speed",
-                "10",
-                "--wait",
-                "20",
-            ])
-            .output()
-            .expect("simulate --ros2");
+        let sim = publish(scenario);
         let sim_err = String::from_utf8_lossy(&sim.stderr).into_owned();
         assert!(sim.status.success(), "{sim_err}");
         assert!(
@@ -227,19 +229,7 @@ fn the_demo_page_shows_live_topics() {
         .stderr(Stdio::piped())
         .spawn()
         .expect("demo --ros2");
-    let sim = tscx()
-        .args([
-            "simulate",
-            "--scenario",
-            "overtaking",
-            "--ros2",
-            "--speed",
-            "10",
-            "--wait",
-            "20",
-        ])
-        .output()
-        .expect("simulate --ros2");
+    let sim = publish("overtaking");
     assert!(
         sim.status.success(),
         "{}",
