@@ -183,6 +183,8 @@ pub struct LiveSource {
     options: LiveOptions,
     last_message: Option<Instant>,
     done: bool,
+    /// Text topics published from this participant (`/tscx/events`).
+    strings: BTreeMap<String, Publisher<String>>,
 }
 
 impl LiveSource {
@@ -224,7 +226,25 @@ impl LiveSource {
             options,
             last_message: None,
             done: false,
+            strings: BTreeMap::new(),
         })
+    }
+
+    /// Publish text on `topic` (std_msgs/String, reliable, transient-local) from this
+    /// source's own participant: one participant per monitor keeps discovery small.
+    pub fn string_topic(&mut self, topic: &str) -> Result<(), String> {
+        let p = string_publisher(&mut self._node, topic)?;
+        self.strings.insert(topic.to_string(), p);
+        Ok(())
+    }
+
+    pub fn publish_string(&self, topic: &str, text: &str) -> Result<(), String> {
+        let p = self
+            .strings
+            .get(topic)
+            .ok_or_else(|| format!("topic `{topic}` was not added"))?;
+        p.publish(text.to_string())
+            .map_err(|e| format!("publishing on `{topic}`: {e:?}"))
     }
 
     /// Put settled messages, oldest written first, into the assembler.
@@ -323,6 +343,18 @@ impl LiveSource {
     }
 }
 
+fn string_publisher(node: &mut Node, topic: &str) -> Result<Publisher<String>, String> {
+    let t = node
+        .create_topic(
+            &topic_name(topic)?,
+            MessageTypeName::new("std_msgs", "String"),
+            &events_qos(),
+        )
+        .map_err(|e| format!("topic `{topic}`: {e:?}"))?;
+    node.create_publisher::<String>(&t, Some(events_qos()))
+        .map_err(|e| format!("cannot publish `{topic}`: {e:?}"))
+}
+
 /// Publishes messages on topics of known schemas, e.g. the simulator as the bridge.
 pub struct LivePublisher {
     _ctx: Context,
@@ -358,18 +390,7 @@ impl LivePublisher {
 
     /// A `std_msgs/String` topic, e.g. `/tscx/events`.
     pub fn string_topic(&mut self, topic: &str) -> Result<(), String> {
-        let t = self
-            .node
-            .create_topic(
-                &topic_name(topic)?,
-                MessageTypeName::new("std_msgs", "String"),
-                &events_qos(),
-            )
-            .map_err(|e| format!("topic `{topic}`: {e:?}"))?;
-        let p = self
-            .node
-            .create_publisher::<String>(&t, Some(events_qos()))
-            .map_err(|e| format!("cannot publish `{topic}`: {e:?}"))?;
+        let p = string_publisher(&mut self.node, topic)?;
         self.strings.insert(topic.to_string(), p);
         Ok(())
     }

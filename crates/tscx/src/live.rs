@@ -6,7 +6,7 @@ use crate::cli::Common;
 use crate::cli::Error;
 
 #[cfg(feature = "ros2")]
-pub use tscx_ros2::live::{LiveOptions, LivePublisher, LiveSource};
+pub use tscx_ros2::live::{LiveOptions, LiveSource};
 
 /// The topic every event goes out on, as the event's JSON in a `std_msgs/String`.
 #[cfg(feature = "ros2")]

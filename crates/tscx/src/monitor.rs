@@ -122,11 +122,10 @@ pub enum Frames {
         count: u64,
         last: Option<tscx_model::frame::Frame>,
     },
+    /// Every event also goes out on /tscx/events, from the source's participant.
     #[cfg(feature = "ros2")]
     Live {
         source: Box<crate::live::LiveSource>,
-        /// Every event goes out on /tscx/events.
-        events: Box<crate::live::LivePublisher>,
         count: u64,
         last: Option<tscx_model::frame::Frame>,
     },
@@ -146,9 +145,9 @@ impl Frames {
     /// Send events on to the ROS 2 graph when the frames come from it.
     pub fn publish(&self, events: &[Event]) -> Result<(), Error> {
         #[cfg(feature = "ros2")]
-        if let Frames::Live { events: p, .. } = self {
+        if let Frames::Live { source, .. } = self {
             for e in events {
-                p.publish_string(crate::live::EVENTS_TOPIC, &e.to_json().to_string())?;
+                source.publish_string(crate::live::EVENTS_TOPIC, &e.to_json().to_string())?;
             }
         }
         let _ = events;
@@ -339,12 +338,10 @@ fn open_live(c: &Common, model: &tscx_model::Model) -> Result<Frames, Error> {
     {
         let mapping = ros2_mapping(c, model)?;
         let options = crate::live::options(c)?;
-        let mut events = crate::live::LivePublisher::new(&options, "tscx_events")?;
-        events.string_topic(crate::live::EVENTS_TOPIC)?;
-        let source = crate::live::LiveSource::open(mapping, options)?;
+        let mut source = crate::live::LiveSource::open(mapping, options)?;
+        source.string_topic(crate::live::EVENTS_TOPIC)?;
         Ok(Frames::Live {
             source: Box::new(source),
-            events: Box::new(events),
             count: 0,
             last: None,
         })

@@ -1,6 +1,7 @@
 //! Live ROS 2, end to end: the simulator publishes the CARLA bridge's topics in one
 //! process, `tscx monitor --ros2` monitors them in another, and the events equal those of
-//! the same run read from a file; every event also arrives on /tscx/events.
+//! the same run read from a file. (That every event also arrives on /tscx/events is
+//! checked by `.ci/run` with an independent listener, `tests/interop/cyclonedds_events.py`.)
 //!
 //! DDS discovery uses multicast, which must never leave the machine: these tests run
 //! only inside a network namespace with nothing but loopback, which `.ci/run` creates
@@ -13,9 +14,6 @@ use common::{command as tscx, root, temp};
 
 use std::path::PathBuf;
 use std::process::Stdio;
-use std::time::{Duration, Instant};
-
-use tscx_ros2::live::ros2_client::{Context, MessageTypeName, Name, NodeName, NodeOptions};
 
 /// One test at a time: they share the ROS 2 graph of the namespace.
 static GRAPH: std::sync::Mutex<()> = std::sync::Mutex::new(());
@@ -105,26 +103,6 @@ fn live_topics_give_the_events_of_the_same_run_from_a_file() {
         return;
     }
     let _graph = serial();
-    // A listener on /tscx/events, as an HMI would be.
-    let ctx = Context::new().expect("DDS");
-    let mut node = ctx
-        .new_node(
-            NodeName::new("/", "hmi").expect("name"),
-            NodeOptions::new().enable_rosout(false),
-        )
-        .expect("node");
-    let qos = tscx_ros2::live::events_qos();
-    let topic = node
-        .create_topic(
-            &Name::new("/tscx", "events").expect("name"),
-            MessageTypeName::new("std_msgs", "String"),
-            &qos,
-        )
-        .expect("topic");
-    let sub = node
-        .create_subscription::<String>(&topic, Some(qos))
-        .expect("subscription");
-
     for (scenario, names) in [
         ("overtaking", vec![("1", "van")]),
         ("blocked", vec![("1", "van"), ("2", "car")]),
@@ -163,18 +141,6 @@ fn live_topics_give_the_events_of_the_same_run_from_a_file() {
             String::from_utf8_lossy(&out.stderr)
         );
         assert_eq!(live, file_events(scenario), "{scenario}");
-
-        // The same events, on the ROS 2 graph.
-        let want: Vec<&str> = live.lines().collect();
-        let mut got: Vec<String> = Vec::new();
-        let until = Instant::now() + Duration::from_secs(5);
-        while got.len() < want.len() && Instant::now() < until {
-            match sub.take() {
-                Ok(Some((s, _))) => got.push(s),
-                _ => std::thread::sleep(Duration::from_millis(10)),
-            }
-        }
-        assert_eq!(got, want, "{scenario}: /tscx/events");
     }
 }
 
