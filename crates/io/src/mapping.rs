@@ -121,7 +121,8 @@ pub struct Mapping {
     default_stale: f64,
 }
 
-fn position(text: &str, offset: usize) -> (usize, usize) {
+/// 1-based line and column of a byte offset in a mapping file's text.
+pub fn position(text: &str, offset: usize) -> (usize, usize) {
     // A span that does not fall on a character boundary counts from the start.
     let before = text.get(..offset.min(text.len())).unwrap_or("");
     let line = before.matches('\n').count() + 1;

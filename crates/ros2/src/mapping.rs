@@ -6,6 +6,7 @@
 use std::collections::BTreeMap;
 
 use serde::Deserialize;
+use tscx_io::mapping::position;
 use tscx_io::MappingError;
 use tscx_model::{units, ClassId, Model, Type};
 
@@ -172,13 +173,6 @@ pub struct RosMapping {
     pub default_stale: f64,
     /// Declared message types of topics: (type, schema file).
     pub types: BTreeMap<String, (String, Option<String>)>,
-}
-
-fn position(text: &str, offset: usize) -> (usize, usize) {
-    let before = text.get(..offset.min(text.len())).unwrap_or("");
-    let line = before.matches('\n').count() + 1;
-    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    (line, col)
 }
 
 /// Where `needle` first appears after the table header `section`, for messages.
