@@ -269,14 +269,6 @@ impl Assembler {
         }
     }
 
-    /// The frame at log time `ns`, from the latest message of every topic.
-    pub fn frame(&self, ns: u64) -> Frame {
-        self.frame_at(Cut {
-            recv: ns,
-            stamp: None,
-        })
-    }
-
     /// The frame of a cut: ego, the array elements, the other objects.
     fn frame_at(&self, at: Cut) -> Frame {
         let ns = at.recv;
