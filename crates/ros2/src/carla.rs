@@ -2,6 +2,8 @@
 //! definitions (stored in every bag tscx writes, with their dependencies, the way rosbag2
 //! stores them) and the messages of one frame of the simulator.
 
+use std::collections::BTreeMap;
+
 use tscx_model::frame::{Frame, Value as FrameValue};
 
 use crate::schema::{set, Schema, Value};
@@ -154,6 +156,36 @@ fn stamp(v: &mut Value, t_ns: u64) {
         Value::U32((t_ns % 1_000_000_000) as u32),
     );
     set(v, "header.frame_id", Value::String("map".into()));
+}
+
+/// Numeric actor ids for the simulator's cars (the object array names actors by number):
+/// 1, 2, … in the order the cars first appear.
+#[derive(Debug, Clone, Default)]
+pub struct ActorIds(BTreeMap<String, u32>);
+
+impl ActorIds {
+    /// Number the cars of a frame not seen before.
+    pub fn observe(&mut self, f: &Frame) {
+        for o in &f.objects {
+            if o.id != f.ego && o.class == "Car" && !self.0.contains_key(&o.id) {
+                let k = self.0.len() as u32 + 1;
+                self.0.insert(o.id.clone(), k);
+            }
+        }
+    }
+
+    /// A car's id; 0 for one never observed.
+    pub fn id(&self, name: &str) -> u32 {
+        self.0.get(name).copied().unwrap_or(0)
+    }
+
+    /// id → name, for `[arrays.vehicles.names]` and the `tscx.names` record.
+    pub fn names(&self) -> BTreeMap<String, String> {
+        self.0
+            .iter()
+            .map(|(name, id)| (id.to_string(), name.clone()))
+            .collect()
+    }
 }
 
 /// The bridge's messages for one frame: ego's odometry, status and light state, and the

@@ -14,7 +14,6 @@ pub mod mapping;
 pub mod schema;
 pub mod serde_cdr;
 
-use std::collections::BTreeMap;
 use std::path::Path;
 
 pub use assemble::{Assembler, BagSource, Item, SourceError};
@@ -28,8 +27,9 @@ pub fn is_bag(path: &str) -> bool {
 }
 
 /// Write frames (of the simulator) as a bag of the CARLA bridge's topics. Non-ego cars
-/// become elements of the object array with ids 1, 2, … in the order they first appear;
-/// the `tscx.names` metadata record keeps their names. Returns the number of frames.
+/// become elements of the object array with ids 1, 2, … in the order they first appear
+/// (`carla::ActorIds`); the `tscx.names` metadata record keeps the names of the cars of
+/// the first frame. Returns the number of frames.
 pub fn write_carla_bag(
     path: &Path,
     frames: impl IntoIterator<Item = tscx_model::frame::Frame>,
@@ -44,28 +44,18 @@ pub fn write_carla_bag(
         let text = carla::schema_text(ty).ok_or_else(|| err(format!("no schema for {ty}")))?;
         w.topic(topic, ty, &text).map_err(err)?;
     }
-    let mut ids: BTreeMap<String, u32> = BTreeMap::new();
+    let mut ids = carla::ActorIds::default();
     let mut n = 0u64;
     let mut frames = frames.into_iter().peekable();
     // The names go first, so that a reader knows them before the first array.
     if let Some(first) = frames.peek() {
-        for o in &first.objects {
-            if o.id != first.ego && o.class == "Car" {
-                let k = ids.len() as u32 + 1;
-                ids.entry(o.id.clone()).or_insert(k);
-            }
-        }
-        let names: BTreeMap<String, String> = ids
-            .iter()
-            .map(|(name, id)| (id.to_string(), name.clone()))
-            .collect();
-        w.names(&names).map_err(err)?;
+        ids.observe(first);
+        w.names(&ids.names()).map_err(err)?;
     }
     for f in frames {
+        ids.observe(&f);
         let t_ns = (f.t * 1e9).round().max(0.0) as u64;
-        let next = ids.len() as u32 + 1;
-        let id_of = |name: &str| ids.get(name).copied().unwrap_or(next);
-        let m = carla::messages(&schemas, &f, t_ns, &id_of);
+        let m = carla::messages(&schemas, &f, t_ns, &|name| ids.id(name));
         for (topic, v) in [
             (carla::ODOMETRY, &m.odometry),
             (carla::OBJECTS, &m.objects),

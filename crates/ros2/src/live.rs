@@ -184,7 +184,7 @@ pub struct LiveSource {
     last_message: Option<Instant>,
     done: bool,
     /// Text topics published from this participant (`/tscx/events`).
-    strings: BTreeMap<String, Publisher<String>>,
+    strings: Strings,
 }
 
 impl LiveSource {
@@ -226,25 +226,18 @@ impl LiveSource {
             options,
             last_message: None,
             done: false,
-            strings: BTreeMap::new(),
+            strings: Strings::default(),
         })
     }
 
     /// Publish text on `topic` (std_msgs/String, reliable, transient-local) from this
     /// source's own participant: one participant per monitor keeps discovery small.
     pub fn string_topic(&mut self, topic: &str) -> Result<(), String> {
-        let p = string_publisher(&mut self._node, topic)?;
-        self.strings.insert(topic.to_string(), p);
-        Ok(())
+        self.strings.add(&mut self._node, topic)
     }
 
     pub fn publish_string(&self, topic: &str, text: &str) -> Result<(), String> {
-        let p = self
-            .strings
-            .get(topic)
-            .ok_or_else(|| format!("topic `{topic}` was not added"))?;
-        p.publish(text.to_string())
-            .map_err(|e| format!("publishing on `{topic}`: {e:?}"))
+        self.strings.publish(topic, text)
     }
 
     /// Put settled messages, oldest written first, into the assembler.
@@ -343,16 +336,35 @@ impl LiveSource {
     }
 }
 
-fn string_publisher(node: &mut Node, topic: &str) -> Result<Publisher<String>, String> {
-    let t = node
-        .create_topic(
-            &topic_name(topic)?,
-            MessageTypeName::new("std_msgs", "String"),
-            &events_qos(),
-        )
-        .map_err(|e| format!("topic `{topic}`: {e:?}"))?;
-    node.create_publisher::<String>(&t, Some(events_qos()))
-        .map_err(|e| format!("cannot publish `{topic}`: {e:?}"))
+/// `std_msgs/String` topics a participant publishes on (`/tscx/events`): reliable and
+/// transient-local.
+#[derive(Default)]
+struct Strings(BTreeMap<String, Publisher<String>>);
+
+impl Strings {
+    fn add(&mut self, node: &mut Node, topic: &str) -> Result<(), String> {
+        let t = node
+            .create_topic(
+                &topic_name(topic)?,
+                MessageTypeName::new("std_msgs", "String"),
+                &events_qos(),
+            )
+            .map_err(|e| format!("topic `{topic}`: {e:?}"))?;
+        let p = node
+            .create_publisher::<String>(&t, Some(events_qos()))
+            .map_err(|e| format!("cannot publish `{topic}`: {e:?}"))?;
+        self.0.insert(topic.to_string(), p);
+        Ok(())
+    }
+
+    fn publish(&self, topic: &str, text: &str) -> Result<(), String> {
+        let p = self
+            .0
+            .get(topic)
+            .ok_or_else(|| format!("topic `{topic}` was not added"))?;
+        p.publish(text.to_string())
+            .map_err(|e| format!("publishing on `{topic}`: {e:?}"))
+    }
 }
 
 /// Publishes messages on topics of known schemas, e.g. the simulator as the bridge.
@@ -360,7 +372,7 @@ pub struct LivePublisher {
     _ctx: Context,
     node: Node,
     pubs: BTreeMap<String, (Arc<Schema>, Publisher<Encoded>)>,
-    strings: BTreeMap<String, Publisher<String>>,
+    strings: Strings,
 }
 
 impl LivePublisher {
@@ -371,7 +383,7 @@ impl LivePublisher {
             _ctx: ctx,
             node,
             pubs: BTreeMap::new(),
-            strings: BTreeMap::new(),
+            strings: Strings::default(),
         })
     }
 
@@ -390,9 +402,7 @@ impl LivePublisher {
 
     /// A `std_msgs/String` topic, e.g. `/tscx/events`.
     pub fn string_topic(&mut self, topic: &str) -> Result<(), String> {
-        let p = string_publisher(&mut self.node, topic)?;
-        self.strings.insert(topic.to_string(), p);
-        Ok(())
+        self.strings.add(&mut self.node, topic)
     }
 
     pub fn publish(&self, topic: &str, value: &Value) -> Result<(), String> {
@@ -408,12 +418,7 @@ impl LivePublisher {
     }
 
     pub fn publish_string(&self, topic: &str, text: &str) -> Result<(), String> {
-        let p = self
-            .strings
-            .get(topic)
-            .ok_or_else(|| format!("topic `{topic}` was not added"))?;
-        p.publish(text.to_string())
-            .map_err(|e| format!("publishing on `{topic}`: {e:?}"))
+        self.strings.publish(topic, text)
     }
 
     /// Wait until `topic` has a subscriber, at most `timeout`; false on timeout. A
@@ -440,7 +445,7 @@ impl LivePublisher {
 pub struct CarlaPublisher {
     pub publisher: LivePublisher,
     schemas: [Schema; 4],
-    ids: BTreeMap<String, u32>,
+    ids: carla::ActorIds,
 }
 
 impl CarlaPublisher {
@@ -453,24 +458,17 @@ impl CarlaPublisher {
         Ok(CarlaPublisher {
             publisher,
             schemas,
-            ids: BTreeMap::new(),
+            ids: carla::ActorIds::default(),
         })
     }
 
     /// One frame: odometry first (the trigger), then the objects, status and lights.
-    /// Cars get ids 1, 2, … in the order they appear (`carla_names`).
+    /// Cars get ids 1, 2, … in the order they appear (`carla::ActorIds`).
     pub fn publish(&mut self, f: &tscx_model::frame::Frame) -> Result<(), String> {
-        for o in &f.objects {
-            if o.id != f.ego && o.class == "Car" && !self.ids.contains_key(&o.id) {
-                let k = self.ids.len() as u32 + 1;
-                self.ids.insert(o.id.clone(), k);
-            }
-        }
+        self.ids.observe(f);
         let t_ns = (f.t * 1e9).round().max(0.0) as u64;
         let ids = &self.ids;
-        let m = carla::messages(&self.schemas, f, t_ns, &|name| {
-            ids.get(name).copied().unwrap_or(0)
-        });
+        let m = carla::messages(&self.schemas, f, t_ns, &|name| ids.id(name));
         let p = &self.publisher;
         p.publish(carla::ODOMETRY, &m.odometry)?;
         p.publish(carla::OBJECTS, &m.objects)?;
@@ -479,14 +477,10 @@ impl CarlaPublisher {
     }
 }
 
-/// The actor names `CarlaPublisher` gives the simulator's cars (ids from 1, in order of
-/// appearance), for `[arrays.vehicles.names]`.
+/// The actor names `CarlaPublisher` gives the cars of a frame, for
+/// `[arrays.vehicles.names]`.
 pub fn carla_names(first: &tscx_model::frame::Frame) -> BTreeMap<String, String> {
-    let mut out = BTreeMap::new();
-    for o in &first.objects {
-        if o.id != first.ego && o.class == "Car" {
-            out.insert((out.len() + 1).to_string(), o.id.clone());
-        }
-    }
-    out
+    let mut ids = carla::ActorIds::default();
+    ids.observe(first);
+    ids.names()
 }
