@@ -9,7 +9,9 @@ use crate::formula::{CmpOp, Comp, Field, Formula, Region, Term, Var};
 use crate::frame::{Frame, Value};
 use crate::{Chart, ClassId, Model, NodeId, RoleId, EGO};
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+/// Kleene's three values, ordered False < Unknown < True: ∧ is the minimum, ∨ the maximum.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[repr(u8)]
 pub enum Truth {
     False,
     Unknown,
@@ -17,6 +19,7 @@ pub enum Truth {
 }
 
 impl Truth {
+    #[inline]
     pub fn from_bool(b: bool) -> Truth {
         if b {
             Truth::True
@@ -25,23 +28,18 @@ impl Truth {
         }
     }
 
+    #[inline]
     pub fn and(self, o: Truth) -> Truth {
-        match (self, o) {
-            (Truth::False, _) | (_, Truth::False) => Truth::False,
-            (Truth::True, Truth::True) => Truth::True,
-            _ => Truth::Unknown,
-        }
+        self.min(o)
     }
 
+    #[inline]
     pub fn or(self, o: Truth) -> Truth {
-        match (self, o) {
-            (Truth::True, _) | (_, Truth::True) => Truth::True,
-            (Truth::False, Truth::False) => Truth::False,
-            _ => Truth::Unknown,
-        }
+        self.max(o)
     }
 
     #[allow(clippy::should_implement_trait)]
+    #[inline]
     pub fn not(self) -> Truth {
         match self {
             Truth::True => Truth::False,
@@ -366,6 +364,7 @@ impl<'m> Evaluator<'m> {
     }
 }
 
+#[inline]
 pub fn compare(l: f64, op: CmpOp, r: f64) -> bool {
     match op {
         CmpOp::Lt => l < r,

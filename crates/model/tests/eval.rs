@@ -238,3 +238,27 @@ fn class_invariants_are_checked_per_object() {
     let v = ev.invariant_violations(&f);
     assert_eq!(v, vec![("ego".to_string(), 0), ("road2".to_string(), 0)]);
 }
+
+/// Kleene's tables, written out: ∧ and ∨ are the minimum and maximum of the order
+/// False < Unknown < True, and ¬ swaps the ends.
+#[test]
+fn truth_follows_kleenes_tables() {
+    use Truth::{False as F, True as T, Unknown as U};
+    // (a, b, a ∧ b, a ∨ b)
+    let table = [
+        (F, F, F, F),
+        (F, U, F, U),
+        (F, T, F, T),
+        (U, F, F, U),
+        (U, U, U, U),
+        (U, T, U, T),
+        (T, F, F, T),
+        (T, U, U, T),
+        (T, T, T, T),
+    ];
+    for (a, b, and, or) in table {
+        assert_eq!(a.and(b), and, "{a:?} ∧ {b:?}");
+        assert_eq!(a.or(b), or, "{a:?} ∨ {b:?}");
+    }
+    assert_eq!((F.not(), U.not(), T.not()), (T, U, F));
+}

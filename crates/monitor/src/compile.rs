@@ -13,6 +13,7 @@ use tscx_model::formula::{CmpOp, Formula, LinExpr, Var};
 use tscx_model::{Chart, ClassId, Model, NodeId, RoleId};
 
 use crate::layout::Layout;
+use crate::tape::Tape;
 
 /// Bit `r` is set when the conjunct mentions role `r`.
 pub type RoleMask = u64;
@@ -158,6 +159,8 @@ pub struct Compiled {
     /// Contexts that bind the same roles in the same order, evaluated together: one
     /// enumeration of bindings, and each shared atom evaluated once per binding.
     pub groups: Vec<Group>,
+    /// The straight-line program of each group, for frames with few bindings.
+    pub tapes: Vec<Tape>,
     /// Every atom at level 0: for memoising under one fixed binding.
     pub flat_levels: Vec<u8>,
 }
@@ -282,7 +285,8 @@ pub fn compile(model: &Model) -> Result<Compiled, CompileError> {
             })
             .collect();
     }
-    Ok(Compiled {
+    let mut compiled = Compiled {
+        tapes: Vec::new(),
         flat_levels: vec![0; b.atoms.len()],
         groups,
         role_anchor,
@@ -293,7 +297,13 @@ pub fn compile(model: &Model) -> Result<Compiled, CompileError> {
         contexts,
         manoeuvres,
         node_origin: b.node_origin,
-    })
+    };
+    compiled.tapes = compiled
+        .groups
+        .iter()
+        .map(|g| Tape::build(&compiled, g))
+        .collect();
+    Ok(compiled)
 }
 
 fn mask_of(nodes: &[CompiledNode], c: &CChart, out: &mut RoleMask) {

@@ -8,6 +8,7 @@ use tscx_model::formula::CmpOp;
 
 use crate::compile::{Atom, Compiled, CountAtom, Op, Program, MAX_ROLES};
 use crate::layout::SlotFrame;
+use crate::tape::{Tape, TAPE_BINDINGS};
 
 pub const UNBOUND: u32 = u32::MAX;
 
@@ -26,22 +27,45 @@ impl Val {
         truth: Truth::True,
         rob: f64::INFINITY,
     };
+    pub const FALSE: Val = Val {
+        truth: Truth::False,
+        rob: f64::NEG_INFINITY,
+    };
+    pub const UNKNOWN: Val = Val {
+        truth: Truth::Unknown,
+        rob: f64::NAN,
+    };
 
-    fn and(self, o: Val) -> Val {
+    /// A boolean slot: 1 is true, 0 false, anything else (NaN: missing) unknown.
+    #[inline]
+    pub fn of_bool(x: f64) -> Val {
+        if x == 1.0 {
+            Val::TRUE
+        } else if x == 0.0 {
+            Val::FALSE
+        } else {
+            Val::UNKNOWN
+        }
+    }
+
+    #[inline]
+    pub(crate) fn and(self, o: Val) -> Val {
         Val {
             truth: self.truth.and(o.truth),
             rob: self.rob.min(o.rob),
         }
     }
 
-    fn or(self, o: Val) -> Val {
+    #[inline]
+    pub(crate) fn or(self, o: Val) -> Val {
         Val {
             truth: self.truth.or(o.truth),
             rob: self.rob.max(o.rob),
         }
     }
 
-    fn not(self) -> Val {
+    #[inline]
+    pub(crate) fn not(self) -> Val {
         Val {
             truth: self.truth.not(),
             rob: -self.rob,
@@ -53,7 +77,8 @@ impl Val {
 #[derive(Clone, Debug)]
 pub struct ContextVerdict {
     pub truth: Truth,
-    /// Max over bindings (∃). Exact in exact mode; an upper bound otherwise.
+    /// Max over bindings (∃). Exact in exact mode; otherwise only its sign is
+    /// meaningful (an upper bound from pruned enumeration, ±∞ from a truth-only tape).
     pub rob: f64,
     /// How many bindings satisfy the context.
     pub satisfying: u32,
@@ -64,7 +89,7 @@ pub struct ContextVerdict {
 
 impl ContextVerdict {
     /// One complete binding's value: ∃ is max; the nearest satisfying binding is kept.
-    fn record(&mut self, v: Val, distance: impl FnOnce() -> f64, b: &Binding) {
+    pub(crate) fn record(&mut self, v: Val, distance: impl FnOnce() -> f64, b: &Binding) {
         self.truth = self.truth.or(v.truth);
         self.rob = self.rob.max(v.rob);
         if v.truth == Truth::True {
@@ -101,9 +126,17 @@ pub struct Evaluator {
     alive: Vec<Vec<(usize, Val)>>,
     /// Evaluate every conjunct of every binding, for exact robustness.
     pub exact: bool,
+    /// Evaluate groups with few bindings on their tapes (exact, and faster); off only to
+    /// compare the two ways.
+    pub tape: bool,
+    /// The tapes' registers (reused buffers).
+    regs: Vec<Val>,
+    truths: Vec<Truth>,
+    vars: Vec<f64>,
 }
 
-fn compare(v: f64, op: CmpOp) -> Val {
+#[inline]
+pub(crate) fn compare(v: f64, op: CmpOp) -> Val {
     if v.is_nan() {
         return Val {
             truth: Truth::Unknown,
@@ -133,6 +166,10 @@ impl Evaluator {
             gen: 0,
             alive: vec![Vec::new(); MAX_ROLES + 1],
             exact: false,
+            tape: true,
+            regs: Vec::new(),
+            truths: Vec::new(),
+            vars: Vec::new(),
         }
     }
 
@@ -169,25 +206,7 @@ impl Evaluator {
                 }
                 compare(v, *op)
             }
-            Atom::Bool { role, slot } => {
-                let x = Self::get(f, b, *role, *slot);
-                if x == 1.0 {
-                    Val {
-                        truth: Truth::True,
-                        rob: f64::INFINITY,
-                    }
-                } else if x == 0.0 {
-                    Val {
-                        truth: Truth::False,
-                        rob: f64::NEG_INFINITY,
-                    }
-                } else {
-                    Val {
-                        truth: Truth::Unknown,
-                        rob: f64::NAN,
-                    }
-                }
-            }
+            Atom::Bool { role, slot } => Val::of_bool(Self::get(f, b, *role, *slot)),
             Atom::Count(ca) => Self::count(ca, f, b),
         }
     }
@@ -219,7 +238,48 @@ impl Evaluator {
         v
     }
 
-    fn count(ca: &CountAtom, f: &SlotFrame, b: &Binding) -> Val {
+    /// A count atom's truth alone.
+    pub(crate) fn count_truth(ca: &CountAtom, f: &SlotFrame, b: &Binding) -> Truth {
+        let lo = Self::get(f, b, ca.road, ca.lo);
+        let hi = Self::get(f, b, ca.road, ca.hi);
+        let centre = b[ca.centre as usize];
+        let cx = Self::get(f, b, ca.centre, ca.centre_x);
+        let (mut sure, mut maybe) = (0u32, 0u32);
+        for &o in &f.by_class[ca.class.0] {
+            if o == centre {
+                continue;
+            }
+            let y = f.slot(o as usize, ca.y as usize);
+            // Kleene's ∧ of the lateral and the longitudinal test: false when either is
+            // known false, unknown when neither is and one needs a missing signal.
+            let known = !(lo.is_nan() || hi.is_nan() || y.is_nan());
+            let mut inside = known && lo < y && y < hi;
+            let mut outside = known && !inside;
+            if let Some(range) = ca.range {
+                let d = (f.slot(o as usize, ca.x as usize) - cx).abs();
+                inside &= d <= range;
+                outside |= d > range;
+            }
+            if outside {
+                continue;
+            }
+            if inside {
+                sure += 1;
+            } else {
+                maybe += 1;
+            }
+        }
+        let n = f64::from(ca.n);
+        let holds = |k: u32| tscx_model::eval::compare(f64::from(k), ca.op, n);
+        let lo_v = holds(sure);
+        if maybe == 0 || (sure..=sure + maybe).all(|k| holds(k) == lo_v) {
+            Truth::from_bool(lo_v)
+        } else {
+            Truth::Unknown
+        }
+    }
+
+    pub(crate) fn count(ca: &CountAtom, f: &SlotFrame, b: &Binding) -> Val {
         let lo = Self::get(f, b, ca.road, ca.lo);
         let hi = Self::get(f, b, ca.road, ca.hi);
         let centre = b[ca.centre as usize];
@@ -459,7 +519,7 @@ impl Evaluator {
         for v in out.iter_mut() {
             *v = ContextVerdict::default();
         }
-        for g in &c.groups {
+        for (gi, g) in c.groups.iter().enumerate() {
             let Some(ego) = f.ego.filter(|&e| f.objects[e].class == c.role_class[0]) else {
                 for &ci in &g.contexts {
                     out[ci].truth = Truth::Unknown;
@@ -469,6 +529,28 @@ impl Evaluator {
             };
             let mut b: Binding = [UNBOUND; MAX_ROLES];
             b[0] = ego as u32;
+            let tuples = Self::candidate_tuples(c, g, f);
+            if self.tape && tuples == 1 {
+                // One candidate per role: bind each directly, unless that repeats an object.
+                let mut repeated = false;
+                for (level, r) in g.order.iter().enumerate().skip(1) {
+                    let o = f.by_class[c.role_class[r.0].0]
+                        .iter()
+                        .copied()
+                        .find(|&o| o != b[0])
+                        .unwrap_or(UNBOUND);
+                    repeated |= g.order[..level].iter().any(|p| b[p.0] == o);
+                    b[r.0] = o;
+                }
+                if !repeated {
+                    self.run_tape(c, &c.tapes[gi], f, &b, true, out);
+                }
+                continue;
+            }
+            if self.tape && (1..=TAPE_BINDINGS).contains(&tuples) {
+                self.on_tape(c, &c.tapes[gi], g, 1, f, &mut b, out);
+                continue;
+            }
             self.bump(0);
             let mut first = std::mem::take(&mut self.alive[0]);
             first.clear();
@@ -476,6 +558,62 @@ impl Evaluator {
             self.alive[0] = first;
             self.joint(c, g, 0, f, &mut b, out);
         }
+    }
+
+    /// How many tuples of candidates the frame has for the group's roles other than ego:
+    /// ego is no candidate, other repetitions are counted. At most the number of
+    /// bindings; 1 means exactly one binding or none.
+    fn candidate_tuples(c: &Compiled, g: &crate::compile::Group, f: &SlotFrame) -> usize {
+        g.order[1..].iter().fold(1usize, |n, r| {
+            let class = c.role_class[r.0];
+            let k = f.by_class[class.0].len() - usize::from(class == c.role_class[0]);
+            n.saturating_mul(k)
+        })
+    }
+
+    /// One complete binding on a group's tape; `unique`: the frame's only binding.
+    fn run_tape(
+        &mut self,
+        c: &Compiled,
+        tape: &Tape,
+        f: &SlotFrame,
+        b: &Binding,
+        unique: bool,
+        out: &mut [ContextVerdict],
+    ) {
+        if self.exact || !tape.bits() {
+            tape.run(c, f, b, unique, &mut self.vars, &mut self.regs, out);
+        } else {
+            tape.run_truth(c, f, b, unique, &mut self.vars, &mut self.truths, out);
+        }
+    }
+
+    /// Every binding of the roles from `level` on, in the joint enumeration's order, each
+    /// evaluated on the group's tape.
+    #[allow(clippy::too_many_arguments)]
+    fn on_tape(
+        &mut self,
+        c: &Compiled,
+        tape: &Tape,
+        g: &crate::compile::Group,
+        level: usize,
+        f: &SlotFrame,
+        b: &mut Binding,
+        out: &mut [ContextVerdict],
+    ) {
+        if level == g.order.len() {
+            self.run_tape(c, tape, f, b, false, out);
+            return;
+        }
+        let role = g.order[level].0;
+        for &o in &f.by_class[c.role_class[role].0] {
+            if g.order[..level].iter().any(|r| b[r.0] == o) {
+                continue;
+            }
+            b[role] = o;
+            self.on_tape(c, tape, g, level + 1, f, b, out);
+        }
+        b[role] = UNBOUND;
     }
 
     /// Test the conjuncts of `level` for the contexts alive in `alive[level]`; recurse
@@ -542,7 +680,7 @@ impl Evaluator {
     }
 
     /// Sum of the distances from ego to the bound objects that have a position.
-    fn distance(c: &Compiled, f: &SlotFrame, b: &Binding) -> f64 {
+    pub(crate) fn distance(c: &Compiled, f: &SlotFrame, b: &Binding) -> f64 {
         let Some(ex) = c.role_anchor[0] else {
             return 0.0;
         };

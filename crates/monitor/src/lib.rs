@@ -11,6 +11,7 @@ pub mod eval;
 pub mod event;
 pub mod layout;
 pub mod stats;
+pub mod tape;
 pub mod track;
 
 use std::time::Instant;

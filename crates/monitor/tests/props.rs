@@ -142,8 +142,65 @@ fn check_frame(m: &Model, f: &Frame) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+/// A group's tape and the pruning enumeration in exact mode are two ways to the same
+/// verdicts: truth, robustness, number of satisfying bindings and the binding reported.
+fn check_tape(m: &Model, f: &Frame) -> Result<(), TestCaseError> {
+    let c = compile(m).expect("compiles");
+    let mut sf = SlotFrame::default();
+    sf.fill(&c.layout, f).expect("lays out");
+    let run = |tape: bool, exact: bool| {
+        let mut ev = Evaluator::new(&c);
+        ev.tape = tape;
+        ev.exact = exact;
+        ev.begin_frame();
+        let mut out = vec![Default::default(); c.contexts.len()];
+        ev.contexts(&c, &sf, &mut out);
+        out
+    };
+    let exact = run(false, true);
+    for exact_mode in [true, false] {
+        // Without exact mode, enumeration prunes, a tape computes truth only, and only
+        // the sign of the robustness is meaningful.
+        let pruned = run(false, exact_mode);
+        for (ci, ((got, want), bound)) in run(true, exact_mode)
+            .iter()
+            .zip(&exact)
+            .zip(&pruned)
+            .enumerate()
+        {
+            prop_assert_eq!(got.truth, want.truth, "context {}", ci);
+            prop_assert!(
+                !exact_mode || got.rob == want.rob || (got.rob.is_nan() && want.rob.is_nan()),
+                "context {}: robustness {} on the tape, {} enumerated",
+                ci,
+                got.rob,
+                want.rob
+            );
+            // In either mode the sign of the robustness agrees with the truth.
+            for v in [got, bound] {
+                match v.truth {
+                    Truth::True => prop_assert!(v.rob >= 0.0, "context {}: {} for true", ci, v.rob),
+                    Truth::False => {
+                        prop_assert!(v.rob <= 0.0, "context {}: {} for false", ci, v.rob)
+                    }
+                    Truth::Unknown => {}
+                }
+            }
+            prop_assert_eq!(got.satisfying, want.satisfying, "context {}", ci);
+            prop_assert_eq!(got.best, want.best, "context {}", ci);
+        }
+    }
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+    #[test]
+    fn tapes_agree_with_the_enumeration(f in frame()) {
+        check_tape(&model(OVERTAKING), &f)?;
+        check_tape(&model(PRINTED), &f)?;
+    }
 
     #[test]
     fn compiled_contexts_agree_with_the_reference(f in frame()) {

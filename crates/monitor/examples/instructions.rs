@@ -1,0 +1,90 @@
+//! A fixed amount of monitoring work on the benchmarks' data, for counting instructions
+//! (the stable measure on a shared machine), e.g.
+//!
+//! ```text
+//! valgrind --tool=callgrind target/release/examples/instructions contexts 100000
+//! ```
+//!
+//! Run it for two counts and divide the difference of the totals by the difference of
+//! the counts: that is the cost per frame, without the set-up. Stages: `contexts` (the
+//! four context monitors), `step` (the whole monitor step), `decode` (JSON Lines to slot
+//! frames), `end-to-end` (reading, decoding and monitoring; in whole runs of 2,000 frames).
+
+#[path = "../benches/data/mod.rs"]
+mod data;
+
+use std::hint::black_box;
+
+use tscx_io::Decoder;
+use tscx_monitor::eval::Evaluator;
+use tscx_monitor::{compile, Monitor, Options, SlotFrame};
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let (Some(stage), Some(n)) = (args.get(1), args.get(2).and_then(|n| n.parse().ok())) else {
+        eprintln!("usage: instructions contexts|step|decode|end-to-end FRAMES");
+        std::process::exit(2);
+    };
+    let n: usize = n;
+    let m = data::model(data::OVERTAKING);
+    let c = compile(&m).expect("the case study compiles");
+    let (lines, frames) = data::frames(&m, 2000);
+    if std::env::var_os("TAPE_DUMP").is_some() {
+        for t in &c.tapes {
+            eprintln!("{t:#?}");
+        }
+    }
+    match stage.as_str() {
+        "contexts" => {
+            let mut ev = Evaluator::new(&c);
+            let mut out = vec![Default::default(); c.contexts.len()];
+            for i in 0..n {
+                ev.begin_frame();
+                ev.contexts(&c, &frames[i % frames.len()], &mut out);
+                black_box(&out);
+            }
+        }
+        "step" => {
+            let mut mon = Monitor::new(&m, Options::default()).expect("compiles");
+            let mut out = Vec::new();
+            let mut f = SlotFrame::default();
+            for i in 0..n {
+                // Time keeps advancing over repetitions of the 2,000 frames.
+                f.clone_from(&frames[i % frames.len()]);
+                f.t = i as f64 * 0.05;
+                out.clear();
+                mon.step(&f, &mut out);
+                black_box(&out);
+            }
+        }
+        "decode" => {
+            let mut d = Decoder::default();
+            let mut f = SlotFrame::default();
+            for i in 0..n {
+                d.decode(&c.layout, &lines[i % lines.len()], &mut f)
+                    .expect("the generated frames decode");
+                black_box(&f);
+            }
+        }
+        "end-to-end" => {
+            // As in the benchmark: the 2,000 lines over and over, a fresh monitor each time
+            // so that time keeps advancing.
+            let text: String = lines.iter().map(|l| format!("{l}\n")).collect();
+            let mut out = Vec::new();
+            let mut f = SlotFrame::default();
+            for _ in 0..n.div_ceil(lines.len()) {
+                let mut mon = Monitor::new(&m, Options::default()).expect("compiles");
+                let mut input = tscx_io::Input::jsonl(text.as_bytes());
+                while let Ok(tscx_io::Next::Frame) = input.next(mon.layout(), &mut f) {
+                    out.clear();
+                    mon.step(&f, &mut out);
+                    black_box(&out);
+                }
+            }
+        }
+        other => {
+            eprintln!("unknown stage `{other}`");
+            std::process::exit(2);
+        }
+    }
+}

@@ -1,0 +1,572 @@
+//! Straight-line evaluation of a group's contexts under one complete binding.
+//!
+//! The joint enumeration of [`crate::eval`] tests conjuncts as soon as their roles are
+//! bound and prunes the bindings that fail, which pays when a frame has many candidates
+//! per role. Most frames have very few (the case study: one car besides ego, one road),
+//! and there the bookkeeping of pruning costs more than the atoms themselves. A tape
+//! evaluates every atom the group needs once, in order, into registers, then the boolean
+//! steps of every context's node over those registers: no recursion, no memo, no pruning.
+//! Every conjunct is evaluated, so a tape's verdict is the exact one, robustness included.
+//! Without exact robustness ([`crate::eval::Evaluator::exact`]) a tape computes truth
+//! only: atoms become bits, and a node that is a conjunction of atoms and negated atoms
+//! (most are) is decided by a few word operations on them.
+
+use tscx_model::eval::Truth;
+use tscx_model::formula::CmpOp;
+
+use crate::compile::{Atom, Compiled, Group, Op, Program, MAX_ROLES};
+use crate::eval::{compare, Binding, ContextVerdict, Evaluator, Val};
+use crate::layout::SlotFrame;
+
+/// A linear atom of at most two terms: `k + c₀·x[v₀] + c₁·x[v₁] op 0`. A missing term
+/// reads variable 0, the constant 0, with coefficient 0.
+#[derive(Clone, Copy, Debug)]
+struct Lin2 {
+    k: f64,
+    c: [f64; 2],
+    v: [u16; 2],
+    op: CmpOp,
+}
+
+/// A longer linear atom: `k + Σ terms[start..end] op 0`.
+#[derive(Clone, Copy, Debug)]
+struct LinN {
+    start: u32,
+    end: u32,
+    k: f64,
+    op: CmpOp,
+}
+
+/// A register reference with this bit set reads the register negated.
+const NEG: u32 = 1 << 31;
+
+/// One register computed from earlier ones.
+#[derive(Clone, Copy, Debug)]
+enum Step {
+    Const(bool),
+    /// Over the register references `children[start..end]`.
+    And(u32, u32),
+    Or(u32, u32),
+}
+
+/// The straight-line program of one group of contexts.
+///
+/// A binding's run first gathers the variables (role, slot) the atoms read into a dense
+/// buffer, then fills registers in this order: the short linear atoms, the long ones,
+/// the boolean atoms, the count atoms, then the steps. Each kind has a loop of its own,
+/// without dispatch.
+#[derive(Clone, Debug, Default)]
+pub struct Tape {
+    /// The distinct (role, slot) pairs read; variable 0 is the constant 0.
+    vars: Vec<(u8, u16)>,
+    lin2: Vec<Lin2>,
+    lin_n: Vec<LinN>,
+    /// Terms of the long linear atoms: (coefficient, variable).
+    terms: Vec<(f64, u16)>,
+    /// Boolean atoms, by variable.
+    bools: Vec<u16>,
+    /// Count atoms, by their index in [`Compiled::atoms`].
+    counts: Vec<u32>,
+    steps: Vec<Step>,
+    children: Vec<u32>,
+    /// Each context of the group and the register reference of its node's value.
+    roots: Vec<(usize, u32)>,
+    /// Per root, when its node is a conjunction of atoms and negated atoms: the atoms
+    /// that must be true and those that must be false, as bit masks over the atom
+    /// registers. Truth-only evaluation then decides the node in a few word operations.
+    literals: Vec<Option<Literals>>,
+    /// Whether some root needs the steps in truth-only evaluation.
+    steps_for_truth: bool,
+    /// The roles the variables belong to.
+    roles: Vec<u8>,
+}
+
+/// The most atoms a group may have for truth-only evaluation by bits; a group with more
+/// is evaluated with robustness, and its truth taken from that.
+pub const MAX_BIT_ATOMS: usize = 256;
+const WORDS: usize = MAX_BIT_ATOMS / 64;
+
+/// A conjunction of literals over the atom registers: per word of 64 atoms, those that
+/// must be true and those that must be false.
+#[derive(Clone, Copy, Debug, Default)]
+struct Literals {
+    pos: [u64; WORDS],
+    neg: [u64; WORDS],
+}
+
+/// The truth of every atom register of one binding, as bits.
+#[derive(Clone, Copy, Debug, Default)]
+struct Bits {
+    truth: [u64; WORDS],
+    unknown: [u64; WORDS],
+}
+
+impl Bits {
+    #[inline]
+    fn set(&mut self, i: usize, t: Truth) {
+        let (w, b) = (i / 64 % WORDS, 1u64 << (i % 64));
+        match t {
+            Truth::True => self.truth[w] |= b,
+            Truth::Unknown => self.unknown[w] |= b,
+            Truth::False => {}
+        }
+    }
+
+    #[inline]
+    fn get(&self, i: usize) -> Truth {
+        let (w, b) = (i / 64 % WORDS, 1u64 << (i % 64));
+        if self.truth[w] & b != 0 {
+            Truth::True
+        } else if self.unknown[w] & b != 0 {
+            Truth::Unknown
+        } else {
+            Truth::False
+        }
+    }
+
+    #[inline]
+    fn conjunction(&self, l: &Literals, words: usize) -> Truth {
+        if words <= 1 {
+            let (t, u) = (self.truth[0], self.unknown[0]);
+            return if (!t & !u & l.pos[0]) | (t & l.neg[0]) != 0 {
+                Truth::False
+            } else if u & (l.pos[0] | l.neg[0]) != 0 {
+                Truth::Unknown
+            } else {
+                Truth::True
+            };
+        }
+        let (mut false_, mut unknown) = (0, 0);
+        for w in 0..words.min(WORDS) {
+            let (t, u) = (self.truth[w], self.unknown[w]);
+            false_ |= (!t & !u & l.pos[w]) | (t & l.neg[w]);
+            unknown |= u & (l.pos[w] | l.neg[w]);
+        }
+        if false_ != 0 {
+            Truth::False
+        } else if unknown != 0 {
+            Truth::Unknown
+        } else {
+            Truth::True
+        }
+    }
+}
+
+/// The value a truth-only evaluation records: robustness only by its sign.
+fn signed(t: Truth) -> Val {
+    match t {
+        Truth::True => Val::TRUE,
+        Truth::False => Val::FALSE,
+        Truth::Unknown => Val::UNKNOWN,
+    }
+}
+
+impl Tape {
+    /// The tape of a group: each atom its contexts use becomes one register, shared by
+    /// every context that uses it.
+    pub fn build(c: &Compiled, g: &Group) -> Tape {
+        let mut tape = Tape {
+            // Variable 0, the constant 0, under a key no (role, slot) has.
+            vars: vec![(u8::MAX, u16::MAX)],
+            ..Tape::default()
+        };
+        let mut used: Vec<u32> = Vec::new();
+        for &ci in &g.contexts {
+            for conj in &c.nodes[c.contexts[ci].node].conjuncts {
+                for op in &conj.program.ops {
+                    if let Op::Atom(a) = op {
+                        if !used.contains(a) {
+                            used.push(*a);
+                        }
+                    }
+                }
+            }
+        }
+        // Registers in the order the run fills them.
+        let kind = |a: &u32| match &c.atoms[*a as usize] {
+            Atom::Linear { terms, .. } if terms.len() <= 2 => 0,
+            Atom::Linear { .. } => 1,
+            Atom::Bool { .. } => 2,
+            Atom::Count(_) => 3,
+        };
+        used.sort_by_key(kind);
+        let mut atom_reg = vec![None; c.atoms.len()];
+        for (r, &a) in used.iter().enumerate() {
+            atom_reg[a as usize] = Some(r as u32);
+            match &c.atoms[a as usize] {
+                Atom::Linear { terms, k, op } if terms.len() <= 2 => {
+                    let mut l = Lin2 {
+                        k: *k,
+                        c: [0.0; 2],
+                        v: [0; 2],
+                        op: *op,
+                    };
+                    for (j, &(coef, role, slot)) in terms.iter().enumerate() {
+                        l.c[j] = coef;
+                        l.v[j] = tape.var(role, slot);
+                    }
+                    tape.lin2.push(l);
+                }
+                Atom::Linear { terms, k, op } => {
+                    let start = tape.terms.len() as u32;
+                    for &(coef, role, slot) in terms {
+                        let v = tape.var(role, slot);
+                        tape.terms.push((coef, v));
+                    }
+                    tape.lin_n.push(LinN {
+                        start,
+                        end: tape.terms.len() as u32,
+                        k: *k,
+                        op: *op,
+                    });
+                }
+                Atom::Bool { role, slot } => {
+                    let v = tape.var(*role, *slot);
+                    tape.bools.push(v);
+                }
+                Atom::Count(_) => tape.counts.push(a),
+            }
+        }
+        let mut b = TapeBuilder {
+            tape,
+            atom_reg,
+            atoms: used.len() as u32,
+        };
+        for &ci in &g.contexts {
+            let node = &c.nodes[c.contexts[ci].node];
+            let regs: Vec<u32> = node
+                .conjuncts
+                .iter()
+                .map(|conj| b.program(&conj.program))
+                .collect();
+            let root = match regs.as_slice() {
+                [] => b.push(Step::Const(true)),
+                [one] => *one,
+                _ => b.list(&regs, true),
+            };
+            b.tape.roots.push((ci, root));
+            let literals = node
+                .conjuncts
+                .iter()
+                .map(|conj| literal(&conj.program))
+                .collect::<Option<Vec<_>>>()
+                .map(|ls| {
+                    let mut l = Literals::default();
+                    for (a, negated) in ls {
+                        let r = b.atom_reg[a as usize].unwrap_or(0) as usize;
+                        let (w, bit) = (r / 64 % WORDS, 1u64 << (r % 64));
+                        if negated {
+                            l.neg[w] |= bit;
+                        } else {
+                            l.pos[w] |= bit;
+                        }
+                    }
+                    l
+                });
+            b.tape.literals.push(literals);
+        }
+        b.tape.steps_for_truth = b.tape.literals.iter().any(Option::is_none);
+        let mut roles: Vec<u8> = b.tape.vars[1..].iter().map(|v| v.0).collect();
+        roles.sort_unstable();
+        roles.dedup();
+        b.tape.roles = roles;
+        b.tape
+    }
+
+    fn var(&mut self, role: u16, slot: u16) -> u16 {
+        let key = (role as u8, slot);
+        match self.vars.iter().position(|&v| v == key) {
+            Some(i) => i as u16,
+            None => {
+                self.vars.push(key);
+                (self.vars.len() - 1) as u16
+            }
+        }
+    }
+
+    fn atoms(&self) -> usize {
+        self.lin2.len() + self.lin_n.len() + self.bools.len() + self.counts.len()
+    }
+
+    /// How many registers the tape fills.
+    pub fn len(&self) -> usize {
+        self.atoms() + self.steps.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Whether truth-only evaluation by bits applies: the group's atoms fit the masks.
+    pub fn bits(&self) -> bool {
+        self.atoms() <= MAX_BIT_ATOMS
+    }
+
+    /// The variables of binding `b`, in `x`: a missing object or signal is NaN.
+    #[inline]
+    fn gather(&self, f: &SlotFrame, b: &Binding, x: &mut Vec<f64>) {
+        // Where each bound role's slots begin: one lookup per role, not per variable.
+        let mut base = [usize::MAX; crate::compile::MAX_ROLES];
+        for &r in &self.roles {
+            let r = r as usize % MAX_ROLES;
+            if let Some(row) = f.objects.get(b[r] as usize) {
+                base[r] = row.base as usize;
+            }
+        }
+        if x.len() != self.vars.len() {
+            x.resize(self.vars.len(), 0.0);
+        }
+        for (x, &(role, slot)) in x.iter_mut().zip(&self.vars) {
+            let i = base[role as usize % MAX_ROLES].wrapping_add(slot as usize);
+            *x = f.slots.get(i).copied().unwrap_or(f64::NAN);
+        }
+        if let Some(zero) = x.first_mut() {
+            *zero = 0.0;
+        }
+    }
+
+    /// The value of each linear atom, in register order, to `put`.
+    #[inline]
+    fn linear(&self, x: &[f64], mut put: impl FnMut(usize, f64, CmpOp)) {
+        let at = |v: u16| x.get(v as usize).copied().unwrap_or(f64::NAN);
+        for (i, l) in self.lin2.iter().enumerate() {
+            put(i, l.k + l.c[0] * at(l.v[0]) + l.c[1] * at(l.v[1]), l.op);
+        }
+        let n = self.lin2.len();
+        for (i, l) in self.lin_n.iter().enumerate() {
+            let mut v = l.k;
+            for &(coef, var) in self
+                .terms
+                .get(l.start as usize..l.end as usize)
+                .unwrap_or(&[])
+            {
+                v += coef * at(var);
+            }
+            put(n + i, v, l.op);
+        }
+    }
+
+    /// Evaluate the tape with robustness under a complete binding `b` and record each
+    /// context's value. `unique`: `b` is the frame's only binding, so no distance to ego
+    /// is needed to choose among bindings.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn run(
+        &self,
+        c: &Compiled,
+        f: &SlotFrame,
+        b: &Binding,
+        unique: bool,
+        x: &mut Vec<f64>,
+        regs: &mut Vec<Val>,
+        out: &mut [ContextVerdict],
+    ) {
+        self.gather(f, b, x);
+        if regs.len() < self.len() {
+            regs.resize(self.len(), Val::TRUE);
+        }
+        let (atoms, steps) = regs.split_at_mut(self.atoms());
+        self.linear(x, |i, v, op| atoms[i] = compare(v, op));
+        let mut i = self.lin2.len() + self.lin_n.len();
+        for &v in &self.bools {
+            atoms[i] = Val::of_bool(x.get(v as usize).copied().unwrap_or(f64::NAN));
+            i += 1;
+        }
+        for &a in &self.counts {
+            if let Atom::Count(ca) = &c.atoms[a as usize] {
+                atoms[i] = Evaluator::count(ca, f, b);
+            }
+            i += 1;
+        }
+        let done = atoms.len();
+        for (i, step) in self.steps.iter().enumerate() {
+            let (before, now) = steps.split_at_mut(i);
+            let read = |r: u32| read(atoms, before, done, r);
+            now[0] = match *step {
+                Step::Const(true) => Val::TRUE,
+                Step::Const(false) => Val::FALSE,
+                Step::And(start, end) => self.children[start as usize..end as usize]
+                    .iter()
+                    .fold(Val::TRUE, |acc, &r| acc.and(read(r))),
+                Step::Or(start, end) => self.children[start as usize..end as usize]
+                    .iter()
+                    .fold(Val::FALSE, |acc, &r| acc.or(read(r))),
+            };
+        }
+        for &(ci, r) in &self.roots {
+            let v = read(atoms, steps, done, r);
+            out[ci].record(v, || distance(c, f, b, unique), b);
+        }
+    }
+
+    /// Evaluate the tape's truth only under a complete binding `b` and record each
+    /// context's verdict; robustness is ±∞ by the truth.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn run_truth(
+        &self,
+        c: &Compiled,
+        f: &SlotFrame,
+        b: &Binding,
+        unique: bool,
+        x: &mut Vec<f64>,
+        regs: &mut Vec<Truth>,
+        out: &mut [ContextVerdict],
+    ) {
+        self.gather(f, b, x);
+        let mut bits = Bits::default();
+        self.linear(x, |i, v, op| bits.set(i, truth_of(v, op)));
+        let mut i = self.lin2.len() + self.lin_n.len();
+        for &v in &self.bools {
+            bits.set(
+                i,
+                Val::of_bool(x.get(v as usize).copied().unwrap_or(f64::NAN)).truth,
+            );
+            i += 1;
+        }
+        for &a in &self.counts {
+            if let Atom::Count(ca) = &c.atoms[a as usize] {
+                bits.set(i, Evaluator::count_truth(ca, f, b));
+            }
+            i += 1;
+        }
+        let done = self.atoms();
+        let words = done.div_ceil(64);
+        let read = |regs: &[Truth], r: u32| {
+            let i = (r & !NEG) as usize;
+            let t = if i < done {
+                bits.get(i)
+            } else {
+                regs.get(i - done).copied().unwrap_or(Truth::Unknown)
+            };
+            if r & NEG != 0 {
+                t.not()
+            } else {
+                t
+            }
+        };
+        if self.steps_for_truth {
+            regs.clear();
+            for step in &self.steps {
+                let t = match *step {
+                    Step::Const(v) => Truth::from_bool(v),
+                    Step::And(start, end) => self.children[start as usize..end as usize]
+                        .iter()
+                        .fold(Truth::True, |acc, &r| acc.and(read(regs, r))),
+                    Step::Or(start, end) => self.children[start as usize..end as usize]
+                        .iter()
+                        .fold(Truth::False, |acc, &r| acc.or(read(regs, r))),
+                };
+                regs.push(t);
+            }
+        }
+        for (&(ci, r), lit) in self.roots.iter().zip(&self.literals) {
+            let t = match lit {
+                Some(l) => bits.conjunction(l, words),
+                None => read(regs, r),
+            };
+            out[ci].record(signed(t), || distance(c, f, b, unique), b);
+        }
+    }
+}
+
+/// The distance that chooses among a frame's bindings; none is needed for the only one.
+#[inline]
+fn distance(c: &Compiled, f: &SlotFrame, b: &Binding, unique: bool) -> f64 {
+    if unique {
+        0.0
+    } else {
+        Evaluator::distance(c, f, b)
+    }
+}
+
+/// A register reference's value: atoms below `done`, steps from it on.
+#[inline]
+fn read(atoms: &[Val], steps: &[Val], done: usize, r: u32) -> Val {
+    let i = (r & !NEG) as usize;
+    let v = if i < done { atoms[i] } else { steps[i - done] };
+    if r & NEG != 0 {
+        v.not()
+    } else {
+        v
+    }
+}
+
+struct TapeBuilder {
+    tape: Tape,
+    /// The register of each compiled atom the group uses.
+    atom_reg: Vec<Option<u32>>,
+    atoms: u32,
+}
+
+impl TapeBuilder {
+    fn push(&mut self, s: Step) -> u32 {
+        self.tape.steps.push(s);
+        self.atoms + (self.tape.steps.len() - 1) as u32
+    }
+
+    fn list(&mut self, regs: &[u32], and: bool) -> u32 {
+        let start = self.tape.children.len() as u32;
+        self.tape.children.extend_from_slice(regs);
+        let end = self.tape.children.len() as u32;
+        self.push(if and {
+            Step::And(start, end)
+        } else {
+            Step::Or(start, end)
+        })
+    }
+
+    fn program(&mut self, p: &Program) -> u32 {
+        self.op(p, (p.ops.len() - 1) as u32)
+    }
+
+    fn op(&mut self, p: &Program, i: u32) -> u32 {
+        match p.ops[i as usize] {
+            Op::Const(v) => self.push(Step::Const(v)),
+            // Every atom of the group's nodes got a register in `build`.
+            Op::Atom(a) => self.atom_reg[a as usize].unwrap_or(0),
+            Op::Not(x) => self.op(p, x) ^ NEG,
+            Op::And(start, len) | Op::Or(start, len) => {
+                let regs: Vec<u32> = p.children[start as usize..(start + len) as usize]
+                    .iter()
+                    .map(|&k| self.op(p, k))
+                    .collect();
+                self.list(&regs, matches!(p.ops[i as usize], Op::And(..)))
+            }
+        }
+    }
+}
+
+/// A conjunct that is an atom or a negated atom, as (atom, negated).
+fn literal(p: &Program) -> Option<(u32, bool)> {
+    let mut i = p.ops.len().checked_sub(1)?;
+    let mut negated = false;
+    loop {
+        match p.ops[i] {
+            Op::Atom(a) => return Some((a, negated)),
+            Op::Not(x) => {
+                negated = !negated;
+                i = x as usize;
+            }
+            _ => return None,
+        }
+    }
+}
+
+/// `v op 0` in three values; NaN (a missing signal) is unknown.
+#[inline]
+fn truth_of(v: f64, op: CmpOp) -> Truth {
+    if v.is_nan() {
+        return Truth::Unknown;
+    }
+    Truth::from_bool(match op {
+        CmpOp::Gt => v > 0.0,
+        CmpOp::Ge => v >= 0.0,
+        CmpOp::Lt => v < 0.0,
+        CmpOp::Le => v <= 0.0,
+        CmpOp::Eq => v == 0.0,
+        CmpOp::Ne => v != 0.0,
+    })
+}
+
+/// How many complete bindings a frame may have for a group to be evaluated on its tape
+/// rather than by pruning enumeration.
+pub const TAPE_BINDINGS: usize = 4;
