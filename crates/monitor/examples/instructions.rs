@@ -7,7 +7,7 @@
 //!
 //! Run it for two counts and divide the difference of the totals by the difference of
 //! the counts: that is the cost per frame, without the set-up. Stages: `contexts` (the
-//! four context monitors), `step` (the whole monitor step), `decode` (JSON Lines to slot
+//! four context monitors), `step` (the whole monitor step; in whole runs of 2,000 frames), `decode` (JSON Lines to slot
 //! frames), `end-to-end` (reading, decoding and monitoring; in whole runs of 2,000 frames).
 
 #[path = "../benches/data/mod.rs"]
@@ -45,16 +45,16 @@ fn main() {
             }
         }
         "step" => {
-            let mut mon = Monitor::new(&m, Options::default()).expect("compiles");
+            // As in the benchmark: the 2,000 frames over and over, a fresh monitor each
+            // time so that time keeps advancing.
             let mut out = Vec::new();
-            let mut f = SlotFrame::default();
-            for i in 0..n {
-                // Time keeps advancing over repetitions of the 2,000 frames.
-                f.clone_from(&frames[i % frames.len()]);
-                f.t = i as f64 * 0.05;
-                out.clear();
-                mon.step(&f, &mut out);
-                black_box(&out);
+            for _ in 0..n.div_ceil(frames.len()) {
+                let mut mon = Monitor::new(&m, Options::default()).expect("compiles");
+                for f in &frames {
+                    out.clear();
+                    mon.step(f, &mut out);
+                    black_box(&out);
+                }
             }
         }
         "decode" => {

@@ -161,8 +161,9 @@ pub struct Compiled {
     pub groups: Vec<Group>,
     /// The straight-line program of each group, for frames with few bindings.
     pub tapes: Vec<Tape>,
-    /// Every atom at level 0: for memoising under one fixed binding.
-    pub flat_levels: Vec<u8>,
+    /// Per explanation, the straight-line program of every node its manoeuvres use,
+    /// each reported under its own index: tracking evaluates them under one binding.
+    pub manoeuvre_tapes: Vec<Tape>,
 }
 
 #[derive(Clone, Debug)]
@@ -287,7 +288,7 @@ pub fn compile(model: &Model) -> Result<Compiled, CompileError> {
     }
     let mut compiled = Compiled {
         tapes: Vec::new(),
-        flat_levels: vec![0; b.atoms.len()],
+        manoeuvre_tapes: Vec::new(),
         groups,
         role_anchor,
         role_class: model.roles.iter().map(|r| r.class).collect(),
@@ -303,7 +304,34 @@ pub fn compile(model: &Model) -> Result<Compiled, CompileError> {
         .iter()
         .map(|g| Tape::build(&compiled, g))
         .collect();
+    compiled.manoeuvre_tapes = compiled
+        .manoeuvres
+        .iter()
+        .map(|ms| {
+            let mut nodes = Vec::new();
+            for (_, _, chart) in ms {
+                chart_nodes(chart, &mut nodes);
+            }
+            let roots: Vec<(usize, usize)> = nodes.iter().map(|&n| (n, n)).collect();
+            Tape::of_nodes(&compiled, &roots)
+        })
+        .collect();
     Ok(compiled)
+}
+
+/// The nodes of a chart, each once, in order of appearance.
+fn chart_nodes(c: &CChart, out: &mut Vec<usize>) {
+    match c {
+        CChart::Node(n) => {
+            if !out.contains(n) {
+                out.push(*n)
+            }
+        }
+        CChart::Seq(cs) | CChart::Alt(cs) | CChart::Par(cs) => {
+            cs.iter().for_each(|c| chart_nodes(c, out))
+        }
+        CChart::Not(c) => chart_nodes(c, out),
+    }
 }
 
 fn mask_of(nodes: &[CompiledNode], c: &CChart, out: &mut RoleMask) {

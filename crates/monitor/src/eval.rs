@@ -407,16 +407,6 @@ impl Evaluator {
         self.node_in(c, node, f, b, None)
     }
 
-    /// Start evaluating nodes under one fixed binding, sharing atoms between the nodes.
-    pub fn begin_binding(&mut self) {
-        self.bump(0);
-    }
-
-    /// A node under the binding given since `begin_binding`, atoms shared between nodes.
-    pub fn node_shared(&mut self, c: &Compiled, node: usize, f: &SlotFrame, b: &Binding) -> Val {
-        self.node_in(c, node, f, b, Some(&c.flat_levels))
-    }
-
     fn node_in(
         &mut self,
         c: &Compiled,
@@ -569,6 +559,18 @@ impl Evaluator {
             let k = f.by_class[class.0].len() - usize::from(class == c.role_class[0]);
             n.saturating_mul(k)
         })
+    }
+
+    /// The truth of every node on a tape of nodes under one complete binding, to `emit`.
+    pub fn node_truths(
+        &mut self,
+        c: &Compiled,
+        tape: &Tape,
+        f: &SlotFrame,
+        b: &Binding,
+        emit: impl FnMut(usize, Truth),
+    ) {
+        tape.truths(c, f, b, &mut self.vars, &mut self.truths, emit);
     }
 
     /// One complete binding on a group's tape; `unique`: the frame's only binding.

@@ -425,15 +425,18 @@ impl Monitor {
                 self.cached - 1
             }
         };
-        self.eval.begin_binding();
-        for tr in &self.instances[k].trackers {
-            for &n in &tr.nodes {
-                if self.truth_cache[slot].1[n].is_none() {
-                    // A node holds only when it is known to hold: unknown is not performed.
-                    let v = self.eval.node_shared(&self.compiled, n, f, &b);
-                    self.truth_cache[slot].1[n] = Some(v.truth == Truth::True);
-                }
-            }
+        let tape = &self.compiled.manoeuvre_tapes[ei];
+        let cache = &mut self.truth_cache[slot].1;
+        if self.instances[k]
+            .trackers
+            .iter()
+            .any(|tr| tr.nodes.iter().any(|&n| cache[n].is_none()))
+        {
+            // Every node of the explanation's manoeuvres at once. A node holds only when
+            // it is known to hold: unknown is not performed.
+            self.eval.node_truths(&self.compiled, tape, f, &b, |n, t| {
+                cache[n] = Some(t == Truth::True)
+            });
         }
         let truths = &self.truth_cache[slot].1;
         let holds = |n: usize| truths[n] == Some(true);

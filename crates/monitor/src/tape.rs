@@ -163,16 +163,26 @@ fn signed(t: Truth) -> Val {
 
 impl Tape {
     /// The tape of a group: each atom its contexts use becomes one register, shared by
-    /// every context that uses it.
+    /// every context that uses it. Roots are the contexts' indices.
     pub fn build(c: &Compiled, g: &Group) -> Tape {
+        let roots: Vec<(usize, usize)> = g
+            .contexts
+            .iter()
+            .map(|&ci| (ci, c.contexts[ci].node))
+            .collect();
+        Tape::of_nodes(c, &roots)
+    }
+
+    /// The tape of compiled nodes, each given with the index it is reported under.
+    pub fn of_nodes(c: &Compiled, nodes: &[(usize, usize)]) -> Tape {
         let mut tape = Tape {
             // Variable 0, the constant 0, under a key no (role, slot) has.
             vars: vec![(u8::MAX, u16::MAX)],
             ..Tape::default()
         };
         let mut used: Vec<u32> = Vec::new();
-        for &ci in &g.contexts {
-            for conj in &c.nodes[c.contexts[ci].node].conjuncts {
+        for &(_, n) in nodes {
+            for conj in &c.nodes[n].conjuncts {
                 for op in &conj.program.ops {
                     if let Op::Atom(a) = op {
                         if !used.contains(a) {
@@ -232,8 +242,8 @@ impl Tape {
             atom_reg,
             atoms: used.len() as u32,
         };
-        for &ci in &g.contexts {
-            let node = &c.nodes[c.contexts[ci].node];
+        for &(ci, n) in nodes {
+            let node = &c.nodes[n];
             let regs: Vec<u32> = node
                 .conjuncts
                 .iter()
@@ -317,8 +327,11 @@ impl Tape {
             x.resize(self.vars.len(), 0.0);
         }
         for (x, &(role, slot)) in x.iter_mut().zip(&self.vars) {
-            let i = base[role as usize % MAX_ROLES].wrapping_add(slot as usize);
-            *x = f.slots.get(i).copied().unwrap_or(f64::NAN);
+            *x = base[role as usize % MAX_ROLES]
+                .checked_add(slot as usize)
+                .and_then(|i| f.slots.get(i))
+                .copied()
+                .unwrap_or(f64::NAN);
         }
         if let Some(zero) = x.first_mut() {
             *zero = 0.0;
@@ -411,6 +424,22 @@ impl Tape {
         regs: &mut Vec<Truth>,
         out: &mut [ContextVerdict],
     ) {
+        self.truths(c, f, b, x, regs, |ci, t| {
+            out[ci].record(signed(t), || distance(c, f, b, unique), b)
+        });
+    }
+
+    /// The truth of each root under the complete binding `b`, to `emit` with the index
+    /// the root was given.
+    pub(crate) fn truths(
+        &self,
+        c: &Compiled,
+        f: &SlotFrame,
+        b: &Binding,
+        x: &mut Vec<f64>,
+        regs: &mut Vec<Truth>,
+        mut emit: impl FnMut(usize, Truth),
+    ) {
         self.gather(f, b, x);
         let mut bits = Bits::default();
         self.linear(x, |i, v, op| bits.set(i, truth_of(v, op)));
@@ -463,7 +492,7 @@ impl Tape {
                 Some(l) => bits.conjunction(l, words),
                 None => read(regs, r),
             };
-            out[ci].record(signed(t), || distance(c, f, b, unique), b);
+            emit(ci, t);
         }
     }
 }

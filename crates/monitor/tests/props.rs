@@ -193,6 +193,38 @@ fn check_tape(m: &Model, f: &Frame) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+/// Tracking's tapes give every manoeuvre node the truth the node evaluator gives it,
+/// under each binding of the frame's objects, a missing object (unbound role) included.
+fn check_node_tapes(m: &Model, f: &Frame) -> Result<(), TestCaseError> {
+    let c = compile(m).expect("compiles");
+    let mut sf = SlotFrame::default();
+    sf.fill(&c.layout, f).expect("lays out");
+    let Some(ego) = sf.ego else { return Ok(()) };
+    let mut ev = Evaluator::new(&c);
+    let cars = sf.by_class[c.role_class[1].0].clone();
+    let roads = sf.by_class[c.role_class[2].0].clone();
+    for &other in cars
+        .iter()
+        .filter(|&&o| o as usize != ego)
+        .chain([&UNBOUND])
+    {
+        for &lane in roads.iter().chain([&UNBOUND]) {
+            let mut b = [UNBOUND; tscx_monitor::compile::MAX_ROLES];
+            (b[0], b[1], b[2]) = (ego as u32, other, lane);
+            for tape in &c.manoeuvre_tapes {
+                let mut got = Vec::new();
+                ev.node_truths(&c, tape, &sf, &b, |n, t| got.push((n, t)));
+                prop_assert!(!got.is_empty());
+                for (n, t) in got {
+                    let want = ev.node(&c, n, &sf, &b).truth;
+                    prop_assert_eq!(t, want, "node {} under {:?}", n, &b[..3]);
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
 
@@ -200,6 +232,12 @@ proptest! {
     fn tapes_agree_with_the_enumeration(f in frame()) {
         check_tape(&model(OVERTAKING), &f)?;
         check_tape(&model(PRINTED), &f)?;
+    }
+
+    #[test]
+    fn manoeuvre_tapes_agree_with_the_node_evaluator(f in frame()) {
+        check_node_tapes(&model(OVERTAKING), &f)?;
+        check_node_tapes(&model(PRINTED), &f)?;
     }
 
     #[test]
