@@ -29,10 +29,32 @@ const POW10: [f64; 16] = [
     1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
 ];
 
+const ONES: u64 = 0x0101_0101_0101_0101;
+const HIGHS: u64 = 0x8080_8080_8080_8080;
+const QUOTES: u64 = ONES * b'"' as u64;
+const BACKSLASHES: u64 = ONES * b'\\' as u64;
+
+/// The high bit of each byte of `w` that is zero (and perhaps of bytes above a zero one:
+/// only the lowest set bit is exact, which is the one used).
+#[inline]
+fn has_zero(w: u64) -> u64 {
+    w.wrapping_sub(ONES) & !w & HIGHS
+}
+
+/// The high bit of each byte of `w` below `n` (n ≤ 128; exact for the lowest such byte).
+#[inline]
+fn has_less(w: u64, n: u8) -> u64 {
+    w.wrapping_sub(ONES * u64::from(n)) & !w & HIGHS
+}
+
 impl<'a> Scan<'a> {
     #[inline]
     fn ws(&mut self) {
-        while self.i < self.b.len() && matches!(self.b[self.i], b' ' | b'\t' | b'\r' | b'\n') {
+        // Most lines have no white space between tokens: one test leaves at once.
+        while let Some(&c) = self.b.get(self.i) {
+            if c > b' ' || !matches!(c, b' ' | b'\t' | b'\r' | b'\n') {
+                break;
+            }
             self.i += 1;
         }
     }
@@ -59,6 +81,17 @@ impl<'a> Scan<'a> {
     fn string(&mut self) -> R<&'a str> {
         self.eat(b'"')?;
         let start = self.i;
+        // Eight bytes at a time up to the first that needs a look: a quote, a backslash
+        // or a control character.
+        while let Some(chunk) = self.b.get(self.i..self.i + 8) {
+            let w = u64::from_le_bytes(chunk.try_into().map_err(|_| GiveUp)?);
+            let special = has_zero(w ^ QUOTES) | has_zero(w ^ BACKSLASHES) | has_less(w, 0x20);
+            if special != 0 {
+                self.i += (special.trailing_zeros() / 8) as usize;
+                break;
+            }
+            self.i += 8;
+        }
         while self.i < self.b.len() {
             match self.b[self.i] {
                 b'"' => {

@@ -71,6 +71,41 @@ fn decodes_the_contract_in_any_key_order() {
     assert!(same(&fast, &again));
 }
 
+/// Ids of every length up to 20 with a character that needs a look at every place:
+/// the fast path reads strings eight bytes at a time, and must still stop at the first
+/// quote, backslash or control character, and pass multi-byte characters through.
+#[test]
+fn strings_are_read_alike_at_every_offset() {
+    let l = layout();
+    for len in 0..20 {
+        for at in 0..=len {
+            for special in [
+                "\\\"", "\\\\", "\\u0041", "\u{1}", "\u{1f}", "ä", "é€", "\u{7f}",
+            ] {
+                let mut id: String = "v".repeat(len);
+                id.insert_str(at, special);
+                let line = format!(
+                    r#"{{"t":1.5,"ego":"{id}","objects":[{{"id":"{id}","class":"Car","pos":{{"x":1.0,"y":-1.75}},"v":27.0}},{{"id":"road","class":"DoubleLane","yR":-3.5,"yM":0,"yL":3.5}}]}}"#
+                );
+                let mut fast = SlotFrame::default();
+                let took = tscx_io::scan::decode(&l, &line, &mut fast, &mut Default::default());
+                let mut full = SlotFrame::default();
+                let r = Decoder::default().decode_full(&l, &line, &mut full);
+                let escaped = special.starts_with('\\');
+                let control = special.chars().any(|c| c < ' ');
+                // Escapes are the full decoder's; raw control characters are not JSON.
+                assert_eq!(took.is_ok(), !escaped && !control, "{line:?}");
+                assert_eq!(r.is_ok(), !control, "{line:?}");
+                if took.is_ok() {
+                    assert!(same(&fast, &full), "{line:?}");
+                    assert_eq!(fast.id(0), id);
+                    assert_eq!(fast.ego, Some(0));
+                }
+            }
+        }
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 1000, ..ProptestConfig::default() })]
 
