@@ -240,10 +240,7 @@ impl Evaluator {
 
     /// A count atom's truth alone.
     pub(crate) fn count_truth(ca: &CountAtom, f: &SlotFrame, b: &Binding) -> Truth {
-        let lo = Self::get(f, b, ca.road, ca.lo);
-        let hi = Self::get(f, b, ca.road, ca.hi);
-        let centre = b[ca.centre as usize];
-        let cx = Self::get(f, b, ca.centre, ca.centre_x);
+        let (lo, hi, centre, cx) = Self::count_region(ca, f, b);
         let (mut sure, mut maybe) = (0u32, 0u32);
         for &o in &f.by_class[ca.class.0] {
             if o == centre {
@@ -269,6 +266,12 @@ impl Evaluator {
                 maybe += 1;
             }
         }
+        Self::count_holds(ca, sure, maybe)
+    }
+
+    /// `#objects op n` when `sure` objects are in the region and `maybe` more may be:
+    /// known only if every count in between gives the same answer.
+    fn count_holds(ca: &CountAtom, sure: u32, maybe: u32) -> Truth {
         let n = f64::from(ca.n);
         let holds = |k: u32| tscx_model::eval::compare(f64::from(k), ca.op, n);
         let lo_v = holds(sure);
@@ -279,11 +282,20 @@ impl Evaluator {
         }
     }
 
-    pub(crate) fn count(ca: &CountAtom, f: &SlotFrame, b: &Binding) -> Val {
+    /// A count atom's region under `b`: the road's bounds, the centre object and its x.
+    fn count_region(ca: &CountAtom, f: &SlotFrame, b: &Binding) -> (f64, f64, u32, f64) {
         let lo = Self::get(f, b, ca.road, ca.lo);
         let hi = Self::get(f, b, ca.road, ca.hi);
-        let centre = b[ca.centre as usize];
-        let cx = Self::get(f, b, ca.centre, ca.centre_x);
+        (
+            lo,
+            hi,
+            b[ca.centre as usize],
+            Self::get(f, b, ca.centre, ca.centre_x),
+        )
+    }
+
+    pub(crate) fn count(ca: &CountAtom, f: &SlotFrame, b: &Binding) -> Val {
+        let (lo, hi, centre, cx) = Self::count_region(ca, f, b);
         let (mut sure, mut maybe) = (0u32, 0u32);
         // Robustness of "no object in the region": min over objects of −ρ(object in region).
         let mut rob_none = f64::INFINITY;
@@ -315,14 +327,7 @@ impl Evaluator {
             }
             rob_none = rob_none.min(-inside);
         }
-        let n = f64::from(ca.n);
-        let holds = |k: u32| tscx_model::eval::compare(f64::from(k), ca.op, n);
-        let lo_v = holds(sure);
-        let truth = if maybe == 0 || (sure..=sure + maybe).all(|k| holds(k) == lo_v) {
-            Truth::from_bool(lo_v)
-        } else {
-            Truth::Unknown
-        };
+        let truth = Self::count_holds(ca, sure, maybe);
         let rob = match (ca.op, ca.n) {
             (CmpOp::Eq, 0) => rob_none,
             (CmpOp::Ne, 0) => -rob_none,
