@@ -115,6 +115,23 @@ pub enum CChart {
     Not(Box<CChart>),
 }
 
+impl CChart {
+    /// The nodes of the chart, each once, in order of appearance, appended to `out`.
+    pub fn nodes(&self, out: &mut Vec<usize>) {
+        match self {
+            CChart::Node(n) => {
+                if !out.contains(n) {
+                    out.push(*n)
+                }
+            }
+            CChart::Seq(cs) | CChart::Alt(cs) | CChart::Par(cs) => {
+                cs.iter().for_each(|c| c.nodes(out))
+            }
+            CChart::Not(c) => c.nodes(out),
+        }
+    }
+}
+
 /// Why a model cannot be monitored.
 #[derive(Clone, Debug, PartialEq)]
 pub enum CompileError {
@@ -310,28 +327,13 @@ pub fn compile(model: &Model) -> Result<Compiled, CompileError> {
         .map(|ms| {
             let mut nodes = Vec::new();
             for (_, _, chart) in ms {
-                chart_nodes(chart, &mut nodes);
+                chart.nodes(&mut nodes);
             }
             let roots: Vec<(usize, usize)> = nodes.iter().map(|&n| (n, n)).collect();
             Tape::of_nodes(&compiled, &roots)
         })
         .collect();
     Ok(compiled)
-}
-
-/// The nodes of a chart, each once, in order of appearance.
-fn chart_nodes(c: &CChart, out: &mut Vec<usize>) {
-    match c {
-        CChart::Node(n) => {
-            if !out.contains(n) {
-                out.push(*n)
-            }
-        }
-        CChart::Seq(cs) | CChart::Alt(cs) | CChart::Par(cs) => {
-            cs.iter().for_each(|c| chart_nodes(c, out))
-        }
-        CChart::Not(c) => chart_nodes(c, out),
-    }
 }
 
 fn mask_of(nodes: &[CompiledNode], c: &CChart, out: &mut RoleMask) {

@@ -175,20 +175,6 @@ impl Window {
     }
 }
 
-fn collect_nodes(c: &CChart, out: &mut Vec<usize>) {
-    match c {
-        CChart::Node(n) => {
-            if !out.contains(n) {
-                out.push(*n)
-            }
-        }
-        CChart::Seq(cs) | CChart::Alt(cs) | CChart::Par(cs) => {
-            cs.iter().for_each(|c| collect_nodes(c, out))
-        }
-        CChart::Not(c) => collect_nodes(c, out),
-    }
-}
-
 /// The chart as a choice of sequences of nodes, if it has no `par` or `not` (and the
 /// expansion stays small).
 fn alternatives(c: &CChart) -> Option<Vec<Vec<usize>>> {
@@ -237,7 +223,7 @@ pub struct Tracker {
 impl Tracker {
     pub fn new(chart: &CChart, min_duration: &dyn Fn(usize) -> f64) -> Tracker {
         let mut nodes = Vec::new();
-        collect_nodes(chart, &mut nodes);
+        chart.nodes(&mut nodes);
         match alternatives(chart) {
             Some(alts) => Tracker {
                 seqs: alts
