@@ -36,6 +36,16 @@ impl Val {
         rob: f64::NAN,
     };
 
+    /// A verdict without a margin: robustness ±∞ by the truth, NaN when unknown.
+    #[inline]
+    pub fn of_truth(t: Truth) -> Val {
+        match t {
+            Truth::True => Val::TRUE,
+            Truth::False => Val::FALSE,
+            Truth::Unknown => Val::UNKNOWN,
+        }
+    }
+
     /// A boolean slot: 1 is true, 0 false, anything else (NaN: missing) unknown.
     #[inline]
     pub fn of_bool(x: f64) -> Val {
@@ -331,11 +341,7 @@ impl Evaluator {
         let rob = match (ca.op, ca.n) {
             (CmpOp::Eq, 0) => rob_none,
             (CmpOp::Ne, 0) => -rob_none,
-            _ => match truth {
-                Truth::True => f64::INFINITY,
-                Truth::False => f64::NEG_INFINITY,
-                Truth::Unknown => f64::NAN,
-            },
+            _ => Val::of_truth(truth).rob,
         };
         let rob = if truth == Truth::Unknown {
             f64::NAN

@@ -152,15 +152,6 @@ impl Bits {
     }
 }
 
-/// The value a truth-only evaluation records: robustness only by its sign.
-fn signed(t: Truth) -> Val {
-    match t {
-        Truth::True => Val::TRUE,
-        Truth::False => Val::FALSE,
-        Truth::Unknown => Val::UNKNOWN,
-    }
-}
-
 impl Tape {
     /// The tape of a group: each atom its contexts use becomes one register, shared by
     /// every context that uses it. Roots are the contexts' indices.
@@ -425,7 +416,7 @@ impl Tape {
         out: &mut [ContextVerdict],
     ) {
         self.truths(c, f, b, x, regs, |ci, t| {
-            out[ci].record(signed(t), || distance(c, f, b, unique), b)
+            out[ci].record(Val::of_truth(t), || distance(c, f, b, unique), b)
         });
     }
 
