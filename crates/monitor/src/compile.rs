@@ -187,6 +187,12 @@ pub struct Compiled {
 pub struct Group {
     pub order: Vec<RoleId>,
     pub contexts: Vec<usize>,
+    /// The roles after ego, each with its class id: what a frame's candidates are
+    /// looked up by.
+    pub others: Vec<(usize, usize)>,
+    /// Whether two roles after ego share a class, so that one object could be picked
+    /// for both.
+    pub shared_class: bool,
     /// For each atom, the level at which its roles are all bound (`u8::MAX` if never).
     pub atom_level: Vec<u8>,
 }
@@ -278,11 +284,20 @@ pub fn compile(model: &Model) -> Result<Compiled, CompileError> {
     for (ci, ctx) in contexts.iter().enumerate() {
         match groups.iter_mut().find(|g| g.order == ctx.order) {
             Some(g) => g.contexts.push(ci),
-            None => groups.push(Group {
-                order: ctx.order.clone(),
-                contexts: vec![ci],
-                atom_level: Vec::new(),
-            }),
+            None => {
+                let others: Vec<(usize, usize)> = (ctx.order.iter().skip(1))
+                    .map(|r| (r.0, model.roles[r.0].class.0))
+                    .collect();
+                let shared_class = (others.iter().enumerate())
+                    .any(|(i, a)| others[..i].iter().any(|b| b.1 == a.1));
+                groups.push(Group {
+                    order: ctx.order.clone(),
+                    contexts: vec![ci],
+                    others,
+                    shared_class,
+                    atom_level: Vec::new(),
+                })
+            }
         }
     }
     for g in &mut groups {
@@ -333,6 +348,16 @@ pub fn compile(model: &Model) -> Result<Compiled, CompileError> {
             Tape::of_nodes(&compiled, &roots)
         })
         .collect();
+    let signals = (compiled.tapes.iter())
+        .chain(&compiled.manoeuvre_tapes)
+        .map(Tape::signals)
+        .max();
+    if let Some(n) = signals.filter(|&n| n > crate::tape::VARS) {
+        return Err(CompileError::Unsupported(format!(
+            "a context or its manoeuvres read {n} distinct signals of their roles; the monitor supports {}",
+            crate::tape::VARS
+        )));
+    }
     Ok(compiled)
 }
 

@@ -58,19 +58,24 @@ impl Val {
         }
     }
 
+    /// Kleene's ∧; robustness is the minimum, and NaN when the result is unknown, as an
+    /// unknown value has no margin (true ∧ unknown is not +∞ from the unknown's side).
     #[inline]
     pub(crate) fn and(self, o: Val) -> Val {
+        let truth = self.truth.and(o.truth);
         Val {
-            truth: self.truth.and(o.truth),
-            rob: self.rob.min(o.rob),
+            truth,
+            rob: no_margin_if_unknown(truth, self.rob.min(o.rob)),
         }
     }
 
+    /// Kleene's ∨; robustness is the maximum, NaN when the result is unknown.
     #[inline]
     pub(crate) fn or(self, o: Val) -> Val {
+        let truth = self.truth.or(o.truth);
         Val {
-            truth: self.truth.or(o.truth),
-            rob: self.rob.max(o.rob),
+            truth,
+            rob: no_margin_if_unknown(truth, self.rob.max(o.rob)),
         }
     }
 
@@ -97,11 +102,22 @@ pub struct ContextVerdict {
     best_dist: f64,
 }
 
+/// An unknown value's robustness is NaN; a known one keeps its margin.
+#[inline]
+fn no_margin_if_unknown(t: Truth, rob: f64) -> f64 {
+    if t == Truth::Unknown {
+        f64::NAN
+    } else {
+        rob
+    }
+}
+
 impl ContextVerdict {
-    /// One complete binding's value: ∃ is max; the nearest satisfying binding is kept.
+    /// One complete binding's value: ∃ is max (NaN while the verdict is unknown); the
+    /// nearest satisfying binding is kept.
     pub(crate) fn record(&mut self, v: Val, distance: impl FnOnce() -> f64, b: &Binding) {
         self.truth = self.truth.or(v.truth);
-        self.rob = self.rob.max(v.rob);
+        self.rob = no_margin_if_unknown(self.truth, self.rob.max(v.rob));
         if v.truth == Truth::True {
             self.satisfying += 1;
             let distance = distance();
@@ -142,7 +158,7 @@ pub struct Evaluator {
     /// The tapes' registers (reused buffers).
     regs: Vec<Val>,
     truths: Vec<Truth>,
-    vars: Vec<f64>,
+    vars: crate::tape::Vars,
 }
 
 #[inline]
@@ -179,7 +195,7 @@ impl Evaluator {
             tape: true,
             regs: Vec::new(),
             truths: Vec::new(),
-            vars: Vec::new(),
+            vars: Default::default(),
         }
     }
 
@@ -520,8 +536,9 @@ impl Evaluator {
         for v in out.iter_mut() {
             *v = ContextVerdict::default();
         }
+        let ego = f.ego.filter(|&e| f.objects[e].class == c.role_class[0]);
         for (gi, g) in c.groups.iter().enumerate() {
-            let Some(ego) = f.ego.filter(|&e| f.objects[e].class == c.role_class[0]) else {
+            let Some(ego) = ego else {
                 for &ci in &g.contexts {
                     out[ci].truth = Truth::Unknown;
                     out[ci].rob = f64::NAN;
@@ -530,24 +547,20 @@ impl Evaluator {
             };
             let mut b: Binding = [UNBOUND; MAX_ROLES];
             b[0] = ego as u32;
-            let tuples = Self::candidate_tuples(c, g, f);
-            if self.tape && tuples == 1 {
-                // One candidate per role: bind each directly, unless that repeats an object.
-                let mut repeated = false;
-                for (level, r) in g.order.iter().enumerate().skip(1) {
-                    let o = f.by_class[c.role_class[r.0].0]
-                        .iter()
-                        .copied()
-                        .find(|&o| o != b[0])
-                        .unwrap_or(UNBOUND);
-                    repeated |= g.order[..level].iter().any(|p| b[p.0] == o);
-                    b[r.0] = o;
-                }
+            if self.tape && Self::only_binding(g, f, &mut b) {
+                // Unless that repeats an object, the frame's only binding.
+                let repeated = g.shared_class
+                    && (g.others.iter().enumerate())
+                        .any(|(i, r)| g.others[..i].iter().any(|p| b[p.0] == b[r.0]));
                 if !repeated {
                     self.run_tape(c, &c.tapes[gi], f, &b, true, out);
                 }
                 continue;
             }
+            for r in &g.others {
+                b[r.0] = UNBOUND;
+            }
+            let tuples = Self::candidate_tuples(c, g, f);
             if self.tape && (1..=TAPE_BINDINGS).contains(&tuples) {
                 self.on_tape(c, &c.tapes[gi], g, 1, f, &mut b, out);
                 continue;
@@ -559,6 +572,22 @@ impl Evaluator {
             self.alive[0] = first;
             self.joint(c, g, 0, f, &mut b, out);
         }
+    }
+
+    /// Bind each role after ego to its candidate, if every one has exactly one (ego is
+    /// no candidate); false otherwise.
+    #[inline]
+    fn only_binding(g: &crate::compile::Group, f: &SlotFrame, b: &mut Binding) -> bool {
+        let ego = b[0];
+        for &(role, class) in &g.others {
+            let o = match f.by_class.get(class).map(Vec::as_slice) {
+                Some(&[o]) if o != ego => o,
+                Some(&[a, o]) | Some(&[o, a]) if a == ego => o,
+                _ => return false,
+            };
+            b[role % MAX_ROLES] = o;
+        }
+        true
     }
 
     /// How many tuples of candidates the frame has for the group's roles other than ego:

@@ -18,6 +18,43 @@ use crate::compile::{Atom, Compiled, Group, Op, Program, MAX_ROLES};
 use crate::eval::{compare, Binding, ContextVerdict, Evaluator, Val};
 use crate::layout::SlotFrame;
 
+/// How many variables a tape may have: its variable numbers are `u16`.
+pub const VARS: usize = 1 << 16;
+
+/// The variables of one binding, by a tape's variable number. The buffer has room for
+/// every number a `u16` can hold, so that no read needs a bounds check; the pages no
+/// tape reaches are never touched.
+pub struct Vars(Box<[f64; VARS]>);
+
+impl Default for Vars {
+    fn default() -> Self {
+        let zeros = vec![0.0; VARS].into_boxed_slice();
+        match zeros.try_into() {
+            Ok(b) => Vars(b),
+            Err(_) => unreachable!("the buffer has VARS entries"),
+        }
+    }
+}
+
+impl std::fmt::Debug for Vars {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Vars")
+    }
+}
+
+impl Clone for Vars {
+    fn clone(&self) -> Self {
+        Vars::default()
+    }
+}
+
+impl Vars {
+    #[inline]
+    fn at(&self, v: u16) -> f64 {
+        self.0[v as usize]
+    }
+}
+
 /// A linear atom of at most two terms: `k + c₀·x[v₀] + c₁·x[v₁] op 0`. A missing term
 /// reads variable 0, the constant 0, with coefficient 0.
 #[derive(Clone, Copy, Debug)]
@@ -26,6 +63,7 @@ struct Lin2 {
     c: [f64; 2],
     v: [u16; 2],
     op: CmpOp,
+    accept: u8,
 }
 
 /// A longer linear atom: `k + Σ terms[start..end] op 0`.
@@ -35,6 +73,7 @@ struct LinN {
     end: u32,
     k: f64,
     op: CmpOp,
+    accept: u8,
 }
 
 /// A register reference with this bit set reads the register negated.
@@ -59,7 +98,9 @@ enum Step {
 pub struct Tape {
     /// The distinct (role, slot) pairs read; variable 0 is the constant 0.
     vars: Vec<(u8, u16)>,
+    /// The short linear atoms, all `> 0` or `≥ 0`: the first `strict` of them `> 0`.
     lin2: Vec<Lin2>,
+    strict: u32,
     lin_n: Vec<LinN>,
     /// Terms of the long linear atoms: (coefficient, variable).
     terms: Vec<(f64, u16)>,
@@ -110,6 +151,15 @@ impl Bits {
             Truth::Unknown => self.unknown[w] |= b,
             Truth::False => {}
         }
+    }
+
+    /// Register `i` is `v op 0`, where `accept` is [`accepts`]`(op)`.
+    #[inline]
+    fn test(&mut self, i: usize, v: f64, accept: u8) {
+        let (t, u) = test(v, accept);
+        let (w, s) = (i / 64 % WORDS, i % 64);
+        self.truth[w] |= t << s;
+        self.unknown[w] |= u << s;
     }
 
     #[inline]
@@ -185,27 +235,40 @@ impl Tape {
         }
         // Registers in the order the run fills them.
         let kind = |a: &u32| match &c.atoms[*a as usize] {
-            Atom::Linear { terms, .. } if terms.len() <= 2 => 0,
-            Atom::Linear { .. } => 1,
-            Atom::Bool { .. } => 2,
-            Atom::Count(_) => 3,
+            Atom::Linear { terms, op, .. } if terms.len() <= 2 => match op {
+                CmpOp::Gt | CmpOp::Lt => 0,
+                CmpOp::Ge | CmpOp::Le => 1,
+                CmpOp::Eq | CmpOp::Ne => 2,
+            },
+            Atom::Linear { .. } => 2,
+            Atom::Bool { .. } => 3,
+            Atom::Count(_) => 4,
         };
         used.sort_by_key(kind);
         let mut atom_reg = vec![None; c.atoms.len()];
         for (r, &a) in used.iter().enumerate() {
             atom_reg[a as usize] = Some(r as u32);
             match &c.atoms[a as usize] {
-                Atom::Linear { terms, k, op } if terms.len() <= 2 => {
+                Atom::Linear { terms, k, op } if terms.len() <= 2 && kind(&a) <= 1 => {
+                    // `v < 0` as `−v > 0`, `v ≤ 0` as `−v ≥ 0`: negation is exact and
+                    // keeps the robustness, and leaves two tests, `> 0` and `≥ 0`.
+                    let (sign, op) = match op {
+                        CmpOp::Lt => (-1.0, CmpOp::Gt),
+                        CmpOp::Le => (-1.0, CmpOp::Ge),
+                        op => (1.0, *op),
+                    };
                     let mut l = Lin2 {
-                        k: *k,
+                        k: sign * k,
                         c: [0.0; 2],
                         v: [0; 2],
-                        op: *op,
+                        op,
+                        accept: accepts(op),
                     };
                     for (j, &(coef, role, slot)) in terms.iter().enumerate() {
-                        l.c[j] = coef;
+                        l.c[j] = sign * coef;
                         l.v[j] = tape.var(role, slot);
                     }
+                    tape.strict += u32::from(op == CmpOp::Gt);
                     tape.lin2.push(l);
                 }
                 Atom::Linear { terms, k, op } => {
@@ -219,6 +282,7 @@ impl Tape {
                         end: tape.terms.len() as u32,
                         k: *k,
                         op: *op,
+                        accept: accepts(*op),
                     });
                 }
                 Atom::Bool { role, slot } => {
@@ -285,6 +349,11 @@ impl Tape {
         }
     }
 
+    /// How many distinct signals (role, slot) the tape reads.
+    pub fn signals(&self) -> usize {
+        self.vars.len() - 1
+    }
+
     fn atoms(&self) -> usize {
         self.lin2.len() + self.lin_n.len() + self.bools.len() + self.counts.len()
     }
@@ -305,49 +374,75 @@ impl Tape {
 
     /// The variables of binding `b`, in `x`: a missing object or signal is NaN.
     #[inline]
-    fn gather(&self, f: &SlotFrame, b: &Binding, x: &mut Vec<f64>) {
-        // Where each bound role's slots begin: one lookup per role, not per variable.
-        let mut base = [usize::MAX; crate::compile::MAX_ROLES];
+    fn gather(&self, f: &SlotFrame, b: &Binding, x: &mut Vars) {
+        // Where each bound role's slots begin: one lookup per role, not per variable. An
+        // unbound role begins so far out that every slot of it reads as missing.
+        const NOWHERE: usize = usize::MAX >> 1;
+        let mut base = [NOWHERE; MAX_ROLES];
         for &r in &self.roles {
             let r = r as usize % MAX_ROLES;
             if let Some(row) = f.objects.get(b[r] as usize) {
                 base[r] = row.base as usize;
             }
         }
-        if x.len() != self.vars.len() {
-            x.resize(self.vars.len(), 0.0);
+        for (i, &(role, slot)) in self.vars.iter().enumerate().skip(1) {
+            let at = base[role as usize % MAX_ROLES] + slot as usize;
+            x.0[i as u16 as usize] = f.slots.get(at).copied().unwrap_or(f64::NAN);
         }
-        for (x, &(role, slot)) in x.iter_mut().zip(&self.vars) {
-            *x = base[role as usize % MAX_ROLES]
-                .checked_add(slot as usize)
-                .and_then(|i| f.slots.get(i))
-                .copied()
-                .unwrap_or(f64::NAN);
-        }
-        if let Some(zero) = x.first_mut() {
-            *zero = 0.0;
-        }
+        x.0[0] = 0.0;
     }
 
     /// The value of each linear atom, in register order, to `put`.
     #[inline]
-    fn linear(&self, x: &[f64], mut put: impl FnMut(usize, f64, CmpOp)) {
-        let at = |v: u16| x.get(v as usize).copied().unwrap_or(f64::NAN);
+    fn linear(&self, x: &Vars, mut put: impl FnMut(usize, f64, CmpOp, u8)) {
+        let at = |v: u16| x.at(v);
         for (i, l) in self.lin2.iter().enumerate() {
-            put(i, l.k + l.c[0] * at(l.v[0]) + l.c[1] * at(l.v[1]), l.op);
+            let v = l.k + l.c[0] * at(l.v[0]) + l.c[1] * at(l.v[1]);
+            put(i, v, l.op, l.accept);
         }
         let n = self.lin2.len();
         for (i, l) in self.lin_n.iter().enumerate() {
-            let mut v = l.k;
-            for &(coef, var) in self
-                .terms
-                .get(l.start as usize..l.end as usize)
-                .unwrap_or(&[])
-            {
-                v += coef * at(var);
-            }
-            put(n + i, v, l.op);
+            put(n + i, self.sum(l, x), l.op, l.accept);
         }
+    }
+
+    /// The truth and unknown bits of the linear atoms when they fit one word: kept in
+    /// registers rather than stored per atom.
+    #[inline]
+    fn linear_word(&self, x: &Vars) -> (u64, u64) {
+        let at = |v: u16| x.at(v);
+        let (mut truth, mut unknown) = (0, 0);
+        let (strict, weak) = self.lin2.split_at((self.strict as usize).min(self.lin2.len()));
+        // One comparison per atom: NaN is neither greater nor equal, and unordered.
+        for (i, l) in strict.iter().enumerate() {
+            let v = l.k + l.c[0] * at(l.v[0]) + l.c[1] * at(l.v[1]);
+            truth |= u64::from(v > 0.0) << (i % 64);
+            unknown |= u64::from(v.is_nan()) << (i % 64);
+        }
+        for (i, l) in weak.iter().enumerate() {
+            let i = strict.len() + i;
+            let v = l.k + l.c[0] * at(l.v[0]) + l.c[1] * at(l.v[1]);
+            truth |= u64::from(v >= 0.0) << (i % 64);
+            unknown |= u64::from(v.is_nan()) << (i % 64);
+        }
+        for (i, l) in self.lin_n.iter().enumerate() {
+            let (t, u) = test(self.sum(l, x), l.accept);
+            let i = self.lin2.len() + i;
+            truth |= t << (i % 64);
+            unknown |= u << (i % 64);
+        }
+        (truth, unknown)
+    }
+
+    /// A long linear atom's value.
+    #[inline]
+    fn sum(&self, l: &LinN, x: &Vars) -> f64 {
+        let at = |v: u16| x.at(v);
+        let terms = self.terms.get(l.start as usize..l.end as usize);
+        terms
+            .unwrap_or(&[])
+            .iter()
+            .fold(l.k, |v, &(coef, var)| v + coef * at(var))
     }
 
     /// Evaluate the tape with robustness under a complete binding `b` and record each
@@ -360,7 +455,7 @@ impl Tape {
         f: &SlotFrame,
         b: &Binding,
         unique: bool,
-        x: &mut Vec<f64>,
+        x: &mut Vars,
         regs: &mut Vec<Val>,
         out: &mut [ContextVerdict],
     ) {
@@ -369,10 +464,10 @@ impl Tape {
             regs.resize(self.len(), Val::TRUE);
         }
         let (atoms, steps) = regs.split_at_mut(self.atoms());
-        self.linear(x, |i, v, op| atoms[i] = compare(v, op));
+        self.linear(x, |i, v, op, _| atoms[i] = compare(v, op));
         let mut i = self.lin2.len() + self.lin_n.len();
         for &v in &self.bools {
-            atoms[i] = Val::of_bool(x.get(v as usize).copied().unwrap_or(f64::NAN));
+            atoms[i] = Val::of_bool(x.at(v));
             i += 1;
         }
         for &a in &self.counts {
@@ -411,7 +506,7 @@ impl Tape {
         f: &SlotFrame,
         b: &Binding,
         unique: bool,
-        x: &mut Vec<f64>,
+        x: &mut Vars,
         regs: &mut Vec<Truth>,
         out: &mut [ContextVerdict],
     ) {
@@ -427,18 +522,22 @@ impl Tape {
         c: &Compiled,
         f: &SlotFrame,
         b: &Binding,
-        x: &mut Vec<f64>,
+        x: &mut Vars,
         regs: &mut Vec<Truth>,
         mut emit: impl FnMut(usize, Truth),
     ) {
         self.gather(f, b, x);
         let mut bits = Bits::default();
-        self.linear(x, |i, v, op| bits.set(i, truth_of(v, op)));
+        if self.atoms() <= 64 {
+            (bits.truth[0], bits.unknown[0]) = self.linear_word(x);
+        } else {
+            self.linear(x, |i, v, _, accept| bits.test(i, v, accept));
+        }
         let mut i = self.lin2.len() + self.lin_n.len();
         for &v in &self.bools {
             bits.set(
                 i,
-                Val::of_bool(x.get(v as usize).copied().unwrap_or(f64::NAN)).truth,
+                Val::of_bool(x.at(v)).truth,
             );
             i += 1;
         }
@@ -571,20 +670,26 @@ fn literal(p: &Program) -> Option<(u32, bool)> {
     }
 }
 
-/// `v op 0` in three values; NaN (a missing signal) is unknown.
+/// `v op 0` as a truth bit and an unknown bit, where `accept` is [`accepts`]`(op)`:
+/// branch-free, as the sign class of `v` indexes the accepted classes.
 #[inline]
-fn truth_of(v: f64, op: CmpOp) -> Truth {
-    if v.is_nan() {
-        return Truth::Unknown;
+fn test(v: f64, accept: u8) -> (u64, u64) {
+    let nan = v.is_nan();
+    // 0 negative, 1 zero, 2 positive, 3 NaN (which no comparison accepts).
+    let class = u32::from(v > 0.0) * 2 + u32::from(v == 0.0) + u32::from(nan) * 3;
+    (u64::from((accept >> class) & 1), u64::from(nan))
+}
+
+/// The signs of `v` for which `v op 0` holds, as bits: 1 negative, 2 zero, 4 positive.
+const fn accepts(op: CmpOp) -> u8 {
+    match op {
+        CmpOp::Lt => 1,
+        CmpOp::Le => 1 | 2,
+        CmpOp::Eq => 2,
+        CmpOp::Ne => 1 | 4,
+        CmpOp::Ge => 2 | 4,
+        CmpOp::Gt => 4,
     }
-    Truth::from_bool(match op {
-        CmpOp::Gt => v > 0.0,
-        CmpOp::Ge => v >= 0.0,
-        CmpOp::Lt => v < 0.0,
-        CmpOp::Le => v <= 0.0,
-        CmpOp::Eq => v == 0.0,
-        CmpOp::Ne => v != 0.0,
-    })
 }
 
 /// How many complete bindings a frame may have for a group to be evaluated on its tape

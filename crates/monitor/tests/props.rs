@@ -17,6 +17,7 @@ fn model(text: &str) -> Model {
 
 const OVERTAKING: &str = include_str!("../../../examples/overtaking.tsc");
 const PRINTED: &str = include_str!("../../../tests/fixtures/paper-as-printed.tsc");
+const COMPARISONS: &str = include_str!("../../../tests/fixtures/comparisons.tsc");
 
 /// Values near the boundaries the contexts test, so that strict and non-strict
 /// comparisons both get exercised.
@@ -232,18 +233,21 @@ proptest! {
     fn tapes_agree_with_the_enumeration(f in frame()) {
         check_tape(&model(OVERTAKING), &f)?;
         check_tape(&model(PRINTED), &f)?;
+        check_tape(&model(COMPARISONS), &f)?;
     }
 
     #[test]
     fn manoeuvre_tapes_agree_with_the_node_evaluator(f in frame()) {
         check_node_tapes(&model(OVERTAKING), &f)?;
         check_node_tapes(&model(PRINTED), &f)?;
+        check_node_tapes(&model(COMPARISONS), &f)?;
     }
 
     #[test]
     fn compiled_contexts_agree_with_the_reference(f in frame()) {
         check_frame(&model(OVERTAKING), &f)?;
         check_frame(&model(PRINTED), &f)?;
+        check_frame(&model(COMPARISONS), &f)?;
     }
 }
 
