@@ -489,12 +489,35 @@ impl Builder<'_> {
                     *roles |= 1 << r;
                     terms.push((c, r, s));
                 }
-                let a = self.atom(Atom::Linear {
-                    terms,
-                    k: diff.constant,
-                    op: *op,
-                });
-                Self::push(p, Op::Atom(a))
+                // One atom for a comparison and its complement, and for `a < b` and
+                // `b > a`: `≥`, `≤`, `=` become ¬`<`, ¬`>`, ¬`≠` (Kleene's ¬ keeps NaN
+                // unknown; robustness only changes sign), and the first coefficient is
+                // made positive. Both are exact in floating point.
+                let (mut op, negated) = match op {
+                    CmpOp::Ge => (CmpOp::Lt, true),
+                    CmpOp::Le => (CmpOp::Gt, true),
+                    CmpOp::Eq => (CmpOp::Ne, true),
+                    op => (*op, false),
+                };
+                let mut k = diff.constant;
+                if terms.first().is_some_and(|t| t.0 < 0.0) {
+                    for t in &mut terms {
+                        t.0 = -t.0;
+                    }
+                    k = -k;
+                    op = match op {
+                        CmpOp::Lt => CmpOp::Gt,
+                        CmpOp::Gt => CmpOp::Lt,
+                        op => op,
+                    };
+                }
+                let a = self.atom(Atom::Linear { terms, k, op });
+                let a = Self::push(p, Op::Atom(a));
+                if negated {
+                    Self::push(p, Op::Not(a))
+                } else {
+                    a
+                }
             }
             Formula::Count(region, op, n) => {
                 let road_class = self.model.roles[region.road.0].class;

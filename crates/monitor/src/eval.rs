@@ -112,7 +112,24 @@ fn no_margin_if_unknown(t: Truth, rob: f64) -> f64 {
     }
 }
 
+/// A count atom's region under a binding: the road's bounds, the centre object and its
+/// x.
+pub(crate) type Region = (f64, f64, u32, f64);
+
 impl ContextVerdict {
+    /// The verdict when `b` is the frame's only binding and its value is `t`.
+    #[inline]
+    pub(crate) fn only(t: Truth, b: &Binding) -> ContextVerdict {
+        let holds = t == Truth::True;
+        ContextVerdict {
+            truth: t,
+            rob: Val::of_truth(t).rob,
+            satisfying: u32::from(holds),
+            best: if holds { *b } else { [UNBOUND; MAX_ROLES] },
+            best_dist: if holds { 0.0 } else { f64::INFINITY },
+        }
+    }
+
     /// One complete binding's value: ∃ is max (NaN while the verdict is unknown); the
     /// nearest satisfying binding is kept.
     pub(crate) fn record(&mut self, v: Val, distance: impl FnOnce() -> f64, b: &Binding) {
@@ -264,9 +281,9 @@ impl Evaluator {
         v
     }
 
-    /// A count atom's truth alone.
-    pub(crate) fn count_truth(ca: &CountAtom, f: &SlotFrame, b: &Binding) -> Truth {
-        let (lo, hi, centre, cx) = Self::count_region(ca, f, b);
+    /// A count atom's truth alone, in its region ([`Self::count_region`]).
+    pub(crate) fn count_truth(ca: &CountAtom, f: &SlotFrame, region: Region) -> Truth {
+        let (lo, hi, centre, cx) = region;
         let (mut sure, mut maybe) = (0u32, 0u32);
         for &o in &f.by_class[ca.class.0] {
             if o == centre {
@@ -309,7 +326,7 @@ impl Evaluator {
     }
 
     /// A count atom's region under `b`: the road's bounds, the centre object and its x.
-    fn count_region(ca: &CountAtom, f: &SlotFrame, b: &Binding) -> (f64, f64, u32, f64) {
+    fn count_region(ca: &CountAtom, f: &SlotFrame, b: &Binding) -> Region {
         let lo = Self::get(f, b, ca.road, ca.lo);
         let hi = Self::get(f, b, ca.road, ca.hi);
         (
@@ -533,27 +550,37 @@ impl Evaluator {
     /// Every context monitor on one frame, in `out` (one verdict per context): contexts
     /// that bind the same roles share one enumeration of bindings and their atoms.
     pub fn contexts(&mut self, c: &Compiled, f: &SlotFrame, out: &mut [ContextVerdict]) {
-        for v in out.iter_mut() {
-            *v = ContextVerdict::default();
-        }
         let ego = f.ego.filter(|&e| f.objects[e].class == c.role_class[0]);
         for (gi, g) in c.groups.iter().enumerate() {
-            let Some(ego) = ego else {
-                for &ci in &g.contexts {
-                    out[ci].truth = Truth::Unknown;
-                    out[ci].rob = f64::NAN;
-                }
-                continue;
-            };
+            let tape = &c.tapes[gi];
             let mut b: Binding = [UNBOUND; MAX_ROLES];
-            b[0] = ego as u32;
-            if self.tape && Self::only_binding(g, f, &mut b) {
+            if let Some(ego) = ego {
+                b[0] = ego as u32;
+            }
+            if ego.is_some() && self.tape && Self::only_binding(g, f, &mut b) {
                 // Unless that repeats an object, the frame's only binding.
                 let repeated = g.shared_class
                     && (g.others.iter().enumerate())
                         .any(|(i, r)| g.others[..i].iter().any(|p| b[p.0] == b[r.0]));
+                if !repeated && !self.exact && tape.bits() {
+                    // Each of the group's verdicts is this binding's: written, not merged.
+                    let (vars, truths) = (&mut self.vars, &mut self.truths);
+                    tape.truths(c, f, &b, vars, truths, |ci, t| {
+                        out[ci] = ContextVerdict::only(t, &b)
+                    });
+                    continue;
+                }
+                Self::reset(g, out);
                 if !repeated {
-                    self.run_tape(c, &c.tapes[gi], f, &b, true, out);
+                    self.run_tape(c, tape, f, &b, true, out);
+                }
+                continue;
+            }
+            Self::reset(g, out);
+            if ego.is_none() {
+                for &ci in &g.contexts {
+                    out[ci].truth = Truth::Unknown;
+                    out[ci].rob = f64::NAN;
                 }
                 continue;
             }
@@ -571,6 +598,13 @@ impl Evaluator {
             first.extend(g.contexts.iter().map(|&ci| (ci, Val::TRUE)));
             self.alive[0] = first;
             self.joint(c, g, 0, f, &mut b, out);
+        }
+    }
+
+    /// The group's verdicts before any binding is recorded: false, no margin.
+    fn reset(g: &crate::compile::Group, out: &mut [ContextVerdict]) {
+        for &ci in &g.contexts {
+            out[ci] = ContextVerdict::default();
         }
     }
 

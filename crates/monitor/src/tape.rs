@@ -76,6 +76,16 @@ struct LinN {
     accept: u8,
 }
 
+/// A count atom: its index in [`Compiled::atoms`] and the variables of its region's
+/// bounds and centre, gathered with the others.
+#[derive(Clone, Copy, Debug)]
+struct CountReg {
+    atom: u32,
+    lo: u16,
+    hi: u16,
+    centre_x: u16,
+}
+
 /// A register reference with this bit set reads the register negated.
 const NEG: u32 = 1 << 31;
 
@@ -107,7 +117,7 @@ pub struct Tape {
     /// Boolean atoms, by variable.
     bools: Vec<u16>,
     /// Count atoms, by their index in [`Compiled::atoms`].
-    counts: Vec<u32>,
+    counts: Vec<CountReg>,
     steps: Vec<Step>,
     children: Vec<u32>,
     /// Each context of the group and the register reference of its node's value.
@@ -289,7 +299,15 @@ impl Tape {
                     let v = tape.var(*role, *slot);
                     tape.bools.push(v);
                 }
-                Atom::Count(_) => tape.counts.push(a),
+                Atom::Count(ca) => {
+                    let count = CountReg {
+                        atom: a,
+                        lo: tape.var(ca.road, ca.lo),
+                        hi: tape.var(ca.road, ca.hi),
+                        centre_x: tape.var(ca.centre, ca.centre_x),
+                    };
+                    tape.counts.push(count);
+                }
             }
         }
         let mut b = TapeBuilder {
@@ -412,7 +430,9 @@ impl Tape {
     fn linear_word(&self, x: &Vars) -> (u64, u64) {
         let at = |v: u16| x.at(v);
         let (mut truth, mut unknown) = (0, 0);
-        let (strict, weak) = self.lin2.split_at((self.strict as usize).min(self.lin2.len()));
+        let (strict, weak) = self
+            .lin2
+            .split_at((self.strict as usize).min(self.lin2.len()));
         // One comparison per atom: NaN is neither greater nor equal, and unordered.
         for (i, l) in strict.iter().enumerate() {
             let v = l.k + l.c[0] * at(l.v[0]) + l.c[1] * at(l.v[1]);
@@ -470,8 +490,8 @@ impl Tape {
             atoms[i] = Val::of_bool(x.at(v));
             i += 1;
         }
-        for &a in &self.counts {
-            if let Atom::Count(ca) = &c.atoms[a as usize] {
+        for r in &self.counts {
+            if let Atom::Count(ca) = &c.atoms[r.atom as usize] {
                 atoms[i] = Evaluator::count(ca, f, b);
             }
             i += 1;
@@ -535,15 +555,14 @@ impl Tape {
         }
         let mut i = self.lin2.len() + self.lin_n.len();
         for &v in &self.bools {
-            bits.set(
-                i,
-                Val::of_bool(x.at(v)).truth,
-            );
+            bits.set(i, Val::of_bool(x.at(v)).truth);
             i += 1;
         }
-        for &a in &self.counts {
-            if let Atom::Count(ca) = &c.atoms[a as usize] {
-                bits.set(i, Evaluator::count_truth(ca, f, b));
+        for r in &self.counts {
+            if let Some(Atom::Count(ca)) = c.atoms.get(r.atom as usize) {
+                let centre = b[ca.centre as usize % MAX_ROLES];
+                let region = (x.at(r.lo), x.at(r.hi), centre, x.at(r.centre_x));
+                bits.set(i, Evaluator::count_truth(ca, f, region));
             }
             i += 1;
         }
