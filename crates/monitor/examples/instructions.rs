@@ -38,9 +38,14 @@ fn main() {
         "contexts" => {
             let mut ev = Evaluator::new(&c);
             let mut out = vec![Default::default(); c.contexts.len()];
+            let one = std::env::var_os("ONE").is_some();
             for i in 0..n {
                 ev.begin_frame();
-                ev.contexts(&c, &frames[i % frames.len()], &mut out);
+                ev.contexts(
+                    &c,
+                    &frames[if one { 7 } else { i % frames.len() }],
+                    &mut out,
+                );
                 black_box(&out);
             }
         }

@@ -97,7 +97,8 @@ pub struct ContextVerdict {
     pub rob: f64,
     /// How many bindings satisfy the context.
     pub satisfying: u32,
-    /// The satisfying binding whose objects are nearest to ego.
+    /// The satisfying binding whose objects are nearest to ego; only meaningful when the
+    /// truth is true.
     pub best: Binding,
     best_dist: f64,
 }
@@ -117,16 +118,16 @@ fn no_margin_if_unknown(t: Truth, rob: f64) -> f64 {
 pub(crate) type Region = (f64, f64, u32, f64);
 
 impl ContextVerdict {
-    /// The verdict when `b` is the frame's only binding and its value is `t`.
+    /// Make this the verdict of `b`, the frame's only binding, whose value is `t`.
     #[inline]
-    pub(crate) fn only(t: Truth, b: &Binding) -> ContextVerdict {
+    pub(crate) fn only(&mut self, t: Truth, b: &Binding) {
         let holds = t == Truth::True;
-        ContextVerdict {
-            truth: t,
-            rob: Val::of_truth(t).rob,
-            satisfying: u32::from(holds),
-            best: if holds { *b } else { [UNBOUND; MAX_ROLES] },
-            best_dist: if holds { 0.0 } else { f64::INFINITY },
+        self.truth = t;
+        self.rob = Val::of_truth(t).rob;
+        self.satisfying = u32::from(holds);
+        if holds {
+            self.best = *b;
+            self.best_dist = 0.0;
         }
     }
 
@@ -565,9 +566,7 @@ impl Evaluator {
                 if !repeated && !self.exact && tape.bits() {
                     // Each of the group's verdicts is this binding's: written, not merged.
                     let (vars, truths) = (&mut self.vars, &mut self.truths);
-                    tape.truths(c, f, &b, vars, truths, |ci, t| {
-                        out[ci] = ContextVerdict::only(t, &b)
-                    });
+                    tape.truths(c, f, &b, vars, truths, |ci, t| out[ci].only(t, &b));
                     continue;
                 }
                 Self::reset(g, out);

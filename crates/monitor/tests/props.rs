@@ -188,7 +188,9 @@ fn check_tape(m: &Model, f: &Frame) -> Result<(), TestCaseError> {
                 }
             }
             prop_assert_eq!(got.satisfying, want.satisfying, "context {}", ci);
-            prop_assert_eq!(got.best, want.best, "context {}", ci);
+            if want.truth == Truth::True {
+                prop_assert_eq!(got.best, want.best, "context {}", ci);
+            }
         }
     }
     Ok(())
