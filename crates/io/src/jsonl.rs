@@ -49,6 +49,11 @@ pub struct Decoder {
     error: Option<(String, String)>,
     t: Option<f64>,
     fast: crate::scan::Scratch,
+    shape: crate::shape::Shape,
+    /// Lines in a row that did not have the shape; a new one is learnt from the first
+    /// miss and then at every power of two, so that lines of changing shapes cost little.
+    misses: u32,
+    by_shape: u64,
 }
 
 impl Decoder {
@@ -59,11 +64,28 @@ impl Decoder {
         line: &str,
         out: &mut SlotFrame,
     ) -> Result<(), DecodeError> {
-        // The common, well-formed line takes the fast path; anything else the full one.
-        if crate::scan::decode(layout, line, out, &mut self.fast).is_ok() {
+        // A line of the last shape is read by its values alone; another well-formed line
+        // takes the fast path; anything else the full one.
+        if self.shape.apply(layout, line, out).is_ok() {
+            self.misses = 0;
+            self.by_shape += 1;
             return Ok(());
         }
-        self.decode_full(layout, line, out)
+        let learn = self.misses.count_ones() <= 1;
+        self.misses = self.misses.saturating_add(1);
+        match crate::scan::decode(layout, line, out, &mut self.fast, learn) {
+            Ok(true) => {
+                self.shape.learn(layout, line, &self.fast.marks, out);
+                Ok(())
+            }
+            Ok(false) => Ok(()),
+            Err(_) => self.decode_full(layout, line, out),
+        }
+    }
+
+    /// How many lines were read by their shape ([`crate::shape`]).
+    pub fn read_by_shape(&self) -> u64 {
+        self.by_shape
     }
 
     /// The full decoder: every line, every error named by its field.

@@ -6,6 +6,7 @@
 pub mod jsonl;
 pub mod mapping;
 pub mod scan;
+pub mod shape;
 pub mod write;
 
 use std::io::BufRead;
@@ -37,7 +38,7 @@ pub enum Next {
 }
 
 enum Kind {
-    Jsonl(Decoder),
+    Jsonl(Box<Decoder>),
     Csv(Box<CsvSource>),
 }
 
@@ -72,7 +73,7 @@ impl<R: BufRead> Input<R> {
     pub fn jsonl(reader: R) -> Input<R> {
         Input {
             lines: LineReader::new(reader),
-            kind: Kind::Jsonl(Decoder::default()),
+            kind: Kind::Jsonl(Box::default()),
         }
     }
 

@@ -11,17 +11,50 @@ pub struct GiveUp;
 
 type R<T> = Result<T, GiveUp>;
 
+/// An attribute value, with the marks of its scalars (`NO_MARK` when not recording).
 #[derive(Clone, Copy)]
 enum Raw {
-    Num(f64),
-    Bool(bool),
-    Vec2(f64, f64),
+    Num(f64, usize),
+    Bool(bool, usize),
+    Vec2(f64, f64, [usize; 2]),
+    Null(usize),
 }
 
-struct Scan<'a> {
+const NO_MARK: usize = usize::MAX;
+
+/// A scalar of the line (number, `true`, `false`, `null`) and where its value goes:
+/// recorded while a line's shape is learnt ([`crate::shape`]).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Mark {
+    pub start: u32,
+    pub end: u32,
+    pub to: To,
+}
+
+/// Where a scalar goes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum To {
+    /// The frame's time stamp.
+    Time,
+    /// A number slot (absolute index into the frame's slots); `null` leaves it missing.
+    Num(u32),
+    /// A boolean slot: `true`, `false`, 0, 1, or `null`.
+    Bool(u32),
+    /// Must be `null` (a vector attribute that is missing as a whole).
+    Null,
+    /// Read and ignored (a key no class has, or an attribute the object's class lacks).
+    Skip,
+}
+
+pub(crate) struct Scan<'a> {
     s: &'a str,
     b: &'a [u8],
     i: usize,
+    /// Whether to record marks, and the marks recorded.
+    record: bool,
+    marks: Vec<Mark>,
+    /// Two scalars of the line went to one slot: the line's shape is not learnt.
+    repeated: bool,
 }
 
 /// Powers of ten exactly representable as f64.
@@ -48,6 +81,98 @@ fn has_less(w: u64, n: u8) -> u64 {
 }
 
 impl<'a> Scan<'a> {
+    pub(crate) fn new(line: &'a str) -> Scan<'a> {
+        Scan {
+            s: line,
+            b: line.as_bytes(),
+            i: 0,
+            record: false,
+            marks: Vec::new(),
+            repeated: false,
+        }
+    }
+
+    /// The bytes `text`, exactly, at the scan's position.
+    #[inline]
+    pub(crate) fn expect(&mut self, text: &[u8]) -> R<()> {
+        let end = self.i + text.len();
+        if self.b.get(self.i..end) != Some(text) {
+            return Err(GiveUp);
+        }
+        self.i = end;
+        Ok(())
+    }
+
+    pub(crate) fn at_end(&mut self) -> bool {
+        self.ws();
+        self.i == self.b.len()
+    }
+
+    /// A number, or `null` (none).
+    #[inline]
+    pub(crate) fn number_or_null(&mut self) -> R<Option<f64>> {
+        if self.peek() == Some(b'n') {
+            self.literal(b"null").map(|()| None)
+        } else {
+            self.number().map(Some)
+        }
+    }
+
+    /// A boolean as the slot holds it: `true`, `false`, 0 or 1; or `null` (none).
+    #[inline]
+    pub(crate) fn bool_or_null(&mut self) -> R<Option<f64>> {
+        match self.peek().ok_or(GiveUp)? {
+            b't' => self.literal(b"true").map(|()| Some(1.0)),
+            b'f' => self.literal(b"false").map(|()| Some(0.0)),
+            b'n' => self.literal(b"null").map(|()| None),
+            _ => match self.number()? {
+                x if x == 0.0 || x == 1.0 => Ok(Some(x)),
+                _ => Err(GiveUp),
+            },
+        }
+    }
+
+    pub(crate) fn null(&mut self) -> R<()> {
+        self.literal(b"null")
+    }
+
+    /// Any scalar: a number, `true`, `false` or `null`.
+    pub(crate) fn scalar(&mut self) -> R<()> {
+        match self.peek().ok_or(GiveUp)? {
+            b't' => self.literal(b"true"),
+            b'f' => self.literal(b"false"),
+            b'n' => self.literal(b"null"),
+            _ => self.number().map(|_| ()),
+        }
+    }
+
+    /// Record the scalar from `start` to the scan's position, going nowhere yet.
+    #[inline]
+    fn mark(&mut self, start: usize) -> usize {
+        if !self.record {
+            return NO_MARK;
+        }
+        self.marks.push(Mark {
+            start: start as u32,
+            end: self.i as u32,
+            to: To::Skip,
+        });
+        self.marks.len() - 1
+    }
+
+    /// Where the marked scalar goes.
+    fn send(&mut self, mark: usize, to: To) {
+        if mark == NO_MARK {
+            return;
+        }
+        if to != To::Skip && to != To::Null && self.marks.iter().any(|m| m.to == to) {
+            self.repeated = true;
+        }
+        if let Some(m) = self.marks.get_mut(mark) {
+            m.to = to;
+        }
+    }
+
     #[inline]
     fn ws(&mut self) {
         // Most lines have no white space between tokens: one test leaves at once.
@@ -109,7 +234,7 @@ impl<'a> Scan<'a> {
 
     /// A JSON number, strictly (no leading zeros, no `+`, digits around the point).
     #[inline]
-    fn number(&mut self) -> R<f64> {
+    pub(crate) fn number(&mut self) -> R<f64> {
         self.ws();
         let start = self.i;
         let b = self.b;
@@ -229,22 +354,35 @@ impl<'a> Scan<'a> {
                     }
                 }
             }
-            b't' => self.literal(b"true"),
-            b'f' => self.literal(b"false"),
-            b'n' => self.literal(b"null"),
-            _ => self.number().map(|_| ()),
+            c => {
+                let start = self.i;
+                match c {
+                    b't' => self.literal(b"true")?,
+                    b'f' => self.literal(b"false")?,
+                    b'n' => self.literal(b"null")?,
+                    _ => self.number().map(|_| ())?,
+                }
+                self.mark(start);
+                Ok(())
+            }
         }
     }
 
-    /// An attribute value; `None` for `null` (a missing signal).
-    fn raw(&mut self) -> R<Option<Raw>> {
+    /// An attribute value; `null` is a missing signal.
+    fn raw(&mut self) -> R<Raw> {
+        let start = self.i;
         match self.peek().ok_or(GiveUp)? {
-            b't' => self.literal(b"true").map(|()| Some(Raw::Bool(true))),
-            b'f' => self.literal(b"false").map(|()| Some(Raw::Bool(false))),
-            b'n' => self.literal(b"null").map(|()| None),
+            b't' => self
+                .literal(b"true")
+                .map(|()| Raw::Bool(true, self.mark(start))),
+            b'f' => self
+                .literal(b"false")
+                .map(|()| Raw::Bool(false, self.mark(start))),
+            b'n' => self.literal(b"null").map(|()| Raw::Null(self.mark(start))),
             b'{' => {
                 self.i += 1;
                 let (mut x, mut y) = (None, None);
+                let mut marks = [NO_MARK; 2];
                 if self.peek() == Some(b'}') {
                     self.i += 1;
                 } else {
@@ -253,13 +391,18 @@ impl<'a> Scan<'a> {
                         self.eat(b':')?;
                         match k {
                             "x" | "y" => {
+                                let start = self.i;
                                 let v = if self.peek() == Some(b'n') {
                                     self.literal(b"null")?;
                                     None
                                 } else {
                                     Some(self.number()?)
                                 };
-                                if k == "x" {
+                                // A repeated component: the last one counts, as in the
+                                // full decoder; the earlier one's mark goes nowhere.
+                                let c = usize::from(k == "y");
+                                marks[c] = self.mark(start);
+                                if c == 0 {
                                     x = v;
                                 } else {
                                     y = v;
@@ -277,12 +420,16 @@ impl<'a> Scan<'a> {
                         }
                     }
                 }
-                Ok(Some(Raw::Vec2(
+                Ok(Raw::Vec2(
                     x.unwrap_or(f64::NAN),
                     y.unwrap_or(f64::NAN),
-                )))
+                    marks,
+                ))
             }
-            b'-' | b'0'..=b'9' => self.number().map(|v| Some(Raw::Num(v))),
+            b'-' | b'0'..=b'9' => {
+                let v = self.number()?;
+                Ok(Raw::Num(v, self.mark(start)))
+            }
             _ => Err(GiveUp),
         }
     }
@@ -293,17 +440,37 @@ impl<'a> Scan<'a> {
 pub struct Scratch {
     attrs: Vec<(u16, Raw)>,
     ego: String,
+    /// The marks of the last line decoded with `learn`, if its shape can be learnt.
+    pub(crate) marks: Vec<Mark>,
 }
 
 /// Decode a line on the fast path, or give up. On success `out` holds the same frame the
-/// full decoder would produce.
-pub fn decode(layout: &Layout, line: &str, out: &mut SlotFrame, sc: &mut Scratch) -> R<()> {
-    out.clear(layout);
+/// full decoder would produce. With `learn`, returns whether `sc.marks` then describe
+/// every scalar of the line, for [`crate::shape::Shape::learn`].
+pub fn decode(
+    layout: &Layout,
+    line: &str,
+    out: &mut SlotFrame,
+    sc: &mut Scratch,
+    learn: bool,
+) -> R<bool> {
+    let mut marks = std::mem::take(&mut sc.marks);
+    marks.clear();
     let mut s = Scan {
         s: line,
         b: line.as_bytes(),
         i: 0,
+        record: learn,
+        marks,
+        repeated: false,
     };
+    let r = decode_scan(layout, &mut s, out, sc);
+    sc.marks = std::mem::take(&mut s.marks);
+    r.map(|()| learn && !s.repeated)
+}
+
+fn decode_scan(layout: &Layout, s: &mut Scan, out: &mut SlotFrame, sc: &mut Scratch) -> R<()> {
+    out.clear(layout);
     let mut t = None;
     let mut seen_objects = false;
     sc.ego.clear();
@@ -316,7 +483,13 @@ pub fn decode(layout: &Layout, line: &str, out: &mut SlotFrame, sc: &mut Scratch
         let key = s.string()?;
         s.eat(b':')?;
         match key {
-            "t" => t = Some(s.number()?),
+            "t" => {
+                s.ws();
+                let start = s.i;
+                t = Some(s.number()?);
+                let m = s.mark(start);
+                s.send(m, To::Time);
+            }
             "ego" => {
                 let e = s.string()?;
                 sc.ego.clear();
@@ -327,7 +500,7 @@ pub fn decode(layout: &Layout, line: &str, out: &mut SlotFrame, sc: &mut Scratch
                     return Err(GiveUp);
                 }
                 seen_objects = true;
-                objects(&mut s, layout, out, sc)?;
+                objects(s, layout, out, sc)?;
             }
             _ => s.skip(1)?,
         }
@@ -381,9 +554,8 @@ fn object(s: &mut Scan, layout: &Layout, out: &mut SlotFrame, sc: &mut Scratch) 
                 "class" => class = Some(s.string()?),
                 _ => match layout.name_id(key) {
                     Some(n) => {
-                        if let Some(v) = s.raw()? {
-                            sc.attrs.push((n, v));
-                        }
+                        let v = s.raw()?;
+                        sc.attrs.push((n, v));
                     }
                     None => s.skip(1)?,
                 },
@@ -407,16 +579,40 @@ fn object(s: &mut Scan, layout: &Layout, out: &mut SlotFrame, sc: &mut Scratch) 
             continue;
         };
         let slot = cl.attr_slot[a];
+        let base = out.objects[o].base;
+        let at = |k: usize| To::Num(base + (slot + k) as u32);
         match (cl.attr_ty[a], v) {
-            (Type::Vec2, Raw::Vec2(x, y)) => {
+            (Type::Vec2, Raw::Vec2(x, y, m)) => {
                 out.set(o, slot, x);
                 out.set(o, slot + 1, y);
+                s.send(m[0], at(0));
+                s.send(m[1], at(1));
             }
-            (Type::Real | Type::Int, Raw::Num(x)) => out.set(o, slot, x),
-            (Type::Bool, Raw::Bool(b)) => out.set(o, slot, f64::from(u8::from(b))),
-            (Type::Bool, Raw::Num(x)) if x == 0.0 || x == 1.0 => out.set(o, slot, x),
+            (Type::Real | Type::Int, Raw::Num(x, m)) => {
+                out.set(o, slot, x);
+                s.send(m, at(0));
+            }
+            (Type::Bool, Raw::Bool(b, m)) => {
+                out.set(o, slot, f64::from(u8::from(b)));
+                s.send(m, bool_at(at(0)));
+            }
+            (Type::Bool, Raw::Num(x, m)) if x == 0.0 || x == 1.0 => {
+                out.set(o, slot, x);
+                s.send(m, bool_at(at(0)));
+            }
+            // A missing signal: the slot stays NaN.
+            (Type::Vec2, Raw::Null(m)) => s.send(m, To::Null),
+            (Type::Bool, Raw::Null(m)) => s.send(m, bool_at(at(0))),
+            (Type::Real | Type::Int, Raw::Null(m)) => s.send(m, at(0)),
             _ => return Err(GiveUp),
         }
     }
     Ok(())
+}
+
+fn bool_at(to: To) -> To {
+    match to {
+        To::Num(i) => To::Bool(i),
+        to => to,
+    }
 }

@@ -22,6 +22,7 @@ const SEED: &str = r#"{"t":1.5,"ego":"ego","objects":[{"id":"ego","class":"Car",
 fn same(a: &SlotFrame, b: &SlotFrame) -> bool {
     a.t == b.t
         && a.ego == b.ego
+        && a.by_class == b.by_class
         && a.objects.len() == b.objects.len()
         && (0..a.objects.len())
             .all(|i| a.id(i) == b.id(i) && a.objects[i].class == b.objects[i].class)
@@ -40,13 +41,15 @@ fn the_fast_path_takes_the_common_line() {
         .nth(10)
         .unwrap();
     let mut fast = SlotFrame::default();
-    assert!(tscx_io::scan::decode(&l, line, &mut fast, &mut Default::default()).is_ok());
+    assert!(tscx_io::scan::decode(&l, line, &mut fast, &mut Default::default(), false).is_ok());
     let mut full = SlotFrame::default();
     Decoder::default().decode_full(&l, line, &mut full).unwrap();
     assert!(same(&fast, &full));
     // An escape in a string sends the line to the full decoder, which reads it.
     let escaped = line.replacen("\"van\"", "\"v\\u0061n\"", 1);
-    assert!(tscx_io::scan::decode(&l, &escaped, &mut fast, &mut Default::default()).is_err());
+    assert!(
+        tscx_io::scan::decode(&l, &escaped, &mut fast, &mut Default::default(), false).is_err()
+    );
     let mut d = Decoder::default();
     d.decode(&l, &escaped, &mut full).unwrap();
     assert_eq!(full.id(1), "van");
@@ -88,7 +91,8 @@ fn strings_are_read_alike_at_every_offset() {
                     r#"{{"t":1.5,"ego":"{id}","objects":[{{"id":"{id}","class":"Car","pos":{{"x":1.0,"y":-1.75}},"v":27.0}},{{"id":"road","class":"DoubleLane","yR":-3.5,"yM":0,"yL":3.5}}]}}"#
                 );
                 let mut fast = SlotFrame::default();
-                let took = tscx_io::scan::decode(&l, &line, &mut fast, &mut Default::default());
+                let took =
+                    tscx_io::scan::decode(&l, &line, &mut fast, &mut Default::default(), false);
                 let mut full = SlotFrame::default();
                 let r = Decoder::default().decode_full(&l, &line, &mut full);
                 let escaped = special.starts_with('\\');
@@ -142,7 +146,7 @@ proptest! {
         let line: String = s.into_iter().collect();
         let l = layout();
         let mut fast = SlotFrame::default();
-        if tscx_io::scan::decode(&l, &line, &mut fast, &mut Default::default()).is_ok() {
+        if tscx_io::scan::decode(&l, &line, &mut fast, &mut Default::default(), false).is_ok() {
             let mut full = SlotFrame::default();
             let r = Decoder::default().decode_full(&l, &line, &mut full);
             prop_assert!(r.is_ok(), "fast accepted what the full decoder refuses: {line}: {r:?}");
@@ -156,5 +160,163 @@ proptest! {
         let mut d = Decoder::default();
         let mut out = SlotFrame::default();
         let _ = d.decode(&l, &line, &mut out);
+    }
+}
+
+/// A scalar of the seed replaced by another token: what a learnt shape must read (a
+/// number, `null`, a boolean) or send on (a string, a number out of range, a malformed
+/// one) to the paths that decide.
+fn replaced(seed: &str, which: usize, token: &str) -> String {
+    let b = seed.as_bytes();
+    let (mut in_string, mut escaped) = (false, false);
+    let mut scalars = Vec::new();
+    let mut i = 0;
+    while i < b.len() {
+        let c = b[i];
+        if in_string {
+            match c {
+                _ if escaped => escaped = false,
+                b'\\' => escaped = true,
+                b'"' => in_string = false,
+                _ => {}
+            }
+            i += 1;
+            continue;
+        }
+        if c == b'"' {
+            in_string = true;
+            i += 1;
+            continue;
+        }
+        if c == b'-' || c.is_ascii_alphanumeric() {
+            let start = i;
+            while i < b.len()
+                && (b[i] == b'.' || b[i] == b'-' || b[i] == b'+' || b[i].is_ascii_alphanumeric())
+            {
+                i += 1;
+            }
+            scalars.push((start, i));
+            continue;
+        }
+        i += 1;
+    }
+    let (a, e) = scalars[which % scalars.len()];
+    format!("{}{}{}", &seed[..a], token, &seed[e..])
+}
+
+const TOKENS: &[&str] = &[
+    "0",
+    "-0",
+    "1",
+    "7.25",
+    "-3.5",
+    "1e3",
+    "2.5E-2",
+    "123456789012345678",
+    "null",
+    "true",
+    "false",
+    "\"s\"",
+    "1e999",
+    "01",
+    "1.",
+    "-",
+    "nul",
+    "truex",
+    "[1]",
+    "{}",
+    " 4",
+];
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 1000, ..ProptestConfig::default() })]
+
+    /// After learning a line's shape, the decoder reads every line as the full decoder
+    /// does: the same frame, or an error where it gives one; whether the line kept the
+    /// shape (a value replaced) or not (any other edit), into the same frame or another.
+    #[test]
+    fn a_learnt_shape_reads_lines_as_the_full_decoder_does(
+        which in 0..3usize,
+        edit in prop_oneof![
+            (0usize..64, prop::sample::select(TOKENS)).prop_map(|(k, t)| (k, t.to_string(), true)),
+            (0usize..400, "[\\PC\"{}\\[\\],:0-9.eE+-]{0,6}").prop_map(|(k, t)| (k, t, false)),
+        ],
+        reuse in any::<bool>(),
+    ) {
+        let fixture = include_str!("../../../tests/fixtures/overtaking-nominal.jsonl").lines().nth(200).unwrap();
+        let plain = SEED.replace("van\\\"1", "van1");
+        // A vector attribute missing as a whole, too.
+        let no_pos = plain.replace(r#""pos":{"y":2.0,"x":3.0}"#, r#""pos":null"#);
+        let seed = [fixture, plain.as_str(), no_pos.as_str()][which];
+        let (k, token, value) = edit;
+        let line = if value {
+            replaced(seed, k, &token)
+        } else {
+            let mut s: Vec<char> = seed.chars().collect();
+            let a = k.min(s.len());
+            s.splice(a..a, token.chars());
+            s.into_iter().collect()
+        };
+        let l = layout();
+        let mut d = Decoder::default();
+        let mut f = SlotFrame::default();
+        d.decode(&l, seed, &mut f).unwrap();
+        d.decode(&l, seed, &mut f).unwrap();
+        prop_assert_eq!(d.read_by_shape(), 1, "the seed's shape is learnt");
+        let mut other = SlotFrame::default();
+        let got = d.decode(&l, &line, if reuse { &mut f } else { &mut other });
+        let mut full = SlotFrame::default();
+        let want = Decoder::default().decode_full(&l, &line, &mut full);
+        prop_assert_eq!(got.is_ok(), want.is_ok(), "{}: {:?} {:?}", line, got, want);
+        if got.is_ok() {
+            prop_assert!(same(if reuse { &f } else { &other }, &full), "{}", line);
+        }
+    }
+}
+
+#[test]
+fn lines_of_one_shape_are_read_by_their_values() {
+    let l = layout();
+    let lines: Vec<&str> = include_str!("../../../tests/fixtures/overtaking-nominal.jsonl")
+        .lines()
+        .collect();
+    let mut d = Decoder::default();
+    let mut f = SlotFrame::default();
+    for line in &lines {
+        d.decode(&l, line, &mut f).unwrap();
+        let mut full = SlotFrame::default();
+        Decoder::default().decode_full(&l, line, &mut full).unwrap();
+        assert!(same(&f, &full), "{line}");
+    }
+    // Every line after the first has the first one's shape.
+    assert_eq!(d.read_by_shape() as usize, lines.len() - 1);
+    // Another layout (another model, or the same model compiled again) is not the one
+    // the shape was learnt for.
+    let again = layout();
+    d.decode(&again, lines[1], &mut f).unwrap();
+    assert_eq!(d.read_by_shape() as usize, lines.len() - 1);
+    // Lines of two shapes in turn, one of them with an escape (the full decoder's): each
+    // is read as the full decoder reads it.
+    let plain = SEED.replace("van\\\"1", "van1");
+    for (i, line) in [lines[5], SEED, lines[7], &plain, lines[9], &plain, SEED]
+        .iter()
+        .enumerate()
+    {
+        d.decode(&again, line, &mut f).unwrap();
+        let mut full = SlotFrame::default();
+        Decoder::default()
+            .decode_full(&again, line, &mut full)
+            .unwrap();
+        assert!(same(&f, &full), "{i}: {line}");
+    }
+    let other = SEED;
+    for i in 0..64 {
+        let line = if i % 2 == 0 { lines[5] } else { other };
+        d.decode(&again, line, &mut f).unwrap();
+        let mut full = SlotFrame::default();
+        Decoder::default()
+            .decode_full(&again, line, &mut full)
+            .unwrap();
+        assert!(same(&f, &full), "{line}");
     }
 }

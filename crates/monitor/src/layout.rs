@@ -55,6 +55,9 @@ pub struct Layout {
     /// The same, as a list indexed by id: with a handful of names, a scan by length and
     /// bytes beats hashing.
     pub name_list: Vec<String>,
+    /// Tells layouts apart (clones share it): what a decoder learnt about one layout's
+    /// slots is not applied to another's.
+    id: u64,
 }
 
 impl Layout {
@@ -94,11 +97,18 @@ impl Layout {
         for (n, &i) in &names {
             name_list[usize::from(i)] = n.clone();
         }
+        static LAYOUTS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
         Layout {
             classes,
             names,
             name_list,
+            id: LAYOUTS.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
         }
+    }
+
+    /// Distinct for layouts made apart, equal for clones.
+    pub fn id(&self) -> u64 {
+        self.id
     }
 
     /// The id of an attribute name, if any class has it.
@@ -119,7 +129,7 @@ impl Layout {
 }
 
 /// One object of a frame: its class and where its slots begin.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ObjRow {
     pub class: ClassId,
     pub base: u32,
@@ -188,6 +198,27 @@ impl SlotFrame {
         for v in &mut self.by_class {
             v.clear();
         }
+    }
+
+    /// Make this frame a copy of `other`, reusing the buffers (no allocation once they
+    /// have grown).
+    pub fn copy_from(&mut self, other: &SlotFrame) {
+        self.t = other.t;
+        self.ego = other.ego;
+        self.objects.clone_from(&other.objects);
+        self.slots.clone_from(&other.slots);
+        self.ids.clone_from(&other.ids);
+        self.by_class.clone_from(&other.by_class);
+    }
+
+    /// Whether both frames have the same objects (ids, classes, slots) and ego; only
+    /// their values may differ.
+    pub fn same_objects(&self, other: &SlotFrame) -> bool {
+        self.ego == other.ego
+            && self.objects == other.objects
+            && self.slots.len() == other.slots.len()
+            && self.ids == other.ids
+            && self.by_class == other.by_class
     }
 
     pub fn id(&self, obj: usize) -> &str {
