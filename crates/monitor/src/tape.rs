@@ -126,6 +126,9 @@ pub struct Tape {
     /// that must be true and those that must be false, as bit masks over the atom
     /// registers. Truth-only evaluation then decides the node in a few word operations.
     literals: Vec<Option<Literals>>,
+    /// When every root is such a conjunction and the atoms fit one word: each root's
+    /// index and its two masks, for the common case without a look at `literals`.
+    word_roots: Vec<(usize, u64, u64)>,
     /// Whether some root needs the steps in truth-only evaluation.
     steps_for_truth: bool,
     /// The roles the variables belong to.
@@ -349,6 +352,11 @@ impl Tape {
             b.tape.literals.push(literals);
         }
         b.tape.steps_for_truth = b.tape.literals.iter().any(Option::is_none);
+        if !b.tape.steps_for_truth && b.tape.atoms() <= 64 {
+            b.tape.word_roots = (b.tape.roots.iter().zip(&b.tape.literals))
+                .filter_map(|(&(ci, _), l)| l.map(|l| (ci, l.pos[0], l.neg[0])))
+                .collect();
+        }
         let mut roles: Vec<u8> = b.tape.vars[1..].iter().map(|v| v.0).collect();
         roles.sort_unstable();
         roles.dedup();
@@ -566,6 +574,16 @@ impl Tape {
             }
             i += 1;
         }
+        if !self.word_roots.is_empty() {
+            let (t, u) = (bits.truth[0], bits.unknown[0]);
+            for &(ci, pos, neg) in &self.word_roots {
+                // False if a literal is known false, else unknown if one is unknown.
+                let false_ = (!t & !u & pos) | (t & neg);
+                let unknown = u & (pos | neg);
+                emit(ci, word_truth(false_ == 0, unknown == 0));
+            }
+            return;
+        }
         let done = self.atoms();
         let words = done.div_ceil(64);
         let read = |regs: &[Truth], r: u32| {
@@ -603,6 +621,16 @@ impl Tape {
             };
             emit(ci, t);
         }
+    }
+}
+
+/// A conjunction's truth from whether no literal is false and whether none is unknown.
+#[inline]
+fn word_truth(none_false: bool, none_unknown: bool) -> Truth {
+    match u8::from(none_false) * (1 + u8::from(none_unknown)) {
+        0 => Truth::False,
+        1 => Truth::Unknown,
+        _ => Truth::True,
     }
 }
 
