@@ -20,10 +20,11 @@ fn paper_model(c: &mut Criterion) {
     g.bench_function("contexts_per_frame", |b| {
         let mut ev = Evaluator::new(&compiled);
         let mut out = vec![Default::default(); compiled.contexts.len()];
-        let mut i = 0;
+        // The frames in turn, without a division per frame (a 64-bit one costs about a
+        // third of what is being measured).
+        let mut next = fs.iter().cycle();
         b.iter(|| {
-            let f = &fs[i % fs.len()];
-            i += 1;
+            let Some(f) = next.next() else { return };
             ev.begin_frame();
             ev.contexts(&compiled, f, &mut out);
             black_box(&out);

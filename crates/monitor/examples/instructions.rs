@@ -38,14 +38,9 @@ fn main() {
         "contexts" => {
             let mut ev = Evaluator::new(&c);
             let mut out = vec![Default::default(); c.contexts.len()];
-            let one = std::env::var_os("ONE").is_some();
-            for i in 0..n {
+            for f in frames.iter().cycle().take(n) {
                 ev.begin_frame();
-                ev.contexts(
-                    &c,
-                    &frames[if one { 7 } else { i % frames.len() }],
-                    &mut out,
-                );
+                ev.contexts(&c, f, &mut out);
                 black_box(&out);
             }
         }
@@ -65,8 +60,8 @@ fn main() {
         "decode" => {
             let mut d = Decoder::default();
             let mut f = SlotFrame::default();
-            for i in 0..n {
-                d.decode(&c.layout, &lines[i % lines.len()], &mut f)
+            for line in lines.iter().cycle().take(n) {
+                d.decode(&c.layout, line, &mut f)
                     .expect("the generated frames decode");
                 black_box(&f);
             }

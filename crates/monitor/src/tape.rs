@@ -129,6 +129,8 @@ pub struct Tape {
     /// When every root is such a conjunction and the atoms fit one word: each root's
     /// index and its two masks, for the common case without a look at `literals`.
     word_roots: Vec<(usize, u64, u64)>,
+    /// With `word_roots`: the bits of the count atoms.
+    count_mask: u64,
     /// Whether some root needs the steps in truth-only evaluation.
     steps_for_truth: bool,
     /// The roles the variables belong to.
@@ -356,6 +358,8 @@ impl Tape {
             b.tape.word_roots = (b.tape.roots.iter().zip(&b.tape.literals))
                 .filter_map(|(&(ci, _), l)| l.map(|l| (ci, l.pos[0], l.neg[0])))
                 .collect();
+            let first = b.tape.atoms() - b.tape.counts.len();
+            b.tape.count_mask = (first..b.tape.atoms()).fold(0, |m, i| m | 1 << (i % 64));
         }
         let mut roles: Vec<u8> = b.tape.vars[1..].iter().map(|v| v.0).collect();
         roles.sort_unstable();
@@ -566,7 +570,16 @@ impl Tape {
             bits.set(i, Val::of_bool(x.at(v)).truth);
             i += 1;
         }
-        for r in &self.counts {
+        // Count atoms cost a pass over objects: none is needed when every root that uses
+        // one is already false by another literal.
+        let counts_needed = self.word_roots.is_empty() || {
+            let (t, u) = (bits.truth[0], bits.unknown[0]);
+            let counts = self.count_mask;
+            self.word_roots.iter().any(|&(_, pos, neg)| {
+                (pos | neg) & counts != 0 && ((!t & !u & pos) | (t & neg)) & !counts == 0
+            })
+        };
+        for r in self.counts.iter().filter(|_| counts_needed) {
             if let Some(Atom::Count(ca)) = c.atoms.get(r.atom as usize) {
                 let centre = b[ca.centre as usize % MAX_ROLES];
                 let region = (x.at(r.lo), x.at(r.hi), centre, x.at(r.centre_x));
