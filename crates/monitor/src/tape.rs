@@ -441,27 +441,27 @@ impl Tape {
     #[inline]
     fn linear_word(&self, x: &Vars) -> (u64, u64) {
         let at = |v: u16| x.at(v);
-        let (mut truth, mut unknown) = (0, 0);
+        let (mut truth, mut unknown) = (0u64, 0u64);
         let (strict, weak) = self
             .lin2
             .split_at((self.strict as usize).min(self.lin2.len()));
-        // One comparison per atom: NaN is neither greater nor equal, and unordered.
-        for (i, l) in strict.iter().enumerate() {
-            let v = l.k + l.c[0] * at(l.v[0]) + l.c[1] * at(l.v[1]);
-            truth |= u64::from(v > 0.0) << (i % 64);
-            unknown |= u64::from(v.is_nan()) << (i % 64);
-        }
-        for (i, l) in weak.iter().enumerate() {
-            let i = strict.len() + i;
-            let v = l.k + l.c[0] * at(l.v[0]) + l.c[1] * at(l.v[1]);
-            truth |= u64::from(v >= 0.0) << (i % 64);
-            unknown |= u64::from(v.is_nan()) << (i % 64);
-        }
-        for (i, l) in self.lin_n.iter().enumerate() {
+        // Last register first, each shifting the earlier ones up: register i ends at bit
+        // i, with no shift by a variable amount.
+        for l in self.lin_n.iter().rev() {
             let (t, u) = test(self.sum(l, x), l.accept);
-            let i = self.lin2.len() + i;
-            truth |= t << (i % 64);
-            unknown |= u << (i % 64);
+            truth = truth << 1 | t;
+            unknown = unknown << 1 | u;
+        }
+        // One comparison per atom: NaN is neither greater nor equal, and unordered.
+        for l in weak.iter().rev() {
+            let v = l.k + l.c[0] * at(l.v[0]) + l.c[1] * at(l.v[1]);
+            truth = truth << 1 | u64::from(v >= 0.0);
+            unknown = unknown << 1 | u64::from(v.is_nan());
+        }
+        for l in strict.iter().rev() {
+            let v = l.k + l.c[0] * at(l.v[0]) + l.c[1] * at(l.v[1]);
+            truth = truth << 1 | u64::from(v > 0.0);
+            unknown = unknown << 1 | u64::from(v.is_nan());
         }
         (truth, unknown)
     }
