@@ -466,6 +466,66 @@ impl Tape {
         (truth, unknown)
     }
 
+    /// [`Self::truths`] when the atoms fit one word and every root is a conjunction of
+    /// literals: the bits stay in registers.
+    #[inline]
+    fn word_truths(
+        &self,
+        c: &Compiled,
+        f: &SlotFrame,
+        b: &Binding,
+        x: &Vars,
+        mut emit: impl FnMut(usize, Truth),
+    ) {
+        // The truth and the unknown bit of each atom register.
+        let (mut t, mut u) = self.linear_word(x);
+        let put = |t: &mut u64, u: &mut u64, i: usize, v: Truth| {
+            *t |= u64::from(v == Truth::True) << (i % 64);
+            *u |= u64::from(v == Truth::Unknown) << (i % 64);
+        };
+        let mut i = self.lin2.len() + self.lin_n.len();
+        for &v in &self.bools {
+            put(&mut t, &mut u, i, Val::of_bool(x.at(v)).truth);
+            i += 1;
+        }
+        // Count atoms cost a pass over objects: none is needed when every root that uses
+        // one is already false by another literal.
+        let counts = self.count_mask;
+        let needed = self.word_roots.iter().any(|&(_, pos, neg)| {
+            (pos | neg) & counts != 0 && ((!t & !u & pos) | (t & neg)) & !counts == 0
+        });
+        if needed {
+            for r in &self.counts {
+                put(&mut t, &mut u, i, self.count_truth(r, c, f, b, x));
+                i += 1;
+            }
+        }
+        for &(ci, pos, neg) in &self.word_roots {
+            // False if a literal is known false, else unknown if one is unknown.
+            let false_ = (!t & !u & pos) | (t & neg);
+            let unknown = u & (pos | neg);
+            emit(ci, word_truth(false_ == 0, unknown == 0));
+        }
+    }
+
+    /// A count atom's truth, its region read from the variables.
+    #[inline]
+    fn count_truth(
+        &self,
+        r: &CountReg,
+        c: &Compiled,
+        f: &SlotFrame,
+        b: &Binding,
+        x: &Vars,
+    ) -> Truth {
+        let Some(Atom::Count(ca)) = c.atoms.get(r.atom as usize) else {
+            return Truth::Unknown;
+        };
+        let centre = b[ca.centre as usize % MAX_ROLES];
+        let region = (x.at(r.lo), x.at(r.hi), centre, x.at(r.centre_x));
+        Evaluator::count_truth(ca, f, region)
+    }
+
     /// A long linear atom's value.
     #[inline]
     fn sum(&self, l: &LinN, x: &Vars) -> f64 {
@@ -559,43 +619,19 @@ impl Tape {
         mut emit: impl FnMut(usize, Truth),
     ) {
         self.gather(f, b, x);
-        let mut bits = Bits::default();
-        if self.atoms() <= 64 {
-            (bits.truth[0], bits.unknown[0]) = self.linear_word(x);
-        } else {
-            self.linear(x, |i, v, _, accept| bits.test(i, v, accept));
+        if !self.word_roots.is_empty() {
+            return self.word_truths(c, f, b, x, emit);
         }
+        let mut bits = Bits::default();
+        self.linear(x, |i, v, _, accept| bits.test(i, v, accept));
         let mut i = self.lin2.len() + self.lin_n.len();
         for &v in &self.bools {
             bits.set(i, Val::of_bool(x.at(v)).truth);
             i += 1;
         }
-        // Count atoms cost a pass over objects: none is needed when every root that uses
-        // one is already false by another literal.
-        let counts_needed = self.word_roots.is_empty() || {
-            let (t, u) = (bits.truth[0], bits.unknown[0]);
-            let counts = self.count_mask;
-            self.word_roots.iter().any(|&(_, pos, neg)| {
-                (pos | neg) & counts != 0 && ((!t & !u & pos) | (t & neg)) & !counts == 0
-            })
-        };
-        for r in self.counts.iter().filter(|_| counts_needed) {
-            if let Some(Atom::Count(ca)) = c.atoms.get(r.atom as usize) {
-                let centre = b[ca.centre as usize % MAX_ROLES];
-                let region = (x.at(r.lo), x.at(r.hi), centre, x.at(r.centre_x));
-                bits.set(i, Evaluator::count_truth(ca, f, region));
-            }
+        for r in &self.counts {
+            bits.set(i, self.count_truth(r, c, f, b, x));
             i += 1;
-        }
-        if !self.word_roots.is_empty() {
-            let (t, u) = (bits.truth[0], bits.unknown[0]);
-            for &(ci, pos, neg) in &self.word_roots {
-                // False if a literal is known false, else unknown if one is unknown.
-                let false_ = (!t & !u & pos) | (t & neg);
-                let unknown = u & (pos | neg);
-                emit(ci, word_truth(false_ == 0, unknown == 0));
-            }
-            return;
         }
         let done = self.atoms();
         let words = done.div_ceil(64);
