@@ -123,7 +123,9 @@ impl ContextVerdict {
     pub(crate) fn only(&mut self, t: Truth, b: &Binding) {
         let holds = t == Truth::True;
         self.truth = t;
-        self.rob = [f64::NEG_INFINITY, f64::NAN, f64::INFINITY][t as usize];
+        // Val::of_truth(t).rob, by the truth's number.
+        const ROB: [f64; 3] = [f64::NEG_INFINITY, f64::NAN, f64::INFINITY];
+        self.rob = ROB[t as usize];
         self.satisfying = u32::from(holds);
         if holds {
             self.best = *b;
