@@ -7,7 +7,8 @@
 //!
 //! Run it for two counts and divide the difference of the totals by the difference of
 //! the counts: that is the cost per frame, without the set-up. Stages: `contexts` (the
-//! four context monitors), `step` (the whole monitor step; in whole runs of 2,000 frames), `decode` (JSON Lines to slot
+//! four context monitors), `scale` (the 1,000 contexts of the scaled model on its frame
+//! of 50 objects), `step` (the whole monitor step; in whole runs of 2,000 frames), `decode` (JSON Lines to slot
 //! frames), `end-to-end` (reading, decoding and monitoring; in whole runs of 2,000 frames).
 
 #[path = "../benches/data/mod.rs"]
@@ -22,7 +23,7 @@ use tscx_monitor::{compile, Monitor, Options, SlotFrame};
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let (Some(stage), Some(n)) = (args.get(1), args.get(2).and_then(|n| n.parse().ok())) else {
-        eprintln!("usage: instructions contexts|step|decode|end-to-end FRAMES");
+        eprintln!("usage: instructions contexts|step|scale|decode|end-to-end FRAMES");
         std::process::exit(2);
     };
     let n: usize = n;
@@ -55,6 +56,19 @@ fn main() {
                     mon.step(f, &mut out);
                     black_box(&out);
                 }
+            }
+        }
+        "scale" => {
+            // The scaled model's one frame, as in the benchmark.
+            let m = data::model(&data::scaled_spec());
+            let c = compile(&m).expect("the scaled spec compiles");
+            let f = data::scaled_frame(&c);
+            let mut ev = Evaluator::new(&c);
+            let mut out = vec![Default::default(); c.contexts.len()];
+            for _ in 0..n {
+                ev.begin_frame();
+                ev.contexts(&c, &f, &mut out);
+                black_box(&out);
             }
         }
         "decode" => {

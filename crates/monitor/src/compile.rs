@@ -551,6 +551,13 @@ impl Builder<'_> {
             }
             Formula::Not(g) => {
                 let c = self.formula(g, p, roles);
+                // ¬¬a is a: the inner ¬ is the last op, right after a.
+                if let (Some(&Op::Not(x)), true) =
+                    (p.ops.get(c as usize), c as usize + 1 == p.ops.len())
+                {
+                    p.ops.pop();
+                    return x;
+                }
                 Self::push(p, Op::Not(c))
             }
             Formula::And(gs) | Formula::Or(gs) => {

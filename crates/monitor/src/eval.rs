@@ -400,11 +400,13 @@ impl Evaluator {
         lv: Option<&[u8]>,
     ) -> Val {
         let root = (p.ops.len() - 1) as u32;
-        // Most conjuncts are a single atom.
-        if let Op::Atom(a) = p.ops[root as usize] {
-            return self.atom_in(c, a, f, b, lv);
+        // Most conjuncts are a single atom or its negation (≥, ≤ and = are negated <, >
+        // and ≠).
+        match (p.ops.as_slice(), p.ops[root as usize]) {
+            (_, Op::Atom(a)) => self.atom_in(c, a, f, b, lv),
+            ([Op::Atom(a), Op::Not(0)], _) => self.atom_in(c, *a, f, b, lv).not(),
+            _ => self.op(c, p, root, f, b, lv),
         }
-        self.op(c, p, root, f, b, lv)
     }
 
     fn op(

@@ -1,5 +1,6 @@
-//! The data the benchmarks and the instruction-count example share: a synthetic nominal
-//! overtaking on the paper's model, generated here.
+//! The data the benchmarks and the instruction-count example share, generated here: a
+//! synthetic nominal overtaking on the paper's model, and a scaled model (1,000
+//! explanations, 50 objects per frame).
 
 use tscx_io::Decoder;
 use tscx_model::{load, Model, SourceFile};
@@ -48,4 +49,54 @@ pub fn frames(model: &Model, n: usize) -> (Vec<String>, Vec<SlotFrame>) {
         })
         .collect();
     (lines, frames)
+}
+
+/// 1,000 explanations over lanes, distances, speeds and indicators; 49 cars and a road.
+pub fn scaled_spec() -> String {
+    let mut s = String::from(
+        "class Car { pos: vec2 [m]; v: real [m/s]; indicators_left, indicators_right: bool }\n\
+         class DoubleLane { yR, yM, yL: real [m]; lane right = yR .. yM; lane left = yM .. yL }\n\
+         ego: Car\nrole other: Car\nrole lane: DoubleLane\n\
+         manoeuvre go_left = node { ego in lane left }\nmanoeuvre go_right = node { ego in lane right }\n",
+    );
+    for i in 0..1000 {
+        let (me, them) = [
+            ("right", "right"),
+            ("right", "left"),
+            ("left", "right"),
+            ("left", "left"),
+        ][i % 4];
+        let d = 5 + (i / 4) % 60;
+        let ind = if (i / 240) % 2 == 0 {
+            "not ego.indicators_left"
+        } else {
+            "ego.indicators_left"
+        };
+        let speed = if i % 3 == 0 {
+            "ego faster than other"
+        } else {
+            "ego not faster than other"
+        };
+        s.push_str(&format!(
+            "situation S{i} {{ ego in lane {me}; other in lane {them}; distance ego -> other <= {d} m; ego behind other; {speed}; {ind} }}\n\
+             explanation e{i} {{ context S{i}\n expectable go_left\n unexpectable go_right }}\n"
+        ));
+    }
+    s
+}
+
+pub fn scaled_frame(c: &tscx_monitor::Compiled) -> SlotFrame {
+    let mut objs = vec![r#"{"id":"ego","class":"Car","pos":{"x":0.0,"y":-1.75},"v":25.0,"indicators_left":false,"indicators_right":false}"#.to_string()];
+    for k in 0..48 {
+        let x = -120.0 + 5.0 * k as f64;
+        let y = if k % 2 == 0 { -1.75 } else { 1.75 };
+        objs.push(format!(r#"{{"id":"c{k}","class":"Car","pos":{{"x":{x},"y":{y}}},"v":{},"indicators_left":false,"indicators_right":false}}"#, 20 + k % 10));
+    }
+    objs.push(r#"{"id":"road","class":"DoubleLane","yR":-3.5,"yM":0.0,"yL":3.5}"#.to_string());
+    let line = format!(r#"{{"t":0.0,"ego":"ego","objects":[{}]}}"#, objs.join(","));
+    let mut f = SlotFrame::default();
+    Decoder::default()
+        .decode(&c.layout, &line, &mut f)
+        .expect("decodes");
+    f
 }
