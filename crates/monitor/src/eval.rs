@@ -402,10 +402,16 @@ impl Evaluator {
         let root = (p.ops.len() - 1) as u32;
         // Most conjuncts are a single atom or its negation (≥, ≤ and = are negated <, >
         // and ≠).
-        match (p.ops.as_slice(), p.ops[root as usize]) {
-            (_, Op::Atom(a)) => self.atom_in(c, a, f, b, lv),
-            ([Op::Atom(a), Op::Not(0)], _) => self.atom_in(c, *a, f, b, lv).not(),
-            _ => self.op(c, p, root, f, b, lv),
+        let (atom, negated) = match (p.ops.as_slice(), p.ops[root as usize]) {
+            (_, Op::Atom(a)) => (a, false),
+            ([Op::Atom(a), Op::Not(0)], _) => (*a, true),
+            _ => return self.op(c, p, root, f, b, lv),
+        };
+        let v = self.atom_in(c, atom, f, b, lv);
+        if negated {
+            v.not()
+        } else {
+            v
         }
     }
 
