@@ -1768,6 +1768,47 @@ impl<'a> Checker<'a> {
         }
     }
 
+    /// A manoeuvre's roles must be bound by its explanation's context: a manoeuvre
+    /// inherits the binding that made the context true (DESIGN.md, roles), and has no
+    /// object for a role the context never mentions.
+    fn inherited_roles(
+        &mut self,
+        ed: &ast::ExplanationDecl,
+        context: SituationId,
+        m: &ast::Ident,
+        id: ManoeuvreId,
+    ) {
+        // After an error the context's node may lack clauses, and so roles: no guesses.
+        if self.diags.iter().any(Diagnostic::is_error) {
+            return;
+        }
+        let bound = self.model.nodes[self.model.situations[context.0].node.0].roles();
+        let roles = self.model.chart_roles(&self.model.manoeuvres[id.0].chart);
+        for r in roles {
+            if r == crate::EGO || bound.contains(&r) {
+                continue;
+            }
+            let (role, situation) = (
+                self.model.roles[r.0].name.clone(),
+                self.model.situations[context.0].name.clone(),
+            );
+            self.err(
+                Diagnostic::error(
+                    "unbound-role",
+                    m.span,
+                    format!(
+                        "manoeuvre `{}` uses role `{role}`, which context `{situation}` of explanation `{}` does not bind",
+                        m.name, ed.name.name
+                    ),
+                )
+                .with_help(format!(
+                    "a manoeuvre inherits the binding of its context; mention `{role}` in `{situation}`, or leave it out of `{}`",
+                    m.name
+                )),
+            );
+        }
+    }
+
     fn explanations(&mut self, file: &ast::SpecFile) {
         let mut seen: HashMap<String, Span> = HashMap::new();
         let mut used = vec![false; self.model.manoeuvres.len()];
@@ -1847,6 +1888,9 @@ impl<'a> Checker<'a> {
                         Some(id) => {
                             used[id.0] = true;
                             sets[k].push(id);
+                            if let Some(s) = context {
+                                self.inherited_roles(ed, s, m, id);
+                            }
                         }
                         None if matches!(
                             self.charts.get(&m.name),

@@ -43,8 +43,10 @@ fn diags(extra: &str) -> (String, Vec<(String, String, String, String)>) {
     (src, out)
 }
 
+/// A situation with `body` (and `ego in lane right`, so that it binds the lane the
+/// manoeuvres go and stay use), explained by go and stay.
 fn situation(body: &str) -> String {
-    format!("situation S {{\n  {body}\n}}\nexplanation e {{ context S\n expectable go\n unexpectable stay }}\n")
+    format!("situation S {{\n  {body}\n  ego in lane right\n}}\nexplanation e {{ context S\n expectable go\n unexpectable stay }}\n")
 }
 
 /// Exactly one diagnostic, with this code, message, text under the span, and help.
@@ -276,6 +278,17 @@ fn duplicate_names() {
         "role `other` is declared twice",
         "other",
         "rename",
+    );
+}
+
+#[test]
+fn manoeuvre_with_a_role_its_context_does_not_bind() {
+    one(
+        "manoeuvre pass = node { ego.pos.x > other.pos.x }\nsituation S { ego in lane right }\nexplanation e { context S\n expectable go\n unexpectable pass }\n",
+        "unbound-role",
+        "manoeuvre `pass` uses role `other`, which context `S` of explanation `e` does not bind",
+        "pass",
+        "mention `other` in `S`",
     );
 }
 
