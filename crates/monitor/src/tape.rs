@@ -133,8 +133,11 @@ pub struct Tape {
     count_mask: u64,
     /// Whether some root needs the steps in truth-only evaluation.
     steps_for_truth: bool,
-    /// The roles the variables belong to.
-    roles: Vec<u8>,
+    /// The slot of each variable; after variable 0 they are ordered by role.
+    var_slots: Vec<u16>,
+    /// Each role the variables belong to, with the range of its variables: one object
+    /// lookup per role.
+    roles: Vec<(u8, u16, u16)>,
 }
 
 /// The most atoms a group may have for truth-only evaluation by bits; a group with more
@@ -361,11 +364,40 @@ impl Tape {
             let first = b.tape.atoms() - b.tape.counts.len();
             b.tape.count_mask = (first..b.tape.atoms()).fold(0, |m, i| m | 1 << (i % 64));
         }
-        let mut roles: Vec<u8> = b.tape.vars[1..].iter().map(|v| v.0).collect();
-        roles.sort_unstable();
-        roles.dedup();
-        b.tape.roles = roles;
+        b.tape.group_vars_by_role();
         b.tape
+    }
+
+    /// Renumber the variables in (role, slot) order, variable 0 first, and record each
+    /// role's range.
+    fn group_vars_by_role(&mut self) {
+        let mut order: Vec<usize> = (1..self.vars.len()).collect();
+        order.sort_by_key(|&i| self.vars[i]);
+        order.insert(0, 0);
+        let mut new = vec![0u16; self.vars.len()];
+        for (n, &old) in order.iter().enumerate() {
+            new[old] = n as u16;
+        }
+        let re = |v: &mut u16| *v = new[*v as usize];
+        for l in &mut self.lin2 {
+            l.v.iter_mut().for_each(re);
+        }
+        self.terms.iter_mut().for_each(|t| re(&mut t.1));
+        self.bools.iter_mut().for_each(re);
+        for c in &mut self.counts {
+            [&mut c.lo, &mut c.hi, &mut c.centre_x]
+                .into_iter()
+                .for_each(re);
+        }
+        self.vars = order.iter().map(|&i| self.vars[i]).collect();
+        self.var_slots = self.vars.iter().map(|v| v.1).collect();
+        self.roles.clear();
+        for (i, &(role, _)) in self.vars.iter().enumerate().skip(1) {
+            match self.roles.last_mut() {
+                Some(last) if last.0 == role => last.2 = i as u16 + 1,
+                _ => self.roles.push((role, i as u16, i as u16 + 1)),
+            }
+        }
     }
 
     fn var(&mut self, role: u16, slot: u16) -> u16 {
@@ -405,21 +437,20 @@ impl Tape {
     /// The variables of binding `b`, in `x`: a missing object or signal is NaN.
     #[inline]
     fn gather(&self, f: &SlotFrame, b: &Binding, x: &mut Vars) {
-        // Where each bound role's slots begin: one lookup per role, not per variable. An
-        // unbound role begins so far out that every slot of it reads as missing.
-        const NOWHERE: usize = usize::MAX >> 1;
-        let mut base = [NOWHERE; MAX_ROLES];
-        for &r in &self.roles {
-            let r = r as usize % MAX_ROLES;
-            if let Some(row) = f.objects.get(b[r] as usize) {
-                base[r] = row.base as usize;
+        let x = &mut x.0;
+        x[0] = 0.0;
+        for &(role, start, end) in &self.roles {
+            // The role's object's slots; none for an unbound role, so that each of its
+            // variables reads as missing.
+            let row = (f.objects.get(b[role as usize % MAX_ROLES] as usize))
+                .and_then(|o| f.slots.get(o.base as usize..))
+                .unwrap_or_default();
+            let slots = self.var_slots.get(start as usize..end as usize);
+            for (j, &slot) in slots.unwrap_or_default().iter().enumerate() {
+                let v = row.get(slot as usize).copied().unwrap_or(f64::NAN);
+                x[(start as usize + j) % VARS] = v;
             }
         }
-        for (i, &(role, slot)) in self.vars.iter().enumerate().skip(1) {
-            let at = base[role as usize % MAX_ROLES] + slot as usize;
-            x.0[i as u16 as usize] = f.slots.get(at).copied().unwrap_or(f64::NAN);
-        }
-        x.0[0] = 0.0;
     }
 
     /// The value of each linear atom, in register order, to `put`.
