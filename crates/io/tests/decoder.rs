@@ -295,28 +295,18 @@ fn lines_of_one_shape_are_read_by_their_values() {
     let again = layout();
     d.decode(&again, lines[1], &mut f).unwrap();
     assert_eq!(d.read_by_shape() as usize, lines.len() - 1);
-    // Lines of two shapes in turn, one of them with an escape (the full decoder's): each
-    // is read as the full decoder reads it.
+    // Lines of changing shapes, one of them with an escape (the full decoder's), then
+    // two shapes in turn for long enough that learning backs off: each line is read as
+    // the full decoder reads it.
     let plain = SEED.replace("van\\\"1", "van1");
-    for (i, line) in [lines[5], SEED, lines[7], &plain, lines[9], &plain, SEED]
-        .iter()
-        .enumerate()
-    {
+    let mut turns = vec![lines[5], SEED, lines[7], &plain, lines[9], &plain, SEED];
+    turns.extend((0..64).map(|i| if i % 2 == 0 { lines[5] } else { plain.as_str() }));
+    for (i, line) in turns.iter().enumerate() {
         d.decode(&again, line, &mut f).unwrap();
         let mut full = SlotFrame::default();
         Decoder::default()
             .decode_full(&again, line, &mut full)
             .unwrap();
         assert!(same(&f, &full), "{i}: {line}");
-    }
-    let other = SEED;
-    for i in 0..64 {
-        let line = if i % 2 == 0 { lines[5] } else { other };
-        d.decode(&again, line, &mut f).unwrap();
-        let mut full = SlotFrame::default();
-        Decoder::default()
-            .decode_full(&again, line, &mut full)
-            .unwrap();
-        assert!(same(&f, &full), "{line}");
     }
 }
