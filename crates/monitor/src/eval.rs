@@ -36,13 +36,14 @@ impl Val {
         rob: f64::NAN,
     };
 
-    /// A verdict without a margin: robustness ±∞ by the truth, NaN when unknown.
+    /// A verdict without a margin: robustness ±∞ by the truth, NaN when unknown (a table
+    /// by the truth's number: no branch).
     #[inline]
     pub fn of_truth(t: Truth) -> Val {
-        match t {
-            Truth::True => Val::TRUE,
-            Truth::False => Val::FALSE,
-            Truth::Unknown => Val::UNKNOWN,
+        const ROB: [f64; 3] = [Val::FALSE.rob, Val::UNKNOWN.rob, Val::TRUE.rob];
+        Val {
+            truth: t,
+            rob: ROB[t as usize],
         }
     }
 
@@ -123,9 +124,7 @@ impl ContextVerdict {
     pub(crate) fn only(&mut self, t: Truth, b: &Binding) {
         let holds = t == Truth::True;
         self.truth = t;
-        // Val::of_truth(t).rob, by the truth's number.
-        const ROB: [f64; 3] = [f64::NEG_INFINITY, f64::NAN, f64::INFINITY];
-        self.rob = ROB[t as usize];
+        self.rob = Val::of_truth(t).rob;
         self.satisfying = u32::from(holds);
         if holds {
             self.best = *b;
