@@ -354,14 +354,9 @@ impl<'a> Scan<'a> {
                     }
                 }
             }
-            c => {
+            _ => {
                 let start = self.i;
-                match c {
-                    b't' => self.literal(b"true")?,
-                    b'f' => self.literal(b"false")?,
-                    b'n' => self.literal(b"null")?,
-                    _ => self.number().map(|_| ())?,
-                }
+                self.scalar()?;
                 self.mark(start);
                 Ok(())
             }
