@@ -108,9 +108,9 @@ enum Step {
 pub struct Tape {
     /// The distinct (role, slot) pairs read; variable 0 is the constant 0.
     vars: Vec<(u8, u16)>,
-    /// The short linear atoms, all `> 0` or `≥ 0`: the first `strict` of them `> 0`.
+    /// The short linear atoms, all `> 0` (the compiler makes every comparison `<`, `>`
+    /// or `≠`; `< 0` becomes `−v > 0`). Any other goes with the long ones.
     lin2: Vec<Lin2>,
-    strict: u32,
     lin_n: Vec<LinN>,
     /// Terms of the long linear atoms: (coefficient, variable).
     terms: Vec<(f64, u16)>,
@@ -253,26 +253,25 @@ impl Tape {
         }
         // Registers in the order the run fills them.
         let kind = |a: &u32| match &c.atoms[*a as usize] {
-            Atom::Linear { terms, op, .. } if terms.len() <= 2 => match op {
-                CmpOp::Gt | CmpOp::Lt => 0,
-                CmpOp::Ge | CmpOp::Le => 1,
-                CmpOp::Eq | CmpOp::Ne => 2,
-            },
-            Atom::Linear { .. } => 2,
-            Atom::Bool { .. } => 3,
-            Atom::Count(_) => 4,
+            Atom::Linear { terms, op, .. }
+                if terms.len() <= 2 && matches!(op, CmpOp::Gt | CmpOp::Lt) =>
+            {
+                0
+            }
+            Atom::Linear { .. } => 1,
+            Atom::Bool { .. } => 2,
+            Atom::Count(_) => 3,
         };
         used.sort_by_key(kind);
         let mut atom_reg = vec![None; c.atoms.len()];
         for (r, &a) in used.iter().enumerate() {
             atom_reg[a as usize] = Some(r as u32);
             match &c.atoms[a as usize] {
-                Atom::Linear { terms, k, op } if terms.len() <= 2 && kind(&a) <= 1 => {
-                    // `v < 0` as `−v > 0`, `v ≤ 0` as `−v ≥ 0`: negation is exact and
-                    // keeps the robustness, and leaves two tests, `> 0` and `≥ 0`.
+                Atom::Linear { terms, k, op } if kind(&a) == 0 => {
+                    // `v < 0` as `−v > 0`: negation is exact and keeps the robustness,
+                    // and leaves one test, `> 0`.
                     let (sign, op) = match op {
                         CmpOp::Lt => (-1.0, CmpOp::Gt),
-                        CmpOp::Le => (-1.0, CmpOp::Ge),
                         op => (1.0, *op),
                     };
                     let mut l = Lin2 {
@@ -286,7 +285,6 @@ impl Tape {
                         l.c[j] = sign * coef;
                         l.v[j] = tape.var(role, slot);
                     }
-                    tape.strict += u32::from(op == CmpOp::Gt);
                     tape.lin2.push(l);
                 }
                 Atom::Linear { terms, k, op } => {
@@ -473,9 +471,6 @@ impl Tape {
     fn linear_word(&self, x: &Vars) -> (u64, u64) {
         let at = |v: u16| x.at(v);
         let (mut truth, mut unknown) = (0u64, 0u64);
-        let (strict, weak) = self
-            .lin2
-            .split_at((self.strict as usize).min(self.lin2.len()));
         // Last register first, each shifting the earlier ones up: register i ends at bit
         // i, with no shift by a variable amount.
         for l in self.lin_n.iter().rev() {
@@ -483,13 +478,8 @@ impl Tape {
             truth = truth << 1 | t;
             unknown = unknown << 1 | u;
         }
-        // One comparison per atom: NaN is neither greater nor equal, and unordered.
-        for l in weak.iter().rev() {
-            let v = l.k + l.c[0] * at(l.v[0]) + l.c[1] * at(l.v[1]);
-            truth = truth << 1 | u64::from(v >= 0.0);
-            unknown = unknown << 1 | u64::from(v.is_nan());
-        }
-        for l in strict.iter().rev() {
+        // One comparison per atom: NaN is not greater, and unordered.
+        for l in self.lin2.iter().rev() {
             let v = l.k + l.c[0] * at(l.v[0]) + l.c[1] * at(l.v[1]);
             truth = truth << 1 | u64::from(v > 0.0);
             unknown = unknown << 1 | u64::from(v.is_nan());
