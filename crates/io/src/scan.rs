@@ -452,12 +452,9 @@ pub fn decode(
     let mut marks = std::mem::take(&mut sc.marks);
     marks.clear();
     let mut s = Scan {
-        s: line,
-        b: line.as_bytes(),
-        i: 0,
         record: learn,
         marks,
-        repeated: false,
+        ..Scan::new(line)
     };
     let r = decode_scan(layout, &mut s, out, sc);
     sc.marks = std::mem::take(&mut s.marks);
