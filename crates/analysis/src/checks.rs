@@ -1,4 +1,4 @@
-//! The five checks. Each builds its queries over a universe, asks z3, and turns a model
+//! The checks. Each builds its queries over a universe, asks z3, and turns a model
 //! into a witness (confirmed with the reference evaluator) or an unsat core into the
 //! clauses that contradict each other.
 
@@ -14,22 +14,13 @@ use crate::encode::{rational, Binding, EncodeError, Encoder, Universe, Vars};
 use crate::solve::{frame, Log};
 use crate::{Analysis, Clause, Finding, Kind, Options};
 
+mod start;
+
+pub use start::implied;
+
 /// Run every check on a model.
 pub fn analyse(model: &Model, options: &Options) -> Analysis {
-    let mut cx = Cx {
-        model,
-        options,
-        exact: Encoder::new(model),
-        closure: Encoder::closure(model),
-        reference: Reference::new(model),
-        log: Log {
-            emit: options.emit_smt2,
-            ..Log::default()
-        },
-        findings: Vec::new(),
-        skipped: Vec::new(),
-        users: node_users(model),
-    };
+    let mut cx = Cx::new(model, options);
     let on = |k: Kind| options.checks.contains(&k);
     // Vacuous nodes are left out of the other checks, so they are always looked for.
     let vacuous = cx.vacuous(on(Kind::Vacuous));
@@ -44,6 +35,12 @@ pub fn analyse(model: &Model, options: &Options) -> Analysis {
     }
     if on(Kind::Uncovered) {
         cx.uncovered();
+    }
+    if on(Kind::CannotStart) {
+        cx.cannot_start(&vacuous);
+    }
+    if on(Kind::LaneOrder) {
+        cx.lane_order();
     }
     let mut findings = cx.findings;
     findings.sort_by_key(|f| (f.kind, f.span.start, f.subjects.clone()));
@@ -119,6 +116,23 @@ struct Tracked {
 }
 
 impl<'m> Cx<'m> {
+    fn new(model: &'m Model, options: &'m Options) -> Cx<'m> {
+        Cx {
+            model,
+            options,
+            exact: Encoder::new(model),
+            closure: Encoder::closure(model),
+            reference: Reference::new(model),
+            log: Log {
+                emit: options.emit_smt2,
+                ..Log::default()
+            },
+            findings: Vec::new(),
+            skipped: Vec::new(),
+            users: node_users(model),
+        }
+    }
+
     /// A solver for linear real arithmetic (and integers when the model has them): the
     /// dedicated solver answers these small queries several times faster than the
     /// general one.

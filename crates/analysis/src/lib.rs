@@ -9,7 +9,16 @@
 //!   attributes, so no continuous motion performs it (DESIGN.md, continuity);
 //! - **ambiguous**: one evolution matches an expectable and an unexpectable manoeuvre
 //!   of the same explanation;
-//! - **uncovered**: a situation inside the declared `domain` in which no context holds.
+//! - **uncovered**: a situation inside the declared `domain` in which no context holds;
+//! - **cannot-start**: no continuous evolution from a situation of an explanation's
+//!   context performs one of its manoeuvres, so it can never be observed after the
+//!   context;
+//! - **lane-order**: a road class whose invariants do not order a lane's line anchors,
+//!   so that a lane may have zero or negative width.
+//!
+//! [`implied`] decides, per explanation, which manoeuvre nodes its context implies: a
+//! manoeuvre's onset (and so its lead time) is measured from its first node that the
+//! context does not imply.
 //!
 //! Queries are quantifier-free linear real arithmetic over an explicit universe of
 //! objects ([`encode::Universe`]): ego, one object per role the query mentions, and for
@@ -24,7 +33,7 @@ pub mod solve;
 use tscx_model::frame::Frame;
 use tscx_model::{Diagnostic, Severity, SourceFile, Span};
 
-pub use checks::analyse;
+pub use checks::{analyse, implied};
 pub use solve::Query;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -34,15 +43,19 @@ pub enum Kind {
     Jump,
     Ambiguous,
     Uncovered,
+    CannotStart,
+    LaneOrder,
 }
 
 impl Kind {
-    pub const ALL: [Kind; 5] = [
+    pub const ALL: [Kind; 7] = [
         Kind::Overlap,
         Kind::Vacuous,
         Kind::Jump,
         Kind::Ambiguous,
         Kind::Uncovered,
+        Kind::CannotStart,
+        Kind::LaneOrder,
     ];
 
     pub fn name(self) -> &'static str {
@@ -52,6 +65,8 @@ impl Kind {
             Kind::Jump => "jump",
             Kind::Ambiguous => "ambiguous",
             Kind::Uncovered => "uncovered",
+            Kind::CannotStart => "cannot-start",
+            Kind::LaneOrder => "lane-order",
         }
     }
 }
@@ -72,7 +87,7 @@ pub struct Options {
     pub frame_period: f64,
     /// Keep every query as SMT-LIB 2 (`Analysis::queries`).
     pub emit_smt2: bool,
-    /// The checks to run; all five by default.
+    /// The checks to run; all of them by default.
     pub checks: Vec<Kind>,
 }
 

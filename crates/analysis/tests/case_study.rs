@@ -33,6 +33,7 @@ fn the_printed_annex_has_exactly_its_known_defects() {
             s("overlap", &["S2", "C3"]),
             s("overlap", &["C3", "C4"]),
             s("jump", &["P1_FV1"]),
+            s("cannot-start", &["approaching", "P1_FV1"]),
         ]
     );
     // Without `wellformed` in the file, overlaps are warnings; `--strict` makes them errors.
@@ -83,6 +84,62 @@ fn the_printed_annex_has_exactly_its_known_defects() {
         .iter()
         .any(|(_, t)| t.starts_with("invariant yR < yM")));
     assert!(jump.witness.is_empty());
+
+    // Phase 1's F_V1 cannot follow S1: its first node leaves S1's lane, and its second
+    // then needs a jump across the right lane.
+    let start = &a.findings[4];
+    assert_eq!(start.kind, Kind::CannotStart);
+    let texts: Vec<&str> = start.clauses.iter().map(|c| c.text.as_str()).collect();
+    assert!(texts.contains(&"ego.pos.y > lane.yM"), "{texts:?}");
+    assert!(texts.contains(&"ego.pos.y < lane.yR"), "{texts:?}");
+}
+
+#[test]
+fn the_contexts_imply_the_first_nodes_the_onset_skips() {
+    let (m, _) = load_file("examples/overtaking.tsc");
+    let implied = tscx_analysis::implied(&m, &Options::default());
+    let names: Vec<(String, String)> = implied
+        .iter()
+        .map(|(e, n)| {
+            let user = m
+                .manoeuvres
+                .iter()
+                .find(|x| {
+                    let mut ns = Vec::new();
+                    x.chart.nodes(&mut ns);
+                    ns.first() == Some(n)
+                })
+                .map_or("-".to_string(), |x| x.name.clone());
+            (m.explanations[*e].name.clone(), user)
+        })
+        .collect();
+    // S1 implies approach_stay_behind's first node (ego follows far behind in the right
+    // lane) and approach_pass_right's (ego right of yM, behind, faster): their onsets are
+    // their second nodes. It does not imply indicating left.
+    assert!(
+        names.contains(&("approaching".into(), "approach_stay_behind".into())),
+        "{names:?}"
+    );
+    assert!(
+        names.contains(&("approaching".into(), "approach_pass_right".into())),
+        "{names:?}"
+    );
+    assert!(
+        !names.contains(&("approaching".into(), "approach_overtake".into())),
+        "{names:?}"
+    );
+    // S2 (at most 25 m) does not imply being more than safe_dist behind.
+    let stay = m.manoeuvres[m.manoeuvre("approach_stay_behind").unwrap().0]
+        .chart
+        .clone();
+    let mut ns = Vec::new();
+    stay.nodes(&mut ns);
+    let closing = m
+        .explanations
+        .iter()
+        .position(|e| e.name == "closing_gap")
+        .unwrap();
+    assert!(!implied.contains(&(closing, ns[0])));
 }
 
 #[test]
@@ -161,4 +218,22 @@ fn with_one_more_car_the_example_has_approaching_and_closing_gap_at_once() {
     assert_eq!(w.objects.len(), 4, "ego, other, a second car, the road");
     assert_eq!(monitor_context(&m, w, "S1"), Truth::True);
     assert_eq!(monitor_context(&m, w, "S2"), Truth::True);
+}
+
+#[test]
+fn without_the_fixtures_invariants_the_lanes_are_unordered_and_the_jump_is_gone() {
+    let (_, file) = load_file("tests/fixtures/paper-as-printed.tsc");
+    let text = file.text().replace("  invariant yR < yM < yL\n", "");
+    assert_ne!(text, file.text(), "the fixture declares the lane order");
+    let (m, _) = load_text("unordered.tsc", &text);
+    let a = analyse(&m, &Options::default());
+    let kinds: Vec<Kind> = a.findings.iter().map(|f| f.kind).collect();
+    assert!(!kinds.contains(&Kind::Jump), "{:?}", subjects(&a.findings));
+    let lanes: Vec<_> = a
+        .findings
+        .iter()
+        .filter(|f| f.kind == Kind::LaneOrder)
+        .collect();
+    assert_eq!(lanes.len(), 1, "{:?}", subjects(&a.findings));
+    assert!(lanes[0].message.contains("yR < yM") && lanes[0].message.contains("yM < yL"));
 }

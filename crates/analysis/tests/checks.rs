@@ -310,3 +310,55 @@ explanation left { context Left  expectable keep  unexpectable leave }
         .iter()
         .all(|(_, t)| *t == Truth::False));
 }
+
+#[test]
+fn a_manoeuvre_that_cannot_start_from_its_context_is_found_and_one_that_can_is_not() {
+    let body = "
+situation Right { ego in lane right  other in lane right  ego behind other }
+manoeuvre pass = node { ego in lane left  ego behind other } ; node { ego in lane left  ego ahead of other }
+manoeuvre back = node { ego in lane right  ego ahead of other }
+manoeuvre beyond = node { ego.pos.y > lane.yL + 2 m } ; node { ego.pos.y > lane.yL + 3 m }
+explanation e { context Right  expectable pass  unexpectable back, beyond }
+";
+    let (_, a) = findings(body);
+    let v = of_kind(&a, Kind::CannotStart);
+    // `pass` crosses the dashed line and then draws level: continuous. `back` begins
+    // ahead of the car ego is behind in the context: the order meets at level, so it can
+    // start too. `beyond` begins 2 m left of the road, which no motion from the right
+    // lane reaches without crossing the left lane first.
+    assert_eq!(v.len(), 1, "{:?}", subjects(&a.findings));
+    assert_eq!(v[0].subjects, vec!["e".to_string(), "beyond".to_string()]);
+    let texts: Vec<&str> = v[0].clauses.iter().map(|c| c.text.as_str()).collect();
+    assert!(texts.iter().any(|t| t.contains("lane.yL + 2")), "{texts:?}");
+    assert!(texts.iter().any(|t| t.contains("< lane.yM")), "{texts:?}");
+    assert!(a.findings.iter().all(|f| f.kind != Kind::Jump));
+}
+
+#[test]
+fn a_road_class_without_an_order_of_its_lines_is_warned_about() {
+    let text = "
+class Car { pos: vec2 [m]  v: real [m/s] }
+class Road {
+  a, b, c: real [m]
+  lane right = a .. b
+  lane left = b .. c
+  invariant a < b
+}
+ego: Car
+role lane: Road
+situation S { ego in lane right }
+manoeuvre m = node { ego in lane left }
+manoeuvre n = node { ego in lane right }
+explanation e { context S  expectable m  unexpectable n }
+";
+    let (m, _) = load_text("lanes.tsc", text);
+    let a = analyse(&m, &Options::default());
+    let v = of_kind(&a, Kind::LaneOrder);
+    assert_eq!(v.len(), 1, "{:?}", subjects(&a.findings));
+    assert!(v[0].message.contains("lane left"), "{}", v[0].message);
+    assert!(v[0].message.contains("b < c"), "{}", v[0].message);
+    assert!(!v[0].message.contains("lane right"), "{}", v[0].message);
+    // The case study's prelude orders its lines: no warning.
+    let (_, a) = findings(&two_distances("<= 25 m", "> 25 m"));
+    assert!(of_kind(&a, Kind::LaneOrder).is_empty());
+}

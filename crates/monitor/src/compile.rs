@@ -10,7 +10,7 @@
 use std::collections::HashMap;
 
 use tscx_model::formula::{CmpOp, Formula, LinExpr, Var};
-use tscx_model::{Chart, ClassId, Model, NodeId, RoleId};
+use tscx_model::{Chart, ClassId, Model, NodeId, RoleId, Span};
 
 use crate::layout::Layout;
 use crate::tape::Tape;
@@ -159,6 +159,16 @@ impl std::fmt::Display for CompileError {
 
 impl std::error::Error for CompileError {}
 
+/// A class invariant compiled over one object: role 0 of the program is that object.
+#[derive(Clone, Debug)]
+pub struct CompiledInvariant {
+    pub class: ClassId,
+    pub program: Program,
+    /// The invariant in the paper's notation, for the events that name it.
+    pub text: String,
+    pub span: Span,
+}
+
 #[derive(Clone, Debug)]
 pub struct Compiled {
     pub layout: Layout,
@@ -181,6 +191,8 @@ pub struct Compiled {
     /// Per explanation, the straight-line program of every node its manoeuvres use,
     /// each reported under its own index: tracking evaluates them under one binding.
     pub manoeuvre_tapes: Vec<Tape>,
+    /// Every class invariant, checked on every object of its class in every frame.
+    pub invariants: Vec<CompiledInvariant>,
 }
 
 #[derive(Clone, Debug)]
@@ -271,6 +283,20 @@ pub fn compile(model: &Model) -> Result<Compiled, CompileError> {
         }
         manoeuvres.push(ms);
     }
+    let mut invariants = Vec::new();
+    for (ci, class) in model.classes.iter().enumerate() {
+        for (f, span) in &class.invariants {
+            let mut program = Program::default();
+            let mut roles = 0;
+            b.formula(f, &mut program, &mut roles);
+            invariants.push(CompiledInvariant {
+                class: ClassId(ci),
+                program,
+                text: model.formula_to_string(f),
+                span: *span,
+            });
+        }
+    }
     let role_anchor = model
         .roles
         .iter()
@@ -330,6 +356,7 @@ pub fn compile(model: &Model) -> Result<Compiled, CompileError> {
         contexts,
         manoeuvres,
         node_origin: b.node_origin,
+        invariants,
     };
     compiled.tapes = compiled
         .groups
@@ -435,8 +462,10 @@ impl Builder<'_> {
                 let class = self.model.roles[r.0].class;
                 (r.0 as u16, self.layout.classes[class.0].slot(f) as u16)
             }
+            // An invariant's object is role 0 of its program.
+            Var::This(c, f) => (0, self.layout.classes[c.0].slot(f) as u16),
             // Node formulas only speak of roles; the checker guarantees it.
-            Var::This(..) | Var::Bound(..) => (0, 0),
+            Var::Bound(..) => (0, 0),
         }
     }
 

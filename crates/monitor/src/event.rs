@@ -13,10 +13,16 @@ pub enum Kind {
     BadFrame,
     /// A context's verdict became unknown: a signal it needs is missing, NaN or stale.
     Unknown,
+    /// No context holds for certain, and some are unknown: nobody knows whether one holds.
+    UncoveredUnknown,
+    /// The binding that satisfies an entered context changed.
+    Rebind,
+    /// A frame breaks a class invariant: its verdicts are unknown.
+    InvalidFrame,
 }
 
 impl Kind {
-    pub const ALL: [Kind; 7] = [
+    pub const ALL: [Kind; 10] = [
         Kind::Enter,
         Kind::Leave,
         Kind::Uncovered,
@@ -24,6 +30,9 @@ impl Kind {
         Kind::Outcome,
         Kind::BadFrame,
         Kind::Unknown,
+        Kind::UncoveredUnknown,
+        Kind::Rebind,
+        Kind::InvalidFrame,
     ];
 
     pub fn name(self) -> &'static str {
@@ -35,6 +44,9 @@ impl Kind {
             Kind::Outcome => "outcome",
             Kind::BadFrame => "bad_frame",
             Kind::Unknown => "unknown",
+            Kind::UncoveredUnknown => "uncovered_unknown",
+            Kind::Rebind => "rebind",
+            Kind::InvalidFrame => "invalid_frame",
         }
     }
 }
@@ -71,7 +83,19 @@ pub struct Event {
     pub others: u32,
     pub manoeuvre: Option<String>,
     pub outcome: Option<OutcomeKind>,
+    /// Onset-based: from the explanation's entry to the manoeuvre's onset, the first
+    /// frame of its first node the context does not imply; `None` without an onset.
     pub lead_time: Option<f64>,
+    /// The time of the manoeuvre's onset.
+    pub onset: Option<f64>,
+    /// The time of the first frame of the match (the first node's first frame).
+    pub match_start: Option<f64>,
+    /// For `rebind`: the binding before.
+    pub old_binding: Vec<(String, String)>,
+    /// For `invalid_frame`: the object, the invariant it breaks and where the spec says it.
+    pub object: Option<String>,
+    pub invariant: Option<String>,
+    pub at: Option<String>,
     /// For bad frames: the field at fault, and why.
     pub field: Option<String>,
     pub message: Option<String>,
@@ -92,6 +116,12 @@ impl Event {
             manoeuvre: None,
             outcome: None,
             lead_time: None,
+            onset: None,
+            match_start: None,
+            old_binding: Vec::new(),
+            object: None,
+            invariant: None,
+            at: None,
             field: None,
             message: None,
             missing: Vec::new(),
@@ -99,11 +129,12 @@ impl Event {
     }
 
     pub fn to_json(&self) -> serde_json::Value {
-        let binding: serde_json::Map<String, serde_json::Value> = self
-            .binding
-            .iter()
-            .map(|(r, o)| (r.clone(), o.clone().into()))
-            .collect();
+        let map = |b: &[(String, String)]| -> serde_json::Map<String, serde_json::Value> {
+            b.iter()
+                .map(|(r, o)| (r.clone(), o.clone().into()))
+                .collect()
+        };
+        let binding = map(&self.binding);
         let mut v = json!({
             "event": self.kind.name(),
             "t": self.t.map(round),
@@ -120,6 +151,8 @@ impl Event {
                 m.insert("manoeuvre".into(), self.manoeuvre.clone().into());
                 m.insert("kind".into(), self.outcome.map(OutcomeKind::name).into());
                 m.insert("lead_time".into(), self.lead_time.map(round).into());
+                m.insert("onset".into(), self.onset.map(round).into());
+                m.insert("match_start".into(), self.match_start.map(round).into());
                 if let Some(msg) = &self.message {
                     m.insert("reason".into(), msg.clone().into());
                 }
@@ -131,6 +164,20 @@ impl Event {
             }
             Kind::Unknown => {
                 m.insert("missing".into(), self.missing.clone().into());
+                if let Some(msg) = &self.message {
+                    m.insert("reason".into(), msg.clone().into());
+                }
+            }
+            Kind::UncoveredUnknown => {
+                m.insert("unknown".into(), self.missing.clone().into());
+            }
+            Kind::Rebind => {
+                m.insert("old_binding".into(), map(&self.old_binding).into());
+            }
+            Kind::InvalidFrame => {
+                m.insert("object".into(), self.object.clone().into());
+                m.insert("invariant".into(), self.invariant.clone().into());
+                m.insert("at".into(), self.at.clone().into());
             }
             _ => {}
         }
@@ -149,12 +196,13 @@ impl Event {
         let t = self
             .t
             .map_or("       ?".to_string(), |t| format!("{t:8.2}"));
-        let binding = self
-            .binding
-            .iter()
-            .map(|(r, o)| format!("{r}={o}"))
-            .collect::<Vec<_>>()
-            .join(" ");
+        let pairs = |b: &[(String, String)]| {
+            b.iter()
+                .map(|(r, o)| format!("{r}={o}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        };
+        let binding = pairs(&self.binding);
         let expl = format!(
             "{} ({})",
             self.explanation.as_deref().unwrap_or("?"),
@@ -187,6 +235,7 @@ impl Event {
                 };
                 let what = match (&self.manoeuvre, self.lead_time) {
                     (Some(m), Some(l)) => format!("{m}, lead time {l:.2} s"),
+                    (Some(m), None) => format!("{m}, no onset (the context implies every node)"),
                     _ => self
                         .message
                         .clone()
@@ -208,10 +257,35 @@ impl Event {
                     .unwrap_or_default(),
                 self.message.as_deref().unwrap_or("")
             ),
-            Kind::Unknown => format!(
-                "{t}  {}  {expl}  missing: {}",
-                paint("2", "unknown  ".into()),
+            Kind::Unknown => match &self.message {
+                Some(m) => format!("{t}  {}  {expl}  {m}", paint("2", "unknown  ".into())),
+                None => format!(
+                    "{t}  {}  {expl}  missing: {}",
+                    paint("2", "unknown  ".into()),
+                    self.missing.join(", ")
+                ),
+            },
+            Kind::UncoveredUnknown => format!(
+                "{t}  {}  no context holds for certain; unknown: {}",
+                paint("35", "uncovered?".into()),
                 self.missing.join(", ")
+            ),
+            Kind::Rebind => format!(
+                "{t}  {}  {expl}  {} (was {})",
+                paint("33", "rebind   ".into()),
+                binding,
+                pairs(&self.old_binding)
+            ),
+            Kind::InvalidFrame => format!(
+                "{t}  {}  frame {}: {} breaks the invariant {}{}",
+                paint("1;31", "invalid  ".into()),
+                self.frame,
+                self.object.as_deref().unwrap_or("?"),
+                self.invariant.as_deref().unwrap_or("?"),
+                self.at
+                    .as_ref()
+                    .map(|a| format!(" ({a})"))
+                    .unwrap_or_default()
             ),
         }
     }

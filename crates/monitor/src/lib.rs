@@ -17,7 +17,7 @@ pub mod track;
 use std::time::Instant;
 
 use tscx_model::eval::Truth;
-use tscx_model::Model;
+use tscx_model::{Model, NodeId, SourceFile};
 
 pub use compile::{compile, CompileError, Compiled};
 use eval::{Binding, ContextVerdict, Evaluator, UNBOUND};
@@ -38,6 +38,10 @@ pub struct Options {
     pub exact: bool,
     /// Time each frame's evaluation for the statistics.
     pub timing: bool,
+    /// The nodes each explanation's context implies, as (explanation, node) pairs,
+    /// decided at design time: a manoeuvre's onset is the first frame of its first node
+    /// not among them. Empty: no node is implied, and the onset is the match's start.
+    pub implied: Vec<(usize, NodeId)>,
 }
 
 impl Default for Options {
@@ -48,6 +52,7 @@ impl Default for Options {
             hysteresis: 0.0,
             exact: false,
             timing: false,
+            implied: Vec::new(),
         }
     }
 }
@@ -58,6 +63,19 @@ struct ExplState {
     pending_since: Option<f64>,
     unknown: bool,
     binding: Vec<(String, String)>,
+    /// The object ids of the satisfying binding shown while entered, by role.
+    shown_ids: Vec<Option<String>>,
+}
+
+/// Whether some context holds in a frame (DESIGN: ⊥ is that none holds).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Coverage {
+    /// Some context's verdict is true.
+    Covered,
+    /// Every context's verdict is false: ⊥.
+    Uncovered,
+    /// None is true and some are unknown: nobody knows whether one holds.
+    Unknown,
 }
 
 #[derive(Clone, Debug)]
@@ -91,7 +109,11 @@ pub struct Monitor {
     cached: usize,
     frame_no: u64,
     last_t: Option<f64>,
-    uncovered: Option<bool>,
+    coverage: Option<Coverage>,
+    /// Where each invariant is written, `file:line:col`, once a source is named.
+    invariant_places: Vec<Option<String>>,
+    /// Per explanation, per compiled node: whether the context implies it.
+    implied: Vec<Vec<bool>>,
     pub stats: Stats,
 }
 
@@ -101,7 +123,16 @@ impl Monitor {
         let mut eval = Evaluator::new(&compiled);
         eval.exact = options.exact || options.hysteresis > 0.0;
         let n = compiled.contexts.len();
+        let implied = (0..n)
+            .map(|e| {
+                (compiled.node_origin.iter())
+                    .map(|id| options.implied.contains(&(e, *id)))
+                    .collect()
+            })
+            .collect();
         Ok(Monitor {
+            implied,
+            invariant_places: vec![None; compiled.invariants.len()],
             eval,
             options,
             explanation_names: model.explanations.iter().map(|e| e.name.clone()).collect(),
@@ -119,10 +150,23 @@ impl Monitor {
             cached: 0,
             frame_no: 0,
             last_t: None,
-            uncovered: None,
+            coverage: None,
             stats: Stats::default(),
             compiled,
         })
+    }
+
+    /// Name the spec's file, so that `invalid_frame` events say where an invariant is.
+    pub fn name_places(&mut self, file: &SourceFile) {
+        for (i, inv) in self.compiled.invariants.iter().enumerate() {
+            let lc = file.line_col(inv.span.start);
+            self.invariant_places[i] = Some(format!("{}:{}:{}", file.name(), lc.line, lc.col));
+        }
+    }
+
+    /// Whether a context held in the last frame.
+    pub fn coverage(&self) -> Option<Coverage> {
+        self.coverage
     }
 
     pub fn layout(&self) -> &Layout {
@@ -197,34 +241,88 @@ impl Monitor {
         let start = self.options.timing.then(Instant::now);
 
         self.eval.begin_frame();
+        let valid = self.check_invariants(f, out);
         self.eval.contexts(&self.compiled, f, &mut self.verdicts);
+        if !valid {
+            // A frame that breaks an invariant is no situation: nothing is known of it.
+            for v in &mut self.verdicts {
+                v.truth = Truth::Unknown;
+                v.rob = f64::NAN;
+            }
+        }
         if let Some(s) = start {
             self.stats.record_time(s.elapsed().as_nanos() as u64);
         }
 
-        if let (Some(last), Some(true)) = (self.last_t, self.uncovered) {
+        if let (Some(last), Some(Coverage::Uncovered)) = (self.last_t, self.coverage) {
             self.stats.uncovered_time += f.t - last;
         }
         self.stats.first_t.get_or_insert(f.t);
         self.stats.last_t = Some(f.t);
         self.last_t = Some(f.t);
-        self.transitions(f, out);
-        self.track(f, out);
+        self.transitions(f, valid, out);
+        self.track(f, valid, out);
+        self.cover(f, out);
+    }
 
-        let covered = self.states.iter().any(|s| s.active);
-        if self.uncovered != Some(!covered) {
-            let kind = if covered {
-                Kind::Covered
-            } else {
-                Kind::Uncovered
+    /// `covered`, `uncovered` (⊥) and `uncovered_unknown` from this frame's verdicts:
+    /// what holds, whatever debounce and hysteresis show.
+    fn cover(&mut self, f: &SlotFrame, out: &mut Vec<Event>) {
+        let (mut any_true, mut any_unknown) = (false, false);
+        for v in &self.verdicts {
+            any_true |= v.truth == Truth::True;
+            any_unknown |= v.truth == Truth::Unknown;
+        }
+        let now = if any_true {
+            Coverage::Covered
+        } else if any_unknown {
+            Coverage::Unknown
+        } else {
+            Coverage::Uncovered
+        };
+        if self.coverage == Some(now) {
+            return;
+        }
+        // The first frame announces only a start that is not covered.
+        if self.coverage.is_some() || now != Coverage::Covered {
+            let kind = match now {
+                Coverage::Covered => Kind::Covered,
+                Coverage::Uncovered => Kind::Uncovered,
+                Coverage::Unknown => Kind::UncoveredUnknown,
             };
-            // The first frame announces only an uncovered start.
-            if self.uncovered.is_some() || !covered {
-                let e = self.event(kind, Some(f.t), None);
+            let mut e = self.event(kind, Some(f.t), None);
+            if now == Coverage::Unknown {
+                e.missing = (self.verdicts.iter().enumerate())
+                    .filter(|(_, v)| v.truth == Truth::Unknown)
+                    .map(|(i, _)| self.explanation_names[i].clone())
+                    .collect();
+            }
+            out.push(e);
+        }
+        self.coverage = Some(now);
+    }
+
+    /// Check every class invariant on every object of its class; report each broken one.
+    /// True when the frame breaks none.
+    fn check_invariants(&mut self, f: &SlotFrame, out: &mut Vec<Event>) -> bool {
+        let mut valid = true;
+        let mut b: Binding = [UNBOUND; compile::MAX_ROLES];
+        for (i, inv) in self.compiled.invariants.iter().enumerate() {
+            for &o in &f.by_class[inv.class.0] {
+                b[0] = o;
+                if self.eval.program(&self.compiled, &inv.program, f, &b).truth != Truth::False {
+                    continue;
+                }
+                valid = false;
+                self.stats.count(Kind::InvalidFrame);
+                let mut e = Event::new(Kind::InvalidFrame, Some(f.t), self.frame_no);
+                e.object = Some(f.id(o as usize).to_string());
+                e.invariant = Some(inv.text.clone());
+                e.at = self.invariant_places[i].clone();
                 out.push(e);
             }
-            self.uncovered = Some(!covered);
         }
+        valid
     }
 
     fn binding_of(
@@ -246,7 +344,7 @@ impl Monitor {
         (pairs, ids)
     }
 
-    fn transitions(&mut self, f: &SlotFrame, out: &mut Vec<Event>) {
+    fn transitions(&mut self, f: &SlotFrame, valid: bool, out: &mut Vec<Event>) {
         let t = f.t;
         for i in 0..self.states.len() {
             let v = &self.verdicts[i];
@@ -255,6 +353,7 @@ impl Monitor {
                 Truth::True => {
                     self.states[i].unknown = false;
                     if self.states[i].active {
+                        self.rebind(i, f, out);
                         continue;
                     }
                     let since = *self.states[i].pending_since.get_or_insert(t);
@@ -271,10 +370,12 @@ impl Monitor {
                     st.active = true;
                     st.pending_since = None;
                     st.binding = pairs.clone();
+                    st.shown_ids = ids.clone();
                     let min = |n: usize| self.compiled.nodes[n].min_duration;
+                    let implied = |n: usize| self.implied[i][n];
                     let trackers = self.compiled.manoeuvres[i]
                         .iter()
-                        .map(|(_, _, chart)| Tracker::new(chart, &min))
+                        .map(|(_, _, chart)| Tracker::new(chart, &min, &implied))
                         .collect();
                     self.instances.push(Instance {
                         explanation: i,
@@ -307,14 +408,55 @@ impl Monitor {
                     self.states[i].pending_since = None;
                     if !self.states[i].unknown {
                         self.states[i].unknown = true;
-                        let missing = self.missing(i, f);
                         let mut e = self.event(Kind::Unknown, Some(t), Some(i));
-                        e.missing = missing;
+                        if valid {
+                            e.missing = self.missing(i, f);
+                        } else {
+                            e.message = Some("the frame breaks a class invariant".into());
+                        }
                         out.push(e);
                     }
                 }
             }
         }
+    }
+
+    /// An entered context that holds now for another binding than the one shown:
+    /// `rebind`, so that nothing names an object that no longer fits the context.
+    fn rebind(&mut self, i: usize, f: &SlotFrame, out: &mut Vec<Event>) {
+        let best = self.verdicts[i].best;
+        let st = &self.states[i];
+        // Compared by id: no strings are built in the usual frame.
+        let same = (st.shown_ids.iter().enumerate()).all(|(r, id)| match id {
+            None => best[r] == UNBOUND,
+            Some(id) => best[r] != UNBOUND && f.id(best[r] as usize) == id,
+        });
+        if same {
+            return;
+        }
+        // The binding shown may still hold beside a nearer one: then it stays.
+        let mut old: Binding = [UNBOUND; compile::MAX_ROLES];
+        let mut found = true;
+        for (r, id) in st.shown_ids.iter().enumerate() {
+            if let Some(id) = id {
+                match f.find(id) {
+                    Some(o) => old[r] = o as u32,
+                    None => found = false,
+                }
+            }
+        }
+        let node = self.compiled.contexts[i].node;
+        if found && self.eval.node(&self.compiled, node, f, &old).truth == Truth::True {
+            return;
+        }
+        let (pairs, ids) = self.binding_of(f, &best);
+        let mut e = self.event(Kind::Rebind, Some(f.t), Some(i));
+        e.binding = pairs.clone();
+        e.others = self.verdicts[i].satisfying.saturating_sub(1);
+        let st = &mut self.states[i];
+        e.old_binding = std::mem::replace(&mut st.binding, pairs);
+        st.shown_ids = ids;
+        out.push(e);
     }
 
     /// The signals a context needs that this frame lacks, as `object.attribute`.
@@ -376,11 +518,11 @@ impl Monitor {
         out
     }
 
-    fn track(&mut self, f: &SlotFrame, out: &mut Vec<Event>) {
+    fn track(&mut self, f: &SlotFrame, valid: bool, out: &mut Vec<Event>) {
         self.cached = 0;
         let mut k = 0;
         while k < self.instances.len() {
-            let done = self.track_one(k, f, out);
+            let done = self.track_one(k, f, valid, out);
             if done {
                 self.instances.swap_remove(k);
             } else {
@@ -390,7 +532,22 @@ impl Monitor {
     }
 
     /// Advance one instance's trackers; true when its outcome has been reported.
-    fn track_one(&mut self, k: usize, f: &SlotFrame, out: &mut Vec<Event>) -> bool {
+    fn track_one(&mut self, k: usize, f: &SlotFrame, valid: bool, out: &mut Vec<Event>) -> bool {
+        // Past the horizon nothing counts, not even a manoeuvre completed in this frame.
+        if let Some(left) = self.instances[k].left_t {
+            if f.t - left > self.options.horizon {
+                let ei = self.instances[k].explanation;
+                let mut e = self.event(Kind::Outcome, Some(f.t), Some(ei));
+                e.binding = self.instances[k].binding.clone();
+                e.outcome = Some(OutcomeKind::None);
+                e.message = Some(format!(
+                    "no manoeuvre within {} s after the context was left",
+                    self.options.horizon
+                ));
+                out.push(e);
+                return true;
+            }
+        }
         let mut b: Binding = [UNBOUND; compile::MAX_ROLES];
         let inst = &mut self.instances[k];
         for (r, id) in inst.binding_ids.iter().enumerate() {
@@ -439,7 +596,8 @@ impl Monitor {
             });
         }
         let truths = &self.truth_cache[slot].1;
-        let holds = |n: usize| truths[n] == Some(true);
+        // In a frame that breaks an invariant no node is known to hold.
+        let holds = |n: usize| valid && truths[n] == Some(true);
         let nodes = &self.compiled.nodes;
         let min = |n: usize| nodes[n].min_duration;
         let (entry_frame, entry_t) = (self.instances[k].entry_frame, self.instances[k].entry_t);
@@ -462,22 +620,11 @@ impl Monitor {
             } else {
                 OutcomeKind::Unexpectable
             });
-            e.lead_time = Some(start.t - entry_t);
+            e.match_start = Some(start.t);
+            e.onset = start.onset;
+            e.lead_time = start.onset.map(|o| o - entry_t);
             out.push(e);
             return true;
-        }
-        if let Some(left) = self.instances[k].left_t {
-            if f.t - left > self.options.horizon {
-                let mut e = self.event(Kind::Outcome, Some(f.t), Some(ei));
-                e.binding = self.instances[k].binding.clone();
-                e.outcome = Some(OutcomeKind::None);
-                e.message = Some(format!(
-                    "no manoeuvre within {} s after the context was left",
-                    self.options.horizon
-                ));
-                out.push(e);
-                return true;
-            }
         }
         false
     }

@@ -10,7 +10,7 @@ const BUCKETS: usize = 8 * 48;
 pub struct Stats {
     pub frames: u64,
     pub bad_frames: u64,
-    pub events: [u64; 7],
+    pub events: [u64; Kind::ALL.len()],
     hist: Vec<u64>,
     pub max_ns: u64,
     pub timed: u64,
@@ -25,7 +25,7 @@ impl Default for Stats {
         Stats {
             frames: 0,
             bad_frames: 0,
-            events: [0; 7],
+            events: [0; Kind::ALL.len()],
             hist: vec![0; BUCKETS],
             max_ns: 0,
             timed: 0,

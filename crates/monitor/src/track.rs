@@ -17,11 +17,30 @@ use crate::compile::CChart;
 /// Frames of history kept for charts with `par` or `not`.
 pub const WINDOW: usize = 256;
 
-/// The first frame of a match: its frame number and time stamp.
+/// The first frame of a match: its frame number and time stamp, and the match's onset:
+/// the time of the first frame of its first node that the context does not imply
+/// (`None` when the context implies every node of the match).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Start {
     pub frame: u64,
     pub t: f64,
+    pub onset: Option<f64>,
+}
+
+impl Start {
+    /// Whether this start makes a better match than `other`: it starts earlier, or as
+    /// early with an earlier onset (an onset beats none: the vehicle did something the
+    /// context does not already say).
+    pub fn before(&self, other: &Start) -> bool {
+        if self.frame != other.frame {
+            return self.frame < other.frame;
+        }
+        match (self.onset, other.onset) {
+            (Some(a), Some(b)) => a < b,
+            (Some(_), None) => true,
+            _ => false,
+        }
+    }
 }
 
 #[derive(Clone, Debug, Default)]
@@ -36,6 +55,8 @@ struct Stage {
 struct SeqTracker {
     nodes: Vec<usize>,
     min: Vec<f64>,
+    /// Whether the explanation's context implies each node.
+    implied: Vec<bool>,
     stages: Vec<Stage>,
     prev: Vec<Option<Start>>,
     cur: Vec<Option<Start>>,
@@ -56,10 +77,19 @@ impl SeqTracker {
         best.resize(self.nodes.len(), None);
         for i in 0..self.nodes.len() {
             let cand = if i == 0 {
-                (frame >= entry).then_some(Start { frame, t })
+                (frame >= entry).then_some(Start {
+                    frame,
+                    t,
+                    onset: None,
+                })
             } else {
                 self.prev[i - 1]
             };
+            // Block i begins in this frame: the onset, if no earlier node gave one.
+            let cand = cand.map(|s| Start {
+                onset: s.onset.or((!self.implied[i]).then_some(t)),
+                ..s
+            });
             let st = &mut self.stages[i];
             if !holds(self.nodes[i]) {
                 *st = Stage::default();
@@ -79,7 +109,7 @@ impl SeqTracker {
                     break;
                 }
                 st.pending.pop_front();
-                if st.acc.is_none_or(|a| s.frame < a.frame) {
+                if st.acc.is_none_or(|a| s.before(&a)) {
                     st.acc = Some(s);
                 }
             }
@@ -119,9 +149,11 @@ impl Window {
                 continue;
             }
             if self.matches(&self.chart, b, e, &mut memo, min) {
+                // `par` and `not` decide a match as a whole: its onset is its start.
                 return Some(Start {
                     frame: self.rows[b].0,
                     t: self.rows[b].1,
+                    onset: Some(self.rows[b].1),
                 });
             }
         }
@@ -221,7 +253,13 @@ pub struct Tracker {
 }
 
 impl Tracker {
-    pub fn new(chart: &CChart, min_duration: &dyn Fn(usize) -> f64) -> Tracker {
+    /// `implied(node)`: whether the explanation's context implies the node, which then
+    /// gives no onset.
+    pub fn new(
+        chart: &CChart,
+        min_duration: &dyn Fn(usize) -> f64,
+        implied: &dyn Fn(usize) -> bool,
+    ) -> Tracker {
         let mut nodes = Vec::new();
         chart.nodes(&mut nodes);
         match alternatives(chart) {
@@ -230,6 +268,7 @@ impl Tracker {
                     .into_iter()
                     .map(|ns| SeqTracker {
                         min: ns.iter().map(|&n| min_duration(n)).collect(),
+                        implied: ns.iter().map(|&n| implied(n)).collect(),
                         stages: vec![Stage::default(); ns.len()],
                         prev: vec![None; ns.len()],
                         cur: Vec::with_capacity(ns.len()),
@@ -264,7 +303,7 @@ impl Tracker {
         let mut best: Option<Start> = None;
         for s in &mut self.seqs {
             if let Some(st) = s.step(frame, t, holds, entry) {
-                if best.is_none_or(|b| st.frame < b.frame) {
+                if best.is_none_or(|b| st.before(&b)) {
                     best = Some(st);
                 }
             }

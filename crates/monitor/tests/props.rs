@@ -3,7 +3,7 @@
 use proptest::prelude::*;
 use tscx_model::eval::{Evaluator as Reference, Truth};
 use tscx_model::frame::{Frame, Object, Value};
-use tscx_model::{load, Model, SourceFile};
+use tscx_model::{load, Chart, Model, NodeId, SourceFile};
 use tscx_monitor::compile::compile;
 use tscx_monitor::eval::{Evaluator, UNBOUND};
 use tscx_monitor::layout::SlotFrame;
@@ -294,16 +294,85 @@ fn bools_frame(t: f64, a: bool, b: bool, c: bool) -> Frame {
     }
 }
 
+/// The node sequences of a chart without `par` or `not`.
+fn sequences(c: &Chart) -> Option<Vec<Vec<NodeId>>> {
+    match c {
+        Chart::Node(n) => Some(vec![vec![*n]]),
+        Chart::Alt(ps) => ps
+            .iter()
+            .map(sequences)
+            .collect::<Option<Vec<_>>>()
+            .map(|v| v.concat()),
+        Chart::Seq(ps) => {
+            let mut acc = vec![Vec::new()];
+            for p in ps {
+                let alts = sequences(p)?;
+                acc = acc
+                    .iter()
+                    .flat_map(|a: &Vec<NodeId>| {
+                        alts.iter().map(move |b| [a.as_slice(), b].concat())
+                    })
+                    .collect();
+            }
+            Some(acc)
+        }
+        Chart::Par(_) | Chart::Not(_) => None,
+    }
+}
+
+/// Brute force: the earliest onset over every split of frames `s..=e` into blocks of a
+/// sequence, each block holding its node for its minimum duration; the onset of a split
+/// is the first frame of its first block whose node is not implied (`Some(None)` when
+/// every node is implied, `None` when no split matches).
+fn onset_by_splits(
+    m: &Model,
+    frames: &[Frame],
+    s: usize,
+    e: usize,
+    seq: &[NodeId],
+    holds: &dyn Fn(NodeId, usize) -> bool,
+    implied: &dyn Fn(NodeId) -> bool,
+) -> Option<Option<f64>> {
+    let (n, rest) = seq.split_first()?;
+    let ok = |b: usize, k: usize| {
+        frames[k].t - frames[b].t + 1e-9 >= m.nodes[n.0].min_duration
+            && (b..=k).all(|i| holds(*n, i))
+    };
+    let here = (!implied(*n)).then_some(frames[s].t);
+    if rest.is_empty() {
+        return ok(s, e).then_some(here);
+    }
+    let mut best: Option<Option<f64>> = None;
+    for k in s..e {
+        if !ok(s, k) {
+            continue;
+        }
+        if let Some(o) = onset_by_splits(m, frames, k + 1, e, rest, holds, implied) {
+            let o = here.or(o);
+            best = Some(match best {
+                None => o,
+                Some(b) => match (b, o) {
+                    (Some(x), Some(y)) => Some(x.min(y)),
+                    (x, y) => x.or(y),
+                },
+            });
+        }
+    }
+    best
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
 
     /// Online tracking finds, at every frame, whether some segment starting at or after
-    /// the entry frame ends here and matches, and its earliest start: exactly what a
-    /// brute-force enumeration of every segment and every split finds.
+    /// the entry frame ends here and matches, its earliest start, and the onset of that
+    /// match (its first node the context does not imply): exactly what a brute-force
+    /// enumeration of every segment and every split finds.
     #[test]
     fn sequence_matching_equals_brute_force(
         rows in prop::collection::vec((any::<bool>(), any::<bool>(), any::<bool>(), 1..3u8), 1..8),
         entry in 0usize..3,
+        implied_mask in 0u8..16,
     ) {
         let m = model(CHARTS);
         let c = compile(&m).expect("compiles");
@@ -312,11 +381,15 @@ proptest! {
         let frames: Vec<Frame> = rows.iter().map(|&(a, b, cc, dt)| { t += 0.05 * f64::from(dt); bools_frame(t, a, b, cc) }).collect();
         let entry = entry.min(frames.len() - 1);
         let min = |n: usize| c.nodes[n].min_duration;
+        let implied_model = |n: NodeId| n.0 < 4 && implied_mask & (1 << n.0) != 0;
+        let implied = |n: usize| implied_model(c.node_origin[n]);
         for (j, (mi, _, chart)) in c.manoeuvres[0].iter().enumerate() {
-            let mut tracker = Tracker::new(chart, &min);
+            let mut tracker = Tracker::new(chart, &min, &implied);
             let mut ev = Evaluator::new(&c);
             let mut sf = SlotFrame::default();
             let mchart = &m.manoeuvres[*mi].chart;
+            let rb = reference.bindings(&frames[0], &m.chart_roles(mchart))[0].clone();
+            let node_holds = |n: NodeId, i: usize| reference.node(&frames[i], &rb, n) == Truth::True;
             for (e, f) in frames.iter().enumerate() {
                 sf.fill(&c.layout, f).unwrap();
                 ev.begin_frame();
@@ -324,9 +397,23 @@ proptest! {
                 b[0] = 0;
                 let truths: Vec<bool> = (0..c.nodes.len()).map(|n| ev.node(&c, n, &sf, &b).truth == Truth::True).collect();
                 let got = tracker.step(e as u64, f.t, &|n| truths[n], entry as u64, &min);
-                let rb = reference.bindings(&frames[0], &m.chart_roles(mchart))[0].clone();
                 let want = (entry..=e).find(|&s| reference.chart(&frames[s..=e], &rb, mchart) == Truth::True);
-                prop_assert_eq!(got.map(|s| s.frame as usize), want, "manoeuvre {} ({}) at frame {}", j, m.manoeuvres[*mi].name, e);
+                let name = &m.manoeuvres[*mi].name;
+                prop_assert_eq!(got.map(|s| s.frame as usize), want, "manoeuvre {} ({}) at frame {}", j, name, e);
+                let (Some(got), Some(s)) = (got, want) else { continue };
+                let want_onset = match sequences(mchart) {
+                    // `par` and `not` decide a match as a whole: the onset is its start.
+                    None => Some(frames[s].t),
+                    Some(seqs) => seqs
+                        .iter()
+                        .filter_map(|q| onset_by_splits(&m, &frames, s, e, q, &node_holds, &implied_model))
+                        .reduce(|a, b| match (a, b) {
+                            (Some(x), Some(y)) => Some(x.min(y)),
+                            (x, y) => x.or(y),
+                        })
+                        .flatten(),
+                };
+                prop_assert_eq!(got.onset, want_onset, "onset of {} at frame {}", name, e);
             }
         }
     }

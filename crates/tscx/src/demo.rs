@@ -107,9 +107,9 @@ fn print_event(out: &mut impl Write, e: &Event, color: bool) -> std::io::Result<
 
 pub fn run(c: &Common) -> Result<u8, Error> {
     let spec_path = c.spec.as_deref().unwrap_or("builtin:overtaking");
-    let model = match spec::load(spec_path, &c.params, true)? {
+    let (model, file) = match spec::load(spec_path, &c.params, true)? {
         Loaded::SpecErrors => return Ok(EXIT_SPEC),
-        Loaded::Model(m, _, _) => m,
+        Loaded::Model(m, f, _) => (m, f),
     };
     let mut scenario = crate::simulate::scenario(c, "overtaking")?;
     if c.ros2 {
@@ -120,8 +120,10 @@ pub fn run(c: &Common) -> Result<u8, Error> {
     if !(speed > 0.0 && speed.is_finite()) {
         return Err(format!("--speed {speed} must be positive").into());
     }
-    let new_monitor =
-        || Monitor::new(&model, options(c)).map_err(|e| Error::Usage(format!("{spec_path}: {e}")));
+    let new_monitor = || {
+        crate::monitor::new_monitor(&model, Some(&file), options(c))
+            .map_err(|e| Error::Usage(format!("{spec_path}: {e}")))
+    };
     let color = std::io::stdout().is_terminal();
     let mut stdout = std::io::stdout();
     if c.headless {

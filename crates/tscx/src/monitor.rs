@@ -65,16 +65,33 @@ pub fn options(c: &Common) -> Options {
         hysteresis: c.hysteresis.unwrap_or(d.hysteresis),
         exact: c.every_frame,
         timing: c.stats,
+        implied: Vec::new(),
     }
+}
+
+/// A monitor of the model, with the nodes each context implies decided by the solver (a
+/// manoeuvre's onset is its first node the context does not imply) and, given the
+/// spec's file, the places of its invariants for `invalid_frame` events.
+pub fn new_monitor(
+    model: &tscx_model::Model,
+    file: Option<&tscx_model::SourceFile>,
+    mut options: Options,
+) -> Result<Monitor, tscx_monitor::CompileError> {
+    options.implied = tscx_analysis::implied(model, &tscx_analysis::Options::default());
+    let mut m = Monitor::new(model, options)?;
+    if let Some(file) = file {
+        m.name_places(file);
+    }
+    Ok(m)
 }
 
 pub fn run(c: &Common) -> Result<u8, Error> {
     let path = spec_path(c)?;
-    let (model, _file) = match spec::load(path, &c.params, true)? {
+    let (model, file) = match spec::load(path, &c.params, true)? {
         Loaded::SpecErrors => return Ok(EXIT_SPEC),
         Loaded::Model(m, f, _) => (m, f),
     };
-    let mut monitor = match Monitor::new(&model, options(c)) {
+    let mut monitor = match new_monitor(&model, Some(&file), options(c)) {
         Ok(m) => m,
         Err(e) => {
             eprintln!("{path}: error: {e}");

@@ -47,6 +47,7 @@ fn the_annex_as_json_findings_whose_witnesses_the_monitor_replays() {
             ("overlap", vec!["S2", "C3"]),
             ("overlap", vec!["C3", "C4"]),
             ("jump", vec!["P1_FV1"]),
+            ("cannot-start", vec!["approaching", "P1_FV1"]),
         ]
     );
     let names = |ctx: &str| match ctx {

@@ -92,7 +92,7 @@ pub fn monitor_completes(model: &Model, frames: &[Frame], manoeuvre: &str) -> bo
         .map(|(_, _, ch)| ch.clone())
         .expect("the manoeuvre belongs to an explanation");
     let min = |n: usize| c.nodes[n].min_duration;
-    let mut tracker = Tracker::new(&chart, &min);
+    let mut tracker = Tracker::new(&chart, &min, &|_| false);
     let mut ev = Evaluator::new(&c);
     let mut sf = SlotFrame::default();
     let mut done = None;
