@@ -136,7 +136,11 @@ function onEvent(ev, live) {
       state.uncovered.push({ t0: t, t1: null });
       break;
     case "covered":
+    case "uncovered_unknown":
       for (const u of state.uncovered) if (u.t1 === null) u.t1 = t;
+      break;
+    case "rebind":
+      state.bindings[ev.explanation] = ev.binding || {};
       break;
     case "outcome":
       state.outcomes.push(ev);

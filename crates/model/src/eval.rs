@@ -346,7 +346,24 @@ impl<'m> Evaluator<'m> {
         }
     }
 
-    /// The class invariants a frame violates: (object id, class, invariant index).
+    /// M_S(σ) as the monitor reports it: unknown in a frame that breaks a class invariant
+    /// (such a frame is no situation the spec speaks of), else [`Self::situation`].
+    pub fn verdict(&self, frame: &Frame, node: NodeId) -> Truth {
+        if !self.invariant_violations(frame).is_empty() {
+            return Truth::Unknown;
+        }
+        self.situation(frame, node).0
+    }
+
+    /// Whether some context holds (DESIGN, ⊥): true when one explanation's context is
+    /// true, false (⊥, uncovered) when every one is false, unknown otherwise.
+    pub fn covered(&self, frame: &Frame) -> Truth {
+        (self.model.explanations.iter()).fold(Truth::False, |acc, e| {
+            acc.or(self.verdict(frame, self.model.situations[e.context.0].node))
+        })
+    }
+
+    /// The class invariants a frame violates: (object id, invariant index).
     pub fn invariant_violations(&self, frame: &Frame) -> Vec<(String, usize)> {
         let mut out = Vec::new();
         let b: Binding = vec![None; self.model.roles.len()];

@@ -8,6 +8,7 @@ use tscx_monitor::compile::compile;
 use tscx_monitor::eval::{Evaluator, UNBOUND};
 use tscx_monitor::layout::SlotFrame;
 use tscx_monitor::track::Tracker;
+use tscx_monitor::{Coverage, Monitor};
 
 fn model(text: &str) -> Model {
     load(&SourceFile::new("t.tsc", text))
@@ -246,11 +247,76 @@ proptest! {
     }
 
     #[test]
+    fn the_monitor_checks_invariants_and_coverage_as_the_reference_does(fs in drive()) {
+        for spec in [OVERTAKING, PRINTED, COMPARISONS] {
+            check_drive(&model(spec), &fs)?;
+        }
+    }
+
+    #[test]
     fn compiled_contexts_agree_with_the_reference(f in frame()) {
         check_frame(&model(OVERTAKING), &f)?;
         check_frame(&model(PRINTED), &f)?;
         check_frame(&model(COMPARISONS), &f)?;
     }
+}
+
+/// A drive of random frames, now and then with a car driving backwards or the road's
+/// lines out of order, both against the class invariants.
+fn drive() -> impl Strategy<Value = Vec<Frame>> {
+    prop::collection::vec((frame(), 0..8u8), 1..12).prop_map(|fs| {
+        fs.into_iter()
+            .enumerate()
+            .map(|(k, (mut f, bad))| {
+                f.t = k as f64 * 0.05;
+                match bad {
+                    0 => {
+                        if let Some(v) = f.objects[0].attrs.iter_mut().find(|a| a.0 == "v") {
+                            v.1 = Value::Num(-1.0);
+                        }
+                    }
+                    1 => {
+                        let road = f.objects.last_mut().expect("the road");
+                        road.attrs[1].1 = Value::Num(5.0);
+                    }
+                    _ => {}
+                }
+                f
+            })
+            .collect()
+    })
+}
+
+fn check_drive(m: &Model, frames: &[Frame]) -> Result<(), TestCaseError> {
+    let reference = Reference::new(m);
+    let mut mon = Monitor::new(m, Default::default()).expect("compiles");
+    let mut sf = SlotFrame::default();
+    let mut events = Vec::new();
+    for f in frames {
+        sf.fill(mon.layout(), f).expect("lays out");
+        events.clear();
+        mon.step(&sf, &mut events);
+        let invalid = !reference.invariant_violations(f).is_empty();
+        prop_assert_eq!(
+            events
+                .iter()
+                .any(|e| e.kind == tscx_monitor::Kind::InvalidFrame),
+            invalid,
+            "invalid_frame at {}",
+            f.t
+        );
+        for (i, e) in m.explanations.iter().enumerate() {
+            let want = reference.verdict(f, m.situations[e.context.0].node);
+            prop_assert_eq!(mon.verdicts()[i].truth, want, "{} at {}", e.name, f.t);
+        }
+        let want = match reference.covered(f) {
+            Truth::True => Coverage::Covered,
+            Truth::False => Coverage::Uncovered,
+            Truth::Unknown => Coverage::Unknown,
+        };
+        prop_assert_eq!(mon.coverage(), Some(want), "coverage at {}", f.t);
+    }
+    Ok(())
 }
 
 /// Charts with every operator, minimum durations and choices.

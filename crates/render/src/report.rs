@@ -59,14 +59,15 @@ pub fn bands(events: &[Event], end: f64) -> Vec<(String, f64, f64)> {
     out
 }
 
-/// Uncovered stretches: (from, to).
+/// Uncovered stretches (⊥: every context false): (from, to). A stretch in which no
+/// context holds for certain but some are unknown is not one.
 pub fn uncovered(events: &[Event], end: f64) -> Vec<(f64, f64)> {
     let mut out = Vec::new();
     let mut start = None;
     for e in events {
         match (e.kind, e.t) {
             (Kind::Uncovered, Some(t)) => start = Some(t),
-            (Kind::Covered, Some(t)) => {
+            (Kind::Covered | Kind::UncoveredUnknown, Some(t)) => {
                 if let Some(s) = start.take() {
                     out.push((s, t));
                 }

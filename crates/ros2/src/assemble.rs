@@ -24,6 +24,9 @@ pub enum Item {
         field: String,
         message: String,
     },
+    /// Something the user should know that stops nothing: a mapped topic the bag never
+    /// carried.
+    Warning(String),
 }
 
 /// A held message: when it was received (log time), its header stamp if it has one.
@@ -340,6 +343,52 @@ fn stamp(v: &Value) -> Option<u64> {
     (sec >= 0.0).then(|| sec as u64 * 1_000_000_000 + nsec as u64)
 }
 
+impl BagSource {
+    /// At the end of the bag: a trigger topic that never appeared is an error (no frame
+    /// could be cut); any other mapped topic that never appeared is a warning.
+    fn unseen_topics(&mut self) -> Result<(), SourceError> {
+        let map = self.asm.mapping();
+        let trigger = match &map.clock {
+            crate::mapping::Clock::Trigger(t) => Some(t.clone()),
+            crate::mapping::Clock::Rate(_) => None,
+        };
+        let mut unseen: Vec<&String> = self.wanted.difference(&self.seen).collect();
+        unseen.sort();
+        let carried = || {
+            let mut topics: Vec<&str> = (self.reader.channels.values())
+                .map(|c| c.topic.as_str())
+                .collect();
+            topics.sort();
+            topics.dedup();
+            if topics.is_empty() {
+                "none".to_string()
+            } else {
+                topics.join(", ")
+            }
+        };
+        if let Some(t) = trigger.filter(|t| unseen.contains(&t)) {
+            return Err(SourceError::Mapping(MappingError {
+                file: map.file.clone(),
+                at: map.trigger_at,
+                message: format!(
+                    "the trigger topic `{t}` never appears in {}, so no frame can be cut; the bag carries: {}",
+                    self.file,
+                    carried()
+                ),
+            }));
+        }
+        for t in unseen {
+            self.queue.push_back(Item::Warning(format!(
+                "{}: mapped topic `{t}` never appears in {}; the signals it feeds are missing (the bag carries: {})",
+                map.file,
+                self.file,
+                carried()
+            )));
+        }
+        Ok(())
+    }
+}
+
 /// Why a bag cannot be monitored.
 #[derive(Debug)]
 pub enum SourceError {
@@ -369,6 +418,8 @@ pub struct BagSource {
     reader: BagReader,
     asm: Assembler,
     wanted: HashSet<String>,
+    /// Mapped topics that have had a message.
+    seen: HashSet<String>,
     checked: HashSet<u16>,
     queue: VecDeque<Item>,
     frames: Vec<Frame>,
@@ -382,6 +433,7 @@ impl BagSource {
         Ok(BagSource {
             reader,
             wanted: mapping.topics().into_iter().collect(),
+            seen: HashSet::new(),
             asm: Assembler::new(mapping),
             checked: HashSet::new(),
             queue: VecDeque::new(),
@@ -404,6 +456,7 @@ impl BagSource {
                 self.asm.finish(&mut self.frames);
                 self.queue.extend(self.frames.drain(..).map(Item::Frame));
                 self.done = true;
+                self.unseen_topics()?;
                 continue;
             };
             let Some(ch) = self.reader.channels.get(&m.channel) else {
@@ -416,6 +469,9 @@ impl BagSource {
             };
             if !self.wanted.contains(&ch.topic) {
                 continue;
+            }
+            if !self.seen.contains(&ch.topic) {
+                self.seen.insert(ch.topic.clone());
             }
             let schema = match &ch.schema {
                 Ok(s) => s.clone(),

@@ -164,6 +164,8 @@ pub struct RosMapping {
     pub file: String,
     pub ego: String,
     pub clock: Clock,
+    /// Where the mapping names its trigger topic, for errors about it.
+    pub trigger_at: Option<(usize, usize)>,
     pub time: TimeBase,
     /// Map frame → road frame: (x0, y0, cos, sin).
     pub transform: (f64, f64, f64, f64),
@@ -261,6 +263,12 @@ impl RosMapping {
                 return Err(err(
                     at,
                     format!("`{key}` is a vec2: map it from a point field with `transform = true` (use `[transform]` for the identity)"),
+                ));
+            }
+            if attr.ty == Type::Vec2 && s.offset.is_some() {
+                return Err(err(
+                    at,
+                    format!("`offset` applies to a scalar; `{key}` is a vec2, whose points the transform moves (a vehicle-frame offset such as front bumper → centre is not supported: publish the centre, or map a point that is)"),
                 ));
             }
             if attr.ty != Type::Vec2 && s.transform {
@@ -392,6 +400,9 @@ impl RosMapping {
         Ok(RosMapping {
             file: file.to_string(),
             ego: spec.ego,
+            trigger_at: matches!(clock, Clock::Trigger(_))
+                .then(|| locate(text, "", "trigger"))
+                .flatten(),
             clock,
             time,
             transform,

@@ -405,7 +405,11 @@ fn damaged_bags_are_errors_and_bad_messages_are_reported_and_skipped() {
     m.time = tscx_ros2::mapping::TimeBase::Relative;
     let (frames, bad) = frames_of(&path, m);
     assert_eq!(frames.len(), 2, "the two good messages");
+    // This bag has odometry only: the other mapped topics are warned about, at the end.
+    let (bad, warnings): (Vec<Item>, Vec<Item>) =
+        bad.into_iter().partition(|i| matches!(i, Item::Bad { .. }));
     assert_eq!(bad.len(), 2, "{bad:?}");
+    assert_eq!(warnings.len(), 2, "{warnings:?}");
     let Item::Bad { field, message, t } = &bad[0] else {
         panic!("bad item")
     };
@@ -532,4 +536,85 @@ fn serde_encoding_matches_the_schema_codec_for_the_dds_path() {
             }
         }
     }
+}
+
+#[test]
+fn a_trigger_the_bag_never_carries_is_an_error_and_a_missing_topic_a_warning() {
+    let sc = tscx_sim::BUILTIN
+        .iter()
+        .find(|(n, _)| *n == "overtaking")
+        .expect("scenario");
+    let scenario = tscx_sim::Scenario::parse(sc.0, sc.1).expect("parses");
+    let frames: Vec<Frame> = tscx_sim::run(&scenario, None)
+        .into_iter()
+        .take(20)
+        .collect();
+    let path = temp("short.mcap");
+    tscx_ros2::write_carla_bag(&path, frames).expect("writes");
+    let m = model();
+    let base = std::fs::read_to_string(root().join("examples/carla.toml")).expect("carla.toml");
+
+    // A misspelt trigger: no frame can ever be cut, so the bag is refused at its end,
+    // naming the mapping's line, the topic, and the topics the bag has.
+    let text = base.replace(
+        "trigger = \"/carla/ego_vehicle/odometry\"",
+        "trigger = \"/carla/ego_vehicle/odometri\"",
+    );
+    let map = RosMapping::parse("carla.toml", &text, &m).expect("parses");
+    let mut src = BagSource::open(&path, map).expect("opens");
+    let err = loop {
+        match src.next_item() {
+            Ok(Some(_)) => continue,
+            Ok(None) => panic!("a bag without its trigger ended without an error"),
+            Err(e) => break e.to_string(),
+        }
+    };
+    assert!(err.starts_with("carla.toml:9:"), "{err}");
+    assert!(
+        err.contains("`/carla/ego_vehicle/odometri` never appears"),
+        "{err}"
+    );
+    assert!(err.contains("/carla/ego_vehicle/odometry,"), "{err}");
+
+    // A mapped signal on a topic the bag lacks: the frames come, with one warning.
+    let text = base.replace(
+        "\"/carla/ego_vehicle/light_state\", field = \"data\", mask = 32",
+        "\"/carla/ego_vehicle/blinkers\", field = \"data\", mask = 32",
+    );
+    let map = RosMapping::parse("carla.toml", &text, &m).expect("parses");
+    let (frames, other) = frames_of(&path, map);
+    assert_eq!(frames.len(), 20);
+    let warnings: Vec<&String> = other
+        .iter()
+        .filter_map(|i| match i {
+            Item::Warning(w) => Some(w),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(warnings.len(), 1, "{other:?}");
+    assert!(
+        warnings[0].contains("`/carla/ego_vehicle/blinkers` never appears"),
+        "{}",
+        warnings[0]
+    );
+    // The intact mapping reads the same bag without a warning.
+    let (_, other) = frames_of(&path, carla_map(""));
+    assert!(other.is_empty(), "{other:?}");
+}
+
+#[test]
+fn an_offset_on_a_transformed_point_is_refused() {
+    let base = std::fs::read_to_string(root().join("examples/carla.toml")).expect("carla.toml");
+    let text = base.replace(
+        "field = \"pose.pose.position\", transform = true }",
+        "field = \"pose.pose.position\", transform = true, offset = 2.0 }",
+    );
+    assert_ne!(text, base);
+    let e = RosMapping::parse("carla.toml", &text, &model()).expect_err("offset on a point");
+    let s = e.to_string();
+    assert!(s.starts_with("carla.toml:"), "{s}");
+    assert!(
+        s.contains("`offset` applies to a scalar") && s.contains("`pos` is a vec2"),
+        "{s}"
+    );
 }

@@ -327,8 +327,36 @@ fn formulas(c: &Common) -> Result<u8, Error> {
     };
     let mut out = std::io::stdout().lock();
     let w = |out: &mut std::io::StdoutLock, s: String| writeln!(out, "{s}");
+    // Which of each explanation's manoeuvre nodes its context implies (the onset skips
+    // them), as 1-based positions in the manoeuvre's chart.
+    let implied = tscx_analysis::implied(&model, &tscx_analysis::Options::default());
+    let implied_in = |e: usize, m: &tscx_model::Manoeuvre| -> (Vec<usize>, usize) {
+        let mut nodes = Vec::new();
+        m.chart.nodes(&mut nodes);
+        let pos = (nodes.iter().enumerate())
+            .filter(|(_, n)| implied.contains(&(e, **n)))
+            .map(|(k, _)| k + 1)
+            .collect();
+        (pos, nodes.len())
+    };
     if c.format == Format::Json {
-        w(&mut out, model.formulas_json(&file).to_string())?;
+        let mut v = model.formulas_json(&file);
+        if let Some(ms) = v["manoeuvres"].as_array_mut() {
+            for (mi, mv) in ms.iter_mut().enumerate() {
+                let Some(of) = mv["explanations"].as_array_mut() else {
+                    continue;
+                };
+                for x in of {
+                    let Some(ei) = (model.explanations.iter())
+                        .position(|e| x["explanation"] == e.name.as_str())
+                    else {
+                        continue;
+                    };
+                    x["implied_nodes"] = implied_in(ei, &model.manoeuvres[mi]).0.into();
+                }
+            }
+        }
+        w(&mut out, v.to_string())?;
         return Ok(EXIT_OK);
     }
     let block =
@@ -345,7 +373,7 @@ fn formulas(c: &Common) -> Result<u8, Error> {
         };
     let mut listed_m = vec![false; model.manoeuvres.len()];
     let mut listed_s = vec![false; model.situations.len()];
-    for e in &model.explanations {
+    for (ei, e) in model.explanations.iter().enumerate() {
         w(
             &mut out,
             format!(
@@ -373,6 +401,25 @@ fn formulas(c: &Common) -> Result<u8, Error> {
                     format!("{kind} {} =", man.name),
                     model.chart_to_lines(&man.chart),
                 )?;
+                let (pos, n) = implied_in(ei, man);
+                if !pos.is_empty() {
+                    let list: Vec<String> = pos.iter().map(|p| p.to_string()).collect();
+                    let onset = if pos.len() == n {
+                        "it has no onset".to_string()
+                    } else {
+                        "its onset is the first frame of the first node it does not imply"
+                            .to_string()
+                    };
+                    w(
+                        &mut out,
+                        format!(
+                            "    // ⊨ {} implies node{} {} of {n}: {onset}",
+                            s.name,
+                            if pos.len() == 1 { "" } else { "s" },
+                            list.join(", ")
+                        ),
+                    )?;
+                }
             }
         }
         w(&mut out, String::new())?;

@@ -234,6 +234,11 @@ pub fn next_into(
             }
             Ok(Some(false))
         }
+        tscx_ros2::Item::Warning(message) => {
+            *count -= 1;
+            eprintln!("warning: {message}");
+            Ok(Some(false))
+        }
     }
 }
 

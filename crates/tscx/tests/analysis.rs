@@ -95,16 +95,23 @@ fn the_annex_as_json_findings_whose_witnesses_the_monitor_replays() {
 fn strict_makes_the_annex_fail_with_reports_that_name_file_line_and_column() {
     let (code, out, err) = tscx(&["check", ANNEX, "--strict"]);
     assert_eq!(code, 1, "{out}{err}");
-    assert!(out.contains("analysis: 3 overlap, 1 jump"), "{out}");
+    assert!(
+        out.contains("analysis: 3 overlap, 1 jump, 1 cannot-start ("),
+        "{out}"
+    );
     assert!(
         err.contains("[overlap] Error: contexts S1 (approaching) and C3 (lane_change)"),
         "{err}"
     );
     assert!(
-        err.contains("tests/fixtures/paper-as-printed.tsc:30:11"),
+        err.contains("tests/fixtures/paper-as-printed.tsc:36:11"),
         "{err}"
     );
     assert!(err.contains("[jump] Warning"), "{err}");
+    assert!(
+        err.contains("[cannot-start] Warning: explanation approaching"),
+        "{err}"
+    );
     assert!(err.contains("witness frame"), "{err}");
 }
 

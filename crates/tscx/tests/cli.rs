@@ -82,6 +82,17 @@ fn formulas_as_json_carry_clauses_with_their_elements_and_spans() {
     let m = &v["manoeuvres"][0];
     assert_eq!(m["explanations"][0]["kind"], "expectable");
     assert!(m["chart"]["seq"].as_array().is_some_and(|s| s.len() == 2));
+    // The nodes a context implies, for the onset: none of approach_overtake's (S1
+    // forbids the indicator its first node needs), the first of approach_pass_right's.
+    assert_eq!(m["name"], "approach_overtake");
+    assert_eq!(m["explanations"][0]["implied_nodes"], serde_json::json!([]));
+    let pass = (v["manoeuvres"].as_array().unwrap().iter())
+        .find(|m| m["name"] == "approach_pass_right")
+        .unwrap();
+    assert_eq!(
+        pass["explanations"][0]["implied_nodes"],
+        serde_json::json!([1])
+    );
 }
 
 #[test]

@@ -445,3 +445,220 @@ fn every_frame_and_stats() {
     assert!((0.35..0.45).contains(&share), "{share}");
     assert!(stats[0]["eval_ns"]["p99"].as_u64().unwrap() > 0);
 }
+
+/// `tscx monitor SPEC` on JSON Lines, with more options: (exit code, events, stderr).
+fn monitor_spec(spec: &str, lines: &[String], args: &[&str]) -> (i32, Vec<Value>, String) {
+    let input = temp(
+        &format!(
+            "drive-{}.jsonl",
+            lines.len() + args.len() * 1000 + spec.len()
+        ),
+        lines.join("\n").as_bytes(),
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_tscx"))
+        .args(["monitor", spec, "--format", "jsonl", "--input", &input])
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("tscx runs");
+    let events = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("not JSON ({e}): {l}")))
+        .collect();
+    (
+        out.status.code().unwrap_or(-1),
+        events,
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// The nominal drive's lines, each changed by `edit(frame number, line)`.
+fn nominal_with(edit: impl Fn(usize, String) -> String) -> Vec<String> {
+    std::fs::read_to_string(root().join(fixture("overtaking-nominal.jsonl")))
+        .unwrap()
+        .lines()
+        .enumerate()
+        .map(|(i, l)| edit(i, l.to_string()))
+        .collect()
+}
+
+#[test]
+fn a_frame_that_breaks_an_invariant_is_reported_and_its_verdicts_are_unknown() {
+    // Frame 11 has ego driving backwards, frame 21 a road whose lines are out of order.
+    let lines = nominal_with(|i, l| match i {
+        10 => l.replacen("\"v\":27.0", "\"v\":-5.0", 1),
+        20 => l.replacen("\"yM\":0.0", "\"yM\":-4.0", 1),
+        _ => l,
+    });
+    assert!(lines[10].contains("-5.0") && lines[20].contains("-4.0"));
+    let (code, events, err) = monitor_spec("examples/overtaking.tsc", &lines, &["--every-frame"]);
+    assert_eq!(code, 0, "{err}");
+    let invalid = of_kind(&events, "invalid_frame");
+    assert_eq!(invalid.len(), 2, "{invalid:?}");
+    assert_eq!(invalid[0]["object"], "ego");
+    assert_eq!(invalid[0]["invariant"], "v ≥ 0");
+    assert_eq!(invalid[0]["at"], "examples/overtaking.tsc:15:13");
+    assert_eq!(invalid[0]["t"], 0.5);
+    assert_eq!(invalid[1]["object"], "road");
+    assert!(invalid[1]["invariant"]
+        .as_str()
+        .unwrap()
+        .contains("yR < yM"));
+    // That frame's verdicts are all unknown; the frames around it are decided.
+    let frames = of_kind(&events, "frame");
+    let verdicts = |k: usize| -> Vec<String> {
+        let v = frames[k]["verdicts"].as_object().unwrap();
+        v.values()
+            .map(|x| x["verdict"].as_str().unwrap().to_string())
+            .collect()
+    };
+    assert!(
+        verdicts(10).iter().all(|v| v == "unknown"),
+        "{:?}",
+        verdicts(10)
+    );
+    assert!(verdicts(9).iter().all(|v| v != "unknown"));
+    assert!(verdicts(11).iter().all(|v| v != "unknown"));
+    assert_eq!(
+        frames[10]["verdicts"]["approaching"]["robustness"],
+        Value::Null
+    );
+    // An unknown frame is no ⊥, and it does not end the explanation: the drive goes on
+    // as without the bad frames.
+    assert!(of_kind(&events, "uncovered")
+        .iter()
+        .all(|e| e["t"].as_f64().unwrap() > 12.0));
+    assert_eq!(
+        entered(&events),
+        ["approaching", "closing_gap", "lane_change", "overtaking"]
+    );
+    let unknown = of_kind(&events, "unknown");
+    assert!(unknown
+        .iter()
+        .any(|e| e["reason"] == "the frame breaks a class invariant"));
+}
+
+/// A spec of booleans: `S` while `a`; the manoeuvre `m` is `b`, `n` is `c`.
+const BOOLEANS: &str = "class Car { pos: vec2 [m]; v: real [m/s]; a, b, c: bool }
+ego: Car
+situation S { ego.a }
+manoeuvre m = node { ego.b }
+manoeuvre n = node { ego.c }
+explanation e { context S  expectable m  unexpectable n }
+";
+
+fn boolean_frame(k: usize, a: bool, b: bool) -> String {
+    format!(
+        "{{\"t\":{:.2},\"ego\":\"ego\",\"objects\":[{{\"id\":\"ego\",\"class\":\"Car\",\"pos\":{{\"x\":0,\"y\":0}},\"v\":1,\"a\":{a},\"b\":{b},\"c\":false}}]}}",
+        k as f64 * 0.05
+    )
+}
+
+#[test]
+fn a_manoeuvre_completed_one_frame_past_the_horizon_does_not_count() {
+    let spec = temp("booleans.tsc", BOOLEANS.as_bytes());
+    // Entered at 0, left at 0.05; the manoeuvre happens in frame `at` only.
+    let drive = |at: usize| -> Vec<String> {
+        (0..=at + 2)
+            .map(|k| boolean_frame(k, k == 0, k == at))
+            .collect()
+    };
+    // 10.05 s after the context was left, with the default horizon of 10 s: too late.
+    let (code, events, err) = monitor_spec(&spec, &drive(202), &[]);
+    assert_eq!(code, 0, "{err}");
+    let o = outcome(&events, "e");
+    assert_eq!(o["kind"], "none", "{o}");
+    assert_eq!(o["t"], 10.1);
+    // 10.00 s after: just in time.
+    let (_, events, _) = monitor_spec(&spec, &drive(201), &[]);
+    let o = outcome(&events, "e");
+    assert_eq!(o["kind"], "expectable", "{o}");
+    assert_eq!(o["onset"], 10.05);
+}
+
+#[test]
+fn uncovered_means_no_context_holds_not_that_none_is_shown_or_known() {
+    // With debounce, S1 holds from t = 0 but is shown only at 0.5: no ⊥ before.
+    let (_, events, _) = monitor(&[
+        "--input",
+        &fixture("overtaking-nominal.jsonl"),
+        "--debounce",
+        "0.5",
+    ]);
+    assert_eq!(of_kind(&events, "enter")[0]["t"], 0.5);
+    let unc = of_kind(&events, "uncovered");
+    assert_eq!(unc.len(), 1, "{unc:?}");
+    assert!(unc[0]["t"].as_f64().unwrap() > 12.0);
+    // Without ego's speed nothing is known: uncovered_unknown, never ⊥.
+    let lines = nominal_with(|i, l| {
+        if i < 5 {
+            l.replacen("\"v\":27.0,", "", 1)
+        } else {
+            l
+        }
+    });
+    let (_, events, _) = monitor_spec("examples/overtaking.tsc", &lines, &[]);
+    // Only S1 needs ego's speed here: the other contexts are false on other grounds.
+    assert_eq!(events[0]["event"], "unknown", "{events:#?}");
+    assert_eq!(events[1]["event"], "uncovered_unknown", "{events:#?}");
+    assert_eq!(events[1]["t"], 0.0);
+    assert_eq!(events[1]["unknown"], serde_json::json!(["approaching"]));
+    assert!(of_kind(&events, "uncovered")
+        .iter()
+        .all(|e| e["t"].as_f64().unwrap() > 12.0));
+    assert_eq!(of_kind(&events, "covered")[0]["t"], 0.25);
+}
+
+#[test]
+fn an_entered_context_that_holds_for_another_car_rebinds() {
+    // S1 holds for the van 45 m ahead; then the van is 20 m ahead (S2), while S1 goes on
+    // holding for a truck 300 m ahead.
+    let truck = ",{\"id\":\"truck\",\"class\":\"Car\",\"pos\":{\"x\":300.0,\"y\":-1.75},\"v\":20.0,\"indicators_left\":false,\"indicators_right\":false}]}";
+    let lines: Vec<String> = nominal_with(|_, l| l.replacen("]}", truck, 1))
+        .into_iter()
+        .take(2)
+        .enumerate()
+        .map(|(i, l)| {
+            let mut v: Value = serde_json::from_str(&l).unwrap();
+            if i == 1 {
+                assert_eq!(v["objects"][1]["id"], "van");
+                v["objects"][1]["pos"]["x"] = 20.0.into();
+            }
+            v.to_string()
+        })
+        .collect();
+    let (code, events, err) = monitor_spec("examples/overtaking.tsc", &lines, &[]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(of_kind(&events, "enter")[0]["binding"]["other"], "van");
+    let rebind = of_kind(&events, "rebind");
+    assert_eq!(rebind.len(), 1, "{events:#?}");
+    assert_eq!(rebind[0]["explanation"], "approaching");
+    assert_eq!(rebind[0]["t"], 0.05);
+    assert_eq!(rebind[0]["binding"]["other"], "truck");
+    assert_eq!(rebind[0]["old_binding"]["other"], "van");
+    // The outcome stays with the binding it was tracked for.
+    let o = outcome(&events, "approaching");
+    assert_eq!(o["binding"]["other"], "van");
+    // A drive with one car never rebinds.
+    let (_, events, _) = monitor(&["--input", &fixture("overtaking-nominal.jsonl")]);
+    assert!(of_kind(&events, "rebind").is_empty());
+}
+
+#[test]
+fn the_lead_time_runs_to_the_onset_not_to_a_first_node_the_context_implies() {
+    let (_, events, _) = monitor(&["--input", &fixture("overtaking-pass-right.jsonl")]);
+    // close_pass_right's first node (ego right of the dashed line, behind, faster) is
+    // implied by S2: its onset is the first frame right of the road's edge.
+    let o = outcome(&events, "closing_gap");
+    let entry = of_kind(&events, "enter")[1]["t"].as_f64().unwrap();
+    assert_eq!(o["match_start"].as_f64().unwrap(), entry, "{o}");
+    let onset = o["onset"].as_f64().unwrap();
+    assert!(onset > entry + 3.0, "{o}");
+    assert!((o["lead_time"].as_f64().unwrap() - (onset - entry)).abs() < 1e-9);
+    // approach_overtake's first node indicates left, which S1 forbids: onset = match start.
+    let (_, events, _) = monitor(&["--input", &fixture("overtaking-nominal.jsonl")]);
+    let o = outcome(&events, "approaching");
+    assert_eq!(o["manoeuvre"], "approach_overtake");
+    assert_eq!(o["onset"], o["match_start"]);
+    assert_eq!(o["lead_time"], o["onset"]);
+}
