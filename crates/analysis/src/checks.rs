@@ -791,7 +791,7 @@ fn meetings(c: &Chart, out: &mut Vec<(NodeId, NodeId)>) {
 }
 
 /// Chart matching over a bounded trace, unrolled: `chart(c, b, e)` holds when frames
-/// b..=e match `c` (DESIGN.md, sampled time), as the reference evaluator defines it.
+/// b..=e match `c` (docs/semantics.md, nodes and time), as the reference evaluator defines it.
 struct Trace<'a, 'm> {
     enc: &'a Encoder<'m>,
     frames: &'a [Vars],

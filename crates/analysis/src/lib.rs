@@ -6,7 +6,7 @@
 //! - **overlap**: two contexts hold in one situation (the paper's well-formedness);
 //! - **vacuous**: no situation satisfies a node (the minimal contradicting clauses);
 //! - **jump**: consecutive nodes of a sequence cannot meet on the real-valued
-//!   attributes, so no continuous motion performs it (DESIGN.md, continuity);
+//!   attributes, so no continuous motion performs it (docs/semantics.md, continuity);
 //! - **ambiguous**: one evolution matches an expectable and an unexpectable manoeuvre
 //!   of the same explanation;
 //! - **uncovered**: a situation inside the declared `domain` in which no context holds;

@@ -1,5 +1,5 @@
 //! The overtaking case study: the shipped example is clean; the annex as printed has
-//! exactly the defects DESIGN.md lists, and the monitor agrees with every witness.
+//! exactly its known defects (the swapped 25 m bounds, the jump, the overlaps), and the monitor agrees with every witness.
 
 mod common;
 

@@ -1,4 +1,4 @@
-//! JSON Lines frames (the native contract of DESIGN.md), decoded straight into a
+//! JSON Lines frames (the native contract of docs/frames.md), decoded straight into a
 //! [`SlotFrame`]: no intermediate tree, no allocation once the buffers have grown.
 
 use std::fmt;

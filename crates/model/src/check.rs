@@ -1769,7 +1769,7 @@ impl<'a> Checker<'a> {
     }
 
     /// A manoeuvre's roles must be bound by its explanation's context: a manoeuvre
-    /// inherits the binding that made the context true (DESIGN.md, roles), and has no
+    /// inherits the binding that made the context true (docs/semantics.md, roles), and has no
     /// object for a role the context never mentions.
     fn inherited_roles(
         &mut self,

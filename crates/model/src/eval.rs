@@ -1,4 +1,4 @@
-//! The reference evaluator: the semantics of DESIGN.md read as directly as possible.
+//! The reference evaluator: the semantics of docs/semantics.md read as directly as possible.
 //!
 //! It walks formula trees, looks attributes up by name, enumerates every role binding and
 //! every split of a sequence. It is slow on purpose; the compiled monitors are tested
@@ -355,7 +355,7 @@ impl<'m> Evaluator<'m> {
         self.situation(frame, node).0
     }
 
-    /// Whether some context holds (DESIGN, ⊥): true when one explanation's context is
+    /// Whether some context holds (docs/semantics.md, ⊥): true when one explanation's context is
     /// true, false (⊥, uncovered) when every one is false, unknown otherwise.
     pub fn covered(&self, frame: &Frame) -> Truth {
         (self.model.explanations.iter()).fold(Truth::False, |acc, e| {

@@ -1,5 +1,5 @@
 //! Concrete traffic situations σ: a time stamp and the valuation ρ of every object's
-//! attributes, in the native JSON Lines contract of DESIGN.md.
+//! attributes, in the native JSON Lines contract of docs/frames.md.
 
 use std::fmt;
 

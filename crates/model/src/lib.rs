@@ -3,7 +3,7 @@
 //! [`load`] parses a `.tsc` file, resolves every name, checks types and linearity, and
 //! derives the formula of every node, each clause remembering the element and span it
 //! came from. [`eval`] is the reference evaluator: a simple, tree-walking reading of the
-//! semantics in DESIGN.md that the compiled monitors are tested against.
+//! semantics in docs/semantics.md that the compiled monitors are tested against.
 
 pub mod check;
 pub mod eval;

@@ -159,15 +159,34 @@ impl std::fmt::Display for CompileError {
 
 impl std::error::Error for CompileError {}
 
-/// A class invariant compiled over one object: role 0 of the program is that object.
+/// A class invariant compiled over one object: role 0 of each program is that object.
 #[derive(Clone, Debug)]
 pub struct CompiledInvariant {
     pub class: ClassId,
-    pub program: Program,
+    /// The conjuncts that are no single short comparison (those are in
+    /// [`Compiled::invariant_checks`]): the invariant is broken when one is false.
+    pub programs: Vec<Program>,
     /// The invariant in the paper's notation, for the events that name it.
     pub text: String,
     pub span: Span,
 }
+
+/// One conjunct of an invariant that is a single comparison of at most
+/// [`CHECK_TERMS`] of the object's slots, `Σ c·slot + k op 0` (negated when `negated`):
+/// most invariants are, and every frame tests every object's invariants.
+#[derive(Clone, Copy, Debug)]
+pub struct InvariantCheck {
+    pub class: u32,
+    pub invariant: u32,
+    pub terms: [(f64, u16); CHECK_TERMS],
+    pub k: f64,
+    pub op: CmpOp,
+    pub negated: bool,
+}
+
+/// The most slots an [`InvariantCheck`] reads; unused terms have coefficient 0 and
+/// read the first term's slot.
+pub const CHECK_TERMS: usize = 3;
 
 #[derive(Clone, Debug)]
 pub struct Compiled {
@@ -193,6 +212,8 @@ pub struct Compiled {
     pub manoeuvre_tapes: Vec<Tape>,
     /// Every class invariant, checked on every object of its class in every frame.
     pub invariants: Vec<CompiledInvariant>,
+    /// The invariants' short comparisons, in one flat list.
+    pub invariant_checks: Vec<InvariantCheck>,
 }
 
 #[derive(Clone, Debug)]
@@ -284,14 +305,47 @@ pub fn compile(model: &Model) -> Result<Compiled, CompileError> {
         manoeuvres.push(ms);
     }
     let mut invariants = Vec::new();
+    let mut invariant_checks = Vec::new();
     for (ci, class) in model.classes.iter().enumerate() {
         for (f, span) in &class.invariants {
-            let mut program = Program::default();
-            let mut roles = 0;
-            b.formula(f, &mut program, &mut roles);
+            let mut parts = Vec::new();
+            split_and(f, &mut parts);
+            let mut programs = Vec::new();
+            for g in parts {
+                let mut program = Program::default();
+                let mut roles = 0;
+                b.formula(g, &mut program, &mut roles);
+                let (atom, negated) = match program.ops.as_slice() {
+                    [Op::Atom(a)] => (*a, false),
+                    [Op::Atom(a), Op::Not(0)] => (*a, true),
+                    _ => {
+                        programs.push(program);
+                        continue;
+                    }
+                };
+                match &b.atoms[atom as usize] {
+                    Atom::Linear { terms, k, op } if (1..=CHECK_TERMS).contains(&terms.len()) => {
+                        // Padded with the first slot: 0 · NaN is NaN only when that
+                        // term is NaN itself, and then the comparison is unknown anyway.
+                        let mut t = [(0.0, terms[0].2); CHECK_TERMS];
+                        for (j, &(c, _, slot)) in terms.iter().enumerate() {
+                            t[j] = (c, slot);
+                        }
+                        invariant_checks.push(InvariantCheck {
+                            class: ci as u32,
+                            invariant: invariants.len() as u32,
+                            terms: t,
+                            k: *k,
+                            op: *op,
+                            negated,
+                        });
+                    }
+                    _ => programs.push(program),
+                }
+            }
             invariants.push(CompiledInvariant {
                 class: ClassId(ci),
-                program,
+                programs,
                 text: model.formula_to_string(f),
                 span: *span,
             });
@@ -357,6 +411,7 @@ pub fn compile(model: &Model) -> Result<Compiled, CompileError> {
         manoeuvres,
         node_origin: b.node_origin,
         invariants,
+        invariant_checks,
     };
     compiled.tapes = compiled
         .groups

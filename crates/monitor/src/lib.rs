@@ -4,7 +4,7 @@
 //! layout, evaluates them frame by frame (V(σ, E): the explanations whose context holds),
 //! turns verdict changes into `enter` / `leave` / `uncovered` / `covered` events, and
 //! tracks online which manoeuvre of F_E ∪ F_V the vehicle then performed: the
-//! explanation's outcome, with its lead time. Semantics: DESIGN.md.
+//! explanation's outcome, with its lead time. Semantics: docs/semantics.md; events: docs/events.md.
 
 pub mod compile;
 pub mod eval;
@@ -67,7 +67,7 @@ struct ExplState {
     shown_ids: Vec<Option<String>>,
 }
 
-/// Whether some context holds in a frame (DESIGN: ⊥ is that none holds).
+/// Whether some context holds in a frame (docs/semantics.md: ⊥ is that none holds).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Coverage {
     /// Some context's verdict is true.
@@ -114,6 +114,8 @@ pub struct Monitor {
     invariant_places: Vec<Option<String>>,
     /// Per explanation, per compiled node: whether the context implies it.
     implied: Vec<Vec<bool>>,
+    /// The (invariant, object) pairs a frame breaks (a reused buffer).
+    broken: Vec<(u32, u32)>,
     pub stats: Stats,
 }
 
@@ -132,6 +134,7 @@ impl Monitor {
             .collect();
         Ok(Monitor {
             implied,
+            broken: Vec::new(),
             invariant_places: vec![None; compiled.invariants.len()],
             eval,
             options,
@@ -305,23 +308,44 @@ impl Monitor {
     /// Check every class invariant on every object of its class; report each broken one.
     /// True when the frame breaks none.
     fn check_invariants(&mut self, f: &SlotFrame, out: &mut Vec<Event>) -> bool {
-        let mut valid = true;
-        let mut b: Binding = [UNBOUND; compile::MAX_ROLES];
-        for (i, inv) in self.compiled.invariants.iter().enumerate() {
-            for &o in &f.by_class[inv.class.0] {
-                b[0] = o;
-                if self.eval.program(&self.compiled, &inv.program, f, &b).truth != Truth::False {
-                    continue;
+        let c = &self.compiled;
+        let mut broken = std::mem::take(&mut self.broken);
+        broken.clear();
+        for chk in &c.invariant_checks {
+            for &o in &f.by_class[chk.class as usize] {
+                let base = f.objects[o as usize].base as usize;
+                let s = |slot: u16| f.slots[base + slot as usize];
+                let [a, b, d] = chk.terms;
+                let v = chk.k + a.0 * s(a.1) + b.0 * s(b.1) + d.0 * s(d.1);
+                // NaN (a missing signal) breaks nothing: unknown is not false.
+                if !v.is_nan() && eval::compare(v, chk.op).truth == Truth::from_bool(chk.negated) {
+                    broken.push((chk.invariant, o));
                 }
-                valid = false;
-                self.stats.count(Kind::InvalidFrame);
-                let mut e = Event::new(Kind::InvalidFrame, Some(f.t), self.frame_no);
-                e.object = Some(f.id(o as usize).to_string());
-                e.invariant = Some(inv.text.clone());
-                e.at = self.invariant_places[i].clone();
-                out.push(e);
             }
         }
+        let mut b: Binding = [UNBOUND; compile::MAX_ROLES];
+        for (i, inv) in c.invariants.iter().enumerate() {
+            for p in &inv.programs {
+                for &o in &f.by_class[inv.class.0] {
+                    b[0] = o;
+                    if self.eval.program(c, p, f, &b).truth == Truth::False {
+                        broken.push((i as u32, o));
+                    }
+                }
+            }
+        }
+        broken.sort_unstable();
+        broken.dedup();
+        for &(i, o) in &broken {
+            self.stats.count(Kind::InvalidFrame);
+            let mut e = Event::new(Kind::InvalidFrame, Some(f.t), self.frame_no);
+            e.object = Some(f.id(o as usize).to_string());
+            e.invariant = Some(c.invariants[i as usize].text.clone());
+            e.at = self.invariant_places[i as usize].clone();
+            out.push(e);
+        }
+        let valid = broken.is_empty();
+        self.broken = broken;
         valid
     }
 
@@ -426,8 +450,9 @@ impl Monitor {
     fn rebind(&mut self, i: usize, f: &SlotFrame, out: &mut Vec<Event>) {
         let best = self.verdicts[i].best;
         let st = &self.states[i];
-        // Compared by id: no strings are built in the usual frame.
-        let same = (st.shown_ids.iter().enumerate()).all(|(r, id)| match id {
+        // Compared by id: no strings are built in the usual frame. Role 0 is the frame's
+        // ego whichever binding holds.
+        let same = (st.shown_ids.iter().enumerate().skip(1)).all(|(r, id)| match id {
             None => best[r] == UNBOUND,
             Some(id) => best[r] != UNBOUND && f.id(best[r] as usize) == id,
         });

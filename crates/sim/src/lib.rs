@@ -1,7 +1,7 @@
 //! An embedded simulator of the paper's overtaking, so that the whole method runs on a bare
 //! machine.
 //!
-//! A straight two-lane carriageway (lanes 3.5 m wide, DESIGN.md's coordinates: x along the
+//! A straight two-lane carriageway (lanes 3.5 m wide, the road frame of docs/frames.md: x along the
 //! road, y to the left, boundaries yR = −3.5, yM = 0, yL = 3.5). Every vehicle follows the
 //! Intelligent Driver Model (IDM) along x; lane changes follow a smooth lateral profile over
 //! a few seconds, with the indicator set before and cleared after. The automated vehicle's

@@ -17,7 +17,9 @@ Usage:
              [--emit-smt2 DIR] [--extra-objects N] [--overlap-objects N] [--no-analysis]
       Check a spec: names, types, linearity, explanations; then analyse it with the SMT
       solver: overlapping contexts, vacuous nodes, sequences that need a jump, ambiguous
-      manoeuvres, situations of the domain no context covers, each with a witness.
+      manoeuvres, situations of the domain no context covers, manoeuvres that cannot
+      start from their context, lanes of unordered width; each with a witness or the
+      clauses that contradict each other.
       --strict makes overlaps errors; --overlap-objects 1 also looks for contexts that
       hold at once for different objects (two cars ahead). Exit 0 clean or warnings only, 1 errors, 2 usage
       or I/O error.
@@ -26,9 +28,9 @@ Usage:
   tscx monitor SPEC --input FILE|- [--map MAPPING.toml] [--input-format jsonl|csv]
                [--format jsonl|text] [--events FILE] [--every-frame] [--horizon S]
                [--debounce S] [--hysteresis M] [--stats] [--param NAME=VALUE]...
-      Recognise contexts in a stream of frames; print enter, leave, uncovered, covered,
-      outcome (expectable, unexpectable, none, with lead time), unknown and bad_frame
-      events. JSON Lines frames by default; a .csv input is read through --map, and so
+      Recognise contexts in a stream of frames; print enter, leave, rebind, uncovered,
+      uncovered_unknown, covered, outcome (expectable, unexpectable, none, with onset
+      and lead time), unknown, invalid_frame and bad_frame events (docs/events.md). JSON Lines frames by default; a .csv input is read through --map, and so
       is a ROS 2 bag (.mcap or a rosbag2 directory; examples/carla.toml for the CARLA
       bridge). With --ros2 [--domain N] [--discovery localhost|network] [--idle S] the
       frames come from live ROS 2 topics, and every event goes out on /tscx/events
