@@ -156,9 +156,11 @@ function addOutcome(ev) {
   const ul = document.getElementById("outcomes");
   const kind = ev.kind || "none";
   const mark = kind === "expectable" ? "✓" : kind === "unexpectable" ? "✗" : "–";
-  const what = ev.manoeuvre
-    ? `${ev.manoeuvre}, ${ev.lead_time.toFixed(1)} s after the explanation appeared`
-    : "no manoeuvre";
+  const what = !ev.manoeuvre
+    ? "no manoeuvre"
+    : ev.lead_time === null || ev.lead_time === undefined
+      ? `${ev.manoeuvre}, which the situation already implied (no onset)`
+      : `${ev.manoeuvre}, begun ${ev.lead_time.toFixed(1)} s after the explanation appeared`;
   ul.appendChild(el("li", { class: kind }, `${mark} ${ev.explanation}: ${kind} — ${what}`));
 }
 

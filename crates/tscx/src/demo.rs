@@ -292,6 +292,7 @@ fn headless(
             .filter(|x| x.kind == Kind::Outcome && x.explanation.as_deref() == Some(&e.name))
             .map(|x| match (&x.manoeuvre, x.lead_time, x.outcome) {
                 (Some(m), Some(l), Some(k)) => format!("{} ({m}, lead time {l:.2} s)", k.name()),
+                (Some(m), None, Some(k)) => format!("{} ({m}, no onset)", k.name()),
                 (_, _, Some(k)) => k.name().to_string(),
                 _ => "none".into(),
             })
