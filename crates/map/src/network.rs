@@ -1,0 +1,512 @@
+//! A road network ready for projection: every reference line sampled densely (positions
+//! and headings), a uniform grid over the samples, and the chains of linked roads along
+//! which `s` continues.
+
+use std::collections::HashMap;
+
+use crate::geometry::{Kind, Pose};
+use crate::xodr::{piece, Contact, LaneSection, Link, Map, Road};
+
+/// Sample spacing along reference lines, metres: between samples a cubic Hermite curve
+/// through their poses stays within nanometres of the true line.
+const STEP: f64 = 0.5;
+/// Grid cell size, metres.
+const CELL: f64 = 25.0;
+
+#[derive(Clone, Copy, Debug)]
+struct Sample {
+    s: f64,
+    pose: Pose,
+    /// The geometry this sample lies on.
+    geometry: u32,
+}
+
+/// Where a road lies in its chain: chain s = `offset` + `dir`·(s − start of travel).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Chain {
+    pub id: u32,
+    pub offset: f64,
+    /// +1 when the chain runs with the road's s, −1 against it.
+    pub dir: f64,
+}
+
+struct RoadData {
+    road: Road,
+    samples: Vec<Sample>,
+    chain: Chain,
+}
+
+/// A point of the network in road coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RoadPos {
+    /// Index of the road in [`Network::roads`].
+    pub road: usize,
+    /// s along the road's own reference line, and t to its left.
+    pub s: f64,
+    pub t: f64,
+    /// The lane the point is in (OpenDRIVE id: negative right of the reference line).
+    pub lane: i32,
+    /// The reference line's heading at s (map frame, radians).
+    pub hdg: f64,
+    /// s and t in the road's chain: s continues across linked roads, t to the left in
+    /// the chain's direction.
+    pub chain_s: f64,
+    pub chain_t: f64,
+    pub chain: u32,
+}
+
+/// A road network from an OpenDRIVE map.
+pub struct Network {
+    roads: Vec<RoadData>,
+    grid: HashMap<(i32, i32), Vec<(u32, u32)>>,
+    pub file: String,
+    /// Total length of all reference lines, metres.
+    pub length: f64,
+}
+
+fn cell(x: f64, y: f64) -> (i32, i32) {
+    ((x / CELL).floor() as i32, (y / CELL).floor() as i32)
+}
+
+fn wrap(a: f64) -> f64 {
+    let t = std::f64::consts::TAU;
+    let r = a.rem_euclid(t);
+    if r > std::f64::consts::PI {
+        r - t
+    } else {
+        r
+    }
+}
+
+impl Network {
+    pub fn new(map: Map) -> Network {
+        let mut roads: Vec<RoadData> = map
+            .roads
+            .into_iter()
+            .map(|road| {
+                let samples = sample(&road);
+                RoadData {
+                    road,
+                    samples,
+                    chain: Chain {
+                        id: u32::MAX,
+                        offset: 0.0,
+                        dir: 1.0,
+                    },
+                }
+            })
+            .collect();
+        chains(&mut roads, &map.junctions);
+        let mut grid: HashMap<(i32, i32), Vec<(u32, u32)>> = HashMap::new();
+        let mut length = 0.0;
+        for (ri, rd) in roads.iter().enumerate() {
+            length += rd.road.length;
+            let reach = max_width(&rd.road) + 1.0;
+            for (i, w) in rd.samples.windows(2).enumerate() {
+                let (a, b) = (w[0].pose, w[1].pose);
+                let (x0, x1) = (a.x.min(b.x) - reach, a.x.max(b.x) + reach);
+                let (y0, y1) = (a.y.min(b.y) - reach, a.y.max(b.y) + reach);
+                let (c0, c1) = (cell(x0, y0), cell(x1, y1));
+                for cx in c0.0..=c1.0 {
+                    for cy in c0.1..=c1.1 {
+                        grid.entry((cx, cy))
+                            .or_default()
+                            .push((ri as u32, i as u32));
+                    }
+                }
+            }
+        }
+        Network {
+            roads,
+            grid,
+            file: map.file,
+            length,
+        }
+    }
+
+    pub fn road_count(&self) -> usize {
+        self.roads.len()
+    }
+
+    pub fn road(&self, i: usize) -> &Road {
+        &self.roads[i].road
+    }
+
+    pub fn chain(&self, i: usize) -> Chain {
+        self.roads[i].chain
+    }
+
+    /// The index of the road with this OpenDRIVE id.
+    pub fn road_index(&self, id: &str) -> Option<usize> {
+        self.roads.iter().position(|r| r.road.id == id)
+    }
+
+    /// The reference line's pose at `s` of road `ri` (clamped to the road).
+    pub fn pose(&self, ri: usize, s: f64) -> Pose {
+        let rd = &self.roads[ri];
+        let s = s.clamp(0.0, rd.road.length);
+        let i = rd.samples.partition_point(|x| x.s <= s).saturating_sub(1);
+        let smp = rd.samples[i];
+        let g = &rd.road.geometries[smp.geometry as usize];
+        let ds = s - smp.s;
+        match g.kind {
+            // From the sample, exactly: lines and arcs in closed form, spirals over a
+            // fraction of a metre.
+            Kind::Line | Kind::Arc { .. } | Kind::Spiral { .. } => {
+                let k0 = curvature(g, smp.s - g.s);
+                let k = match g.kind {
+                    Kind::Spiral { start, end } if g.length > 0.0 => (end - start) / g.length,
+                    _ => 0.0,
+                };
+                let local = crate::geometry::Geometry {
+                    s: 0.0,
+                    x: smp.pose.x,
+                    y: smp.pose.y,
+                    hdg: smp.pose.hdg,
+                    length: ds.max(1e-12) * 2.0,
+                    kind: if k == 0.0 {
+                        Kind::Arc { curvature: k0 }
+                    } else {
+                        Kind::Spiral {
+                            start: k0,
+                            end: k0 + k * ds.max(1e-12) * 2.0,
+                        }
+                    },
+                };
+                local.pose(ds)
+            }
+            _ => g.pose((s - g.s).clamp(0.0, g.length)),
+        }
+    }
+
+    /// The lane section and the lateral offset of the lanes' centre line at `s`.
+    fn section(&self, ri: usize, s: f64) -> Option<(&LaneSection, f64)> {
+        let road = &self.roads[ri].road;
+        let i = road
+            .sections
+            .partition_point(|x| x.s <= s)
+            .saturating_sub(1);
+        let sec = road.sections.get(i)?;
+        let offset = piece(&road.lane_offsets, s).map_or(0.0, |p| p.at(s));
+        Some((sec, offset))
+    }
+
+    /// The lane boundaries at `s`, as t of each lane's outer edge: `(id, t_inner,
+    /// t_outer)` for every lane, right lanes first (outermost first), then left ones.
+    pub fn lanes_at(&self, ri: usize, s: f64) -> Vec<(i32, &str, f64, f64)> {
+        let Some((sec, offset)) = self.section(ri, s) else {
+            return Vec::new();
+        };
+        let ds = s - sec.s;
+        let width = |l: &crate::xodr::Lane| piece(&l.widths, ds).map_or(0.0, |p| p.at(ds)).max(0.0);
+        let mut out = Vec::new();
+        let mut t = offset;
+        let mut right = Vec::new();
+        for l in &sec.right {
+            let w = width(l);
+            right.push((l.id, l.kind.as_str(), t, t - w));
+            t -= w;
+        }
+        right.reverse();
+        out.extend(right);
+        let mut t = offset;
+        for l in &sec.left {
+            let w = width(l);
+            out.push((l.id, l.kind.as_str(), t, t + w));
+            t += w;
+        }
+        out
+    }
+
+    /// Map coordinates of the point at (s, t) of road `ri`.
+    pub fn to_map(&self, ri: usize, s: f64, t: f64) -> (f64, f64) {
+        let p = self.pose(ri, s);
+        (p.x - t * p.hdg.sin(), p.y + t * p.hdg.cos())
+    }
+
+    /// Road coordinates of a map point: the road whose lanes contain it (a road outside a
+    /// junction before a connecting road; then the nearest reference line), or `None`
+    /// when it is on no lane of any road.
+    pub fn locate(&self, x: f64, y: f64) -> Option<RoadPos> {
+        let cands = self.grid.get(&cell(x, y))?;
+        // The nearest foot point on each candidate road.
+        let mut best: Vec<(usize, f64, f64, f64)> = Vec::new(); // road, s, t, |t|
+        for &(ri, i) in cands {
+            let rd = &self.roads[ri as usize];
+            let (a, b) = (rd.samples[i as usize], rd.samples[i as usize + 1]);
+            let Some((s, t)) = foot(a, b, x, y) else {
+                continue;
+            };
+            match best.iter_mut().find(|e| e.0 == ri as usize) {
+                Some(e) if t.abs() < e.3 => *e = (ri as usize, s, t, t.abs()),
+                Some(_) => {}
+                None => best.push((ri as usize, s, t, t.abs())),
+            }
+        }
+        let mut found: Option<(RoadPos, bool, f64)> = None;
+        for (ri, s, _, _) in best {
+            // Refine on the exact line: one Newton step along the tangent.
+            let (mut s, mut t) = (s, 0.0);
+            for _ in 0..2 {
+                let p = self.pose(ri, s);
+                let (dx, dy) = (x - p.x, y - p.y);
+                let (c, sn) = (p.hdg.cos(), p.hdg.sin());
+                s = (s + dx * c + dy * sn).clamp(0.0, self.roads[ri].road.length);
+                t = -dx * sn + dy * c;
+            }
+            let lanes = self.lanes_at(ri, s);
+            let Some(&(lane, _, inner, outer)) = lanes
+                .iter()
+                .find(|(_, _, a, b)| t >= a.min(*b) && t <= a.max(*b))
+            else {
+                continue;
+            };
+            let _ = (inner, outer);
+            let p = self.pose(ri, s);
+            let rd = &self.roads[ri];
+            let ch = rd.chain;
+            let along = if ch.dir > 0.0 { s } else { rd.road.length - s };
+            let pos = RoadPos {
+                road: ri,
+                s,
+                t,
+                lane,
+                hdg: p.hdg,
+                chain_s: ch.offset + along,
+                chain_t: ch.dir * t,
+                chain: ch.id,
+            };
+            let in_junction = rd.road.junction.is_some();
+            let better = match &found {
+                None => true,
+                Some((_, j, at)) => (*j && !in_junction) || (*j == in_junction && t.abs() < *at),
+            };
+            if better {
+                found = Some((pos, in_junction, t.abs()));
+            }
+        }
+        found.map(|f| f.0)
+    }
+
+    /// The heading of a map-frame yaw relative to the chain's direction at `pos`.
+    pub fn relative_heading(&self, pos: &RoadPos, yaw: f64) -> f64 {
+        let ch = self.roads[pos.road].chain;
+        let hdg = if ch.dir > 0.0 {
+            pos.hdg
+        } else {
+            pos.hdg + std::f64::consts::PI
+        };
+        wrap(yaw - hdg)
+    }
+}
+
+fn curvature(g: &crate::geometry::Geometry, ds: f64) -> f64 {
+    match g.kind {
+        Kind::Line => 0.0,
+        Kind::Arc { curvature } => curvature,
+        Kind::Spiral { start, end } if g.length > 0.0 => start + (end - start) * ds / g.length,
+        _ => 0.0,
+    }
+}
+
+/// The foot of (x, y) on the Hermite curve from sample a to b, as (s, t), if it falls
+/// within the interval.
+fn foot(a: Sample, b: Sample, x: f64, y: f64) -> Option<(f64, f64)> {
+    let h = b.s - a.s;
+    if h <= 0.0 {
+        return None;
+    }
+    let (p0, p1) = ((a.pose.x, a.pose.y), (b.pose.x, b.pose.y));
+    let (t0, t1) = (
+        (h * a.pose.hdg.cos(), h * a.pose.hdg.sin()),
+        (h * b.pose.hdg.cos(), h * b.pose.hdg.sin()),
+    );
+    let at = |u: f64| {
+        let (u2, u3) = (u * u, u * u * u);
+        let (h00, h10, h01, h11) = (
+            2.0 * u3 - 3.0 * u2 + 1.0,
+            u3 - 2.0 * u2 + u,
+            -2.0 * u3 + 3.0 * u2,
+            u3 - u2,
+        );
+        let d = (
+            6.0 * u2 - 6.0 * u,
+            3.0 * u2 - 4.0 * u + 1.0,
+            -6.0 * u2 + 6.0 * u,
+            3.0 * u2 - 2.0 * u,
+        );
+        let dd = (
+            12.0 * u - 6.0,
+            6.0 * u - 4.0,
+            -12.0 * u + 6.0,
+            6.0 * u - 2.0,
+        );
+        let f = |k: (f64, f64, f64, f64), i: usize| {
+            let c = |p: (f64, f64)| if i == 0 { p.0 } else { p.1 };
+            k.0 * c(p0) + k.1 * c(t0) + k.2 * c(p1) + k.3 * c(t1)
+        };
+        (
+            (f((h00, h10, h01, h11), 0), f((h00, h10, h01, h11), 1)),
+            (f(d, 0), f(d, 1)),
+            (f(dd, 0), f(dd, 1)),
+        )
+    };
+    // Start from the chord.
+    let (cx, cy) = (p1.0 - p0.0, p1.1 - p0.1);
+    let mut u = (((x - p0.0) * cx + (y - p0.1) * cy) / (cx * cx + cy * cy)).clamp(-0.5, 1.5);
+    for _ in 0..4 {
+        let (p, d, dd) = at(u);
+        let (ex, ey) = (p.0 - x, p.1 - y);
+        let g = ex * d.0 + ey * d.1;
+        let gp = d.0 * d.0 + d.1 * d.1 + ex * dd.0 + ey * dd.1;
+        if gp.abs() < 1e-12 {
+            break;
+        }
+        u -= g / gp;
+    }
+    if !(-1e-9..=1.0 + 1e-9).contains(&u) {
+        return None;
+    }
+    let (p, d, _) = at(u);
+    let n = (d.0 * d.0 + d.1 * d.1).sqrt();
+    let t = (d.0 * (y - p.1) - d.1 * (x - p.0)) / n;
+    Some((a.s + u * h, t))
+}
+
+/// Poses every [`STEP`] metres and at every geometry's start and end.
+fn sample(road: &Road) -> Vec<Sample> {
+    let mut out = Vec::new();
+    for (gi, g) in road.geometries.iter().enumerate() {
+        let n = ((g.length / STEP).ceil() as usize).max(1);
+        // The pieces are integrated from their start once; spirals are evaluated here
+        // only, so their cost stays out of projection.
+        for k in 0..n {
+            let ds = g.length * k as f64 / n as f64;
+            out.push(Sample {
+                s: g.s + ds,
+                pose: g.pose(ds),
+                geometry: gi as u32,
+            });
+        }
+        if gi + 1 == road.geometries.len() {
+            out.push(Sample {
+                s: g.s + g.length,
+                pose: g.pose(g.length),
+                geometry: gi as u32,
+            });
+        }
+    }
+    out
+}
+
+/// The widest the lanes get on either side, for the grid's reach.
+fn max_width(road: &Road) -> f64 {
+    let mut m: f64 = 0.0;
+    for sec in &road.sections {
+        for side in [&sec.left, &sec.right] {
+            let mut total = 0.0;
+            for l in side {
+                total += l
+                    .widths
+                    .iter()
+                    .map(|w| {
+                        // Widths are cubics: take the larger end of each, generously.
+                        w.a.abs() + w.b.abs() * 50.0 + w.c.abs() * 2500.0 + w.d.abs() * 125_000.0
+                    })
+                    .fold(0.0, f64::max)
+                    .min(50.0);
+            }
+            m = m.max(total);
+        }
+    }
+    let off = road
+        .lane_offsets
+        .iter()
+        .map(|o| o.a.abs() + o.b.abs() * 50.0)
+        .fold(0.0, f64::max)
+        .min(50.0);
+    m + off
+}
+
+/// Chains of roads linked end to start (through a junction's connecting road where a
+/// road leads into one), so that s continues along them.
+fn chains(roads: &mut [RoadData], junctions: &[crate::xodr::Junction]) {
+    let index: HashMap<String, usize> = roads
+        .iter()
+        .enumerate()
+        .map(|(i, r)| (r.road.id.clone(), i))
+        .collect();
+    // The road (and the end at which it is entered) that follows road `i` when it is
+    // left at its end (`forward`) or its start.
+    let next = |roads: &[RoadData], i: usize, forward: bool| -> Option<(usize, Contact)> {
+        let r = &roads[i].road;
+        let link = if forward {
+            &r.successor
+        } else {
+            &r.predecessor
+        };
+        match link.as_ref()? {
+            Link::Road { id, contact } => Some((*index.get(id)?, *contact)),
+            Link::Junction { id } => {
+                let j = junctions.iter().find(|j| &j.id == id)?;
+                // Of the connecting roads leaving from here, the straightest.
+                let here = if forward {
+                    roads[i].samples.last()?.pose.hdg
+                } else {
+                    roads[i].samples.first()?.pose.hdg + std::f64::consts::PI
+                };
+                j.connections
+                    .iter()
+                    .filter(|c| c.incoming == r.id)
+                    .filter_map(|c| {
+                        let k = *index.get(&c.connecting)?;
+                        let (s0, s1) = (roads[k].samples.first()?, roads[k].samples.last()?);
+                        let (start, end) = match c.contact {
+                            Contact::Start => (s0.pose.hdg, s1.pose.hdg),
+                            Contact::End => (
+                                s1.pose.hdg + std::f64::consts::PI,
+                                s0.pose.hdg + std::f64::consts::PI,
+                            ),
+                        };
+                        let turn = wrap(start - here).abs() + wrap(end - start).abs();
+                        Some((turn, k, c.contact))
+                    })
+                    .min_by(|a, b| a.0.total_cmp(&b.0))
+                    .map(|(_, k, c)| (k, c))
+            }
+        }
+    };
+    let mut id = 0u32;
+    for start in 0..roads.len() {
+        if roads[start].chain.id != u32::MAX {
+            continue;
+        }
+        // Walk back to the chain's first road (stopping at a loop).
+        let (mut first, mut dir) = (start, 1.0);
+        let mut seen = vec![start];
+        while let Some((k, c)) = next(roads, first, dir < 0.0) {
+            if seen.contains(&k) || roads[k].chain.id != u32::MAX {
+                break;
+            }
+            seen.push(k);
+            first = k;
+            // Entered at its end when walking back means it runs forward in the chain.
+            dir = if c == Contact::End { 1.0 } else { -1.0 };
+        }
+        // Then forward, assigning offsets.
+        let (mut cur, mut offset) = (first, 0.0);
+        loop {
+            roads[cur].chain = Chain { id, offset, dir };
+            offset += roads[cur].road.length;
+            let Some((k, c)) = next(roads, cur, dir > 0.0) else {
+                break;
+            };
+            if roads[k].chain.id != u32::MAX {
+                break;
+            }
+            cur = k;
+            dir = if c == Contact::Start { 1.0 } else { -1.0 };
+        }
+        id += 1;
+    }
+}

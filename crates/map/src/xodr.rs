@@ -1,0 +1,442 @@
+//! Reading ASAM OpenDRIVE (`.xodr`, 1.4 to 1.8) into plain records: roads with their
+//! plan view, lane offsets, lane sections and links; junctions with their connections.
+//! Elements tscx does not need (objects, signals, elevation, road marks) are skipped;
+//! a geometry or lane description it cannot evaluate is an error naming its place.
+
+use std::fmt;
+
+use crate::geometry::{Geometry, Kind};
+
+/// Why a map cannot be read: the file, the line and column, the element, and why.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MapError {
+    pub file: String,
+    pub line: u32,
+    pub column: u32,
+    /// The element at fault, e.g. `<geometry>` of road `12`.
+    pub element: String,
+    pub message: String,
+}
+
+impl fmt::Display for MapError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}:{}:{}: {}: {}",
+            self.file, self.line, self.column, self.element, self.message
+        )
+    }
+}
+
+impl std::error::Error for MapError {}
+
+/// A cubic `a + b·ds + c·ds² + d·ds³` starting at `s` (a lane offset, a lane width).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Poly {
+    pub s: f64,
+    pub a: f64,
+    pub b: f64,
+    pub c: f64,
+    pub d: f64,
+}
+
+impl Poly {
+    pub fn at(&self, s: f64) -> f64 {
+        let ds = s - self.s;
+        self.a + ds * (self.b + ds * (self.c + ds * self.d))
+    }
+}
+
+/// The record of a piecewise cubic that applies at `s`: the last starting at or before it.
+pub fn piece(polys: &[Poly], s: f64) -> Option<&Poly> {
+    let i = polys.partition_point(|p| p.s <= s);
+    polys.get(i.saturating_sub(1)).filter(|_| !polys.is_empty())
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Lane {
+    pub id: i32,
+    /// `driving`, `shoulder`, `border`, `sidewalk`, …
+    pub kind: String,
+    /// Width records, `s` relative to the lane section's start (`sOffset`).
+    pub widths: Vec<Poly>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct LaneSection {
+    pub s: f64,
+    /// Left lanes by id 1, 2, … (outwards).
+    pub left: Vec<Lane>,
+    /// Right lanes by id −1, −2, … (outwards).
+    pub right: Vec<Lane>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Contact {
+    Start,
+    End,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Link {
+    Road { id: String, contact: Contact },
+    Junction { id: String },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Road {
+    pub id: String,
+    pub name: String,
+    pub length: f64,
+    /// The junction a connecting road belongs to.
+    pub junction: Option<String>,
+    pub predecessor: Option<Link>,
+    pub successor: Option<Link>,
+    pub geometries: Vec<Geometry>,
+    pub lane_offsets: Vec<Poly>,
+    pub sections: Vec<LaneSection>,
+    /// Where the road is written, for messages.
+    pub line: u32,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Connection {
+    pub incoming: String,
+    pub connecting: String,
+    pub contact: Contact,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Junction {
+    pub id: String,
+    pub connections: Vec<Connection>,
+}
+
+/// The records of one map file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Map {
+    pub file: String,
+    pub version: (u32, u32),
+    pub roads: Vec<Road>,
+    pub junctions: Vec<Junction>,
+}
+
+struct Cx<'a, 'input> {
+    file: &'a str,
+    doc: &'a roxmltree::Document<'input>,
+}
+
+impl Cx<'_, '_> {
+    fn err(&self, node: roxmltree::Node, element: String, message: String) -> MapError {
+        let pos = self.doc.text_pos_at(node.range().start);
+        MapError {
+            file: self.file.to_string(),
+            line: pos.row,
+            column: pos.col,
+            element,
+            message,
+        }
+    }
+
+    fn num(&self, node: roxmltree::Node, name: &str, what: &str) -> Result<f64, MapError> {
+        let raw = node.attribute(name).ok_or_else(|| {
+            self.err(
+                node,
+                what.to_string(),
+                format!("attribute `{name}` is missing"),
+            )
+        })?;
+        match raw.trim().parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            _ => Err(self.err(
+                node,
+                what.to_string(),
+                format!("attribute `{name}` is `{raw}`, not a finite number"),
+            )),
+        }
+    }
+
+    fn num_or(
+        &self,
+        node: roxmltree::Node,
+        name: &str,
+        what: &str,
+        d: f64,
+    ) -> Result<f64, MapError> {
+        if node.attribute(name).is_none() {
+            return Ok(d);
+        }
+        self.num(node, name, what)
+    }
+
+    fn poly(&self, n: roxmltree::Node, s_attr: &str, what: &str) -> Result<Poly, MapError> {
+        Ok(Poly {
+            s: self.num(n, s_attr, what)?,
+            a: self.num_or(n, "a", what, 0.0)?,
+            b: self.num_or(n, "b", what, 0.0)?,
+            c: self.num_or(n, "c", what, 0.0)?,
+            d: self.num_or(n, "d", what, 0.0)?,
+        })
+    }
+}
+
+fn children<'a, 'input>(
+    n: roxmltree::Node<'a, 'input>,
+    tag: &'a str,
+) -> impl Iterator<Item = roxmltree::Node<'a, 'input>> + 'a {
+    n.children().filter(move |c| c.has_tag_name(tag))
+}
+
+fn contact(s: Option<&str>) -> Contact {
+    match s {
+        Some("end") => Contact::End,
+        _ => Contact::Start,
+    }
+}
+
+/// Parse an OpenDRIVE file's text. `file` names it in errors.
+pub fn parse(file: &str, text: &str) -> Result<Map, MapError> {
+    let doc = roxmltree::Document::parse(text).map_err(|e| {
+        let pos = e.pos();
+        MapError {
+            file: file.to_string(),
+            line: pos.row,
+            column: pos.col,
+            element: "the XML".into(),
+            message: e.to_string(),
+        }
+    })?;
+    let cx = Cx { file, doc: &doc };
+    let root = doc.root_element();
+    if !root.has_tag_name("OpenDRIVE") {
+        return Err(cx.err(
+            root,
+            format!("<{}>", root.tag_name().name()),
+            "an OpenDRIVE file's root element is <OpenDRIVE>".into(),
+        ));
+    }
+    let header = children(root, "header").next();
+    let version = match header {
+        Some(h) => {
+            let major = cx.num_or(h, "revMajor", "<header>", 1.0)? as u32;
+            let minor = cx.num_or(h, "revMinor", "<header>", 4.0)? as u32;
+            if major != 1 || !(4..=8).contains(&minor) {
+                return Err(cx.err(
+                    h,
+                    "<header>".into(),
+                    format!("OpenDRIVE {major}.{minor} is not supported: tscx reads 1.4 to 1.8"),
+                ));
+            }
+            (major, minor)
+        }
+        None => (1, 4),
+    };
+    let mut roads = Vec::new();
+    for r in children(root, "road") {
+        roads.push(road(&cx, r)?);
+    }
+    let mut junctions = Vec::new();
+    for j in children(root, "junction") {
+        let id = j.attribute("id").unwrap_or("").to_string();
+        let mut connections = Vec::new();
+        for c in children(j, "connection") {
+            let what = format!("<connection> of junction `{id}`");
+            let get = |name: &str| {
+                c.attribute(name).map(str::to_string).ok_or_else(|| {
+                    cx.err(c, what.clone(), format!("attribute `{name}` is missing"))
+                })
+            };
+            connections.push(Connection {
+                incoming: get("incomingRoad")?,
+                connecting: get("connectingRoad")?,
+                contact: contact(c.attribute("contactPoint")),
+            });
+        }
+        junctions.push(Junction { id, connections });
+    }
+    if roads.is_empty() {
+        return Err(cx.err(root, "<OpenDRIVE>".into(), "the map has no <road>".into()));
+    }
+    Ok(Map {
+        file: file.to_string(),
+        version,
+        roads,
+        junctions,
+    })
+}
+
+fn road(cx: &Cx, r: roxmltree::Node) -> Result<Road, MapError> {
+    let id = r.attribute("id").unwrap_or("").to_string();
+    let what = format!("<road> `{id}`");
+    let length = cx.num(r, "length", &what)?;
+    let junction = r
+        .attribute("junction")
+        .filter(|j| *j != "-1" && !j.is_empty())
+        .map(str::to_string);
+    let (mut predecessor, mut successor) = (None, None);
+    if let Some(link) = children(r, "link").next() {
+        for (tag, slot) in [
+            ("predecessor", &mut predecessor),
+            ("successor", &mut successor),
+        ] {
+            if let Some(l) = children(link, tag).next() {
+                let eid = l.attribute("elementId").unwrap_or("").to_string();
+                *slot = match l.attribute("elementType") {
+                    Some("junction") => Some(Link::Junction { id: eid }),
+                    _ => Some(Link::Road {
+                        id: eid,
+                        contact: contact(l.attribute("contactPoint")),
+                    }),
+                };
+            }
+        }
+    }
+    let mut geometries = Vec::new();
+    if let Some(pv) = children(r, "planView").next() {
+        for g in children(pv, "geometry") {
+            let gw = format!("<geometry> of road `{id}`");
+            let s = cx.num(g, "s", &gw)?;
+            let x = cx.num(g, "x", &gw)?;
+            let y = cx.num(g, "y", &gw)?;
+            let hdg = cx.num(g, "hdg", &gw)?;
+            let length = cx.num(g, "length", &gw)?;
+            if length < 0.0 {
+                return Err(cx.err(g, gw, format!("negative length {length}")));
+            }
+            let Some(shape) = g.children().find(|c| c.is_element()) else {
+                return Err(cx.err(
+                    g,
+                    gw,
+                    "no shape inside (line, arc, spiral, poly3 or paramPoly3)".into(),
+                ));
+            };
+            let sw = format!("<{}> of road `{id}`", shape.tag_name().name());
+            let kind = match shape.tag_name().name() {
+                "line" => Kind::Line,
+                "arc" => Kind::Arc {
+                    curvature: cx.num(shape, "curvature", &sw)?,
+                },
+                "spiral" => Kind::Spiral {
+                    start: cx.num(shape, "curvStart", &sw)?,
+                    end: cx.num(shape, "curvEnd", &sw)?,
+                },
+                "poly3" => Kind::poly3(
+                    cx.num(shape, "a", &sw)?,
+                    cx.num(shape, "b", &sw)?,
+                    cx.num(shape, "c", &sw)?,
+                    cx.num(shape, "d", &sw)?,
+                    length,
+                ),
+                "paramPoly3" => {
+                    let n = |k: &str| cx.num(shape, k, &sw);
+                    Kind::param_poly3(
+                        [n("aU")?, n("bU")?, n("cU")?, n("dU")?],
+                        [n("aV")?, n("bV")?, n("cV")?, n("dV")?],
+                        shape.attribute("pRange") != Some("arcLength"),
+                        length,
+                    )
+                }
+                other => {
+                    return Err(cx.err(
+                        shape,
+                        sw.clone(),
+                        format!("geometry `{other}` is not supported (line, arc, spiral, poly3 and paramPoly3 are)"),
+                    ))
+                }
+            };
+            geometries.push(Geometry {
+                s,
+                x,
+                y,
+                hdg,
+                length,
+                kind,
+            });
+        }
+    }
+    if geometries.is_empty() {
+        return Err(cx.err(r, what, "the road has no <planView> geometry".into()));
+    }
+    geometries.sort_by(|a, b| a.s.total_cmp(&b.s));
+    let mut lane_offsets = Vec::new();
+    let mut sections = Vec::new();
+    if let Some(lanes) = children(r, "lanes").next() {
+        for o in children(lanes, "laneOffset") {
+            lane_offsets.push(cx.poly(o, "s", &format!("<laneOffset> of road `{id}`"))?);
+        }
+        for sec in children(lanes, "laneSection") {
+            let sw = format!("<laneSection> of road `{id}`");
+            let s = cx.num(sec, "s", &sw)?;
+            let mut section = LaneSection {
+                s,
+                left: Vec::new(),
+                right: Vec::new(),
+            };
+            for (side, list) in [("left", &mut section.left), ("right", &mut section.right)] {
+                let Some(group) = children(sec, side).next() else {
+                    continue;
+                };
+                for l in children(group, "lane") {
+                    let lw = format!("<lane> of road `{id}`");
+                    let lid = cx.num(l, "id", &lw)? as i32;
+                    let lw = format!("<lane> {lid} of road `{id}`");
+                    if (side == "left") != (lid > 0) || lid == 0 {
+                        return Err(cx.err(
+                            l,
+                            lw,
+                            format!("lane id {lid} does not belong on the {side}"),
+                        ));
+                    }
+                    if children(l, "border").next().is_some()
+                        && children(l, "width").next().is_none()
+                    {
+                        return Err(cx.err(
+                            l,
+                            lw,
+                            "lanes given by <border> are not supported; give <width>".into(),
+                        ));
+                    }
+                    let mut widths = Vec::new();
+                    for w in children(l, "width") {
+                        widths.push(cx.poly(
+                            w,
+                            "sOffset",
+                            &format!("<width> of lane {lid} of road `{id}`"),
+                        )?);
+                    }
+                    widths.sort_by(|a, b| a.s.total_cmp(&b.s));
+                    list.push(Lane {
+                        id: lid,
+                        kind: l.attribute("type").unwrap_or("none").to_string(),
+                        widths,
+                    });
+                }
+                list.sort_by_key(|l| l.id.abs());
+                for (k, l) in list.iter().enumerate() {
+                    if l.id.unsigned_abs() as usize != k + 1 {
+                        return Err(cx.err(
+                            sec,
+                            sw.clone(),
+                            format!("the {side} lanes are not numbered 1, 2, … outwards (lane {} is missing)", k + 1),
+                        ));
+                    }
+                }
+            }
+            sections.push(section);
+        }
+    }
+    lane_offsets.sort_by(|a, b| a.s.total_cmp(&b.s));
+    sections.sort_by(|a, b| a.s.total_cmp(&b.s));
+    Ok(Road {
+        id,
+        name: r.attribute("name").unwrap_or("").to_string(),
+        length,
+        junction,
+        predecessor,
+        successor,
+        geometries,
+        lane_offsets,
+        sections,
+        line: cx.doc.text_pos_at(r.range().start).row,
+    })
+}

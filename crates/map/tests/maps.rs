@@ -1,0 +1,237 @@
+//! The map reader and the projection: round trips, arc lengths, chains, lanes, errors,
+//! and maps written by independent tools.
+
+use proptest::prelude::*;
+use tscx_map::geometry::{Geometry, Kind};
+use tscx_map::{parse, Network};
+
+/// One road of every geometry kind, each piece starting where the last one ended, with
+/// two right lanes (3.5 m and a widening one) and a left lane, and a lane offset.
+fn every_geometry() -> String {
+    let pieces = [
+        ("line", Kind::Line, 120.0, "<line/>".to_string()),
+        ("arc", Kind::Arc { curvature: 0.004 }, 150.0, "<arc curvature=\"0.004\"/>".into()),
+        (
+            "spiral",
+            Kind::Spiral { start: 0.004, end: -0.003 },
+            180.0,
+            "<spiral curvStart=\"0.004\" curvEnd=\"-0.003\"/>".into(),
+        ),
+        (
+            "poly3",
+            Kind::poly3(0.0, 0.0, 0.0004, -0.000002, 90.0),
+            90.0,
+            "<poly3 a=\"0\" b=\"0\" c=\"0.0004\" d=\"-0.000002\"/>".into(),
+        ),
+        (
+            "paramPoly3",
+            Kind::param_poly3([0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.3, -0.1], true, 10.0),
+            0.0,
+            "<paramPoly3 aU=\"0\" bU=\"1\" cU=\"0\" dU=\"0\" aV=\"0\" bV=\"0\" cV=\"0.3\" dV=\"-0.1\" pRange=\"normalized\"/>".into(),
+        ),
+    ];
+    let (mut x, mut y, mut hdg, mut s) = (10.0, -20.0, 0.2, 0.0);
+    let mut geoms = String::new();
+    for (_, kind, length, xml) in pieces {
+        // A normalized paramPoly3's length is its arc length: integrate it.
+        // A normalized paramPoly3's length is its arc length over p ∈ [0, 1]: its table's.
+        let (length, kind) = match kind {
+            Kind::ParamPoly3 { u, v, table } => {
+                let len = table
+                    .iter()
+                    .take_while(|e| e.1 <= 1.0 + 1e-12)
+                    .last()
+                    .unwrap()
+                    .0;
+                (len, Kind::param_poly3(u, v, true, len))
+            }
+            k => (length, k),
+        };
+        geoms += &format!(
+            "<geometry s=\"{s}\" x=\"{x}\" y=\"{y}\" hdg=\"{hdg}\" length=\"{length}\">{xml}</geometry>\n"
+        );
+        let g = Geometry {
+            s,
+            x,
+            y,
+            hdg,
+            length,
+            kind,
+        };
+        let end = g.pose(length);
+        (x, y, hdg, s) = (end.x, end.y, end.hdg, s + length);
+    }
+    format!(
+        r#"<?xml version="1.0"?>
+<OpenDRIVE><header revMajor="1" revMinor="6"/>
+<road id="1" length="{s}" junction="-1">
+<planView>
+{geoms}</planView>
+<lanes>
+<laneOffset s="0" a="0.5" b="0" c="0" d="0"/>
+<laneSection s="0">
+<left><lane id="1" type="driving"><width sOffset="0" a="3.5" b="0" c="0" d="0"/></lane></left>
+<center><lane id="0" type="none"/></center>
+<right>
+<lane id="-1" type="driving"><width sOffset="0" a="3.5" b="0" c="0" d="0"/></lane>
+<lane id="-2" type="driving"><width sOffset="0" a="3.0" b="0.002" c="0" d="0"/></lane>
+</right>
+</laneSection>
+</lanes>
+</road>
+</OpenDRIVE>"#
+    )
+}
+
+fn network(text: &str) -> Network {
+    Network::new(parse("test.xodr", text).expect("parses"))
+}
+
+/// The network of [`every_geometry`], built once for all cases.
+fn shared() -> &'static Network {
+    static NET: std::sync::OnceLock<Network> = std::sync::OnceLock::new();
+    NET.get_or_init(|| network(&every_geometry()))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 1000, ..ProptestConfig::default() })]
+
+    /// A point at (s, t) on a road, into map coordinates and back, comes back within a
+    /// millimetre (and in the right lane).
+    #[test]
+    fn st_to_map_and_back_within_a_millimetre(f in 0.0..1.0f64, t in -5.99..3.99f64) {
+        let net = shared();
+        let len = net.road(0).length;
+        let s = f * len;
+        let (x, y) = net.to_map(0, s, t);
+        let p = net.locate(x, y).expect("on the road");
+        prop_assert!((p.s - s).abs() < 1e-3, "s {} back as {}", s, p.s);
+        prop_assert!((p.t - t).abs() < 1e-3, "t {} back as {}", t, p.t);
+        let want = if t > 0.5 { 1 } else if t > -3.0 { -1 } else { -2 };
+        let lanes = net.lanes_at(0, s);
+        let edge = lanes.iter().any(|(_, _, a, b)| (t - a).abs() < 1e-6 || (t - b).abs() < 1e-6);
+        prop_assert!(edge || p.lane == want || (p.lane == -2 && t <= -3.0), "lane {} at t {}", p.lane, t);
+    }
+
+    /// The distance along the road is the reference line's arc length, integrated
+    /// numerically from its map coordinates.
+    #[test]
+    fn along_road_distance_is_the_arc_length(a in 0.0..1.0f64, b in 0.0..1.0f64) {
+        let net = shared();
+        let len = net.road(0).length;
+        let (s0, s1) = ((a.min(b)) * len, (a.max(b)) * len);
+        let n = 4000;
+        let mut arc = 0.0;
+        let mut prev = net.to_map(0, s0, 0.0);
+        for i in 1..=n {
+            let p = net.to_map(0, s0 + (s1 - s0) * i as f64 / n as f64, 0.0);
+            arc += (p.0 - prev.0).hypot(p.1 - prev.1);
+            prev = p;
+        }
+        let (x0, y0) = net.to_map(0, s0, -1.75);
+        let (x1, y1) = net.to_map(0, s1, -1.75);
+        let (p0, p1) = (net.locate(x0, y0).unwrap(), net.locate(x1, y1).unwrap());
+        prop_assert!(((p1.chain_s - p0.chain_s) - arc).abs() < 1e-3 + 1e-5 * arc, "{} vs {}", p1.chain_s - p0.chain_s, arc);
+    }
+}
+
+#[test]
+fn lanes_widen_and_points_off_the_road_are_on_none() {
+    let net = network(&every_geometry());
+    let lanes = net.lanes_at(0, 100.0);
+    let ids: Vec<i32> = lanes.iter().map(|l| l.0).collect();
+    assert_eq!(ids, [-2, -1, 1]);
+    // Offset 0.5, right lanes 3.5 and 3.0 + 0.002·s, left lane 3.5.
+    assert!((lanes[1].2 - 0.5).abs() < 1e-9 && (lanes[1].3 + 3.0).abs() < 1e-9);
+    assert!((lanes[0].3 - (-3.0 - 3.2)).abs() < 1e-9, "{lanes:?}");
+    assert!((lanes[2].3 - 4.0).abs() < 1e-9);
+    let (x, y) = net.to_map(0, 100.0, 9.0);
+    assert_eq!(net.locate(x, y), None);
+    assert_eq!(net.locate(1e6, 1e6), None);
+}
+
+/// Three roads: 1 ends where 2 ends (2 runs backwards), 2 starts where a junction's
+/// connecting road 10 leads on to road 3.
+fn linked() -> String {
+    r#"<OpenDRIVE><header revMajor="1" revMinor="4"/>
+<road id="1" length="100" junction="-1">
+  <link><successor elementType="road" elementId="2" contactPoint="end"/></link>
+  <planView><geometry s="0" x="0" y="0" hdg="0" length="100"><line/></geometry></planView>
+  <lanes><laneSection s="0"><right><lane id="-1" type="driving"><width sOffset="0" a="3.5"/></lane></right></laneSection></lanes>
+</road>
+<road id="2" length="50" junction="-1">
+  <link><successor elementType="road" elementId="1" contactPoint="end"/><predecessor elementType="junction" elementId="7"/></link>
+  <planView><geometry s="0" x="150" y="0" hdg="3.141592653589793" length="50"><line/></geometry></planView>
+  <lanes><laneSection s="0"><left><lane id="1" type="driving"><width sOffset="0" a="3.5"/></lane></left></laneSection></lanes>
+</road>
+<road id="10" length="30" junction="7">
+  <link><predecessor elementType="road" elementId="2" contactPoint="start"/><successor elementType="road" elementId="3" contactPoint="start"/></link>
+  <planView><geometry s="0" x="150" y="0" hdg="0" length="30"><line/></geometry></planView>
+  <lanes><laneSection s="0"><right><lane id="-1" type="driving"><width sOffset="0" a="3.5"/></lane></right></laneSection></lanes>
+</road>
+<road id="3" length="40" junction="-1">
+  <link><predecessor elementType="junction" elementId="7"/></link>
+  <planView><geometry s="0" x="180" y="0" hdg="0" length="40"><line/></geometry></planView>
+  <lanes><laneSection s="0"><right><lane id="-1" type="driving"><width sOffset="0" a="3.5"/></lane></right></laneSection></lanes>
+</road>
+<junction id="7"><connection id="0" incomingRoad="2" connectingRoad="10" contactPoint="start"/></junction>
+</OpenDRIVE>"#
+        .to_string()
+}
+
+#[test]
+fn s_continues_across_linked_roads_and_junctions() {
+    let net = network(&linked());
+    // Along the chain 1 → 2 (backwards) → 10 → 3, a point 1.75 m right of the line.
+    let xs = [10.0, 99.0, 101.0, 149.0, 151.0, 179.0, 181.0, 219.0];
+    let mut last = f64::NEG_INFINITY;
+    for x in xs {
+        let p = net
+            .locate(x, -1.75)
+            .unwrap_or_else(|| panic!("{x} on the road"));
+        assert!(
+            (p.chain_s - x).abs() < 1e-6,
+            "x {x}: chain s {} ({p:?})",
+            p.chain_s
+        );
+        assert!(
+            (p.chain_t + 1.75).abs() < 1e-6,
+            "x {x}: chain t {}",
+            p.chain_t
+        );
+        assert!(p.chain_s > last);
+        last = p.chain_s;
+    }
+    let on2 = net.locate(120.0, -1.75).unwrap();
+    assert_eq!(net.road(on2.road).id, "2");
+    assert_eq!(on2.lane, 1, "right of road 1's line is left of road 2's");
+}
+
+#[test]
+fn bad_maps_name_the_file_line_and_element() {
+    let cases = [
+        ("<OpenDRIVE><road", "test.xodr:1:"),
+        (
+            "<OpenDRIVE>\n<road id=\"5\" length=\"10\">\n<planView>\n<geometry s=\"0\" x=\"0\" y=\"0\" hdg=\"0\" length=\"10\"><clothoid/></geometry></planView></road></OpenDRIVE>",
+            "test.xodr:4:",
+        ),
+        (
+            "<OpenDRIVE><header revMajor=\"1\" revMinor=\"2\"/><road id=\"1\" length=\"1\"/></OpenDRIVE>",
+            "OpenDRIVE 1.2 is not supported",
+        ),
+        (
+            "<OpenDRIVE>\n<road id=\"5\" length=\"ten\"/></OpenDRIVE>",
+            "test.xodr:2:1: <road> `5`: attribute `length` is `ten`",
+        ),
+    ];
+    for (text, want) in cases {
+        let e = parse("test.xodr", text).expect_err(want).to_string();
+        assert!(e.contains(want), "{e}");
+    }
+    let e = parse("test.xodr", cases[1].0).unwrap_err();
+    assert!(
+        e.message.contains("geometry `clothoid` is not supported"),
+        "{e}"
+    );
+    assert!(e.element.contains("road `5`"), "{e}");
+}
