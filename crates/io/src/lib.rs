@@ -5,6 +5,7 @@
 
 pub mod jsonl;
 pub mod mapping;
+pub mod road;
 pub mod scan;
 pub mod shape;
 pub mod write;

@@ -24,6 +24,8 @@ struct FileSpec {
     stale_after: Option<f64>,
     #[serde(default)]
     objects: BTreeMap<String, ObjectSpec>,
+    #[serde(default)]
+    map: Option<crate::road::MapSpec>,
 }
 
 fn default_time() -> String {
@@ -119,6 +121,8 @@ pub struct Mapping {
     objects: Vec<ObjPlan>,
     feeds: Vec<Feed>,
     default_stale: f64,
+    /// The `[map]` table, if the positions are in an OpenDRIVE map's frame.
+    pub map: Option<crate::road::MapSpec>,
 }
 
 /// 1-based line and column of a byte offset in a mapping file's text.
@@ -131,6 +135,10 @@ pub fn position(text: &str, offset: usize) -> (usize, usize) {
 }
 
 /// Where a key first appears in the mapping text, for messages.
+pub fn locate_key(text: &str, key: &str) -> Option<(usize, usize)> {
+    locate(text, key)
+}
+
 fn locate(text: &str, key: &str) -> Option<(usize, usize)> {
     let quoted = format!("\"{key}\"");
     text.find(&quoted)
@@ -147,6 +155,15 @@ fn locate(text: &str, key: &str) -> Option<(usize, usize)> {
 }
 
 impl Mapping {
+    /// The objects the mapping declares, with their classes.
+    pub fn objects(&self) -> impl Iterator<Item = (&str, tscx_model::ClassId)> {
+        self.objects.iter().map(|o| (o.id.as_str(), o.class))
+    }
+
+    pub fn file(&self) -> &str {
+        &self.file
+    }
+
     /// Parse a mapping file and resolve it against the model's layout.
     pub fn parse(file: &str, text: &str, layout: &Layout) -> Result<Mapping, MappingError> {
         let err = |at: Option<(usize, usize)>, message: String| MappingError {
@@ -277,6 +294,7 @@ impl Mapping {
             objects,
             feeds,
             default_stale,
+            map: spec.map,
         })
     }
 }

@@ -25,9 +25,9 @@ fn every_geometry() -> String {
         ),
         (
             "paramPoly3",
-            Kind::param_poly3([0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.3, -0.1], true, 10.0),
+            Kind::param_poly3([0.0, 30.0, 0.0, 0.0], [0.0, 0.0, 3.0, -1.0], true, 100.0),
             0.0,
-            "<paramPoly3 aU=\"0\" bU=\"1\" cU=\"0\" dU=\"0\" aV=\"0\" bV=\"0\" cV=\"0.3\" dV=\"-0.1\" pRange=\"normalized\"/>".into(),
+            "<paramPoly3 aU=\"0\" bU=\"30\" cU=\"0\" dU=\"0\" aV=\"0\" bV=\"0\" cV=\"3\" dV=\"-1\" pRange=\"normalized\"/>".into(),
         ),
     ];
     let (mut x, mut y, mut hdg, mut s) = (10.0, -20.0, 0.2, 0.0);
@@ -234,4 +234,77 @@ fn bad_maps_name_the_file_line_and_element() {
         "{e}"
     );
     assert!(e.element.contains("road `5`"), "{e}");
+}
+
+fn fixture(name: &str) -> Network {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/fixtures/maps")
+        .join(name);
+    tscx_map::load(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Each geometry of a map written by another tool ends where that tool put the next
+/// one's start: its arcs, clothoids and cubics evaluate as ours do.
+fn pieces_meet(net: &Network, tolerance: f64) -> usize {
+    let mut checked = 0;
+    for r in 0..net.road_count() {
+        let gs = &net.road(r).geometries;
+        for w in gs.windows(2) {
+            let end = w[0].pose(w[0].length);
+            let d = (end.x - w[1].x).hypot(end.y - w[1].y);
+            assert!(
+                d < tolerance,
+                "road {} piece at s {}: ends {d} m from the next",
+                net.road(r).id,
+                w[0].s
+            );
+            let dh = (end.hdg - w[1].hdg + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                - std::f64::consts::PI;
+            assert!(
+                dh.abs() < 1e-4,
+                "road {} piece at s {}: heading off by {dh}",
+                net.road(r).id,
+                w[0].s
+            );
+            checked += 1;
+        }
+    }
+    checked
+}
+
+#[test]
+fn scenariogeneration_clothoids_and_arcs_end_where_it_says() {
+    let net = fixture("three-lane-motorway.xodr");
+    assert_eq!(pieces_meet(&net, 1e-3), 7);
+    // Road 2 starts where road 1 ends, and s runs on across the link.
+    let end = net.pose(0, net.road(0).length);
+    let (x, y) = net.to_map(1, 0.0, -5.25);
+    let start = net.pose(1, 0.0);
+    assert!((end.x - start.x).hypot(end.y - start.y) < 1e-3);
+    let p = net
+        .locate(x + 0.01 * start.hdg.cos(), y + 0.01 * start.hdg.sin())
+        .unwrap();
+    assert!(
+        (p.chain_s - (net.road(0).length + 0.01)).abs() < 1e-3,
+        "{p:?}"
+    );
+    assert_eq!(p.lane, -2);
+    let lanes = net.lanes_at(1, 50.0);
+    assert_eq!(
+        lanes.iter().map(|l| l.0).collect::<Vec<_>>(),
+        [-3, -2, -1, 1, 2, 3]
+    );
+}
+
+#[test]
+fn netconverts_param_poly3s_end_where_it_says() {
+    let net = fixture("curved-motorway-2.xodr");
+    assert!(pieces_meet(&net, 1e-3) > 10);
+    let lanes = net.lanes_at(0, 1000.0);
+    let driving: Vec<i32> = lanes
+        .iter()
+        .filter(|l| l.1 == "driving")
+        .map(|l| l.0)
+        .collect();
+    assert_eq!(driving, [-2, -1]);
 }

@@ -257,6 +257,43 @@ impl SlotFrame {
     }
 
     #[inline]
+    /// The frame in the JSON Lines contract, as the monitor sees it: a missing signal
+    /// (NaN) is left out, a boolean slot is `true` or `false`.
+    pub fn to_frame(&self, layout: &Layout, ego: &str) -> Frame {
+        use tscx_model::frame::Object;
+        let objects = (0..self.objects.len())
+            .map(|o| {
+                let row = self.objects[o];
+                let cl = &layout.classes[row.class.0];
+                let attrs = (0..cl.attr_name.len())
+                    .filter_map(|a| {
+                        let v = self.slot(o, cl.attr_slot[a]);
+                        let value = match cl.attr_ty[a] {
+                            Type::Vec2 => {
+                                let y = self.slot(o, cl.attr_slot[a] + 1);
+                                (!v.is_nan() && !y.is_nan()).then_some(Value::Vec2(v, y))
+                            }
+                            Type::Bool => (v == 0.0 || v == 1.0).then_some(Value::Bool(v == 1.0)),
+                            _ => (!v.is_nan()).then_some(Value::Num(v)),
+                        }?;
+                        Some((cl.attr_name[a].clone(), value))
+                    })
+                    .collect();
+                Object {
+                    id: self.id(o).to_string(),
+                    class: cl.name.clone(),
+                    attrs,
+                }
+            })
+            .collect();
+        let ego = self.ego.map_or(ego.to_string(), |e| self.id(e).to_string());
+        Frame {
+            t: self.t,
+            ego,
+            objects,
+        }
+    }
+
     pub fn slot(&self, obj: usize, slot: usize) -> f64 {
         self.slots[self.objects[obj].base as usize + slot]
     }

@@ -29,6 +29,8 @@ struct Spec {
     arrays: BTreeMap<String, ArraySpec>,
     #[serde(default)]
     topics: BTreeMap<String, TopicSpec>,
+    #[serde(default)]
+    map: Option<tscx_io::road::MapSpec>,
 }
 
 fn default_ego() -> String {
@@ -175,6 +177,8 @@ pub struct RosMapping {
     pub default_stale: f64,
     /// Declared message types of topics: (type, schema file).
     pub types: BTreeMap<String, (String, Option<String>)>,
+    /// The `[map]` table: the positions are in this OpenDRIVE map's frame.
+    pub map: Option<tscx_io::road::MapSpec>,
 }
 
 /// Where `needle` first appears after the table header `section`, for messages.
@@ -411,6 +415,7 @@ impl RosMapping {
             stale,
             default_stale: spec.stale_after.unwrap_or(f64::INFINITY),
             types,
+            map: spec.map,
         })
     }
 

@@ -36,6 +36,10 @@ Usage:
       frames come from live ROS 2 topics, and every event goes out on /tscx/events
       (std_msgs/String, the event's JSON). Live topics need a build with --features ros2.
 
+  tscx frames SPEC --input FILE|- [--map MAPPING.toml] [--input-format jsonl|csv]
+      Print the frames as the monitor sees them, JSON Lines in the frame contract: the
+      mapping applied, positions in road coordinates when the mapping names a map.
+
   tscx simulate --scenario NAME|FILE.toml [--rate 20] [--duration S] [--seed N] --out FILE
       Run the embedded overtaking simulator; writes JSON Lines frames, CSV when FILE ends
       in .csv, a ROS 2 bag of the CARLA bridge's topics when it ends in .mcap. With
@@ -210,7 +214,13 @@ pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
         wait: None,
         rest: Vec::new(),
     };
+    let mut given: Vec<String> = Vec::new();
     while let Some(arg) = parser.next()? {
+        match &arg {
+            Long(name) => given.push(format!("--{name}")),
+            Short(c) => given.push(format!("-{c}")),
+            Value(_) => {}
+        }
         match arg {
             Long("param") => {
                 let v = parser.value()?.string()?;
@@ -287,6 +297,13 @@ pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
                         .map_err(|_| format!("--extra-objects takes a whole number, not `{v}`"))?,
                 );
             }
+            Long("overlap-objects") => {
+                let v = parser.value()?.string()?;
+                common.overlap_objects =
+                    Some(v.parse().map_err(|_| {
+                        format!("--overlap-objects takes a whole number, not `{v}`")
+                    })?);
+            }
             Long("help") | Short('h') => {
                 print!("{USAGE}");
                 return Ok(EXIT_OK);
@@ -298,8 +315,10 @@ pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
             other => return Err(other.unexpected().into()),
         }
     }
+    refuse_foreign(&cmd, &given)?;
     match cmd.as_str() {
         "check" => check(&common),
+        "frames" => crate::monitor::frames(&common),
         "formulas" => formulas(&common),
         "monitor" => crate::monitor::run(&common),
         "simulate" => crate::simulate::run(&common),
@@ -309,6 +328,148 @@ pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
         "report" => crate::pictures::report(&common),
         other => Err(format!("unknown command `{other}`\n\n{USAGE}").into()),
     }
+}
+
+/// The options each command uses; any other is refused, never ignored.
+pub const OPTIONS: &[(&str, &[&str])] = &[
+    (
+        "check",
+        &[
+            "--param",
+            "--format",
+            "--strict",
+            "--emit-smt2",
+            "--extra-objects",
+            "--overlap-objects",
+            "--no-analysis",
+        ],
+    ),
+    ("formulas", &["--param", "--format"]),
+    (
+        "monitor",
+        &[
+            "--param",
+            "--format",
+            "--input",
+            "-i",
+            "--map",
+            "--input-format",
+            "--events",
+            "--every-frame",
+            "--horizon",
+            "--debounce",
+            "--hysteresis",
+            "--stats",
+            "--rate",
+            "--ros2",
+            "--domain",
+            "--discovery",
+            "--idle",
+        ],
+    ),
+    (
+        "frames",
+        &[
+            "--param",
+            "--input",
+            "-i",
+            "--map",
+            "--input-format",
+            "--rate",
+            "--ros2",
+            "--domain",
+            "--discovery",
+            "--idle",
+        ],
+    ),
+    (
+        "simulate",
+        &[
+            "--scenario",
+            "--rate",
+            "--duration",
+            "--seed",
+            "--out",
+            "-o",
+            "--ros2",
+            "--speed",
+            "--wait",
+            "--domain",
+            "--discovery",
+        ],
+    ),
+    (
+        "demo",
+        &[
+            "--param",
+            "--scenario",
+            "--spec",
+            "--port",
+            "--bind",
+            "--speed",
+            "--headless",
+            "--horizon",
+            "--debounce",
+            "--hysteresis",
+            "--report",
+            "--seed",
+            "--duration",
+            "--rate",
+            "--ros2",
+            "--map",
+            "--domain",
+            "--discovery",
+            "--idle",
+        ],
+    ),
+    ("render", &["--param", "--out", "-o", "--png"]),
+    ("explain", &["--param"]),
+    (
+        "report",
+        &[
+            "--param",
+            "--input",
+            "-i",
+            "--map",
+            "--input-format",
+            "--out",
+            "-o",
+            "--plot",
+            "--horizon",
+            "--debounce",
+            "--hysteresis",
+            "--rate",
+        ],
+    ),
+];
+
+/// An option the command does not use is an error that names the commands that do.
+fn refuse_foreign(cmd: &str, given: &[String]) -> Result<(), Error> {
+    let Some((_, allowed)) = OPTIONS.iter().find(|(c, _)| *c == cmd) else {
+        return Ok(());
+    };
+    for g in given {
+        if g == "--help" || g == "-h" || allowed.contains(&g.as_str()) {
+            continue;
+        }
+        let users: Vec<&str> = (OPTIONS.iter())
+            .filter(|(_, opts)| opts.contains(&g.as_str()))
+            .map(|(c, _)| *c)
+            .collect();
+        let hint = match users.as_slice() {
+            [] => String::new(),
+            [one] => format!("; `tscx {one}` takes it"),
+            many => format!(
+                "; {} take it",
+                many.iter()
+                    .map(|c| format!("`tscx {c}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        };
+        return Err(format!("`tscx {cmd}` does not use {g}{hint}").into());
+    }
+    Ok(())
 }
 
 pub fn spec_path(c: &Common) -> Result<&str, Error> {

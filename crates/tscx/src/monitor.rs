@@ -130,8 +130,88 @@ pub fn run(c: &Common) -> Result<u8, Error> {
     Ok(EXIT_OK)
 }
 
-/// The frames of `--input`: lines (JSON Lines, CSV) or a ROS 2 bag.
-pub enum Frames {
+/// `tscx frames`: the frames as the monitor sees them, one JSON line each, after the
+/// mapping and the map; a line that is not a frame is reported on standard error.
+pub fn frames(c: &Common) -> Result<u8, Error> {
+    let path = spec_path(c)?;
+    let model = match spec::load(path, &c.params, true)? {
+        Loaded::SpecErrors => return Ok(EXIT_SPEC),
+        Loaded::Model(m, _, _) => m,
+    };
+    let layout = tscx_monitor::Layout::new(&model);
+    let mut src = open_input(c, &model, &layout)?;
+    let mut out = std::io::stdout().lock();
+    let mut frame = SlotFrame::default();
+    let road = src.road.as_deref();
+    let mut count = 0u64;
+    let emit = |frame: &mut SlotFrame, out: &mut std::io::StdoutLock| -> std::io::Result<()> {
+        if let Some(road) = road {
+            road.apply(frame);
+        }
+        writeln!(out, "{}", frame.to_frame(&layout, "ego").to_json())
+    };
+    loop {
+        match &mut src.kind {
+            FramesKind::Lines(input) => match input.next(&layout, &mut frame)? {
+                Next::End => break,
+                Next::Frame => emit(&mut frame, &mut out)?,
+                Next::Bad {
+                    line,
+                    field,
+                    message,
+                    ..
+                } => eprintln!(
+                    "line {line}: {}{message}",
+                    if field.is_empty() {
+                        String::new()
+                    } else {
+                        format!("field `{field}`: ")
+                    }
+                ),
+            },
+            FramesKind::Bag { source, .. } => {
+                match source.next_item().map_err(|e| e.to_string())? {
+                    None => break,
+                    Some(tscx_ros2::Item::Frame(f)) => {
+                        count += 1;
+                        match frame.fill(&layout, &f) {
+                            Ok(()) => emit(&mut frame, &mut out)?,
+                            Err(e) => eprintln!("frame {count}: {e}"),
+                        }
+                    }
+                    Some(tscx_ros2::Item::Bad { t, field, message }) => {
+                        count += 1;
+                        eprintln!("message {count} (t = {t:?}): {field}: {message}")
+                    }
+                    Some(tscx_ros2::Item::Warning(w)) => eprintln!("warning: {w}"),
+                }
+            }
+            #[cfg(feature = "ros2")]
+            FramesKind::Live { .. } => {
+                return Err("tscx frames reads files: record the topics to a bag first"
+                    .to_string()
+                    .into())
+            }
+        }
+    }
+    Ok(EXIT_OK)
+}
+
+/// The frames of `--input`, and the map that turns their positions into road
+/// coordinates when the mapping names one.
+pub struct Frames {
+    pub kind: FramesKind,
+    pub road: Option<Box<tscx_io::road::RoadStage>>,
+}
+
+impl From<FramesKind> for Frames {
+    fn from(kind: FramesKind) -> Frames {
+        Frames { kind, road: None }
+    }
+}
+
+/// Where frames come from: lines (JSON Lines, CSV) or a ROS 2 bag.
+pub enum FramesKind {
     Lines(Box<Input<Box<dyn BufRead>>>),
     Bag {
         source: Box<tscx_ros2::BagSource>,
@@ -151,18 +231,18 @@ pub enum Frames {
 impl Frames {
     /// The last frame read, for pictures of it (ROS 2 sources only).
     pub fn last_frame(&self) -> Option<&tscx_model::frame::Frame> {
-        match self {
-            Frames::Lines(_) => None,
-            Frames::Bag { last, .. } => last.as_ref(),
+        match &self.kind {
+            FramesKind::Lines(_) => None,
+            FramesKind::Bag { last, .. } => last.as_ref(),
             #[cfg(feature = "ros2")]
-            Frames::Live { last, .. } => last.as_ref(),
+            FramesKind::Live { last, .. } => last.as_ref(),
         }
     }
 
     /// Send events on to the ROS 2 graph when the frames come from it.
     pub fn publish(&self, events: &[Event]) -> Result<(), Error> {
         #[cfg(feature = "ros2")]
-        if let Frames::Live { source, .. } = self {
+        if let FramesKind::Live { source, .. } = &self.kind {
             for e in events {
                 source.publish_string(crate::live::EVENTS_TOPIC, &e.to_json().to_string())?;
             }
@@ -182,9 +262,10 @@ pub fn next_into(
     events: &mut Vec<Event>,
 ) -> std::io::Result<Option<bool>> {
     events.clear();
-    let (item, count, last) = match src {
-        Frames::Lines(src) => return next_line_into(src, monitor, frame, events),
-        Frames::Bag {
+    let road = src.road.as_deref();
+    let (item, count, last) = match &mut src.kind {
+        FramesKind::Lines(src) => return next_line_into(src, road, monitor, frame, events),
+        FramesKind::Bag {
             source,
             count,
             last,
@@ -196,7 +277,7 @@ pub fn next_into(
             last,
         ),
         #[cfg(feature = "ros2")]
-        Frames::Live {
+        FramesKind::Live {
             source,
             count,
             last,
@@ -213,6 +294,9 @@ pub fn next_into(
         tscx_ros2::Item::Frame(f) => {
             let r = match frame.fill(monitor.layout(), &f) {
                 Ok(()) => {
+                    if let Some(road) = road {
+                        road.apply(frame);
+                    }
                     monitor.step(frame, events);
                     let bad = events
                         .first()
@@ -244,6 +328,7 @@ pub fn next_into(
 
 fn next_line_into(
     src: &mut Input<Box<dyn BufRead>>,
+    road: Option<&tscx_io::road::RoadStage>,
     monitor: &mut Monitor,
     frame: &mut SlotFrame,
     events: &mut Vec<Event>,
@@ -251,6 +336,9 @@ fn next_line_into(
     match src.next(monitor.layout(), frame)? {
         Next::End => Ok(None),
         Next::Frame => {
+            if let Some(road) = road {
+                road.apply(frame);
+            }
             monitor.step(frame, events);
             // A frame the monitor refuses (time going backwards) is named by its line.
             match events
@@ -331,10 +419,50 @@ pub fn open_input(
             let text = std::fs::read_to_string(map_path)
                 .map_err(|e| format!("cannot read `{map_path}`: {e}"))?;
             let mapping = Mapping::parse(map_path, &text, layout).map_err(|e| e.to_string())?;
-            Input::csv(reader, mapping, layout).map_err(|e| format!("{input}: {e}"))?
+            let road = match &mapping.map {
+                Some(spec) => {
+                    let roads: Vec<String> = mapping
+                        .objects()
+                        .filter(|(_, c)| !model.classes[c.0].lanes.is_empty())
+                        .map(|(id, _)| id.to_string())
+                        .collect();
+                    Some(road_stage(spec, model, layout, map_path, &text, roads)?)
+                }
+                None => None,
+            };
+            let input = Input::csv(reader, mapping, layout).map_err(|e| format!("{input}: {e}"))?;
+            return Ok(Frames {
+                kind: FramesKind::Lines(Box::new(input)),
+                road,
+            });
         }
     };
-    Ok(Frames::Lines(Box::new(src)))
+    Ok(FramesKind::Lines(Box::new(src)).into())
+}
+
+/// The road stage of a mapping's `[map]` table: the map read (relative to the mapping
+/// file) and resolved against the spec.
+pub fn road_stage(
+    spec: &tscx_io::road::MapSpec,
+    model: &tscx_model::Model,
+    layout: &tscx_monitor::Layout,
+    map_path: &str,
+    text: &str,
+    roads: Vec<String>,
+) -> Result<Box<tscx_io::road::RoadStage>, Error> {
+    let dir = std::path::Path::new(map_path)
+        .parent()
+        .unwrap_or(std::path::Path::new(""));
+    let file = dir.join(&spec.file);
+    let net = tscx_map::load(&file).map_err(|e| e.to_string())?;
+    let default_road = match roads.as_slice() {
+        [one] => Some(one.clone()),
+        _ => None,
+    };
+    let stage =
+        tscx_io::road::RoadStage::new(spec, net, model, layout, map_path, text, default_road)
+            .map_err(|e| e.to_string())?;
+    Ok(Box::new(stage))
 }
 
 fn ros2_mapping(c: &Common, model: &tscx_model::Model) -> Result<tscx_ros2::RosMapping, Error> {
@@ -362,11 +490,12 @@ fn open_live(c: &Common, model: &tscx_model::Model) -> Result<Frames, Error> {
         let options = crate::live::options(c)?;
         let mut source = crate::live::LiveSource::open(mapping, options)?;
         source.string_topic(crate::live::EVENTS_TOPIC)?;
-        Ok(Frames::Live {
+        Ok(FramesKind::Live {
             source: Box::new(source),
             count: 0,
             last: None,
-        })
+        }
+        .into())
     }
     #[cfg(not(feature = "ros2"))]
     {
@@ -378,11 +507,37 @@ fn open_live(c: &Common, model: &tscx_model::Model) -> Result<Frames, Error> {
 /// A ROS 2 bag through a ROS 2 mapping (`--map`, e.g. examples/carla.toml).
 fn open_bag(c: &Common, model: &tscx_model::Model, input: &str) -> Result<Frames, Error> {
     let mapping = ros2_mapping(c, model)?;
+    let road = ros2_road(&mapping, model)?;
     let source = tscx_ros2::BagSource::open(std::path::Path::new(input), mapping)
         .map_err(|e| e.to_string())?;
-    Ok(Frames::Bag {
-        source: Box::new(source),
-        count: 0,
-        last: None,
+    Ok(Frames {
+        kind: FramesKind::Bag {
+            source: Box::new(source),
+            count: 0,
+            last: None,
+        },
+        road,
     })
+}
+
+/// The road stage of a ROS 2 mapping's `[map]` table.
+pub fn ros2_road(
+    mapping: &tscx_ros2::RosMapping,
+    model: &tscx_model::Model,
+) -> Result<Option<Box<tscx_io::road::RoadStage>>, Error> {
+    let Some(spec) = &mapping.map else {
+        return Ok(None);
+    };
+    let text = std::fs::read_to_string(&mapping.file)
+        .map_err(|e| format!("cannot read `{}`: {e}", mapping.file))?;
+    let layout = tscx_monitor::Layout::new(model);
+    let roads: Vec<String> = (mapping.objects.iter())
+        .filter(|o| {
+            model
+                .class(&o.class)
+                .is_some_and(|c| !model.classes[c.0].lanes.is_empty())
+        })
+        .map(|o| o.id.clone())
+        .collect();
+    road_stage(spec, model, &layout, &mapping.file, &text, roads).map(Some)
 }
