@@ -21,7 +21,7 @@ pub struct MapSpec {
     #[serde(default)]
     pub objects: Option<Vec<String>>,
     /// The object whose line anchors the map fills (default: the mapping's one object
-    /// of a class with lanes).
+    /// of a class with lanes, or, without one, every object of a class with lanes).
     #[serde(default)]
     pub road: Option<String>,
     /// The OpenDRIVE lane ids that fill the road object's lanes, right to left (default:
@@ -221,14 +221,22 @@ impl RoadStage {
                 }
             }
         }
-        let Some(road) = self.road.as_deref().and_then(|r| f.find(r)) else {
-            return;
-        };
-        let (class, base) = (f.objects[road].class.0, f.objects[road].base as usize);
-        let anchors = &self.classes[class].anchors;
-        let values = ego.and_then(|e| self.boundaries(&e, sign, anchors.len()));
-        for (k, &slot) in anchors.iter().enumerate() {
-            f.slots[base + slot] = values.as_ref().map_or(f64::NAN, |v| v[k]);
+        // The road object named, or else every object of a class with lanes.
+        let named = self.road.as_deref().map(|r| f.find(r));
+        for road in 0..f.objects.len() {
+            let (class, base) = (f.objects[road].class.0, f.objects[road].base as usize);
+            let anchors = &self.classes[class].anchors;
+            let chosen = match named {
+                Some(n) => n == Some(road),
+                None => !anchors.is_empty(),
+            };
+            if !chosen {
+                continue;
+            }
+            let values = ego.and_then(|e| self.boundaries(&e, sign, anchors.len()));
+            for (k, &slot) in anchors.iter().enumerate() {
+                f.slots[base + slot] = values.as_ref().map_or(f64::NAN, |v| v[k]);
+            }
         }
     }
 

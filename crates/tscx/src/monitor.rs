@@ -405,12 +405,22 @@ pub fn open_input(
     };
     let src = match format {
         Format::Jsonl => {
-            if c.map.is_some() {
-                return Err(
-                    "--map applies to CSV input; JSON Lines frames carry the object model's names"
-                        .to_string()
-                        .into(),
-                );
+            // JSON Lines carry the object model's names: a mapping may only name a map.
+            if let Some(map_path) = c.map.as_deref() {
+                let text = std::fs::read_to_string(map_path)
+                    .map_err(|e| format!("cannot read `{map_path}`: {e}"))?;
+                let mapping = Mapping::parse(map_path, &text, layout).map_err(|e| e.to_string())?;
+                let Some(spec) = &mapping.map else {
+                    return Err(format!("{map_path}: JSON Lines frames carry the object model's names; a mapping for them has only a [map] table (CSV input is what [objects] are for)").into());
+                };
+                if mapping.objects().next().is_some() {
+                    return Err(format!("{map_path}: JSON Lines frames carry their objects; a mapping for them has only a [map] table").into());
+                }
+                let road = road_stage(spec, model, layout, map_path, &text, Vec::new())?;
+                return Ok(Frames {
+                    kind: FramesKind::Lines(Box::new(Input::jsonl(reader))),
+                    road: Some(road),
+                });
             }
             Input::jsonl(reader)
         }

@@ -662,3 +662,357 @@ fn the_lead_time_runs_to_the_onset_not_to_a_first_node_the_context_implies() {
     assert_eq!(o["onset"], o["match_start"]);
     assert_eq!(o["lead_time"], o["onset"]);
 }
+
+/// `tscx ARGS…` in the repository root: (exit code, stdout, stderr).
+fn tscx_raw(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_tscx"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("tscx runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn events_of(stdout: &str) -> Vec<Value> {
+    stdout
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("not JSON ({e}): {l}")))
+        .collect()
+}
+
+const SUMO_CSV: &str = "tests/fixtures/maps/sumo-overtake-curved-2.csv";
+const SUMO_MAP: &str = "tests/fixtures/maps/sumo-curved.toml";
+
+#[test]
+fn a_sumo_overtaking_on_a_curved_map_gives_its_phases_in_order_all_expectable() {
+    let (code, out, err) = tscx_raw(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        SUMO_CSV,
+        "--map",
+        SUMO_MAP,
+        "--format",
+        "jsonl",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let events = events_of(&out);
+    // SUMO changes lanes while the van is still more than 25 m ahead: no closing_gap,
+    // as in the highway-env trace.
+    assert_eq!(
+        entered(&events),
+        ["approaching", "lane_change", "overtaking"]
+    );
+    for e in ["approaching", "lane_change", "overtaking"] {
+        assert_eq!(
+            outcome(&events, e)["kind"],
+            "expectable",
+            "{e}: {events:#?}"
+        );
+    }
+    assert!(
+        of_kind(&events, "unknown").is_empty(),
+        "every frame is on the road"
+    );
+}
+
+#[test]
+fn frames_show_road_coordinates_and_read_back_to_the_same_events() {
+    let (code, out, err) = tscx_raw(&[
+        "frames",
+        "examples/overtaking.tsc",
+        "--input",
+        SUMO_CSV,
+        "--map",
+        SUMO_MAP,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let frames: Vec<Value> = events_of(&out);
+    assert_eq!(frames.len(), 1200);
+    let obj = |f: &Value, id: &str| {
+        f["objects"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|o| o["id"] == id)
+            .unwrap()
+            .clone()
+    };
+    // The map's lanes (SUMO's 3.2 m) at ego; ego in the right lane, the van ahead of it.
+    let road = obj(&frames[0], "road");
+    assert_eq!(
+        (
+            road["yR"].as_f64(),
+            road["yM"].as_f64(),
+            road["yL"].as_f64()
+        ),
+        (Some(-6.4), Some(-3.2), Some(0.0))
+    );
+    let (ego, van) = (obj(&frames[0], "ego"), obj(&frames[0], "van"));
+    assert!(
+        (van["pos"]["x"].as_f64().unwrap() - ego["pos"]["x"].as_f64().unwrap() - 120.18).abs()
+            < 0.01
+    );
+    // Half way round the curve, x is s along the road, not the map's x.
+    let late = obj(&frames[1100], "ego");
+    let raw: Vec<&str> = std::fs::read_to_string(root().join(SUMO_CSV))
+        .unwrap()
+        .lines()
+        .nth(1101)
+        .unwrap()
+        .split(',')
+        .map(str::to_owned)
+        .collect::<Vec<_>>()
+        .leak()
+        .iter()
+        .map(|s| s.as_str())
+        .collect();
+    let (mx, my): (f64, f64) = (raw[1].parse().unwrap(), raw[2].parse().unwrap());
+    let s = late["pos"]["x"].as_f64().unwrap();
+    assert!(
+        s > mx.hypot(my) + 50.0,
+        "s {s} along the curve, map point ({mx}, {my})"
+    );
+    // The frames are the frame contract: monitored as JSON Lines they give the events
+    // of the CSV through its mapping.
+    let path = temp("sumo-frames.jsonl", out.as_bytes());
+    let (_, a, _) = tscx_raw(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        &path,
+        "--format",
+        "jsonl",
+    ]);
+    let (_, b, _) = tscx_raw(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        SUMO_CSV,
+        "--map",
+        SUMO_MAP,
+        "--format",
+        "jsonl",
+    ]);
+    assert_eq!(a, b);
+}
+
+#[test]
+fn the_straight_drive_laid_on_a_curved_map_gives_the_same_events() {
+    let net =
+        tscx_map::load(&root().join("tests/fixtures/maps/curved-motorway-2.xodr")).expect("map");
+    let text = std::fs::read_to_string(root().join(fixture("overtaking-nominal.jsonl"))).unwrap();
+    // x along the road from s = 200 m, y onto SUMO's 3.2 m lanes: yR, yM, yL = −3.5, 0,
+    // 3.5 become t = −6.4, −3.2, 0.
+    // A position exactly on a lane line (ego at y = 0 = yM at 8.75 s) is moved 1 µm to
+    // the right in both drives: the map's round trip is exact to nanometres, not to zero.
+    let (mut lines, mut straight_lines) = (Vec::new(), Vec::new());
+    for l in text.lines() {
+        let mut v: Value = serde_json::from_str(l).unwrap();
+        let mut w = v.clone();
+        for (o, p) in v["objects"]
+            .as_array_mut()
+            .unwrap()
+            .iter_mut()
+            .zip(w["objects"].as_array_mut().unwrap())
+        {
+            if o.get("pos").is_some() {
+                let (x, mut y) = (
+                    o["pos"]["x"].as_f64().unwrap(),
+                    o["pos"]["y"].as_f64().unwrap(),
+                );
+                if [-3.5, 0.0, 3.5].contains(&y) {
+                    y -= 1e-6;
+                    p["pos"]["y"] = y.into();
+                }
+                let (mx, my) = net.to_map(0, 200.0 + x, (y - 3.5) * 3.2 / 3.5);
+                o["pos"] = serde_json::json!({"x": mx, "y": my});
+            }
+        }
+        lines.push(v.to_string());
+        straight_lines.push(w.to_string());
+    }
+    // The map's path is relative to the mapping file.
+    let mapping = root().join("target/curved-map-only.toml");
+    std::fs::create_dir_all(mapping.parent().unwrap()).unwrap();
+    std::fs::write(
+        &mapping,
+        "[map]\nfile = \"../tests/fixtures/maps/curved-motorway-2.xodr\"\n",
+    )
+    .unwrap();
+    let curved = temp("curved.jsonl", lines.join("\n").as_bytes());
+    let (code, out, err) = tscx_raw(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        &curved,
+        "--map",
+        mapping.to_str().unwrap(),
+        "--format",
+        "jsonl",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let straight_input = temp("straight.jsonl", straight_lines.join("\n").as_bytes());
+    let straight = monitor(&["--input", &straight_input]).1;
+    let key = |e: &Value| {
+        (
+            e["event"].clone(),
+            e["t"].clone(),
+            e["explanation"].clone(),
+            e["manoeuvre"].clone(),
+            e["kind"].clone(),
+            e["lead_time"].clone(),
+        )
+    };
+    let a: Vec<_> = events_of(&out).iter().map(key).collect();
+    let b: Vec<_> = straight.iter().map(key).collect();
+    assert_eq!(a, b);
+    assert_eq!(
+        entered(&events_of(&out)),
+        ["approaching", "closing_gap", "lane_change", "overtaking"]
+    );
+}
+
+#[test]
+fn bad_maps_and_mappings_name_their_place() {
+    let dir = root().join("target/map-tests");
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = std::fs::read_to_string(root().join(SUMO_MAP)).unwrap();
+    let abs_map = root().join("tests/fixtures/maps/curved-motorway-2.xodr");
+    let with = |name: &str, text: String| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_string_lossy().into_owned()
+    };
+    let base = base.replace(
+        "file = \"curved-motorway-2.xodr\"",
+        &format!("file = {:?}", abs_map.to_string_lossy()),
+    );
+    // A lane the map does not have.
+    let m = with(
+        "lane.toml",
+        base.replace("[map]\n", "[map]\nlanes = [-2, -7]\n"),
+    );
+    let (code, _, err) = tscx_raw(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        SUMO_CSV,
+        "--map",
+        &m,
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("lane.toml:8:") && err.contains("lane -7 is on no road"),
+        "{err}"
+    );
+    // A map that does not parse, and one with a geometry tscx does not know.
+    let broken = with(
+        "broken.xodr",
+        "<OpenDRIVE>\n<road id=\"1\" length=\"5\">\n<planView>\n".into(),
+    );
+    let m = with(
+        "broken.toml",
+        base.replace(
+            &format!("{:?}", abs_map.to_string_lossy()),
+            &format!("{broken:?}"),
+        ),
+    );
+    let (code, _, err) = tscx_raw(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        SUMO_CSV,
+        "--map",
+        &m,
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("broken.xodr:1:1: the XML: the root node was opened but never closed"),
+        "{err}"
+    );
+    let odd = with(
+        "odd.xodr",
+        std::fs::read_to_string(&abs_map)
+            .unwrap()
+            .replacen("<line/>", "<bezier/>", 1),
+    );
+    let m = with(
+        "odd.toml",
+        base.replace(
+            &format!("{:?}", abs_map.to_string_lossy()),
+            &format!("{odd:?}"),
+        ),
+    );
+    let (code, _, err) = tscx_raw(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        SUMO_CSV,
+        "--map",
+        &m,
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("odd.xodr:")
+            && err.contains("<bezier> of road `20`")
+            && err.contains("not supported"),
+        "{err}"
+    );
+    // A car far off the road: its position is missing, so the contexts that bind it
+    // are unknown, not false.
+    let csv = std::fs::read_to_string(root().join(SUMO_CSV)).unwrap();
+    let mut rows: Vec<String> = csv.lines().map(str::to_string).collect();
+    let cols: Vec<String> = rows[1].split(',').map(str::to_string).collect();
+    let mut off = cols.clone();
+    off[7] = "5000".into(); // van_x
+    rows[1] = off.join(",");
+    let input = with("off.csv", rows.join("\n"));
+    let m = with("ok.toml", base.clone());
+    let (code, out, err) = tscx_raw(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        &input,
+        "--map",
+        &m,
+        "--format",
+        "jsonl",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let events = events_of(&out);
+    assert_eq!(events[0]["event"], "unknown", "{events:#?}");
+    assert!(
+        events[0]["missing"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|m| m == "van.pos.x"),
+        "{events:#?}"
+    );
+}
+
+#[test]
+fn a_command_refuses_an_option_it_does_not_use() {
+    let (code, _, err) = tscx_raw(&["check", "examples/overtaking.tsc", "--png"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("`tscx check` does not use --png; `tscx render` takes it"),
+        "{err}"
+    );
+    let (code, _, err) = tscx_raw(&["demo", "--headless", "--input", "x.jsonl"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("`tscx demo` does not use --input"), "{err}");
+    let (code, out, err) = tscx_raw(&[
+        "check",
+        "tests/fixtures/paper-as-printed.tsc",
+        "--overlap-objects",
+        "1",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("analysis:"), "{out}");
+}
