@@ -22,6 +22,14 @@ fn the_shipped_example_has_no_finding() {
 }
 
 #[test]
+fn the_three_lane_example_has_no_finding() {
+    let (m, _) = load_file("examples/three-lane.tsc");
+    let a = analyse(&m, &Options::default());
+    assert!(a.findings.is_empty(), "{:?}", subjects(&a.findings));
+    assert!(a.skipped.is_empty() && a.undecided.is_empty());
+}
+
+#[test]
 fn the_printed_annex_has_exactly_its_known_defects() {
     let (m, file) = load_file("tests/fixtures/paper-as-printed.tsc");
     let a = analyse(&m, &Options::default());

@@ -3,6 +3,28 @@
 //! which `s` continues.
 
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+
+/// A grid cell's hash: two small integers mixed by a multiply (the grid's keys are not
+/// chosen by an adversary, and SipHash would cost as much as a chord test).
+#[derive(Default)]
+struct CellHasher(u64);
+
+impl Hasher for CellHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0.rotate_left(8) ^ u64::from(b)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        }
+    }
+    fn write_i32(&mut self, i: i32) {
+        self.0 = (self.0.rotate_left(32) ^ u64::from(i as u32)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    }
+}
+
+type Grid = HashMap<(i32, i32), Vec<(u32, u32)>, BuildHasherDefault<CellHasher>>;
 
 use crate::geometry::{Kind, Pose};
 use crate::xodr::{piece, Contact, LaneSection, Link, Map, Road};
@@ -11,7 +33,7 @@ use crate::xodr::{piece, Contact, LaneSection, Link, Map, Road};
 /// through their poses stays within nanometres of the true line.
 const STEP: f64 = 0.5;
 /// Grid cell size, metres.
-const CELL: f64 = 25.0;
+const CELL: f64 = 10.0;
 
 #[derive(Clone, Copy, Debug)]
 struct Sample {
@@ -58,7 +80,7 @@ pub struct RoadPos {
 /// A road network from an OpenDRIVE map.
 pub struct Network {
     roads: Vec<RoadData>,
-    grid: HashMap<(i32, i32), Vec<(u32, u32)>>,
+    grid: Grid,
     pub file: String,
     /// Total length of all reference lines, metres.
     pub length: f64,
@@ -97,7 +119,7 @@ impl Network {
             })
             .collect();
         chains(&mut roads, &map.junctions);
-        let mut grid: HashMap<(i32, i32), Vec<(u32, u32)>> = HashMap::new();
+        let mut grid = Grid::default();
         let mut length = 0.0;
         for (ri, rd) in roads.iter().enumerate() {
             length += rd.road.length;
@@ -229,41 +251,71 @@ impl Network {
     /// when it is on no lane of any road.
     pub fn locate(&self, x: f64, y: f64) -> Option<RoadPos> {
         let cands = self.grid.get(&cell(x, y))?;
-        // The nearest foot point on each candidate road.
-        let mut best: Vec<(usize, f64, f64, f64)> = Vec::new(); // road, s, t, |t|
+        // The nearest chord of each candidate road (a few roads per cell: no allocation).
+        const ROADS: usize = 8;
+        let mut best = [(u32::MAX, 0u32, f64::INFINITY); ROADS];
+        let mut n = 0;
         for &(ri, i) in cands {
             let rd = &self.roads[ri as usize];
-            let (a, b) = (rd.samples[i as usize], rd.samples[i as usize + 1]);
-            let Some((s, t)) = foot(a, b, x, y) else {
-                continue;
+            let (a, b) = (rd.samples[i as usize].pose, rd.samples[i as usize + 1].pose);
+            let (cx, cy) = (b.x - a.x, b.y - a.y);
+            let len2 = cx * cx + cy * cy;
+            let u = if len2 > 0.0 {
+                (((x - a.x) * cx + (y - a.y) * cy) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
             };
-            match best.iter_mut().find(|e| e.0 == ri as usize) {
-                Some(e) if t.abs() < e.3 => *e = (ri as usize, s, t, t.abs()),
+            let (dx, dy) = (a.x + u * cx - x, a.y + u * cy - y);
+            let d2 = dx * dx + dy * dy;
+            match best[..n].iter_mut().find(|e| e.0 == ri) {
+                Some(e) if d2 < e.2 => *e = (ri, i, d2),
                 Some(_) => {}
-                None => best.push((ri as usize, s, t, t.abs())),
+                None if n < ROADS => {
+                    best[n] = (ri, i, d2);
+                    n += 1;
+                }
+                None => {}
             }
         }
         let mut found: Option<(RoadPos, bool, f64)> = None;
-        for (ri, s, _, _) in best {
-            // Refine on the exact line: one Newton step along the tangent.
-            let (mut s, mut t) = (s, 0.0);
+        for &(ri, i, _) in &best[..n] {
+            let (ri, i) = (ri as usize, i as usize);
+            let rd = &self.roads[ri];
+            // The foot on the curve through the nearest chord, or a neighbour's.
+            let Some((s0, _)) = [Some(i), i.checked_sub(1), Some(i + 1)]
+                .into_iter()
+                .flatten()
+                .filter(|&j| j + 1 < rd.samples.len())
+                .find_map(|j| foot(rd.samples[j], rd.samples[j + 1], x, y))
+            else {
+                continue;
+            };
+            // Refine on the exact line: a Newton step along the tangent, a second only
+            // when the first moved (the Hermite foot is usually exact to nanometres).
+            let (mut s, mut t, mut hdg) = (s0, 0.0, 0.0);
             for _ in 0..2 {
                 let p = self.pose(ri, s);
                 let (dx, dy) = (x - p.x, y - p.y);
                 let (c, sn) = (p.hdg.cos(), p.hdg.sin());
-                s = (s + dx * c + dy * sn).clamp(0.0, self.roads[ri].road.length);
+                let step = dx * c + dy * sn;
+                s = (s + step).clamp(0.0, rd.road.length);
                 t = -dx * sn + dy * c;
+                hdg = p.hdg;
+                if step.abs() < 1e-7 {
+                    break;
+                }
             }
-            let lanes = self.lanes_at(ri, s);
-            let Some(&(lane, _, inner, outer)) = lanes
-                .iter()
-                .find(|(_, _, a, b)| t >= a.min(*b) && t <= a.max(*b))
-            else {
+            let Some(lane) = self.lane_at(ri, s, t) else {
                 continue;
             };
-            let _ = (inner, outer);
-            let p = self.pose(ri, s);
-            let rd = &self.roads[ri];
+            let in_junction = rd.road.junction.is_some();
+            let better = match &found {
+                None => true,
+                Some((_, j, at)) => (*j && !in_junction) || (*j == in_junction && t.abs() < *at),
+            };
+            if !better {
+                continue;
+            }
             let ch = rd.chain;
             let along = if ch.dir > 0.0 { s } else { rd.road.length - s };
             let pos = RoadPos {
@@ -271,21 +323,35 @@ impl Network {
                 s,
                 t,
                 lane,
-                hdg: p.hdg,
+                hdg,
                 chain_s: ch.offset + along,
                 chain_t: ch.dir * t,
                 chain: ch.id,
             };
-            let in_junction = rd.road.junction.is_some();
-            let better = match &found {
-                None => true,
-                Some((_, j, at)) => (*j && !in_junction) || (*j == in_junction && t.abs() < *at),
-            };
-            if better {
-                found = Some((pos, in_junction, t.abs()));
-            }
+            found = Some((pos, in_junction, t.abs()));
         }
         found.map(|f| f.0)
+    }
+
+    /// The lane that contains lateral position `t` at `s` of road `ri`, if any.
+    pub fn lane_at(&self, ri: usize, s: f64, t: f64) -> Option<i32> {
+        let (sec, offset) = self.section(ri, s)?;
+        let ds = s - sec.s;
+        let width = |l: &crate::xodr::Lane| piece(&l.widths, ds).map_or(0.0, |p| p.at(ds)).max(0.0);
+        let (side, sign) = if t < offset {
+            (&sec.right, -1.0)
+        } else {
+            (&sec.left, 1.0)
+        };
+        let mut edge = offset;
+        for l in side {
+            let next = edge + sign * width(l);
+            if (t - edge) * (t - next) <= 0.0 {
+                return Some(l.id);
+            }
+            edge = next;
+        }
+        None
     }
 
     /// The heading of a map-frame yaw relative to the chain's direction at `pos`.

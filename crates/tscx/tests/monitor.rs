@@ -1016,3 +1016,78 @@ fn a_command_refuses_an_option_it_does_not_use() {
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("analysis:"), "{out}");
 }
+
+#[test]
+fn a_drive_on_the_three_lane_map_fills_four_lane_lines_and_passes_on_the_left() {
+    let map = root().join("tests/fixtures/maps/three-lane-motorway.xodr");
+    let net = tscx_map::load(&map).expect("map");
+    let mapping = root().join("target/three-lane-map.toml");
+    std::fs::create_dir_all(mapping.parent().unwrap()).unwrap();
+    std::fs::write(
+        &mapping,
+        "[map]\nfile = \"../tests/fixtures/maps/three-lane-motorway.xodr\"\n",
+    )
+    .unwrap();
+    // Ego in the middle lane closes in on a truck, indicates left, moves to the left lane
+    // and passes it; positions in the map's frame.
+    let mut lines = Vec::new();
+    for k in 0..=200 {
+        let t = k as f64 * 0.05;
+        let lat = -5.25 + 3.5 * ((t - 1.0) / 2.0).clamp(0.0, 1.0);
+        let car = |id: &str, s: f64, lat: f64, v: f64, left: bool| {
+            let (x, y) = net.to_map(0, s, lat);
+            serde_json::json!({"id": id, "class": "Car", "pos": {"x": x, "y": y}, "v": v, "indicators_left": left, "indicators_right": false})
+        };
+        let frame = serde_json::json!({"t": t, "ego": "ego", "objects": [
+            car("ego", 100.0 + 30.0 * t, lat, 30.0, (1.0..3.0).contains(&t)),
+            car("truck", 130.0 + 20.0 * t, -5.25, 20.0, false),
+            {"id": "road", "class": "TripleLane"}
+        ]});
+        lines.push(frame.to_string());
+    }
+    let input = temp("three-lane.jsonl", lines.join("\n").as_bytes());
+    let mapping = mapping.to_string_lossy().into_owned();
+    let (code, out, err) = tscx_raw(&[
+        "frames",
+        "examples/three-lane.tsc",
+        "--input",
+        &input,
+        "--map",
+        &mapping,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let first: Value = serde_json::from_str(out.lines().next().unwrap()).unwrap();
+    let road = first["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|o| o["id"] == "road")
+        .unwrap()
+        .clone();
+    let lines_at: Vec<f64> = ["y0", "y1", "y2", "y3"]
+        .iter()
+        .map(|k| road[*k].as_f64().unwrap())
+        .collect();
+    for (got, want) in lines_at.iter().zip([-10.5, -7.0, -3.5, 0.0]) {
+        assert!((got - want).abs() < 1e-6, "{lines_at:?}");
+    }
+    let (code, out, err) = tscx_raw(&[
+        "monitor",
+        "examples/three-lane.tsc",
+        "--input",
+        &input,
+        "--map",
+        &mapping,
+        "--format",
+        "jsonl",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let events = events_of(&out);
+    assert_eq!(entered(&events)[0], "overtake_from_middle");
+    let o = outcome(&events, "overtake_from_middle");
+    assert_eq!(
+        (o["kind"].as_str(), o["manoeuvre"].as_str()),
+        (Some("expectable"), Some("pass_left")),
+        "{events:#?}"
+    );
+}
