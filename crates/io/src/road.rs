@@ -233,47 +233,60 @@ impl RoadStage {
             if !chosen {
                 continue;
             }
-            let values = ego.and_then(|e| self.boundaries(&e, sign, anchors.len()));
-            for (k, &slot) in anchors.iter().enumerate() {
-                f.slots[base + slot] = values.as_ref().map_or(f64::NAN, |v| v[k]);
+            let filled = ego.is_some_and(|e| self.boundaries(&e, sign, f, base, anchors));
+            if !filled {
+                for &slot in anchors {
+                    f.slots[base + slot] = f64::NAN;
+                }
             }
         }
     }
 
-    /// The `n` line anchors at ego, right to left in ego's driving direction.
-    fn boundaries(&self, ego: &RoadPos, sign: f64, n: usize) -> Option<Vec<f64>> {
+    /// Write the `slots.len()` line anchors at ego, right to left in ego's driving
+    /// direction, into the road object's slots; false when the lanes there do not fit.
+    fn boundaries(
+        &self,
+        ego: &RoadPos,
+        sign: f64,
+        f: &mut SlotFrame,
+        base: usize,
+        slots: &[usize],
+    ) -> bool {
         let ch = self.net.chain(ego.road);
-        let lanes = self.net.lanes_at(ego.road, ego.s);
         // Lateral position in ego's frame: chain direction, then ego's.
         let lat = |t: f64| sign * ch.dir * t;
-        let mut chosen: Vec<(f64, f64)> = match &self.lanes {
-            Some(ids) => ids
-                .iter()
-                .map(|id| {
-                    lanes
-                        .iter()
-                        .find(|l| l.0 == *id)
-                        .map(|l| (lat(l.2).min(lat(l.3)), lat(l.2).max(lat(l.3))))
-                })
-                .collect::<Option<Vec<_>>>()?,
-            None => {
-                let side = ego.lane.signum();
-                let mut v: Vec<(f64, f64)> = lanes
-                    .iter()
-                    .filter(|l| l.0.signum() == side && l.1 == "driving")
-                    .map(|l| (lat(l.2).min(lat(l.3)), lat(l.2).max(lat(l.3))))
-                    .collect();
-                v.sort_by(|a, b| a.0.total_cmp(&b.0));
-                v.truncate(n.saturating_sub(1));
-                v
+        let n = slots.len();
+        // The lanes as (right edge, left edge) in ego's frame, right to left; a few.
+        let mut chosen = [(0.0f64, 0.0f64); 16];
+        let mut k = 0;
+        let side = ego.lane.signum();
+        let ids = self.lanes.as_deref();
+        self.net.lanes_into(ego.road, ego.s, |id, kind, a, b| {
+            let wanted = match ids {
+                Some(ids) => ids.contains(&id),
+                None => id.signum() == side && kind == "driving",
+            };
+            if wanted && k < chosen.len() {
+                chosen[k] = (lat(a).min(lat(b)), lat(a).max(lat(b)));
+                k += 1;
             }
+        });
+        let lanes = &mut chosen[..k];
+        lanes.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let lanes: &[(f64, f64)] = match ids {
+            // Every lane named must be there.
+            Some(ids) if ids.len() != k => return false,
+            Some(_) => lanes,
+            // The rightmost driving lanes.
+            None => &lanes[..k.min(n.saturating_sub(1))],
         };
-        chosen.sort_by(|a, b| a.0.total_cmp(&b.0));
-        if chosen.len() + 1 != n {
-            return None;
+        if lanes.len() + 1 != n {
+            return false;
         }
-        let mut out = vec![chosen[0].0];
-        out.extend(chosen.iter().map(|l| l.1));
-        Some(out)
+        f.slots[base + slots[0]] = lanes[0].0;
+        for (j, l) in lanes.iter().enumerate() {
+            f.slots[base + slots[j + 1]] = l.1;
+        }
+        true
     }
 }

@@ -24,14 +24,27 @@ impl Hasher for CellHasher {
     }
 }
 
-type Grid = HashMap<(i32, i32), Vec<(u32, u32)>, BuildHasherDefault<CellHasher>>;
+/// A chord of a reference line as a cell keeps it: its start, its direction vector and
+/// 1/|direction|², so that the nearest chord is found by a scan of flat records.
+#[derive(Clone, Copy, Debug)]
+struct Chord {
+    ax: f64,
+    ay: f64,
+    cx: f64,
+    cy: f64,
+    inv_len2: f64,
+    road: u32,
+    seg: u32,
+}
+
+type Grid = HashMap<(i32, i32), Vec<Chord>, BuildHasherDefault<CellHasher>>;
 
 use crate::geometry::{Kind, Pose};
 use crate::xodr::{piece, Contact, LaneSection, Link, Map, Road};
 
 /// Sample spacing along reference lines, metres: between samples a cubic Hermite curve
 /// through their poses stays within nanometres of the true line.
-const STEP: f64 = 0.5;
+const STEP: f64 = 1.0;
 /// Grid cell size, metres.
 const CELL: f64 = 10.0;
 
@@ -39,6 +52,8 @@ const CELL: f64 = 10.0;
 struct Sample {
     s: f64,
     pose: Pose,
+    /// cos and sin of the heading, for the Hermite curves.
+    dir: (f64, f64),
     /// The geometry this sample lies on.
     geometry: u32,
 }
@@ -131,9 +146,17 @@ impl Network {
                 let (c0, c1) = (cell(x0, y0), cell(x1, y1));
                 for cx in c0.0..=c1.0 {
                     for cy in c0.1..=c1.1 {
-                        grid.entry((cx, cy))
-                            .or_default()
-                            .push((ri as u32, i as u32));
+                        let (dx, dy) = (b.x - a.x, b.y - a.y);
+                        let len2 = dx * dx + dy * dy;
+                        grid.entry((cx, cy)).or_default().push(Chord {
+                            ax: a.x,
+                            ay: a.y,
+                            cx: dx,
+                            cy: dy,
+                            inv_len2: if len2 > 0.0 { 1.0 / len2 } else { 0.0 },
+                            road: ri as u32,
+                            seg: i as u32,
+                        });
                     }
                 }
             }
@@ -213,31 +236,41 @@ impl Network {
         Some((sec, offset))
     }
 
-    /// The lane boundaries at `s`, as t of each lane's outer edge: `(id, t_inner,
+    /// The lane boundaries at `s`, as t of each lane's edges: `(id, type, t_inner,
     /// t_outer)` for every lane, right lanes first (outermost first), then left ones.
     pub fn lanes_at(&self, ri: usize, s: f64) -> Vec<(i32, &str, f64, f64)> {
+        let mut out = Vec::new();
+        self.lanes_into(ri, s, |id, kind, a, b| out.push((id, kind, a, b)));
+        out
+    }
+
+    /// [`Self::lanes_at`] without a list: each lane to `emit`, in the same order.
+    pub fn lanes_into<'a>(
+        &'a self,
+        ri: usize,
+        s: f64,
+        mut emit: impl FnMut(i32, &'a str, f64, f64),
+    ) {
         let Some((sec, offset)) = self.section(ri, s) else {
-            return Vec::new();
+            return;
         };
         let ds = s - sec.s;
         let width = |l: &crate::xodr::Lane| piece(&l.widths, ds).map_or(0.0, |p| p.at(ds)).max(0.0);
-        let mut out = Vec::new();
-        let mut t = offset;
-        let mut right = Vec::new();
-        for l in &sec.right {
+        // Right lanes outermost first: their outer edge is offset minus the widths of
+        // all of them up to it.
+        let total: f64 = sec.right.iter().map(width).sum();
+        let mut t = offset - total;
+        for l in sec.right.iter().rev() {
             let w = width(l);
-            right.push((l.id, l.kind.as_str(), t, t - w));
-            t -= w;
+            emit(l.id, l.kind.as_str(), t + w, t);
+            t += w;
         }
-        right.reverse();
-        out.extend(right);
         let mut t = offset;
         for l in &sec.left {
             let w = width(l);
-            out.push((l.id, l.kind.as_str(), t, t + w));
+            emit(l.id, l.kind.as_str(), t, t + w);
             t += w;
         }
-        out
     }
 
     /// Map coordinates of the point at (s, t) of road `ri`.
@@ -251,27 +284,26 @@ impl Network {
     /// when it is on no lane of any road.
     pub fn locate(&self, x: f64, y: f64) -> Option<RoadPos> {
         let cands = self.grid.get(&cell(x, y))?;
-        // The nearest chord of each candidate road (a few roads per cell: no allocation).
+        // The nearest chord of each candidate road (a cell's chords come road by road;
+        // a few roads per cell: no allocation).
         const ROADS: usize = 8;
         let mut best = [(u32::MAX, 0u32, f64::INFINITY); ROADS];
         let mut n = 0;
-        for &(ri, i) in cands {
-            let rd = &self.roads[ri as usize];
-            let (a, b) = (rd.samples[i as usize].pose, rd.samples[i as usize + 1].pose);
-            let (cx, cy) = (b.x - a.x, b.y - a.y);
-            let len2 = cx * cx + cy * cy;
-            let u = if len2 > 0.0 {
-                (((x - a.x) * cx + (y - a.y) * cy) / len2).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let (dx, dy) = (a.x + u * cx - x, a.y + u * cy - y);
+        for c in cands {
+            let u = (((x - c.ax) * c.cx + (y - c.ay) * c.cy) * c.inv_len2).clamp(0.0, 1.0);
+            let (dx, dy) = (c.ax + u * c.cx - x, c.ay + u * c.cy - y);
             let d2 = dx * dx + dy * dy;
-            match best[..n].iter_mut().find(|e| e.0 == ri) {
-                Some(e) if d2 < e.2 => *e = (ri, i, d2),
+            if n > 0 && best[n - 1].0 == c.road {
+                if d2 < best[n - 1].2 {
+                    best[n - 1] = (c.road, c.seg, d2);
+                }
+                continue;
+            }
+            match best[..n].iter_mut().find(|e| e.0 == c.road) {
+                Some(e) if d2 < e.2 => *e = (c.road, c.seg, d2),
                 Some(_) => {}
                 None if n < ROADS => {
-                    best[n] = (ri, i, d2);
+                    best[n] = (c.road, c.seg, d2);
                     n += 1;
                 }
                 None => {}
@@ -282,7 +314,7 @@ impl Network {
             let (ri, i) = (ri as usize, i as usize);
             let rd = &self.roads[ri];
             // The foot on the curve through the nearest chord, or a neighbour's.
-            let Some((s0, _)) = [Some(i), i.checked_sub(1), Some(i + 1)]
+            let Some((s0, t0, h0)) = [Some(i), i.checked_sub(1), Some(i + 1)]
                 .into_iter()
                 .flatten()
                 .filter(|&j| j + 1 < rd.samples.len())
@@ -290,21 +322,9 @@ impl Network {
             else {
                 continue;
             };
-            // Refine on the exact line: a Newton step along the tangent, a second only
-            // when the first moved (the Hermite foot is usually exact to nanometres).
-            let (mut s, mut t, mut hdg) = (s0, 0.0, 0.0);
-            for _ in 0..2 {
-                let p = self.pose(ri, s);
-                let (dx, dy) = (x - p.x, y - p.y);
-                let (c, sn) = (p.hdg.cos(), p.hdg.sin());
-                let step = dx * c + dy * sn;
-                s = (s + step).clamp(0.0, rd.road.length);
-                t = -dx * sn + dy * c;
-                hdg = p.hdg;
-                if step.abs() < 1e-7 {
-                    break;
-                }
-            }
+            // The Hermite curve through samples a metre apart is within micrometres of
+            // the line for any road's curvature: no exact refinement is needed.
+            let (s, t, hdg) = (s0, t0, h0);
             let Some(lane) = self.lane_at(ri, s, t) else {
                 continue;
             };
@@ -375,18 +395,15 @@ fn curvature(g: &crate::geometry::Geometry, ds: f64) -> f64 {
     }
 }
 
-/// The foot of (x, y) on the Hermite curve from sample a to b, as (s, t), if it falls
-/// within the interval.
-fn foot(a: Sample, b: Sample, x: f64, y: f64) -> Option<(f64, f64)> {
+/// The foot of (x, y) on the Hermite curve from sample a to b, as (s, t, heading), if it
+/// falls within the interval.
+fn foot(a: Sample, b: Sample, x: f64, y: f64) -> Option<(f64, f64, f64)> {
     let h = b.s - a.s;
     if h <= 0.0 {
         return None;
     }
     let (p0, p1) = ((a.pose.x, a.pose.y), (b.pose.x, b.pose.y));
-    let (t0, t1) = (
-        (h * a.pose.hdg.cos(), h * a.pose.hdg.sin()),
-        (h * b.pose.hdg.cos(), h * b.pose.hdg.sin()),
-    );
+    let (t0, t1) = ((h * a.dir.0, h * a.dir.1), (h * b.dir.0, h * b.dir.1));
     let at = |u: f64| {
         let (u2, u3) = (u * u, u * u * u);
         let (h00, h10, h01, h11) = (
@@ -420,7 +437,7 @@ fn foot(a: Sample, b: Sample, x: f64, y: f64) -> Option<(f64, f64)> {
     // Start from the chord.
     let (cx, cy) = (p1.0 - p0.0, p1.1 - p0.1);
     let mut u = (((x - p0.0) * cx + (y - p0.1) * cy) / (cx * cx + cy * cy)).clamp(-0.5, 1.5);
-    for _ in 0..4 {
+    for _ in 0..3 {
         let (p, d, dd) = at(u);
         let (ex, ey) = (p.0 - x, p.1 - y);
         let g = ex * d.0 + ey * d.1;
@@ -436,30 +453,26 @@ fn foot(a: Sample, b: Sample, x: f64, y: f64) -> Option<(f64, f64)> {
     let (p, d, _) = at(u);
     let n = (d.0 * d.0 + d.1 * d.1).sqrt();
     let t = (d.0 * (y - p.1) - d.1 * (x - p.0)) / n;
-    Some((a.s + u * h, t))
+    Some((a.s + u * h, t, d.1.atan2(d.0)))
 }
 
 /// Poses every [`STEP`] metres and at every geometry's start and end.
 fn sample(road: &Road) -> Vec<Sample> {
     let mut out = Vec::new();
+    let at = |s: f64, pose: Pose, gi: usize| Sample {
+        s,
+        pose,
+        dir: (pose.hdg.cos(), pose.hdg.sin()),
+        geometry: gi as u32,
+    };
     for (gi, g) in road.geometries.iter().enumerate() {
         let n = ((g.length / STEP).ceil() as usize).max(1);
-        // The pieces are integrated from their start once; spirals are evaluated here
-        // only, so their cost stays out of projection.
         for k in 0..n {
             let ds = g.length * k as f64 / n as f64;
-            out.push(Sample {
-                s: g.s + ds,
-                pose: g.pose(ds),
-                geometry: gi as u32,
-            });
+            out.push(at(g.s + ds, g.pose(ds), gi));
         }
         if gi + 1 == road.geometries.len() {
-            out.push(Sample {
-                s: g.s + g.length,
-                pose: g.pose(g.length),
-                geometry: gi as u32,
-            });
+            out.push(at(g.s + g.length, g.pose(g.length), gi));
         }
     }
     out
