@@ -223,3 +223,100 @@ fn a_topic_that_goes_quiet_makes_the_verdicts_that_need_it_unknown() {
         .iter()
         .any(|e| e["event"] == "enter" && e["explanation"] == "approaching" && e["t"] == 0.0));
 }
+
+#[test]
+fn a_map_frame_bag_on_a_curved_town_gives_the_events_of_the_road_frame_drive() {
+    // The simulator's nominal drive laid on SUMO's curved motorway (3.2 m lanes), written
+    // as the CARLA bridge would publish it in the town's map frame.
+    let root = common::root();
+    let map = root.join("tests/fixtures/maps/curved-motorway-2.xodr");
+    let net = tscx_map::load(&map).expect("map");
+    let sc = tscx_sim::BUILTIN
+        .iter()
+        .find(|(n, _)| *n == "overtaking")
+        .expect("scenario");
+    let scenario = tscx_sim::Scenario::parse(sc.0, sc.1).expect("parses");
+    let mut frames = tscx_sim::run(&scenario, None);
+    for f in &mut frames {
+        for o in &mut f.objects {
+            for (k, v) in &mut o.attrs {
+                if let (true, tscx_model::frame::Value::Vec2(x, y)) = (k == "pos", *v) {
+                    // Nudged off the lane lines themselves: the round trip is exact to
+                    // nanometres, not to zero.
+                    let y = if [-3.5, 0.0, 3.5].contains(&y) {
+                        y - 1e-6
+                    } else {
+                        y
+                    };
+                    let (mx, my) = net.to_map(0, 200.0 + x, (y - 3.5) * 3.2 / 3.5);
+                    *v = tscx_model::frame::Value::Vec2(mx, my);
+                }
+            }
+        }
+    }
+    let bag = temp("town.mcap");
+    tscx_ros2::write_carla_bag(std::path::Path::new(&bag), frames.clone()).expect("bag");
+    let town = std::fs::read_to_string(root.join("examples/carla-town.toml"))
+        .unwrap()
+        .replace(
+            "file = \"Town04.xodr\"",
+            &format!("file = {:?}", map.to_string_lossy()),
+        );
+    let mapping = temp("carla-town.toml");
+    std::fs::write(&mapping, town).unwrap();
+    let (code, from_bag, err) = tscx(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        &bag,
+        "--map",
+        &mapping,
+        "--format",
+        "jsonl",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    // The same frames as JSON Lines through a map-only mapping.
+    let jsonl = temp("town.jsonl");
+    let text: String = frames
+        .iter()
+        .map(|f| format!("{}\n", f.to_json()))
+        .collect();
+    std::fs::write(&jsonl, text).unwrap();
+    let map_only = temp("map-only.toml");
+    std::fs::write(
+        &map_only,
+        format!("[map]\nfile = {:?}\n", map.to_string_lossy()),
+    )
+    .unwrap();
+    let (code, from_jsonl, err) = tscx(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        &jsonl,
+        "--map",
+        &map_only,
+        "--format",
+        "jsonl",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let key = |e: &Value| {
+        (
+            e["event"].clone(),
+            e["t"].clone(),
+            e["explanation"].clone(),
+            e["kind"].clone(),
+            e["lead_time"].clone(),
+        )
+    };
+    let a: Vec<_> = events(&from_bag).iter().map(key).collect();
+    let b: Vec<_> = events(&from_jsonl).iter().map(key).collect();
+    assert_eq!(a, b);
+    let entered: Vec<Value> = (events(&from_bag).iter())
+        .filter(|e| e["event"] == "enter")
+        .map(|e| e["explanation"].clone())
+        .collect();
+    assert_eq!(
+        entered,
+        ["approaching", "closing_gap", "lane_change", "overtaking"]
+    );
+}
