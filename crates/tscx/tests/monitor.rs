@@ -759,18 +759,8 @@ fn frames_show_road_coordinates_and_read_back_to_the_same_events() {
     );
     // Half way round the curve, x is s along the road, not the map's x.
     let late = obj(&frames[1100], "ego");
-    let raw: Vec<&str> = std::fs::read_to_string(root().join(SUMO_CSV))
-        .unwrap()
-        .lines()
-        .nth(1101)
-        .unwrap()
-        .split(',')
-        .map(str::to_owned)
-        .collect::<Vec<_>>()
-        .leak()
-        .iter()
-        .map(|s| s.as_str())
-        .collect();
+    let csv = std::fs::read_to_string(root().join(SUMO_CSV)).unwrap();
+    let raw: Vec<&str> = csv.lines().nth(1101).unwrap().split(',').collect();
     let (mx, my): (f64, f64) = (raw[1].parse().unwrap(), raw[2].parse().unwrap());
     let s = late["pos"]["x"].as_f64().unwrap();
     assert!(
