@@ -101,6 +101,18 @@ pub struct Network {
     pub length: f64,
 }
 
+impl std::fmt::Debug for Network {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "Network({}: {} roads, {:.0} m)",
+            self.file,
+            self.roads.len(),
+            self.length
+        )
+    }
+}
+
 fn cell(x: f64, y: f64) -> (i32, i32) {
     ((x / CELL).floor() as i32, (y / CELL).floor() as i32)
 }
@@ -179,6 +191,22 @@ impl Network {
 
     pub fn chain(&self, i: usize) -> Chain {
         self.roads[i].chain
+    }
+
+    /// The road of chain `chain` at chain coordinate `s`, and s along that road.
+    pub fn chain_road(&self, chain: u32, s: f64) -> Option<(usize, f64)> {
+        let (ri, rd) = self.roads.iter().enumerate().find(|(_, r)| {
+            r.chain.id == chain && s >= r.chain.offset && s <= r.chain.offset + r.road.length
+        })?;
+        let along = s - rd.chain.offset;
+        Some((
+            ri,
+            if rd.chain.dir > 0.0 {
+                along
+            } else {
+                rd.road.length - along
+            },
+        ))
     }
 
     /// The index of the road with this OpenDRIVE id.

@@ -67,6 +67,27 @@ pub struct Scenario {
     pub policy: Policy,
     #[serde(default)]
     pub vehicles: Vec<VehicleSpec>,
+    /// Drive on a road of an OpenDRIVE map: frames then carry map-frame positions.
+    #[serde(default)]
+    pub map: Option<MapPlacement>,
+    /// The map, once read ([`Scenario::parse_in`]).
+    #[serde(skip)]
+    pub network: Option<std::sync::Arc<tscx_map::Network>>,
+}
+
+/// Where the scenario's straight two-lane road lies on a map: its x = 0 at `s` along
+/// the chain of road `road`, its two lanes on the two rightmost driving lanes there.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MapPlacement {
+    /// The OpenDRIVE file, relative to the scenario file.
+    pub file: String,
+    /// The OpenDRIVE id of the road the drive starts on (default: the first road).
+    #[serde(default)]
+    pub road: Option<String>,
+    /// s along that road of the scenario's x = 0, metres.
+    #[serde(default)]
+    pub s: f64,
 }
 
 fn default_duration() -> f64 {
@@ -190,6 +211,31 @@ pub struct VehicleSpec {
     pub pace_ego_until: Option<f64>,
     #[serde(default)]
     pub pace_offset: f64,
+    /// A lane change of this vehicle: a car cutting in ahead of the AV, or leaving.
+    pub lane_change: Option<CutIn>,
+}
+
+/// A lane change another vehicle makes at a set time, indicating first.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CutIn {
+    /// When it begins to steer, s.
+    pub at: f64,
+    pub to: Lane,
+    /// How long the move takes, s.
+    #[serde(default = "three")]
+    pub duration: f64,
+    /// How long it indicates before steering, s.
+    #[serde(default = "one")]
+    pub indicate: f64,
+}
+
+fn three() -> f64 {
+    3.0
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// A scenario that cannot be used.
@@ -205,7 +251,35 @@ impl std::fmt::Display for ScenarioError {
 impl std::error::Error for ScenarioError {}
 
 impl Scenario {
+    /// Parse a scenario whose map, if it names one, is relative to `dir`.
+    pub fn parse_in(
+        name: &str,
+        text: &str,
+        dir: &std::path::Path,
+    ) -> Result<Scenario, ScenarioError> {
+        let mut s = Scenario::parse_text(name, text)?;
+        if let Some(m) = &s.map {
+            let net = tscx_map::load(&dir.join(&m.file))
+                .map_err(|e| ScenarioError(format!("{name}: map: {e}")))?;
+            if let Some(id) = &m.road {
+                if net.road_index(id).is_none() {
+                    return Err(ScenarioError(format!(
+                        "{name}: map: {} has no road `{id}`",
+                        net.file
+                    )));
+                }
+            }
+            s.network = Some(std::sync::Arc::new(net));
+        }
+        Ok(s)
+    }
+
+    /// Parse a scenario; a map it names is relative to the working directory.
     pub fn parse(name: &str, text: &str) -> Result<Scenario, ScenarioError> {
+        Scenario::parse_in(name, text, std::path::Path::new("."))
+    }
+
+    fn parse_text(name: &str, text: &str) -> Result<Scenario, ScenarioError> {
         let s: Scenario = toml::from_str(text).map_err(|e| {
             let at = e.span().map(|sp| {
                 let before = text.get(..sp.start.min(text.len())).unwrap_or("");
@@ -339,6 +413,7 @@ struct Vehicle {
     change: Option<LaneChange>,
     pace_until: Option<f64>,
     pace_offset: f64,
+    cut_in: Option<CutIn>,
 }
 
 /// Where the AV is in its overtaking.
@@ -383,6 +458,7 @@ impl Simulation {
             change: None,
             pace_until: None,
             pace_offset: 0.0,
+            cut_in: None,
         }];
         for v in &scenario.vehicles {
             vehicles.push(Vehicle {
@@ -399,6 +475,7 @@ impl Simulation {
                 change: None,
                 pace_until: v.pace_ego_until,
                 pace_offset: v.pace_offset,
+                cut_in: v.lane_change.clone(),
             });
         }
         let seed = seed.unwrap_or(scenario.seed);
@@ -453,11 +530,12 @@ impl Simulation {
             };
             let v = &self.vehicles[k];
             let r3 = |x: f64| (x * 1000.0).round() / 1000.0;
+            let (px, py) = self.place(v.x + nx, v.y + ny);
             objects.push(Object {
                 id: v.id.clone(),
                 class: "Car".into(),
                 attrs: vec![
-                    ("pos".into(), Value::Vec2(r3(v.x + nx), r3(v.y + ny))),
+                    ("pos".into(), Value::Vec2(r3(px), r3(py))),
                     ("v".into(), Value::Num(r3(v.v))),
                     ("indicators_left".into(), Value::Bool(v.ind_l)),
                     ("indicators_right".into(), Value::Bool(v.ind_r)),
@@ -478,6 +556,41 @@ impl Simulation {
             ego: "ego".into(),
             objects,
         }
+    }
+
+    /// A point of the scenario's road in the frames' coordinates: itself, or on the map
+    /// (x along the chain of the placement's road, the lanes onto its two rightmost
+    /// driving lanes, each scaled to its width).
+    fn place(&self, x: f64, y: f64) -> (f64, f64) {
+        let (Some(net), Some(m)) = (&self.scenario.network, &self.scenario.map) else {
+            return (x, y);
+        };
+        let road = m
+            .road
+            .as_deref()
+            .and_then(|id| net.road_index(id))
+            .unwrap_or(0);
+        let s0 = net.chain(road).offset + m.s;
+        let Some((ri, s)) = net.chain_road(net.chain(road).id, s0 + x) else {
+            return (f64::NAN, f64::NAN);
+        };
+        let lanes = net.lanes_at(ri, s);
+        let mut driving: Vec<(f64, f64)> = lanes
+            .iter()
+            .filter(|l| l.0 < 0 && l.1 == "driving")
+            .map(|l| (l.3.min(l.2), l.3.max(l.2)))
+            .collect();
+        driving.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (Some(r), Some(l)) = (driving.first(), driving.get(1)) else {
+            return (f64::NAN, f64::NAN);
+        };
+        let t = if y < Y_MID {
+            r.1 + (y - Y_MID) * (r.1 - r.0) / (Y_MID - Y_RIGHT)
+        } else {
+            l.0 + (y - Y_MID) * (l.1 - l.0) / (Y_LEFT - Y_MID)
+        };
+        let ch = net.chain(ri);
+        net.to_map(ri, s, ch.dir * t)
     }
 
     /// The nearest vehicle ahead of `i` that overlaps it laterally (or is in `lane_y`).
@@ -554,6 +667,27 @@ impl Simulation {
         }
         self.t += dt;
         let t = self.t;
+        for v in self.vehicles.iter_mut().skip(1) {
+            let Some(c) = v.cut_in.clone() else { continue };
+            let y1 = c.to.y();
+            let left = y1 > v.y || v.change.as_ref().is_some_and(|ch| ch.y1 > ch.y0);
+            let indicating = t + 1e-9 >= c.at - c.indicate && t < c.at + c.duration;
+            v.ind_l = indicating && left;
+            v.ind_r = indicating && !left;
+            if t + 1e-9 >= c.at && v.change.is_none() {
+                v.change = Some(LaneChange {
+                    y0: v.y,
+                    y1,
+                    t0: c.at,
+                    duration: c.duration,
+                });
+            }
+            if t >= c.at + c.duration {
+                v.cut_in = None;
+                v.ind_l = false;
+                v.ind_r = false;
+            }
+        }
         for v in self.vehicles.iter_mut() {
             if let Some(c) = &v.change {
                 v.y = c.y(t);

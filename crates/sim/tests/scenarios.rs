@@ -202,3 +202,102 @@ fn bad_scenarios_are_refused_with_a_position() {
     .unwrap_err();
     assert!(e.0.contains("used twice"), "{e}");
 }
+
+#[test]
+fn a_scenario_on_a_curved_map_writes_map_frame_positions_and_a_car_cuts_in_smoothly() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let path = root.join("examples/scenarios/curved-cut-in.toml");
+    let text = std::fs::read_to_string(&path).expect("scenario");
+    let s = Scenario::parse_in("curved-cut-in", &text, path.parent().unwrap()).expect("parses");
+    let net = s.network.clone().expect("the map is read");
+    let frames = run(&s, None);
+    let pos = |f: &tscx_model::frame::Frame, id: &str| match f.objects[f.object(id).unwrap()]
+        .get("pos")
+    {
+        Some(tscx_model::frame::Value::Vec2(x, y)) => (x, y),
+        other => panic!("{other:?}"),
+    };
+    // Every car is on the map's right-hand carriageway, in one of its two rightmost lanes
+    // (−3 and −2), and ego's s grows with its x in the scenario.
+    let mut last_s = f64::NEG_INFINITY;
+    for f in &frames {
+        for id in ["ego", "van", "car"] {
+            let (x, y) = pos(f, id);
+            let p = net
+                .locate(x, y)
+                .unwrap_or_else(|| panic!("{id} off the map at {}", f.t));
+            assert!(
+                [-3, -2].contains(&p.lane),
+                "{id} in lane {} at {}",
+                p.lane,
+                f.t
+            );
+        }
+        let (x, y) = pos(f, "ego");
+        let p = net.locate(x, y).unwrap();
+        assert!(p.chain_s > last_s);
+        last_s = p.chain_s;
+    }
+    // The car indicates right from 1 s, moves from lane −2 to −3 between 2 and 5 s,
+    // smoothly, and stops indicating.
+    let lat = |f: &tscx_model::frame::Frame| {
+        let (x, y) = pos(f, "car");
+        net.locate(x, y).unwrap().t
+    };
+    let at = |t: f64| frames.iter().find(|f| (f.t - t).abs() < 1e-6).unwrap();
+    let ind =
+        |f: &tscx_model::frame::Frame| f.objects[f.object("car").unwrap()].get("indicators_right");
+    assert_eq!(ind(at(0.5)), Some(tscx_model::frame::Value::Bool(false)));
+    assert_eq!(ind(at(1.5)), Some(tscx_model::frame::Value::Bool(true)));
+    assert_eq!(ind(at(6.0)), Some(tscx_model::frame::Value::Bool(false)));
+    assert!((lat(at(1.9)) - -5.25).abs() < 0.01 && (lat(at(5.1)) - -8.75).abs() < 0.01);
+    for w in frames.windows(2) {
+        assert!(
+            (lat(&w[1]) - lat(&w[0])).abs() < 0.1,
+            "a jump at {}",
+            w[1].t
+        );
+    }
+    // The monitor through the map sees the overtaking of both, every outcome expectable.
+    let m = model();
+    let layout = tscx_monitor::Layout::new(&m);
+    let spec = tscx_io::road::MapSpec {
+        file: String::new(),
+        objects: None,
+        road: None,
+        lanes: None,
+        yaw: None,
+    };
+    let stage = tscx_io::road::RoadStage::new(
+        &spec,
+        tscx_map::load(&root.join("tests/fixtures/maps/three-lane-motorway.xodr")).unwrap(),
+        &m,
+        &layout,
+        "test",
+        "",
+        None,
+    )
+    .unwrap();
+    let mut mon = Monitor::new(&m, Options::default()).unwrap();
+    let (mut sf, mut events, mut all) = (SlotFrame::default(), Vec::new(), Vec::new());
+    for f in &frames {
+        sf.fill(mon.layout(), f).unwrap();
+        stage.apply(&mut sf);
+        events.clear();
+        mon.step(&sf, &mut events);
+        all.extend(events.iter().cloned());
+    }
+    mon.finish(&mut all);
+    assert_eq!(
+        entered(&all),
+        ["approaching", "closing_gap", "lane_change", "overtaking"]
+    );
+    assert!(
+        all.iter()
+            .filter(|e| e.kind == Kind::Outcome)
+            .all(|e| e.outcome == Some(OutcomeKind::Expectable)),
+        "{all:#?}"
+    );
+    // The car that cut in is the one closed in on; the van is passed after it.
+    assert!(all.iter().any(|e| e.kind == Kind::Rebind));
+}

@@ -14,7 +14,10 @@ pub fn scenario(c: &Common, default: &str) -> Result<Scenario, Error> {
     } else if name.ends_with(".toml") {
         let text =
             std::fs::read_to_string(name).map_err(|e| format!("cannot read `{name}`: {e}"))?;
-        Scenario::parse(name, &text).map_err(|e| e.to_string())?
+        let dir = std::path::Path::new(name)
+            .parent()
+            .unwrap_or(std::path::Path::new(""));
+        Scenario::parse_in(name, &text, dir).map_err(|e| e.to_string())?
     } else {
         let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
         return Err(format!(

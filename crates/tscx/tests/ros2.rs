@@ -320,3 +320,60 @@ fn a_map_frame_bag_on_a_curved_town_gives_the_events_of_the_road_frame_drive() {
         ["approaching", "closing_gap", "lane_change", "overtaking"]
     );
 }
+
+#[test]
+fn a_simulated_drive_on_a_map_is_a_map_frame_bag() {
+    let root = common::root();
+    let bag = temp("curved-cut-in.mcap");
+    let jsonl = temp("curved-cut-in.jsonl");
+    for out in [&bag, &jsonl] {
+        let (code, _, err) = tscx(&[
+            "simulate",
+            "--scenario",
+            "examples/scenarios/curved-cut-in.toml",
+            "--out",
+            out,
+        ]);
+        assert_eq!(code, 0, "{err}");
+    }
+    let map = root.join("tests/fixtures/maps/three-lane-motorway.xodr");
+    let town = std::fs::read_to_string(root.join("examples/carla-town.toml"))
+        .unwrap()
+        .replace(
+            "file = \"Town04.xodr\"",
+            &format!("file = {:?}", map.to_string_lossy()),
+        );
+    let mapping = temp("three-lane-town.toml");
+    std::fs::write(&mapping, town).unwrap();
+    let map_only = temp("three-lane-only.toml");
+    std::fs::write(
+        &map_only,
+        format!("[map]\nfile = {:?}\n", map.to_string_lossy()),
+    )
+    .unwrap();
+    let (c1, a, e1) = tscx(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        &bag,
+        "--map",
+        &mapping,
+        "--format",
+        "jsonl",
+    ]);
+    let (c2, b, e2) = tscx(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        &jsonl,
+        "--map",
+        &map_only,
+        "--format",
+        "jsonl",
+    ]);
+    assert_eq!((c1, c2), (0, 0), "{e1}{e2}");
+    assert_eq!(a, b);
+    assert!(events(&a).iter().any(|e| e["event"] == "outcome"
+        && e["explanation"] == "overtaking"
+        && e["kind"] == "expectable"));
+}
