@@ -5,6 +5,11 @@ Starts `tscx demo --speed 10`, opens the page, waits until the closing_gap expla
 shown with its expectable manoeuvre in a green frame (one expectable manoeuvre, as in the
 paper), saves a screenshot, and fails on any error in the browser console.
 
+Then replays the SUMO overtaking on its curved OpenDRIVE map (`demo --input … --map …`):
+the page must draw the map's lanes, and the scrubber must jump back in the recording
+(the timeline rebuilt up to the time chosen); a second screenshot is saved beside the
+first.
+
 usage: dashboard.py TSCX_BINARY SCREENSHOT.png
 Needs only Python's standard library, chromium and chromium-driver (Debian packages).
 """
@@ -31,6 +36,92 @@ def call(base, method, path, body=None):
 
 def main():
     tscx, shot = sys.argv[1], sys.argv[2]
+    simulated(tscx, shot)
+    root, ext = os.path.splitext(shot)
+    replayed(tscx, f"{root}-replay{ext}")
+
+
+def session_for(demo_port, driver_port, profile):
+    base = f"http://127.0.0.1:{driver_port}"
+    for _ in range(100):
+        try:
+            call(base, "GET", "/status")
+            break
+        except OSError:
+            time.sleep(0.1)
+    caps = {"capabilities": {"alwaysMatch": {
+        "browserName": "chrome",
+        "goog:chromeOptions": {"binary": shutil.which("chromium") or "/usr/bin/chromium",
+                               "args": CHROMIUM_ARGS + [f"--user-data-dir={profile}"]},
+        "goog:loggingPrefs": {"browser": "ALL"},
+    }}}
+    session = call(base, "POST", "/session", caps)["value"]["sessionId"]
+    call(base, "POST", f"/session/{session}/url", {"url": f"http://127.0.0.1:{demo_port}/"})
+    return base, session
+
+
+def replayed(tscx, shot):
+    demo_port, driver_port = free_port(), free_port()
+    profile = tempfile.mkdtemp(prefix="tscx-chromium-")
+    demo = subprocess.Popen([tscx, "demo", "--port", str(demo_port), "--speed", "4",
+                             "--input", "tests/fixtures/maps/sumo-overtake-curved-2.csv",
+                             "--map", "tests/fixtures/maps/sumo-curved.toml"],
+                            stdout=subprocess.PIPE, text=True)
+    driver = subprocess.Popen(["chromedriver", f"--port={driver_port}"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    session = None
+    try:
+        first = demo.stdout.readline()
+        assert "replaying" in first, first
+        base, session = session_for(demo_port, driver_port, profile)
+        s = f"/session/{session}"
+        probe = ("const st = window.tscx.state; const f = st.frame;"
+                 "return [f ? f.t : null, !!(f && f.map && f.map.lines.length >= 3),"
+                 " !document.getElementById('scrub').hidden, st.bands.length];")
+        run = lambda script: call(base, "POST", s + "/execute/sync", {"script": script, "args": []})["value"]
+        deadline = time.time() + 60
+        seen = None
+        while time.time() < deadline:
+            seen = run(probe)
+            if seen[0] is not None and seen[0] > 16 and seen[3] >= 3:
+                break
+            time.sleep(0.2)
+        assert seen and seen[1], f"the map's lanes are not drawn: {seen}"
+        assert seen[2], "the scrubber is not shown for a recording"
+        assert seen[3] >= 3, f"three explanations by 16 s: {seen}"
+        # Back to 5 s with the scrubber: the replay starts over there, and the timeline
+        # holds only what was shown by then (approaching).
+        run("const r = document.getElementById('scrub'); r.value = '5';"
+            "r.dispatchEvent(new Event('change'));")
+        deadline = time.time() + 30
+        while time.time() < deadline:
+            seen = run(probe)
+            if seen[0] is not None and seen[0] < 8:
+                break
+            time.sleep(0.1)
+        assert seen[0] is not None and 5 <= seen[0] < 8, f"no jump back to 5 s: {seen}"
+        assert seen[3] == 1, f"the timeline was not rebuilt up to 5 s: {seen}"
+        run("window.tscx.pause();")
+        png = base64.b64decode(call(base, "GET", s + "/screenshot")["value"])
+        with open(shot, "wb") as f:
+            f.write(png)
+        logs = call(base, "POST", s + "/se/log", {"type": "browser"})["value"]
+        errors = [l for l in logs if l.get("level") == "SEVERE"]
+        assert not errors, f"console errors: {errors}"
+        print(f"dashboard replay: the curved map's lanes drawn, the scrubber jumped back to "
+              f"{seen[0]:.2f} s; screenshot {shot} ({len(png)} bytes); no console errors")
+    finally:
+        if session:
+            try:
+                call(f"http://127.0.0.1:{driver_port}", "DELETE", f"/session/{session}")
+            except OSError:
+                pass
+        driver.kill()
+        demo.kill()
+        shutil.rmtree(profile, ignore_errors=True)
+
+
+def simulated(tscx, shot):
     demo_port, driver_port = free_port(), free_port()
     profile = tempfile.mkdtemp(prefix="tscx-chromium-")
     demo = subprocess.Popen([tscx, "demo", "--speed", "10", "--port", str(demo_port)],

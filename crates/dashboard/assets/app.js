@@ -25,6 +25,7 @@ const state = {
   paused: false,      // a presenter froze the view (the drive goes on)
   lastSeq: 0,         // the last event applied
   syncing: true,      // the history is being loaded; live events wait
+  scrubbing: false,   // the scrubber is being dragged
   pending: [],
 };
 
@@ -177,6 +178,40 @@ function reset() {
 
 // ---- the bird's-eye view ----
 
+// A recording on a map: the map's lanes around ego, turned so that the road at ego points
+// right, at one scale in both directions (a curve looks like a curve).
+function drawMap(ctx, W, H, f, ego) {
+  const m = f.map;
+  const x0 = -25, x1 = 55;
+  const k = W / (x1 - x0);
+  const c = Math.cos(m.hdg), s = Math.sin(m.hdg);
+  // Map point -> canvas: about ego, turned by the road's heading; y up is left.
+  const P = (x, y) => {
+    const dx = x - m.ego[0], dy = y - m.ego[1];
+    const u = dx * c + dy * s, w = -dx * s + dy * c;
+    return [(u - x0) * k, H / 2 - w * k];
+  };
+  const lines = m.lines || [];
+  if (lines.length >= 2) {
+    const a = lines[0].pts, b = lines[lines.length - 1].pts;
+    ctx.fillStyle = "#4a4f57";
+    ctx.beginPath();
+    a.forEach((p, i) => { const q = P(p[0], p[1]); if (i === 0) ctx.moveTo(q[0], q[1]); else ctx.lineTo(q[0], q[1]); });
+    for (let i = b.length - 1; i >= 0; i--) { const q = P(b[i][0], b[i][1]); ctx.lineTo(q[0], q[1]); }
+    ctx.closePath(); ctx.fill();
+  }
+  ctx.strokeStyle = "#ffffff";
+  for (const l of lines) {
+    ctx.lineWidth = l.dashed ? 2.5 : 3;
+    ctx.setLineDash(l.dashed ? [6 * k, 6 * k] : []);
+    ctx.beginPath();
+    l.pts.forEach((p, i) => { const q = P(p[0], p[1]); if (i === 0) ctx.moveTo(q[0], q[1]); else ctx.lineTo(q[0], q[1]); });
+    ctx.stroke();
+  }
+  ctx.setLineDash([]);
+  return (o) => (o.mx === undefined ? null : P(o.mx, o.my));
+}
+
 function drawRoad() {
   const canvas = document.getElementById("road");
   const ctx = canvas.getContext("2d");
@@ -185,6 +220,13 @@ function drawRoad() {
   ctx.fillRect(0, 0, W, H);
   const f = state.frame;
   if (!f) return;
+  if (f.map) {
+    const egoMap = f.objects.find((o) => o.id === "ego") || f.objects[0];
+    if (!egoMap) return;
+    const at = drawMap(ctx, W, H, f, egoMap);
+    drawCars(ctx, f, W / 80, W / 80, at);
+    return;
+  }
   const ego = f.objects.find((o) => o.id === "ego") || f.objects[0];
   if (!ego) return;
   const x0 = ego.x - 25, x1 = ego.x + 55;
@@ -210,24 +252,34 @@ function drawRoad() {
   for (let x = start; x < x1; x += dash + gap) {
     ctx.beginPath(); ctx.moveTo(X(x), Y(r.yM)); ctx.lineTo(X(x + dash), Y(r.yM)); ctx.stroke();
   }
-  // Distance from ego to the car its explanation is about.
+  drawCars(ctx, f, sx, sy, (c) => [X(c.x), Y(c.y)]);
+}
+
+// The cars, the distance to the car the explanation is about, and the indicators; `at`
+// gives a car's place on the canvas.
+function drawCars(ctx, f, sx, sy, at) {
+  const ego = f.objects.find((o) => o.id === "ego") || f.objects[0];
   const name = state.active[state.active.length - 1];
   const other = name && state.bindings[name] && state.bindings[name].other;
   const o = other && f.objects.find((c) => c.id === other);
-  if (o) {
+  const pe = at(ego), po = o && at(o);
+  if (o && pe && po) {
     ctx.strokeStyle = "#ffffff"; ctx.setLineDash([4, 4]); ctx.lineWidth = 1.5;
-    ctx.beginPath(); ctx.moveTo(X(ego.x), Y(ego.y)); ctx.lineTo(X(o.x), Y(o.y)); ctx.stroke();
+    ctx.beginPath(); ctx.moveTo(pe[0], pe[1]); ctx.lineTo(po[0], po[1]); ctx.stroke();
     ctx.setLineDash([]);
     ctx.fillStyle = "#ffffff"; ctx.font = "bold 16px system-ui, sans-serif";
-    ctx.fillText(`${(o.x - ego.x).toFixed(1)} m`, X((ego.x + o.x) / 2) - 20, Y((ego.y + o.y) / 2) - 8);
+    // Along the road: the road frame's x, whatever the curve.
+    ctx.fillText(`${(o.x - ego.x).toFixed(1)} m`, (pe[0] + po[0]) / 2 - 20, (pe[1] + po[1]) / 2 - 8);
   }
   const blink = Math.floor(f.t * 3) % 2 === 0;
   const roles = state.spec ? state.spec.colours : {};
   for (const c of f.objects) {
+    const p = at(c);
+    if (!p) continue;
     const isEgo = c.id === "ego";
     const fill = isEgo ? colour(roles.ego, COLOURS.blue) : c.id === other ? colour(roles.other, COLOURS.red) : COLOURS.grey;
     const L = 4.5 * sx, Wd = 1.9 * sy;
-    const cx = X(c.x), cy = Y(c.y);
+    const [cx, cy] = p;
     ctx.fillStyle = "rgba(0,0,0,.25)";
     roundRect(ctx, cx - L / 2 + 3, cy - Wd / 2 + 3, L, Wd, 6); ctx.fill();
     ctx.fillStyle = fill;
@@ -320,7 +372,18 @@ async function start() {
   state.spec = spec;
   state.duration = spec.scenario ? spec.scenario.duration : 30;
   for (const e of spec.explanations) state.byName[e.name] = e;
-  document.getElementById("scenario").textContent = spec.scenario ? `scenario: ${spec.scenario.name}` : "";
+  document.getElementById("scenario").textContent = spec.scenario ? `${spec.replay ? "replay" : "scenario"}: ${spec.scenario.name}` : "";
+  // A recording can be scrubbed: the replay starts over at the time chosen.
+  const scrub = document.getElementById("scrub");
+  if (spec.replay) {
+    scrub.hidden = false;
+    scrub.max = String(spec.replay.t1 - spec.replay.t0);
+    scrub.addEventListener("input", () => { state.scrubbing = true; });
+    scrub.addEventListener("change", () => {
+      state.scrubbing = false;
+      fetch(`/api/seek?t=${scrub.value}`);
+    });
+  }
   const source = new EventSource("/events");
   const link = document.getElementById("link");
   // On every (re)connection: rebuild from the history, then apply what arrived meanwhile.
@@ -342,6 +405,9 @@ async function start() {
     if (state.paused) return;
     state.frame = JSON.parse(m.data);
     state.now = state.frame.t;
+    if (state.spec && state.spec.replay && !state.scrubbing) {
+      document.getElementById("scrub").value = String(state.now - state.spec.replay.t0);
+    }
     document.getElementById("clock").textContent = `t = ${state.now.toFixed(1)} s`;
   });
   source.addEventListener("tscx", (m) => {

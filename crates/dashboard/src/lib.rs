@@ -35,6 +35,8 @@ struct State {
     spec: String,
     /// Sequence number of the last event: pages replaying the history skip what they have.
     seq: u64,
+    /// A time a page asked the replay to jump to (`/api/seek?t=…`), not yet taken.
+    seek: Option<f64>,
 }
 
 /// Where the simulation publishes; cheap to clone.
@@ -96,6 +98,17 @@ impl Hub {
         if let Ok(mut s) = self.state.lock() {
             s.history.clear();
             s.clients.retain(|c| c.tx.try_send(msg.clone()).is_ok());
+        }
+    }
+
+    /// The time a page asked to jump to, once: the replay takes it and starts over there.
+    pub fn take_seek(&self) -> Option<f64> {
+        self.state.lock().ok().and_then(|mut s| s.seek.take())
+    }
+
+    fn seek(&self, t: f64) {
+        if let Ok(mut s) = self.state.lock() {
+            s.seek = Some(t);
         }
     }
 
@@ -179,8 +192,27 @@ fn handle(mut stream: TcpStream, hub: &Hub) -> std::io::Result<()> {
             b"only GET\n",
         );
     }
-    let path = path.split('?').next().unwrap_or("");
+    let (path, query) = path.split_once('?').unwrap_or((path, ""));
     match path {
+        "/api/seek" => {
+            let t = query
+                .split('&')
+                .find_map(|kv| kv.strip_prefix("t="))
+                .and_then(|v| v.parse::<f64>().ok())
+                .filter(|t| t.is_finite() && *t >= 0.0);
+            match t {
+                Some(t) => {
+                    hub.seek(t);
+                    respond(&mut stream, "204 No Content", "text/plain", b"")
+                }
+                None => respond(
+                    &mut stream,
+                    "400 Bad Request",
+                    "text/plain",
+                    b"seek takes t=SECONDS\n",
+                ),
+            }
+        }
         "/" | "/index.html" => respond(
             &mut stream,
             "200 OK",

@@ -46,10 +46,12 @@ Usage:
       --ros2 [--speed 1.0] [--wait S] it publishes those topics live instead.
       Scenarios: overtaking, overtake-right, abort, blocked, noisy.
   tscx demo [--scenario NAME] [--spec FILE] [--port 8080] [--bind ADDR] [--speed 1.0]
-            [--headless] [--debounce S] [--hysteresis M]
+            [--headless] [--debounce S] [--hysteresis M] [--input FILE [--map M]]
       Simulate at real time × speed, monitor every frame, and serve a live page with the
       explanations as they appear (http://127.0.0.1:8080/). --headless runs as fast as
-      possible without a server and prints the event summary.
+      possible without a server and prints the event summary. --input replays a
+      recording (JSON Lines, CSV or a ROS 2 bag, through --map) on the page, with a
+      scrubber, and with the map's real lanes when the mapping names one.
 
   tscx render SPEC --out DIR [--png]
       Draw every node, chart and explanation as SVG (and PNG), with an index.html gallery.
@@ -420,6 +422,9 @@ pub const OPTIONS: &[(&str, &[&str])] = &[
             "--domain",
             "--discovery",
             "--idle",
+            "--input",
+            "-i",
+            "--input-format",
         ],
     ),
     ("render", &["--param", "--out", "-o", "--png"]),

@@ -81,6 +81,277 @@ pub fn frame_json(f: &Frame) -> String {
     json!({"t": f.t, "objects": objects, "road": road}).to_string()
 }
 
+/// A recording's frames, read whole: as read (the map's frame, for the picture) and as the
+/// monitor sees them (road coordinates, when the mapping names a map).
+struct Recording {
+    raw: Vec<SlotFrame>,
+    road: Vec<SlotFrame>,
+}
+
+fn read_recording(
+    c: &Common,
+    model: &Model,
+    layout: &tscx_monitor::Layout,
+) -> Result<(Recording, Option<Box<tscx_io::road::RoadStage>>), Error> {
+    let mut src = crate::monitor::open_input(c, model, layout)?;
+    let mut rec = Recording {
+        raw: Vec::new(),
+        road: Vec::new(),
+    };
+    let mut sf = SlotFrame::default();
+    let keep = |sf: &SlotFrame, rec: &mut Recording, road: Option<&tscx_io::road::RoadStage>| {
+        let mut on_road = sf.clone();
+        if let Some(r) = road {
+            r.apply(&mut on_road);
+        }
+        rec.raw.push(sf.clone());
+        rec.road.push(on_road);
+    };
+    let road = src.road.take();
+    loop {
+        match &mut src.kind {
+            crate::monitor::FramesKind::Lines(input) => match input.next(layout, &mut sf)? {
+                tscx_io::Next::End => break,
+                tscx_io::Next::Frame => keep(&sf, &mut rec, road.as_deref()),
+                tscx_io::Next::Bad {
+                    line,
+                    field,
+                    message,
+                    ..
+                } => {
+                    eprintln!("line {line}: {field} {message} (left out of the replay)")
+                }
+            },
+            crate::monitor::FramesKind::Bag { source, .. } => {
+                match source.next_item().map_err(|e| e.to_string())? {
+                    None => break,
+                    Some(tscx_ros2::Item::Frame(f)) => match sf.fill(layout, &f) {
+                        Ok(()) => keep(&sf, &mut rec, road.as_deref()),
+                        Err(e) => eprintln!("frame at {} s: {e} (left out of the replay)", f.t),
+                    },
+                    Some(tscx_ros2::Item::Bad { field, message, .. }) => {
+                        eprintln!("{field}: {message} (left out of the replay)")
+                    }
+                    Some(tscx_ros2::Item::Warning(w)) => eprintln!("warning: {w}"),
+                }
+            }
+            #[cfg(feature = "ros2")]
+            crate::monitor::FramesKind::Live { .. } => {
+                return Err("tscx demo --input replays a file; --ros2 shows live topics"
+                    .to_string()
+                    .into())
+            }
+        }
+    }
+    if rec.raw.is_empty() {
+        return Err("the recording has no frame to replay".to_string().into());
+    }
+    Ok((rec, road))
+}
+
+/// The bird's-eye view of a recorded frame: road coordinates, and with a map the map's
+/// lanes around ego (lines sampled every 4 m, 40 m behind to 80 m ahead) and every car's
+/// map position, in a frame turned so that the road at ego points right.
+fn replay_frame_json(
+    layout: &tscx_monitor::Layout,
+    raw: &SlotFrame,
+    on_road: &SlotFrame,
+    road: Option<&tscx_io::road::RoadStage>,
+) -> String {
+    let f = on_road.to_frame(layout, "ego");
+    let mut v: serde_json::Value = serde_json::from_str(&frame_json(&f)).unwrap_or_default();
+    let Some(stage) = road else {
+        return v.to_string();
+    };
+    let net = stage.network();
+    let raw = raw.to_frame(layout, "ego");
+    let pos = |f: &Frame, id: &str| match f.objects.iter().find(|o| o.id == id)?.get("pos") {
+        Some(Value::Vec2(x, y)) => Some((x, y)),
+        _ => None,
+    };
+    let Some((ex, ey)) = pos(&raw, &raw.ego) else {
+        return v.to_string();
+    };
+    let Some(at) = net.locate(ex, ey) else {
+        return v.to_string();
+    };
+    let ch = net.chain(at.road);
+    let mut lines: Vec<(f64, Vec<(f64, f64)>)> = Vec::new();
+    let side = at.lane.signum();
+    for k in -10..=20 {
+        let cs = at.chain_s + 4.0 * k as f64;
+        let Some((ri, s)) = net.chain_road(ch.id, cs) else {
+            continue;
+        };
+        let dir = net.chain(ri).dir;
+        let mut edges: Vec<f64> = Vec::new();
+        net.lanes_into(ri, s, |id, kind, a, b| {
+            if id.signum() * dir as i32 == side * ch.dir as i32 && kind == "driving" {
+                edges.push(a * dir);
+                edges.push(b * dir);
+            }
+        });
+        edges.sort_by(|a, b| a.total_cmp(b));
+        edges.dedup_by(|a, b| (*a - *b).abs() < 1e-6);
+        for (i, t) in edges.iter().enumerate() {
+            let p = net.to_map(ri, s, t * dir);
+            match lines.get_mut(i) {
+                Some(l) => l.1.push(p),
+                None => lines.push((*t, vec![p])),
+            }
+        }
+    }
+    let n = lines.len();
+    let lines: Vec<serde_json::Value> = lines
+        .into_iter()
+        .enumerate()
+        .map(|(i, (_, pts))| json!({"dashed": i > 0 && i + 1 < n, "pts": pts.iter().map(|p| [p.0, p.1]).collect::<Vec<_>>()}))
+        .collect();
+    let hdg = if ch.dir > 0.0 {
+        at.hdg
+    } else {
+        at.hdg + std::f64::consts::PI
+    };
+    if let Some(objs) = v["objects"].as_array_mut() {
+        for o in objs {
+            if let Some((x, y)) = o["id"].as_str().and_then(|id| pos(&raw, id)) {
+                o["mx"] = x.into();
+                o["my"] = y.into();
+            }
+        }
+    }
+    v["map"] = json!({"ego": [ex, ey], "hdg": hdg, "lines": lines});
+    v.to_string()
+}
+
+/// `tscx demo --input FILE`: a recording replayed at real time × `--speed` on the page,
+/// with a scrubber (`/api/seek`) and, with a map, the real lanes around the car.
+fn replay(
+    c: &Common,
+    model: &Model,
+    file: &tscx_model::SourceFile,
+    spec_path: &str,
+) -> Result<u8, Error> {
+    let layout = tscx_monitor::Layout::new(model);
+    let (rec, road) = read_recording(c, model, &layout)?;
+    let input = c.input.as_deref().unwrap_or("-");
+    let speed = c.speed.unwrap_or(1.0);
+    if !(speed > 0.0 && speed.is_finite()) {
+        return Err(format!("--speed {speed} must be positive").into());
+    }
+    let (t0, t1) = (rec.road[0].t, rec.road[rec.road.len() - 1].t);
+    let scenario = Scenario {
+        name: input.to_string(),
+        description: format!("a recording of {} frames, {:.1} s", rec.road.len(), t1 - t0),
+        duration: t1 - t0,
+        ..Scenario::parse("overtaking", tscx_sim::BUILTIN[0].1).map_err(|e| e.to_string())?
+    };
+    let new_monitor = || {
+        crate::monitor::new_monitor(model, Some(file), options(c))
+            .map_err(|e| Error::Usage(format!("{spec_path}: {e}")))
+    };
+    let color = std::io::stdout().is_terminal();
+    let mut stdout = std::io::stdout();
+    if c.headless {
+        let mut monitor = new_monitor()?;
+        let mut events = Vec::new();
+        for f in &rec.road {
+            events.clear();
+            monitor.step(f, &mut events);
+            for e in &events {
+                print_event(&mut stdout, e, color)?;
+            }
+        }
+        events.clear();
+        monitor.finish(&mut events);
+        for e in &events {
+            print_event(&mut stdout, e, color)?;
+        }
+        return Ok(EXIT_OK);
+    }
+    let addr = c.bind.as_deref().unwrap_or("127.0.0.1");
+    let port = c.port.unwrap_or(8080);
+    let listener = TcpListener::bind((addr, port)).map_err(|e| {
+        format!("cannot listen on {addr}:{port}: {e}; choose another port with --port")
+    })?;
+    let local = listener.local_addr().map_err(|e| e.to_string())?;
+    let mut spec = spec_json(model, &scenario);
+    spec["replay"] = json!({"t0": t0, "t1": t1});
+    let hub = Hub::new(spec.to_string());
+    let server = hub.clone();
+    std::thread::spawn(move || tscx_dashboard::serve(listener, server));
+    writeln!(
+        stdout,
+        "tscx demo: open http://{}:{}/  (replaying `{input}`, {speed}× real time; Ctrl-C ends)",
+        if local.ip().is_unspecified() {
+            "127.0.0.1".to_string()
+        } else {
+            local.ip().to_string()
+        },
+        local.port()
+    )?;
+    stdout.flush()?;
+    let mut round = 0u64;
+    let mut from = 0usize;
+    loop {
+        round += 1;
+        let mut monitor = new_monitor()?;
+        hub.reset(&json!({"round": round}).to_string());
+        let mut events = Vec::new();
+        let (mut start, mut i, mut base) = (Instant::now(), 0usize, t0);
+        while i < rec.road.len() {
+            if let Some(ts) = hub.take_seek() {
+                // Start over and run up to the time asked for without waiting.
+                from = rec.road.iter().position(|f| f.t >= t0 + ts).unwrap_or(0);
+                break;
+            }
+            let (raw, f) = (&rec.raw[i], &rec.road[i]);
+            if i >= from {
+                let due = start + Duration::from_secs_f64((f.t - base).max(0.0) / speed);
+                if let Some(wait) = due.checked_duration_since(Instant::now()) {
+                    std::thread::sleep(wait.min(Duration::from_millis(200)));
+                    if Instant::now() < due {
+                        continue;
+                    }
+                }
+            } else if i + 1 == from {
+                (start, base) = (Instant::now(), f.t);
+            }
+            events.clear();
+            monitor.step(f, &mut events);
+            for e in &events {
+                if i >= from {
+                    print_event(&mut stdout, e, color)?;
+                }
+                hub.event(&e.to_json().to_string());
+            }
+            if i + 1 >= from {
+                hub.frame(&replay_frame_json(&layout, raw, f, road.as_deref()));
+            }
+            i += 1;
+        }
+        if i < rec.road.len() {
+            continue;
+        }
+        events.clear();
+        monitor.finish(&mut events);
+        for e in &events {
+            print_event(&mut stdout, e, color)?;
+            hub.event(&e.to_json().to_string());
+        }
+        writeln!(stdout, "— end of the recording; it starts again in 5 s —")?;
+        from = 0;
+        let wait = Instant::now() + Duration::from_secs_f64(5.0 / speed.max(1.0));
+        while Instant::now() < wait {
+            if let Some(ts) = hub.take_seek() {
+                from = rec.road.iter().position(|f| f.t >= t0 + ts).unwrap_or(0);
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+}
+
 /// One simulated frame into the monitor (and the report's recorder).
 fn feed(
     monitor: &mut Monitor,
@@ -111,6 +382,12 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         Loaded::SpecErrors => return Ok(EXIT_SPEC),
         Loaded::Model(m, f, _) => (m, f),
     };
+    if c.input.is_some() {
+        if c.scenario.is_some() || c.seed.is_some() || c.duration.is_some() {
+            return Err("tscx demo --input replays a recording: --scenario, --seed and --duration are for the simulator".to_string().into());
+        }
+        return replay(c, &model, &file, spec_path);
+    }
     let mut scenario = crate::simulate::scenario(c, "overtaking")?;
     if c.ros2 {
         scenario.name = "live ROS 2 topics".into();
