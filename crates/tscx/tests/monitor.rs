@@ -994,9 +994,37 @@ fn a_command_refuses_an_option_it_does_not_use() {
         err.contains("`tscx check` does not use --png; `tscx render` takes it"),
         "{err}"
     );
-    let (code, _, err) = tscx_raw(&["demo", "--headless", "--input", "x.jsonl"]);
+    let (code, _, err) = tscx_raw(&["demo", "--headless", "--png"]);
     assert_eq!(code, 2);
-    assert!(err.contains("`tscx demo` does not use --input"), "{err}");
+    assert!(err.contains("`tscx demo` does not use --png"), "{err}");
+    // A replay is no simulation: the simulator's options are refused with it.
+    let (code, _, err) = tscx_raw(&[
+        "demo",
+        "--headless",
+        "--input",
+        SUMO_CSV,
+        "--map",
+        SUMO_MAP,
+        "--scenario",
+        "abort",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("replays a recording"), "{err}");
+    // demo --input --headless prints the monitor's events for the recording.
+    let (code, replay, err) =
+        tscx_raw(&["demo", "--headless", "--input", SUMO_CSV, "--map", SUMO_MAP]);
+    assert_eq!(code, 0, "{err}");
+    let (_, monitored, _) = tscx_raw(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        SUMO_CSV,
+        "--map",
+        SUMO_MAP,
+        "--format",
+        "text",
+    ]);
+    assert_eq!(replay, monitored);
     let (code, out, err) = tscx_raw(&[
         "check",
         "tests/fixtures/paper-as-printed.tsc",
