@@ -1109,3 +1109,81 @@ fn a_drive_on_the_three_lane_map_fills_four_lane_lines_and_passes_on_the_left() 
         "{events:#?}"
     );
 }
+
+#[test]
+fn a_yaw_in_the_map_frame_becomes_the_heading_relative_to_the_road() {
+    let dir = root().join("target/map-tests");
+    std::fs::create_dir_all(&dir).unwrap();
+    let spec = dir.join("yaw.tsc");
+    std::fs::write(
+        &spec,
+        "class Car { pos: vec2 [m]; v: real [m/s]; yaw: real }
+class DoubleLane { yR, yM, yL: real [m]; lane right = yR .. yM; lane left = yM .. yL; invariant yR < yM < yL }
+ego: Car
+role other: Car
+role lane: DoubleLane
+situation S { ego in lane right }
+manoeuvre m = node { ego in lane left }
+manoeuvre n = node { ego.pos.y < lane.yR }
+explanation e { context S  expectable m  unexpectable n }
+",
+    )
+    .unwrap();
+    let mapping = std::fs::read_to_string(root().join(SUMO_MAP))
+        .unwrap()
+        .replace(
+            "file = \"curved-motorway-2.xodr\"",
+            &format!(
+                "file = {:?}\nyaw = \"yaw\"",
+                root()
+                    .join("tests/fixtures/maps/curved-motorway-2.xodr")
+                    .to_string_lossy()
+            ),
+        )
+        .replace(
+            "indicators_left = \"ego_ind_left\"\nindicators_right = \"ego_ind_right\"",
+            "yaw = \"ego_yaw\"",
+        )
+        .replace(
+            "indicators_left = \"van_ind_left\"\nindicators_right = \"van_ind_right\"",
+            "yaw = \"van_yaw\"",
+        );
+    let m = dir.join("yaw.toml");
+    std::fs::write(&m, mapping).unwrap();
+    let (code, out, err) = tscx_raw(&[
+        "frames",
+        spec.to_str().unwrap(),
+        "--input",
+        SUMO_CSV,
+        "--map",
+        m.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let csv = std::fs::read_to_string(root().join(SUMO_CSV)).unwrap();
+    // Round the curves the map-frame yaw turns by more than a right angle; relative to
+    // the road it stays small, except while changing lanes.
+    let map_yaws: Vec<f64> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(4).unwrap().parse().unwrap())
+        .collect();
+    let spread = map_yaws.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+        - map_yaws.iter().cloned().fold(f64::INFINITY, f64::min);
+    assert!(spread > 1.5, "{spread}");
+    let mut worst: f64 = 0.0;
+    for l in out.lines() {
+        let f: Value = serde_json::from_str(l).unwrap();
+        let ego = f["objects"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|o| o["id"] == "ego")
+            .unwrap()
+            .clone();
+        worst = worst.max(ego["yaw"].as_f64().unwrap().abs());
+    }
+    assert!(
+        worst < 0.2,
+        "ego's heading relative to the road reached {worst} rad"
+    );
+}
