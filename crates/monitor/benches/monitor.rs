@@ -104,32 +104,7 @@ fn end_to_end(c: &mut Criterion) {
     });
     // The same drive in an OpenDRIVE map's frame (laid on SUMO's curved motorway): each
     // frame's positions located on the map and its lane lines filled before monitoring.
-    let map = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../tests/fixtures/maps/curved-motorway-2.xodr");
-    let net = tscx_map::load(&map).expect("the map");
-    let mapped: String = lines
-        .iter()
-        .map(|l| {
-            let mut v: serde_json::Value = serde_json::from_str(l).expect("a frame");
-            for o in v["objects"].as_array_mut().into_iter().flatten() {
-                if let (Some(x), Some(y)) = (o["pos"]["x"].as_f64(), o["pos"]["y"].as_f64()) {
-                    let (mx, my) = net.to_map(0, 200.0 + x, (y - 3.5) * 3.2 / 3.5);
-                    o["pos"] = serde_json::json!({"x": mx, "y": my});
-                }
-            }
-            format!("{v}\n")
-        })
-        .collect();
-    let spec = tscx_io::road::MapSpec {
-        file: map.to_string_lossy().into_owned(),
-        objects: None,
-        road: None,
-        lanes: None,
-        yaw: None,
-    };
-    let layout = tscx_monitor::Layout::new(&m);
-    let stage = tscx_io::road::RoadStage::new(&spec, net, &m, &layout, "bench.toml", "", None)
-        .expect("the map stage");
+    let (mapped, stage) = data::on_curved_map(&m, &lines);
     g.bench_function("decode_map_and_monitor", |b| {
         b.iter_batched_ref(
             || {

@@ -9,7 +9,8 @@
 //! the counts: that is the cost per frame, without the set-up. Stages: `contexts` (the
 //! four context monitors), `scale` (the 1,000 contexts of the scaled model on its frame
 //! of 50 objects), `step` (the whole monitor step; in whole runs of 2,000 frames), `decode` (JSON Lines to slot
-//! frames), `end-to-end` (reading, decoding and monitoring; in whole runs of 2,000 frames).
+//! frames), `end-to-end` (reading, decoding and monitoring; in whole runs of 2,000 frames),
+//! `end-to-end-map` (the same drive in an OpenDRIVE map's frame, located on the map).
 
 #[path = "../benches/data/mod.rs"]
 mod data;
@@ -90,6 +91,22 @@ fn main() {
                 let mut mon = Monitor::new(&m, Options::default()).expect("compiles");
                 let mut input = tscx_io::Input::jsonl(text.as_bytes());
                 while let Ok(tscx_io::Next::Frame) = input.next(mon.layout(), &mut f) {
+                    out.clear();
+                    mon.step(&f, &mut out);
+                    black_box(&out);
+                }
+            }
+        }
+        "end-to-end-map" => {
+            // The same drive in an OpenDRIVE map's frame, located on the map first.
+            let (text, stage) = data::on_curved_map(&m, &lines);
+            let mut out = Vec::new();
+            let mut f = SlotFrame::default();
+            for _ in 0..n.div_ceil(lines.len()) {
+                let mut mon = Monitor::new(&m, Options::default()).expect("compiles");
+                let mut input = tscx_io::Input::jsonl(text.as_bytes());
+                while let Ok(tscx_io::Next::Frame) = input.next(mon.layout(), &mut f) {
+                    stage.apply(&mut f);
                     out.clear();
                     mon.step(&f, &mut out);
                     black_box(&out);

@@ -100,3 +100,38 @@ pub fn scaled_frame(c: &tscx_monitor::Compiled) -> SlotFrame {
         .expect("decodes");
     f
 }
+
+/// The lines laid on SUMO's curved motorway (`tests/fixtures/maps/curved-motorway-2.xodr`),
+/// positions in its map frame to the millimetre (as recordings and the simulator write
+/// them), with the map stage that takes them back to the road frame.
+#[allow(dead_code)]
+pub fn on_curved_map(model: &Model, lines: &[String]) -> (String, tscx_io::road::RoadStage) {
+    let map = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/fixtures/maps/curved-motorway-2.xodr");
+    let net = tscx_map::load(&map).expect("the map");
+    let mm = |v: f64| (v * 1000.0).round() / 1000.0;
+    let text: String = lines
+        .iter()
+        .map(|l| {
+            let mut v: serde_json::Value = serde_json::from_str(l).expect("a frame");
+            for o in v["objects"].as_array_mut().into_iter().flatten() {
+                if let (Some(x), Some(y)) = (o["pos"]["x"].as_f64(), o["pos"]["y"].as_f64()) {
+                    let (mx, my) = net.to_map(0, 200.0 + x, (y - 3.5) * 3.2 / 3.5);
+                    o["pos"] = serde_json::json!({"x": mm(mx), "y": mm(my)});
+                }
+            }
+            format!("{v}\n")
+        })
+        .collect();
+    let spec = tscx_io::road::MapSpec {
+        file: map.to_string_lossy().into_owned(),
+        objects: None,
+        road: None,
+        lanes: None,
+        yaw: None,
+    };
+    let layout = tscx_monitor::Layout::new(model);
+    let stage = tscx_io::road::RoadStage::new(&spec, net, model, &layout, "bench.toml", "", None)
+        .expect("the map stage");
+    (text, stage)
+}
