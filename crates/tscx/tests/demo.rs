@@ -100,29 +100,46 @@ fn the_page_its_assets_and_the_live_stream_answer() {
     s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
     write!(s, "GET /events HTTP/1.1\r\nHost: localhost\r\n\r\n").unwrap();
     let mut r = BufReader::new(s);
-    let (mut frames, mut events) = (0, 0);
+    let (mut frames, mut events, mut parsed) = (0, 0, 0);
     let deadline = Instant::now() + Duration::from_secs(20);
     let mut line = String::new();
-    while (frames < 5 || events < 1) && Instant::now() < deadline {
+    let mut kind = String::new();
+    while (frames < 5 || parsed < 1) && Instant::now() < deadline {
         line.clear();
         if r.read_line(&mut line).unwrap_or(0) == 0 {
             break;
         }
-        if line.starts_with("event: frame") {
-            frames += 1;
-        }
-        if line.starts_with("event: tscx") {
-            events += 1;
-        }
-        if line.starts_with("data: {\"event\"") {
-            let v: serde_json::Value = serde_json::from_str(&line[6..]).unwrap();
-            assert!(v["event"].is_string());
+        if let Some(k) = line.strip_prefix("event: ") {
+            kind = k.trim().to_string();
+            frames += usize::from(kind == "frame");
+            events += usize::from(kind == "tscx");
+        } else if let Some(data) = line.strip_prefix("data: ") {
+            // Every message is JSON: an event of the monitor carries its kind and its
+            // number in the run, a frame its time and objects.
+            let v: serde_json::Value = serde_json::from_str(data).expect("JSON data");
+            if kind == "tscx" {
+                assert!(v["event"].is_string() && v["seq"].is_u64(), "{v}");
+                parsed += 1;
+            } else if kind == "frame" {
+                assert!(v["t"].is_number() && v["objects"].is_array(), "{v}");
+            }
         }
     }
     assert!(
-        frames >= 5 && events >= 1,
-        "frames {frames}, events {events}"
+        frames >= 5 && events >= 1 && parsed == events,
+        "frames {frames}, events {events}, parsed {parsed}"
     );
+    // The scrubber's request: a time is taken, anything else refused.
+    let ask = |q: &str| {
+        let mut s = TcpStream::connect(("127.0.0.1", port)).unwrap();
+        write!(s, "GET /api/seek{q} HTTP/1.1\r\nHost: localhost\r\n\r\n").unwrap();
+        let mut status = String::new();
+        BufReader::new(s).read_line(&mut status).unwrap();
+        status.trim().to_string()
+    };
+    assert_eq!(ask("?t=3.5"), "HTTP/1.1 204 No Content");
+    assert_eq!(ask("?t=soon"), "HTTP/1.1 400 Bad Request");
+    assert_eq!(ask(""), "HTTP/1.1 400 Bad Request");
     // The history holds the events so far, for pages that open late.
     let (_, history) = get(port, "/api/history");
     let history: serde_json::Value = serde_json::from_str(&history).unwrap();
