@@ -133,21 +133,8 @@ def simulated(tscx, shot):
     try:
         first = demo.stdout.readline()
         assert f"http://127.0.0.1:{demo_port}/" in first, first
-        for _ in range(100):
-            try:
-                call(base, "GET", "/status")
-                break
-            except OSError:
-                time.sleep(0.1)
-        caps = {"capabilities": {"alwaysMatch": {
-            "browserName": "chrome",
-            "goog:chromeOptions": {"binary": shutil.which("chromium") or "/usr/bin/chromium",
-                                   "args": CHROMIUM_ARGS + [f"--user-data-dir={profile}"]},
-            "goog:loggingPrefs": {"browser": "ALL"},
-        }}}
-        session = call(base, "POST", "/session", caps)["value"]["sessionId"]
+        base, session = session_for(demo_port, driver_port, profile)
         s = f"/session/{session}"
-        call(base, "POST", s + "/url", {"url": f"http://127.0.0.1:{demo_port}/"})
         # When closing_gap shows in green, freeze the view (the presenter's pause) so that
         # the screenshot shows it, at ten times real speed.
         probe = ("const n = document.getElementById('now');"

@@ -81,6 +81,26 @@ pub fn frame_json(f: &Frame) -> String {
     json!({"t": f.t, "objects": objects, "road": road}).to_string()
 }
 
+/// The page's server on `--bind`:`--port`, in a thread of its own: the hub to publish
+/// to, and the page's address.
+fn serve_page(c: &Common, spec: serde_json::Value) -> Result<(Hub, String), Error> {
+    let addr = c.bind.as_deref().unwrap_or("127.0.0.1");
+    let port = c.port.unwrap_or(8080);
+    let listener = TcpListener::bind((addr, port)).map_err(|e| {
+        format!("cannot listen on {addr}:{port}: {e}; choose another port with --port")
+    })?;
+    let local = listener.local_addr().map_err(|e| e.to_string())?;
+    let hub = Hub::new(spec.to_string());
+    let server = hub.clone();
+    std::thread::spawn(move || tscx_dashboard::serve(listener, server));
+    let host = if local.ip().is_unspecified() {
+        "127.0.0.1".to_string()
+    } else {
+        local.ip().to_string()
+    };
+    Ok((hub, format!("http://{host}:{}/", local.port())))
+}
+
 /// A recording's frames, read whole: as read (the map's frame, for the picture) and as the
 /// monitor sees them (road coordinates, when the mapping names a map).
 struct Recording {
@@ -269,26 +289,12 @@ fn replay(
         }
         return Ok(EXIT_OK);
     }
-    let addr = c.bind.as_deref().unwrap_or("127.0.0.1");
-    let port = c.port.unwrap_or(8080);
-    let listener = TcpListener::bind((addr, port)).map_err(|e| {
-        format!("cannot listen on {addr}:{port}: {e}; choose another port with --port")
-    })?;
-    let local = listener.local_addr().map_err(|e| e.to_string())?;
     let mut spec = spec_json(model, &scenario);
     spec["replay"] = json!({"t0": t0, "t1": t1});
-    let hub = Hub::new(spec.to_string());
-    let server = hub.clone();
-    std::thread::spawn(move || tscx_dashboard::serve(listener, server));
+    let (hub, url) = serve_page(c, spec)?;
     writeln!(
         stdout,
-        "tscx demo: open http://{}:{}/  (replaying `{input}`, {speed}× real time; Ctrl-C ends)",
-        if local.ip().is_unspecified() {
-            "127.0.0.1".to_string()
-        } else {
-            local.ip().to_string()
-        },
-        local.port()
+        "tscx demo: open {url}  (replaying `{input}`, {speed}× real time; Ctrl-C ends)"
     )?;
     stdout.flush()?;
     let mut round = 0u64;
@@ -406,24 +412,10 @@ pub fn run(c: &Common) -> Result<u8, Error> {
     if c.headless {
         return headless(&model, &scenario, c, new_monitor()?, color);
     }
-    let addr = c.bind.as_deref().unwrap_or("127.0.0.1");
-    let port = c.port.unwrap_or(8080);
-    let listener = TcpListener::bind((addr, port)).map_err(|e| {
-        format!("cannot listen on {addr}:{port}: {e}; choose another port with --port")
-    })?;
-    let local = listener.local_addr().map_err(|e| e.to_string())?;
-    let hub = Hub::new(spec_json(&model, &scenario).to_string());
-    let server = hub.clone();
-    std::thread::spawn(move || tscx_dashboard::serve(listener, server));
-    let host = if local.ip().is_unspecified() {
-        "127.0.0.1".to_string()
-    } else {
-        local.ip().to_string()
-    };
+    let (hub, url) = serve_page(c, spec_json(&model, &scenario))?;
     writeln!(
         stdout,
-        "tscx demo: open http://{host}:{}/  (scenario `{}`, {speed}× real time; Ctrl-C ends)",
-        local.port(),
+        "tscx demo: open {url}  (scenario `{}`, {speed}× real time; Ctrl-C ends)",
         scenario.name
     )?;
     stdout.flush()?;
