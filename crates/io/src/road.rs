@@ -52,6 +52,9 @@ pub struct RoadStage {
     objects: Vec<String>,
     road: Option<String>,
     lanes: Option<Vec<i32>>,
+    /// Ego's map-frame position in the last frame (NaN when it had none): what a plan of
+    /// the drive on the map draws.
+    ego_map: std::cell::Cell<(f64, f64)>,
 }
 
 impl RoadStage {
@@ -146,11 +149,17 @@ impl RoadStage {
             objects: spec.objects.clone().unwrap_or_default(),
             road: spec.road.clone().or(default_road),
             lanes: spec.lanes.clone(),
+            ego_map: std::cell::Cell::new((f64::NAN, f64::NAN)),
         })
     }
 
     pub fn network(&self) -> &Network {
         &self.net
+    }
+
+    /// Ego's map-frame position in the last frame applied.
+    pub fn ego_map(&self) -> (f64, f64) {
+        self.ego_map.get()
     }
 
     fn mapped(&self, id: &str) -> bool {
@@ -161,11 +170,14 @@ impl RoadStage {
     /// the road object's line anchors at ego. An object on no road, or on a road ego's
     /// is not linked to, gets missing positions: its verdicts become unknown.
     pub fn apply(&self, f: &mut SlotFrame) {
+        self.ego_map.set((f64::NAN, f64::NAN));
         let ego = f.ego.and_then(|e| {
             let cs = &self.classes[f.objects[e].class.0];
             let p = cs.pos?;
             let base = f.objects[e].base as usize;
-            self.net.locate(f.slots[base + p], f.slots[base + p + 1])
+            let (x, y) = (f.slots[base + p], f.slots[base + p + 1]);
+            self.ego_map.set((x, y));
+            self.net.locate(x, y)
         });
         // Ego drives along the chain on its right-hand side (right-hand traffic), or
         // against it on the other; yaw, where given, decides.

@@ -26,6 +26,8 @@ pub struct Drive<'a> {
     pub panels: Vec<String>,
     pub events: &'a [Event],
     pub stats: &'a Stats,
+    /// The drive on its map (an SVG), when the positions came through one.
+    pub plan: Option<String>,
 }
 
 const BANDS: [&str; 6] = [
@@ -308,6 +310,9 @@ th{{color:#5d6778;font-weight:600}}.expectable{{color:{GREEN}}}.unexpectable{{co
         escape(&d.title)
     );
     // The figure.
+    if let Some(plan) = &d.plan {
+        let _ = write!(h, "<section class=\"plan\"><h2>The drive on the map</h2>\n<p class=\"muted\">The map's lanes around the drive (OpenDRIVE), ego's path in blue, a dot where each explanation was entered.</p>\n{plan}\n</section>\n");
+    }
     let _ = write!(h, "<section><h2>Recognised contexts over the drive</h2>\n<p class=\"muted\">Shaded: the explanation shown while its context held. Dashed: where a monitor first recognised its context. Grey bar: no context held (⊥).</p>\n{}\n</section>\n", figure(model, d));
     // Outcomes.
     h.push_str("<section><h2>Outcomes</h2><table><tr><th>explanation</th><th>context</th><th>entered</th><th>outcome</th><th>manoeuvre</th><th>lead time</th></tr>\n");

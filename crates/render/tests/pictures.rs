@@ -183,6 +183,7 @@ fn the_report_of_the_nominal_drive_has_the_four_bands_in_order() {
         panels: vec!["p".into()],
         events: &events,
         stats: &mon.stats,
+        plan: None,
     };
     let html = tscx_render::report::html(&m, &drive);
     // Self-contained: no script, no stylesheet or image fetched from anywhere.

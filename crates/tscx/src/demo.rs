@@ -467,6 +467,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
                 &all,
                 &monitor.stats,
                 path,
+                None,
             )?;
             writeln!(stdout, "report of the drive: {path}")?;
         }
@@ -539,6 +540,7 @@ fn headless(
             &all,
             &monitor.stats,
             path,
+            None,
         )?;
     }
     for e in &all {

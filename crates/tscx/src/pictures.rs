@@ -263,6 +263,7 @@ impl Recorder {
         all: &[tscx_monitor::Event],
         stats: &tscx_monitor::Stats,
         out_path: &str,
+        plan: Option<String>,
     ) -> Result<(), Error> {
         // The car the explanations are about: the first binding of `other`.
         let other = all
@@ -326,6 +327,7 @@ impl Recorder {
             panels,
             events: all,
             stats,
+            plan,
         };
         let html = tscx_render::report::html(model, &drive);
         std::fs::write(out_path, html).map_err(|e| format!("cannot write `{out_path}`: {e}"))?;
@@ -356,11 +358,16 @@ pub fn report(c: &Common) -> Result<u8, Error> {
     let mut frame = tscx_monitor::SlotFrame::default();
     let mut events = Vec::new();
     let mut all = Vec::new();
+    // Ego's map-frame path, when a map turns the positions into road coordinates.
+    let mut path: Vec<(f64, (f64, f64))> = Vec::new();
     while let Some(stepped) =
         crate::monitor::next_into(&mut src, &mut monitor, &mut frame, &mut events)?
     {
         if stepped {
             rec.record(&frame);
+            if let Some(road) = &src.road {
+                path.push((frame.t, road.ego_map()));
+            }
         }
         all.extend(events.iter().cloned());
     }
@@ -368,11 +375,139 @@ pub fn report(c: &Common) -> Result<u8, Error> {
     monitor.finish(&mut events);
     all.extend(events);
     let title = format!("{} on {}", spec_path(c)?, c.input.as_deref().unwrap_or("?"));
-    rec.write(&model, title, &all, &monitor.stats, out_path)?;
+    let plan = src
+        .road
+        .as_deref()
+        .and_then(|r| plan_svg(r.network(), &path, &all));
+    rec.write(&model, title, &all, &monitor.stats, out_path, plan)?;
     println!(
         "{out_path}: {} frames, {} events",
         monitor.stats.frames,
         all.len()
     );
     Ok(EXIT_OK)
+}
+
+/// The drive on its map, as SVG: the outer edges and lane lines of every road near ego's
+/// path (sampled every 5 m), the path itself, and a dot where each explanation was
+/// entered. `None` when ego was never on the map.
+pub fn plan_svg(
+    net: &tscx_map::Network,
+    path: &[(f64, (f64, f64))],
+    events: &[tscx_monitor::Event],
+) -> Option<String> {
+    use std::fmt::Write as _;
+    let pts: Vec<(f64, f64, f64)> = (path.iter())
+        .filter(|(_, p)| p.0.is_finite() && p.1.is_finite())
+        .map(|(t, p)| (*t, p.0, p.1))
+        .collect();
+    let first = pts.first()?;
+    let margin = 40.0;
+    let (mut x0, mut x1, mut y0, mut y1) = (first.1, first.1, first.2, first.2);
+    for p in &pts {
+        (x0, x1, y0, y1) = (x0.min(p.1), x1.max(p.1), y0.min(p.2), y1.max(p.2));
+    }
+    let (x0, x1, y0, y1) = (x0 - margin, x1 + margin, y0 - margin, y1 + margin);
+    let w = 1100.0;
+    let k = w / (x1 - x0).max(1.0);
+    let h = ((y1 - y0) * k).clamp(120.0, 900.0);
+    let k = k.min(h / (y1 - y0).max(1.0));
+    let sx = |x: f64| (x - x0) * k;
+    let sy = |y: f64| (y1 - y) * k;
+    let inside = |(x, y): (f64, f64)| x >= x0 && x <= x1 && y >= y0 && y <= y1;
+    let mut svg = format!(
+        "<svg class=\"plan\" xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 {w:.0} {h:.0}\" width=\"{w:.0}\" height=\"{h:.0}\"><rect width=\"100%\" height=\"100%\" fill=\"#cfe3c4\"/>"
+    );
+    for ri in 0..net.road_count() {
+        let len = net.road(ri).length;
+        let n = (len / 5.0).ceil().max(1.0) as usize;
+        // Each edge and line of the road's lanes, as runs of points inside the view.
+        let mut lines: Vec<(bool, Vec<(f64, f64)>)> = Vec::new();
+        for i in 0..=n {
+            let s = len * i as f64 / n as f64;
+            let mut edges: Vec<(f64, bool)> = Vec::new();
+            net.lanes_into(ri, s, |_, kind, a, b| {
+                if kind == "driving" {
+                    edges.push((a, false));
+                    edges.push((b, false));
+                }
+            });
+            edges.sort_by(|a, b| a.0.total_cmp(&b.0));
+            edges.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-6);
+            let last = edges.len().saturating_sub(1);
+            for (j, (t, _)) in edges.iter().enumerate() {
+                let p = net.to_map(ri, s, *t);
+                let dashed = j > 0 && j < last;
+                match lines.get_mut(j) {
+                    Some(l) if l.1.len() < 100_000 => l.1.push(p),
+                    Some(_) => {}
+                    None => lines.push((dashed, vec![p])),
+                }
+            }
+        }
+        for (dashed, line) in &lines {
+            let mut d = String::new();
+            let mut pen = false;
+            for &p in line {
+                if inside(p) {
+                    let _ = write!(
+                        d,
+                        "{}{:.1},{:.1} ",
+                        if pen { "L" } else { "M" },
+                        sx(p.0),
+                        sy(p.1)
+                    );
+                    pen = true;
+                } else {
+                    pen = false;
+                }
+            }
+            if !d.is_empty() {
+                let style = if *dashed {
+                    "stroke=\"#9aa0a8\" stroke-width=\"1\" stroke-dasharray=\"4 4\""
+                } else {
+                    "stroke=\"#4a4f57\" stroke-width=\"2\""
+                };
+                let _ = write!(
+                    svg,
+                    "<path class=\"lane-line\" d=\"{d}\" fill=\"none\" {style}/>"
+                );
+            }
+        }
+    }
+    let mut d = String::new();
+    for (i, p) in pts.iter().enumerate() {
+        let _ = write!(
+            d,
+            "{}{:.1},{:.1} ",
+            if i == 0 { "M" } else { "L" },
+            sx(p.1),
+            sy(p.2)
+        );
+    }
+    let _ = write!(svg, "<path class=\"ego-path\" d=\"{d}\" fill=\"none\" stroke=\"#1f6feb\" stroke-width=\"2.5\"/>");
+    // Labels alternate above and below their dots: entries come close together.
+    for (k, e) in events
+        .iter()
+        .filter(|e| e.kind == tscx_monitor::Kind::Enter)
+        .enumerate()
+    {
+        let dy = if k % 2 == 0 { -8.0 } else { 20.0 };
+        let (Some(t), Some(name)) = (e.t, &e.explanation) else {
+            continue;
+        };
+        let Some(p) = pts
+            .iter()
+            .min_by(|a, b| (a.0 - t).abs().total_cmp(&(b.0 - t).abs()))
+        else {
+            continue;
+        };
+        let _ = write!(
+            svg,
+            "<circle class=\"enter\" cx=\"{:.1}\" cy=\"{:.1}\" r=\"5\" fill=\"#d1242f\"/><text x=\"{:.1}\" y=\"{:.1}\" font-size=\"13\" font-family=\"system-ui, sans-serif\" fill=\"#1d2330\">{} ({t:.1} s)</text>",
+            sx(p.1), sy(p.2), sx(p.1) + 8.0, sy(p.2) + dy, tscx_render::escape(name)
+        );
+    }
+    svg.push_str("</svg>");
+    Some(svg)
 }

@@ -1187,3 +1187,40 @@ explanation e { context S  expectable m  unexpectable n }
         "ego's heading relative to the road reached {worst} rad"
     );
 }
+
+#[test]
+fn the_report_of_a_drive_on_a_map_draws_the_map_and_the_path() {
+    let out = temp("map-report.html", b"");
+    let (code, _, err) = tscx_raw(&[
+        "report",
+        "examples/overtaking.tsc",
+        "--input",
+        SUMO_CSV,
+        "--map",
+        SUMO_MAP,
+        "--out",
+        &out,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let html = std::fs::read_to_string(&out).unwrap();
+    assert!(html.contains("The drive on the map"));
+    // Two edges and the dashed line of the two-lane carriageway, ego's path, and a dot
+    // for each of the three explanations entered.
+    assert_eq!(html.matches("class=\"lane-line\"").count(), 3);
+    assert_eq!(html.matches("class=\"ego-path\"").count(), 1);
+    assert_eq!(html.matches("class=\"enter\"").count(), 3);
+    // Without a map, no plan.
+    let out = temp("plain-report.html", b"");
+    let (code, _, err) = tscx_raw(&[
+        "report",
+        "examples/overtaking.tsc",
+        "--input",
+        &fixture("overtaking-nominal.jsonl"),
+        "--out",
+        &out,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!std::fs::read_to_string(&out)
+        .unwrap()
+        .contains("The drive on the map"));
+}
