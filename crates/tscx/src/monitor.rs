@@ -145,10 +145,29 @@ pub fn frames(c: &Common) -> Result<u8, Error> {
     let road = src.road.as_deref();
     let mut count = 0u64;
     let emit = |frame: &mut SlotFrame, out: &mut std::io::StdoutLock| -> std::io::Result<()> {
-        if let Some(road) = road {
-            road.apply(frame);
+        let Some(road) = road else {
+            return writeln!(out, "{}", frame.to_frame(&layout, "ego").to_json());
+        };
+        // Where each map-frame position lies on the map: OpenDRIVE road and lane, and s
+        // and t along that road's own reference line (an extra field, which readers of
+        // the frame contract ignore).
+        let raw = frame.to_frame(&layout, "ego");
+        road.apply(frame);
+        let mut v = frame.to_frame(&layout, "ego").to_json();
+        let net = road.network();
+        for (o, r) in v["objects"]
+            .as_array_mut()
+            .into_iter()
+            .flatten()
+            .zip(&raw.objects)
+        {
+            if let Some(tscx_model::frame::Value::Vec2(x, y)) = r.get("pos") {
+                if let Some(p) = net.locate(x, y) {
+                    o["odr"] = serde_json::json!({"road": net.road(p.road).id, "lane": p.lane, "s": p.s, "t": p.t});
+                }
+            }
         }
-        writeln!(out, "{}", frame.to_frame(&layout, "ego").to_json())
+        writeln!(out, "{v}")
     };
     loop {
         match &mut src.kind {

@@ -753,6 +753,13 @@ fn frames_show_road_coordinates_and_read_back_to_the_same_events() {
         (Some(-6.4), Some(-3.2), Some(0.0))
     );
     let (ego, van) = (obj(&frames[0], "ego"), obj(&frames[0], "van"));
+    // Each car's place on the map: SUMO's single road, its right lane, s and t.
+    assert_eq!(ego["odr"]["road"], "20");
+    assert_eq!(ego["odr"]["lane"], -2);
+    assert!(
+        (ego["odr"]["s"].as_f64().unwrap() - 30.04).abs() < 0.01,
+        "{ego}"
+    );
     assert!(
         (van["pos"]["x"].as_f64().unwrap() - ego["pos"]["x"].as_f64().unwrap() - 120.18).abs()
             < 0.01
