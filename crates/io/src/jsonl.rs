@@ -571,7 +571,14 @@ impl<R: BufRead> LineReader<R> {
         if self.buf.last() == Some(&b'\r') {
             self.buf.pop();
         }
-        match std::str::from_utf8(&self.buf) {
+        // A UTF-8 byte-order mark before the first line is no part of it (editors and
+        // spreadsheets write one).
+        let text = if self.line_no == 1 {
+            self.buf.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(&self.buf)
+        } else {
+            &self.buf
+        };
+        match std::str::from_utf8(text) {
             Ok(s) => Ok(Some(Line::Text(s))),
             Err(_) => Ok(Some(Line::NotUtf8)),
         }

@@ -184,8 +184,49 @@ impl Event {
         v
     }
 
-    /// One readable line; ANSI colours when `color`.
+    /// The event with every control character in its strings (ids and messages come
+    /// from the data) written as `\u{…}`, so that a text line cannot recolour a terminal
+    /// or forge another line.
+    fn printable(&self) -> Event {
+        let c = |s: &str| -> String {
+            if !s.chars().any(char::is_control) {
+                return s.to_string();
+            }
+            s.chars()
+                .map(|ch| {
+                    if ch.is_control() {
+                        format!("\\u{{{:x}}}", ch as u32)
+                    } else {
+                        ch.to_string()
+                    }
+                })
+                .collect()
+        };
+        let o = |s: &Option<String>| s.as_deref().map(c);
+        let pairs = |b: &[(String, String)]| b.iter().map(|(r, v)| (c(r), c(v))).collect();
+        Event {
+            explanation: o(&self.explanation),
+            context: o(&self.context),
+            binding: pairs(&self.binding),
+            old_binding: pairs(&self.old_binding),
+            manoeuvre: o(&self.manoeuvre),
+            field: o(&self.field),
+            message: o(&self.message),
+            object: o(&self.object),
+            invariant: o(&self.invariant),
+            at: o(&self.at),
+            missing: self.missing.iter().map(|m| c(m)).collect(),
+            ..self.clone()
+        }
+    }
+
+    /// One readable line; ANSI colours when `color`. Control characters in the event's
+    /// strings are escaped.
     pub fn to_text(&self, color: bool) -> String {
+        self.printable().text(color)
+    }
+
+    fn text(&self, color: bool) -> String {
         let paint = |code: &str, s: String| {
             if color {
                 format!("\x1b[{code}m{s}\x1b[0m")

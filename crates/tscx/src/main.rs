@@ -2,6 +2,49 @@
 //! Sequence Charts. A thin command line over the library crates; it is the only place
 //! where errors become reports and exit codes.
 
+/// Output that never panics: `println!` and `eprintln!` of the standard library panic
+/// when the output cannot be written (a closed pipe, a full disk). Here a failed write to
+/// standard output is remembered, and the command ends with it as its error; a failed
+/// write to standard error has nowhere to be reported and is dropped.
+mod output {
+    use std::io::Write;
+    use std::sync::Mutex;
+
+    static FAILED: Mutex<Option<std::io::ErrorKind>> = Mutex::new(None);
+
+    pub fn out(args: std::fmt::Arguments) {
+        let Ok(mut failed) = FAILED.lock() else {
+            return;
+        };
+        if failed.is_some() {
+            return;
+        }
+        let mut o = std::io::stdout().lock();
+        if let Err(e) = o.write_fmt(args).and_then(|()| o.write_all(b"\n")) {
+            *failed = Some(e.kind());
+        }
+    }
+
+    pub fn err(args: std::fmt::Arguments) {
+        let mut e = std::io::stderr().lock();
+        let _ = e.write_fmt(args).and_then(|()| e.write_all(b"\n"));
+    }
+
+    /// Why standard output could not be written, if it could not; flushing it first.
+    pub fn failure() -> Option<std::io::ErrorKind> {
+        let flushed = std::io::stdout().lock().flush().err().map(|e| e.kind());
+        FAILED.lock().ok().and_then(|f| *f).or(flushed)
+    }
+}
+
+macro_rules! println {
+    ($($t:tt)*) => { $crate::output::out(format_args!($($t)*)) };
+}
+
+macro_rules! eprintln {
+    ($($t:tt)*) => { $crate::output::err(format_args!($($t)*)) };
+}
+
 mod analysis;
 mod cli;
 mod demo;
@@ -14,11 +57,25 @@ mod spec;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    match cli::run(std::env::args_os().skip(1).collect()) {
-        Ok(code) => ExitCode::from(code),
-        // A reader that went away (`tscx formulas … | head`) is not an error.
-        Err(cli::Error::Io(e)) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
-        Err(e) => {
+    let result = cli::run(std::env::args_os().skip(1).collect());
+    // A reader that went away (`tscx check … | head -1`) ends the command quietly.
+    let closed = |k: std::io::ErrorKind| k == std::io::ErrorKind::BrokenPipe;
+    match (result, output::failure()) {
+        (Err(cli::Error::Io(e)), _) if closed(e.kind()) => ExitCode::SUCCESS,
+        (_, Some(k)) if closed(k) => ExitCode::SUCCESS,
+        (_, Some(k)) => {
+            eprintln!(
+                "error: cannot write to standard output: {}",
+                std::io::Error::from(k)
+            );
+            ExitCode::from(cli::EXIT_USAGE)
+        }
+        (Ok(code), None) => ExitCode::from(code),
+        (Err(cli::Error::Io(e)), None) => {
+            eprintln!("error: cannot write the output: {e}");
+            ExitCode::from(cli::EXIT_USAGE)
+        }
+        (Err(e), None) => {
             eprintln!("error: {e}");
             ExitCode::from(cli::EXIT_USAGE)
         }

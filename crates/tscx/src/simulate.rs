@@ -60,8 +60,13 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         eprintln!("{out}: {n} frames of scenario `{name}` as a ROS 2 bag (CARLA bridge topics)");
         return Ok(EXIT_OK);
     }
-    let file = std::fs::File::create(out).map_err(|e| format!("cannot write `{out}`: {e}"))?;
-    let mut w = BufWriter::new(file);
+    // `-` is standard output (JSON Lines), for `simulate --out - | monitor --input -`.
+    let sink: Box<dyn Write> = if out == "-" {
+        Box::new(std::io::stdout().lock())
+    } else {
+        Box::new(std::fs::File::create(out).map_err(|e| format!("cannot write `{out}`: {e}"))?)
+    };
+    let mut w = BufWriter::new(sink);
     let mut sim = tscx_sim::Simulation::new(s, c.seed);
     let mut n = 0u64;
     if out.ends_with(".csv") {
@@ -80,7 +85,8 @@ pub fn run(c: &Common) -> Result<u8, Error> {
             n += 1;
         }
     }
-    w.flush()?;
+    w.flush()
+        .map_err(|e| format!("cannot write `{out}`: {e}"))?;
     eprintln!("{out}: {n} frames of scenario `{}`", sim.scenario().name);
     Ok(EXIT_OK)
 }

@@ -250,3 +250,85 @@ fn report_of_a_recorded_drive() {
     let html = std::fs::read_to_string(&out_file).unwrap();
     assert!(html.contains(">ego.v</text>") && html.contains(">van.v</text>"));
 }
+
+#[test]
+fn output_that_cannot_be_written_is_an_error_or_a_quiet_end_never_a_panic() {
+    use std::process::Stdio;
+    let full = || {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .expect("/dev/full")
+    };
+    let cases: [&[&str]; 4] = [
+        &["check", "builtin:overtaking"],
+        &["formulas", "builtin:overtaking"],
+        &[
+            "monitor",
+            "examples/overtaking.tsc",
+            "--input",
+            "tests/fixtures/overtaking-nominal.jsonl",
+        ],
+        &["simulate", "--scenario", "overtaking", "--out", "-"],
+    ];
+    for args in cases {
+        // A full disk: exit 2, and the error says what could not be written.
+        let out = common::command()
+            .args(args)
+            .stdout(full())
+            .stderr(Stdio::piped())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("cannot write") && !err.contains("panicked"),
+            "{args:?}: {err}"
+        );
+        // A reader that goes away after the first line: a quiet end.
+        let mut child = common::command()
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut first = String::new();
+        std::io::BufRead::read_line(
+            &mut std::io::BufReader::new(child.stdout.take().unwrap()),
+            &mut first,
+        )
+        .unwrap();
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+    // Standard error full: no panic, and the command's own result.
+    let out = common::command()
+        .args([
+            "simulate",
+            "--scenario",
+            "overtaking",
+            "--out",
+            &common::temp("full.jsonl").to_string_lossy(),
+        ])
+        .stderr(full())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    // `--out -` is standard output, not a file named `-`.
+    let out = common::command()
+        .args([
+            "simulate",
+            "--scenario",
+            "overtaking",
+            "--duration",
+            "1",
+            "--out",
+            "-",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(String::from_utf8_lossy(&out.stdout).lines().count(), 21);
+    assert!(!common::root().join("-").exists());
+}

@@ -1231,3 +1231,87 @@ fn the_report_of_a_drive_on_a_map_draws_the_map_and_the_path() {
         .unwrap()
         .contains("The drive on the map"));
 }
+
+#[test]
+fn a_byte_order_mark_is_no_part_of_the_first_line_and_control_characters_never_reach_a_terminal() {
+    // JSON Lines and a CSV header with a UTF-8 byte-order mark: frame 1 is read.
+    let lines = nominal_with(|_, l| l);
+    let mut bom = b"\xEF\xBB\xBF".to_vec();
+    bom.extend(lines[..3].join("\n").as_bytes());
+    let input = temp("bom.jsonl", &bom);
+    let (code, out, err) = tscx_raw(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        &input,
+        "--format",
+        "jsonl",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let events = events_of(&out);
+    assert!(of_kind(&events, "bad_frame").is_empty(), "{events:#?}");
+    assert_eq!(of_kind(&events, "enter")[0]["t"], 0.0);
+    let csv =
+        std::fs::read_to_string(root().join("tests/fixtures/highway_overtake_20hz.csv")).unwrap();
+    let mut bom = b"\xEF\xBB\xBF".to_vec();
+    bom.extend(csv.as_bytes());
+    let input = temp("bom.csv", &bom);
+    let (code, with_bom, err) = tscx_raw(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        &input,
+        "--map",
+        "examples/highway-env.toml",
+        "--format",
+        "jsonl",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (_, without, _) = tscx_raw(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        "tests/fixtures/highway_overtake_20hz.csv",
+        "--map",
+        "examples/highway-env.toml",
+        "--format",
+        "jsonl",
+    ]);
+    assert_eq!(with_bom, without);
+    // An id with ESC, CR and LF: escaped in text, so it neither recolours the terminal
+    // nor forges a line; JSON keeps it as it is.
+    let forged = nominal_with(|_, l| {
+        l.replace(
+            "\"id\":\"van\"",
+            "\"id\":\"v\\u001b[31m\\r\\n  9.99  enter FAKE\"",
+        )
+    });
+    let input = temp("forged.jsonl", forged[..3].join("\n").as_bytes());
+    let (code, text, err) = tscx_raw(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        &input,
+        "--format",
+        "text",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!text.contains('\u{1b}') && !text.contains('\r'), "{text:?}");
+    assert_eq!(text.lines().count(), 2, "{text}");
+    assert!(
+        text.contains("other=v\\u{1b}[31m\\u{d}\\u{a}  9.99  enter FAKE"),
+        "{text}"
+    );
+    let (_, json, _) = tscx_raw(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        &input,
+        "--format",
+        "jsonl",
+    ]);
+    assert_eq!(
+        events_of(&json)[0]["binding"]["other"],
+        "v\u{1b}[31m\r\n  9.99  enter FAKE"
+    );
+}
