@@ -77,60 +77,27 @@ fn end_to_end(c: &mut Criterion) {
     let mut g = c.benchmark_group("end_to_end_jsonl");
     g.throughput(Throughput::Elements(lines.len() as u64));
     g.sample_size(20);
-    g.bench_function("decode_and_monitor", |b| {
-        b.iter_batched_ref(
-            || {
-                (
-                    Monitor::new(&m, Options::default()).unwrap(),
-                    Vec::new(),
-                    SlotFrame::default(),
-                )
-            },
-            |(mon, out, f)| {
-                let mut input = tscx_io::Input::jsonl(text.as_bytes());
-                while let Ok(next) = input.next(mon.layout(), f) {
-                    match next {
-                        tscx_io::Next::Frame => {
-                            out.clear();
-                            mon.step(f, out);
-                        }
-                        tscx_io::Next::End => break,
-                        tscx_io::Next::Bad { .. } => unreachable!("the generated frames are valid"),
-                    }
-                }
-            },
-            BatchSize::SmallInput,
-        )
-    });
     // The same drive in an OpenDRIVE map's frame (laid on SUMO's curved motorway): each
     // frame's positions located on the map and its lane lines filled before monitoring.
     let (mapped, stage) = data::on_curved_map(&m, &lines);
-    g.bench_function("decode_map_and_monitor", |b| {
-        b.iter_batched_ref(
-            || {
-                (
-                    Monitor::new(&m, Options::default()).unwrap(),
-                    Vec::new(),
-                    SlotFrame::default(),
-                )
-            },
-            |(mon, out, f)| {
-                let mut input = tscx_io::Input::jsonl(mapped.as_bytes());
-                while let Ok(next) = input.next(mon.layout(), f) {
-                    match next {
-                        tscx_io::Next::Frame => {
-                            stage.apply(f);
-                            out.clear();
-                            mon.step(f, out);
-                        }
-                        tscx_io::Next::End => break,
-                        tscx_io::Next::Bad { .. } => unreachable!("the generated frames are valid"),
-                    }
-                }
-            },
-            BatchSize::SmallInput,
-        )
-    });
+    for (name, text, stage) in [
+        ("decode_and_monitor", &text, None),
+        ("decode_map_and_monitor", &mapped, Some(&stage)),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter_batched_ref(
+                || {
+                    (
+                        Monitor::new(&m, Options::default()).unwrap(),
+                        Vec::new(),
+                        SlotFrame::default(),
+                    )
+                },
+                |(mon, out, f)| data::drive(text, stage, mon, f, out),
+                BatchSize::SmallInput,
+            )
+        });
+    }
     g.bench_function("decode_only", |b| {
         let c = compile(&m).unwrap();
         let mut d = Decoder::default();

@@ -81,36 +81,22 @@ fn main() {
                 black_box(&f);
             }
         }
-        "end-to-end" => {
+        "end-to-end" | "end-to-end-map" => {
             // As in the benchmark: the 2,000 lines over and over, a fresh monitor each time
-            // so that time keeps advancing.
+            // so that time keeps advancing; `-map`: the same drive in an OpenDRIVE map's
+            // frame, located on the map first.
             let text: String = lines.iter().map(|l| format!("{l}\n")).collect();
+            let (text, road) = if stage == "end-to-end-map" {
+                let (mapped, road) = data::on_curved_map(&m, &lines);
+                (mapped, Some(road))
+            } else {
+                (text, None)
+            };
             let mut out = Vec::new();
             let mut f = SlotFrame::default();
             for _ in 0..n.div_ceil(lines.len()) {
                 let mut mon = Monitor::new(&m, Options::default()).expect("compiles");
-                let mut input = tscx_io::Input::jsonl(text.as_bytes());
-                while let Ok(tscx_io::Next::Frame) = input.next(mon.layout(), &mut f) {
-                    out.clear();
-                    mon.step(&f, &mut out);
-                    black_box(&out);
-                }
-            }
-        }
-        "end-to-end-map" => {
-            // The same drive in an OpenDRIVE map's frame, located on the map first.
-            let (text, stage) = data::on_curved_map(&m, &lines);
-            let mut out = Vec::new();
-            let mut f = SlotFrame::default();
-            for _ in 0..n.div_ceil(lines.len()) {
-                let mut mon = Monitor::new(&m, Options::default()).expect("compiles");
-                let mut input = tscx_io::Input::jsonl(text.as_bytes());
-                while let Ok(tscx_io::Next::Frame) = input.next(mon.layout(), &mut f) {
-                    stage.apply(&mut f);
-                    out.clear();
-                    mon.step(&f, &mut out);
-                    black_box(&out);
-                }
+                data::drive(&text, road.as_ref(), &mut mon, &mut f, &mut out);
             }
         }
         other => {

@@ -135,3 +135,23 @@ pub fn on_curved_map(model: &Model, lines: &[String]) -> (String, tscx_io::road:
         .expect("the map stage");
     (text, stage)
 }
+
+/// Read, decode (and, with a map stage, locate) and monitor every line of `text`.
+#[allow(dead_code)]
+pub fn drive(
+    text: &str,
+    stage: Option<&tscx_io::road::RoadStage>,
+    mon: &mut tscx_monitor::Monitor,
+    f: &mut SlotFrame,
+    out: &mut Vec<tscx_monitor::Event>,
+) {
+    let mut input = tscx_io::Input::jsonl(text.as_bytes());
+    while let Ok(tscx_io::Next::Frame) = input.next(mon.layout(), f) {
+        if let Some(stage) = stage {
+            stage.apply(f);
+        }
+        out.clear();
+        mon.step(f, out);
+        std::hint::black_box(&out);
+    }
+}
