@@ -13,7 +13,6 @@ use tscx_monitor::{Event, Kind, Monitor, SlotFrame};
 use tscx_sim::{Scenario, Simulation};
 
 use crate::cli::{Common, Error, EXIT_OK, EXIT_SPEC};
-use crate::monitor::options;
 use crate::spec::{self, Loaded};
 
 /// What the page needs of the spec: every explanation with its context and manoeuvres, as
@@ -266,8 +265,9 @@ fn replay(
         duration: t1 - t0,
         ..Scenario::parse("overtaking", tscx_sim::BUILTIN[0].1).map_err(|e| e.to_string())?
     };
+    let opts = crate::monitor::options_for(model, c);
     let new_monitor = || {
-        crate::monitor::new_monitor(model, Some(file), options(c))
+        crate::monitor::new_monitor(model, Some(file), opts.clone())
             .map_err(|e| Error::Usage(format!("{spec_path}: {e}")))
     };
     let color = std::io::stdout().is_terminal();
@@ -403,8 +403,9 @@ pub fn run(c: &Common) -> Result<u8, Error> {
     if !(speed > 0.0 && speed.is_finite()) {
         return Err(format!("--speed {speed} must be positive").into());
     }
+    let opts = crate::monitor::options_for(&model, c);
     let new_monitor = || {
-        crate::monitor::new_monitor(&model, Some(&file), options(c))
+        crate::monitor::new_monitor(&model, Some(&file), opts.clone())
             .map_err(|e| Error::Usage(format!("{spec_path}: {e}")))
     };
     let color = std::io::stdout().is_terminal();

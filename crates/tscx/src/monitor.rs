@@ -69,15 +69,22 @@ pub fn options(c: &Common) -> Options {
     }
 }
 
-/// A monitor of the model, with the nodes each context implies decided by the solver (a
-/// manoeuvre's onset is its first node the context does not imply) and, given the
-/// spec's file, the places of its invariants for `invalid_frame` events.
+/// The monitor options of the command line, with the nodes each context implies decided
+/// by the solver (a manoeuvre's onset is its first node the context does not imply).
+/// Decided once per command: every monitor of it takes a copy.
+pub fn options_for(model: &tscx_model::Model, c: &Common) -> Options {
+    let mut o = options(c);
+    o.implied = tscx_analysis::implied(model, &tscx_analysis::Options::default());
+    o
+}
+
+/// A monitor of the model; given the spec's file, it names the places of its invariants
+/// in `invalid_frame` events.
 pub fn new_monitor(
     model: &tscx_model::Model,
     file: Option<&tscx_model::SourceFile>,
-    mut options: Options,
+    options: Options,
 ) -> Result<Monitor, tscx_monitor::CompileError> {
-    options.implied = tscx_analysis::implied(model, &tscx_analysis::Options::default());
     let mut m = Monitor::new(model, options)?;
     if let Some(file) = file {
         m.name_places(file);
@@ -91,7 +98,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         Loaded::SpecErrors => return Ok(EXIT_SPEC),
         Loaded::Model(m, f, _) => (m, f),
     };
-    let mut monitor = match new_monitor(&model, Some(&file), options(c)) {
+    let mut monitor = match new_monitor(&model, Some(&file), options_for(&model, c)) {
         Ok(m) => m,
         Err(e) => {
             eprintln!("{path}: error: {e}");

@@ -343,7 +343,7 @@ pub fn report(c: &Common) -> Result<u8, Error> {
         .out
         .as_deref()
         .ok_or_else(|| "report needs --out report.html".to_string())?;
-    let mut opts = crate::monitor::options(c);
+    let mut opts = crate::monitor::options_for(&model, c);
     opts.timing = true;
     let mut monitor = match crate::monitor::new_monitor(&model, None, opts) {
         Ok(m) => m,
