@@ -301,6 +301,22 @@ impl Network {
         }
     }
 
+    /// The lateral positions t of the edges of the driving lanes at `s` of road `ri`, on
+    /// one side (the sign of the lanes' ids) or both, ascending, an edge two lanes share
+    /// once: the lines a picture of the road draws.
+    pub fn driving_edges(&self, ri: usize, s: f64, side: Option<i32>) -> Vec<f64> {
+        let mut edges = Vec::new();
+        self.lanes_into(ri, s, |id, kind, a, b| {
+            if kind == "driving" && side.is_none_or(|d| id.signum() == d) {
+                edges.push(a);
+                edges.push(b);
+            }
+        });
+        edges.sort_by(|a, b| a.total_cmp(b));
+        edges.dedup_by(|a, b| (*a - *b).abs() < 1e-6);
+        edges
+    }
+
     /// Map coordinates of the point at (s, t) of road `ri`.
     pub fn to_map(&self, ri: usize, s: f64, t: f64) -> (f64, f64) {
         let p = self.pose(ri, s);

@@ -203,15 +203,13 @@ fn replay_frame_json(
             continue;
         };
         let dir = net.chain(ri).dir;
-        let mut edges: Vec<f64> = Vec::new();
-        net.lanes_into(ri, s, |id, kind, a, b| {
-            if id.signum() * dir as i32 == side * ch.dir as i32 && kind == "driving" {
-                edges.push(a * dir);
-                edges.push(b * dir);
-            }
-        });
+        // Ego's side of this road, and its edges across ego's direction of travel.
+        let mut edges: Vec<f64> = (net
+            .driving_edges(ri, s, Some(side * (dir * ch.dir) as i32))
+            .iter())
+        .map(|t| t * dir)
+        .collect();
         edges.sort_by(|a, b| a.total_cmp(b));
-        edges.dedup_by(|a, b| (*a - *b).abs() < 1e-6);
         for (i, t) in edges.iter().enumerate() {
             let p = net.to_map(ri, s, t * dir);
             match lines.get_mut(i) {

@@ -425,17 +425,9 @@ pub fn plan_svg(
         let mut lines: Vec<(bool, Vec<(f64, f64)>)> = Vec::new();
         for i in 0..=n {
             let s = len * i as f64 / n as f64;
-            let mut edges: Vec<(f64, bool)> = Vec::new();
-            net.lanes_into(ri, s, |_, kind, a, b| {
-                if kind == "driving" {
-                    edges.push((a, false));
-                    edges.push((b, false));
-                }
-            });
-            edges.sort_by(|a, b| a.0.total_cmp(&b.0));
-            edges.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-6);
+            let edges = net.driving_edges(ri, s, None);
             let last = edges.len().saturating_sub(1);
-            for (j, (t, _)) in edges.iter().enumerate() {
+            for (j, t) in edges.iter().enumerate() {
                 let p = net.to_map(ri, s, *t);
                 let dashed = j > 0 && j < last;
                 match lines.get_mut(j) {
