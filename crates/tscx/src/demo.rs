@@ -118,49 +118,24 @@ fn read_recording(
         road: Vec::new(),
     };
     let mut sf = SlotFrame::default();
-    let keep = |sf: &SlotFrame, rec: &mut Recording, road: Option<&tscx_io::road::RoadStage>| {
+    let road = src.road.take();
+    let mut count = 0;
+    while let Some(read) = crate::monitor::next_raw(
+        &mut src,
+        layout,
+        &mut sf,
+        &mut count,
+        " (left out of the replay)",
+    )? {
+        if !read {
+            continue;
+        }
         let mut on_road = sf.clone();
-        if let Some(r) = road {
+        if let Some(r) = road.as_deref() {
             r.apply(&mut on_road);
         }
         rec.raw.push(sf.clone());
         rec.road.push(on_road);
-    };
-    let road = src.road.take();
-    loop {
-        match &mut src.kind {
-            crate::monitor::FramesKind::Lines(input) => match input.next(layout, &mut sf)? {
-                tscx_io::Next::End => break,
-                tscx_io::Next::Frame => keep(&sf, &mut rec, road.as_deref()),
-                tscx_io::Next::Bad {
-                    line,
-                    field,
-                    message,
-                    ..
-                } => {
-                    eprintln!("line {line}: {field} {message} (left out of the replay)")
-                }
-            },
-            crate::monitor::FramesKind::Bag { source, .. } => {
-                match source.next_item().map_err(|e| e.to_string())? {
-                    None => break,
-                    Some(tscx_ros2::Item::Frame(f)) => match sf.fill(layout, &f) {
-                        Ok(()) => keep(&sf, &mut rec, road.as_deref()),
-                        Err(e) => eprintln!("frame at {} s: {e} (left out of the replay)", f.t),
-                    },
-                    Some(tscx_ros2::Item::Bad { field, message, .. }) => {
-                        eprintln!("{field}: {message} (left out of the replay)")
-                    }
-                    Some(tscx_ros2::Item::Warning(w)) => eprintln!("warning: {w}"),
-                }
-            }
-            #[cfg(feature = "ros2")]
-            crate::monitor::FramesKind::Live { .. } => {
-                return Err("tscx demo --input replays a file; --ros2 shows live topics"
-                    .to_string()
-                    .into())
-            }
-        }
     }
     if rec.raw.is_empty() {
         return Err("the recording has no frame to replay".to_string().into());

@@ -149,8 +149,9 @@ pub fn frames(c: &Common) -> Result<u8, Error> {
     let mut src = open_input(c, &model, &layout)?;
     let mut out = std::io::stdout().lock();
     let mut frame = SlotFrame::default();
-    let road = src.road.as_deref();
-    let mut count = 0u64;
+    // The map is applied here, after reading, so that the frame as read can be shown.
+    let road = src.road.take();
+    let road = road.as_deref();
     let emit = |frame: &mut SlotFrame, out: &mut std::io::StdoutLock| -> std::io::Result<()> {
         let Some(road) = road else {
             return writeln!(out, "{}", frame.to_frame(&layout, "ego").to_json());
@@ -176,51 +177,73 @@ pub fn frames(c: &Common) -> Result<u8, Error> {
         }
         writeln!(out, "{v}")
     };
-    loop {
-        match &mut src.kind {
-            FramesKind::Lines(input) => match input.next(&layout, &mut frame)? {
-                Next::End => break,
-                Next::Frame => emit(&mut frame, &mut out)?,
-                Next::Bad {
-                    line,
-                    field,
-                    message,
-                    ..
-                } => eprintln!(
-                    "line {line}: {}{message}",
-                    if field.is_empty() {
-                        String::new()
-                    } else {
-                        format!("field `{field}`: ")
-                    }
-                ),
-            },
-            FramesKind::Bag { source, .. } => {
-                match source.next_item().map_err(|e| e.to_string())? {
-                    None => break,
-                    Some(tscx_ros2::Item::Frame(f)) => {
-                        count += 1;
-                        match frame.fill(&layout, &f) {
-                            Ok(()) => emit(&mut frame, &mut out)?,
-                            Err(e) => eprintln!("frame {count}: {e}"),
-                        }
-                    }
-                    Some(tscx_ros2::Item::Bad { t, field, message }) => {
-                        count += 1;
-                        eprintln!("message {count} (t = {t:?}): {field}: {message}")
-                    }
-                    Some(tscx_ros2::Item::Warning(w)) => eprintln!("warning: {w}"),
-                }
-            }
-            #[cfg(feature = "ros2")]
-            FramesKind::Live { .. } => {
-                return Err("tscx frames reads files: record the topics to a bag first"
-                    .to_string()
-                    .into())
-            }
+    let mut count = 0;
+    while let Some(read) = next_raw(&mut src, &layout, &mut frame, &mut count, "")? {
+        if read {
+            emit(&mut frame, &mut out)?;
         }
     }
     Ok(EXIT_OK)
+}
+
+/// The next frame of a source as read, before its map, for the commands that show frames
+/// rather than monitor them: `Some(true)` with a frame in `frame`, `Some(false)` for a line
+/// or message that is no frame (reported on standard error, `skipped` appended), `None`
+/// at the end. `count` numbers a bag's frames and messages.
+pub fn next_raw(
+    src: &mut Frames,
+    layout: &tscx_monitor::Layout,
+    frame: &mut SlotFrame,
+    count: &mut u64,
+    skipped: &str,
+) -> Result<Option<bool>, Error> {
+    match &mut src.kind {
+        FramesKind::Lines(input) => Ok(match input.next(layout, frame)? {
+            Next::End => None,
+            Next::Frame => Some(true),
+            Next::Bad {
+                line,
+                field,
+                message,
+                ..
+            } => {
+                let field = if field.is_empty() {
+                    String::new()
+                } else {
+                    format!("field `{field}`: ")
+                };
+                eprintln!("line {line}: {field}{message}{skipped}");
+                Some(false)
+            }
+        }),
+        FramesKind::Bag { source, .. } => {
+            let item = source.next_item().map_err(|e| e.to_string())?;
+            *count += u64::from(item.as_ref().is_some_and(|i| !matches!(i, tscx_ros2::Item::Warning(_))));
+            Ok(match item {
+                None => None,
+                Some(tscx_ros2::Item::Frame(f)) => match frame.fill(layout, &f) {
+                    Ok(()) => Some(true),
+                    Err(e) => {
+                        eprintln!("frame {count} (t = {} s): {e}{skipped}", f.t);
+                        Some(false)
+                    }
+                },
+                Some(tscx_ros2::Item::Bad { t, field, message }) => {
+                    let at = t.map_or(String::new(), |t| format!(" (t = {t} s)"));
+                    eprintln!("message {count}{at}: {field}: {message}{skipped}");
+                    Some(false)
+                }
+                Some(tscx_ros2::Item::Warning(w)) => {
+                    eprintln!("warning: {w}");
+                    Some(false)
+                }
+            })
+        }
+        #[cfg(feature = "ros2")]
+        FramesKind::Live { .. } => {
+            Err("this command reads files: record the topics to a bag first (or monitor them with --ros2)".to_string().into())
+        }
+    }
 }
 
 /// The frames of `--input`, and the map that turns their positions into road
