@@ -381,3 +381,209 @@ fn headline_names_file_line_and_column() {
         "{rendered}"
     );
 }
+
+/// Diagnostics of a whole spec (not BASE plus something), as (code, message, span text, help).
+fn diags_of(src: &str) -> Vec<(String, String, String, String)> {
+    let file = SourceFile::new("t.tsc", src.to_string());
+    load(&file)
+        .diagnostics
+        .iter()
+        .map(|d| {
+            (
+                d.code.to_string(),
+                d.message.clone(),
+                file.snippet(d.span).to_string(),
+                d.help.clone().unwrap_or_default(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn unknown_type() {
+    let src = BASE.replace("v: real [m/s]", "v: float [m/s]");
+    let ds = diags_of(&src);
+    assert_eq!(ds[0].0, "unknown-type", "{ds:#?}");
+    assert_eq!(ds[0].1, "unknown type `float`");
+    assert_eq!(ds[0].2, "float");
+    assert!(ds[0].3.contains("`real`"), "{}", ds[0].3);
+}
+
+#[test]
+fn wrong_arity() {
+    one(
+        &situation("ego.inRange(left, right) > 0"),
+        "wrong-arity",
+        "`inRange` takes 1 argument(s), not 2",
+        "ego.inRange(left, right)",
+        "",
+    );
+}
+
+#[test]
+fn division_by_zero() {
+    let (_, ds) = diags(&situation("ego.v / (safe_dist - 20 m) > 0"));
+    let ds: Vec<_> = ds.into_iter().filter(|d| d.0 != "unused").collect();
+    assert_eq!(ds.len(), 1, "{ds:#?}");
+    assert_eq!(ds[0].0, "division-by-zero");
+    assert_eq!(ds[0].1, "division by zero");
+    assert_eq!(ds[0].2, "(safe_dist - 20 m)");
+}
+
+#[test]
+fn no_ego() {
+    let src = BASE.replace("ego: Car\n", "");
+    let ds = diags_of(&src);
+    let no_ego: Vec<_> = ds.iter().filter(|d| d.0 == "no-ego").collect();
+    assert_eq!(no_ego.len(), 1, "{ds:#?}");
+    assert_eq!(
+        no_ego[0].1,
+        "the spec does not say which class the ego vehicle has"
+    );
+    assert!(no_ego[0].3.contains("`ego: Car`"));
+}
+
+#[test]
+fn missing_context() {
+    one(
+        "situation S { ego in lane right }\nexplanation e { expectable go\n unexpectable stay }\n",
+        "missing-context",
+        "explanation `e` has no context",
+        "e",
+        "context S2",
+    );
+}
+
+#[test]
+fn unknown_situation() {
+    one(
+        "situation S { ego in lane right }\nexplanation e { context S9\n expectable go\n unexpectable stay }\n",
+        "unknown-situation",
+        "no situation is named `S9`",
+        "S9",
+        "did you mean `S`?",
+    );
+}
+
+/// BASE with a symbol dictionary for Car made of `features`.
+fn with_symbols(features: &str) -> String {
+    format!(
+        "{BASE}symbols {{\n  Car {{\n    {features}\n  }}\n}}\n{}",
+        situation("ego in lane right")
+    )
+}
+
+#[test]
+fn unknown_colour() {
+    let ds = diags_of(&with_symbols("colour purpel"));
+    assert_eq!(ds.len(), 1, "{ds:#?}");
+    assert_eq!(ds[0].0, "unknown-colour");
+    assert_eq!(ds[0].1, "unknown colour `purpel`");
+    assert_eq!(ds[0].2, "purpel");
+    assert!(ds[0].3.contains("did you mean `purple`?"), "{}", ds[0].3);
+    assert!(ds[0].3.contains("hex colour"), "{}", ds[0].3);
+}
+
+#[test]
+fn unknown_shape() {
+    let ds = diags_of(&with_symbols("shape lorry"));
+    assert_eq!(ds.len(), 1, "{ds:#?}");
+    assert_eq!(ds[0].0, "unknown-shape");
+    assert_eq!(ds[0].1, "unknown shape `lorry`");
+    assert!(ds[0].3.contains("`truck`"), "{}", ds[0].3);
+}
+
+#[test]
+fn unknown_style() {
+    let src = format!(
+        "{BASE}symbols {{\n  DoubleLane {{\n    line yM dotted\n  }}\n}}\n{}",
+        situation("ego in lane right")
+    );
+    let ds = diags_of(&src);
+    assert_eq!(ds.len(), 1, "{ds:#?}");
+    assert_eq!(ds[0].0, "unknown-style");
+    assert_eq!(ds[0].1, "unknown line style `dotted`");
+    assert_eq!(ds[0].2, "dotted");
+    assert!(ds[0].3.contains("`dashed`"), "{}", ds[0].3);
+}
+
+#[test]
+fn unknown_position() {
+    let ds = diags_of(&with_symbols(
+        "anchor centre at pos\n    blob indicators_left at top yellow",
+    ));
+    assert_eq!(ds.len(), 1, "{ds:#?}");
+    assert_eq!(ds[0].0, "unknown-position");
+    assert_eq!(ds[0].1, "unknown position `top`");
+    assert!(ds[0].3.contains("`front-left`"), "{}", ds[0].3);
+}
+
+#[test]
+fn syntax_in_a_function_range() {
+    let src = BASE.replace("within lca_range\n", "within lca_range of ego\n");
+    let ds = diags_of(&format!("{src}{}", situation("ego in lane right")));
+    assert_eq!(ds.len(), 1, "{ds:#?}");
+    assert_eq!(ds[0].0, "syntax");
+    assert_eq!(
+        ds[0].1,
+        "a function's range is measured from its own object"
+    );
+    assert!(ds[0].3.contains("remove `of …`"), "{}", ds[0].3);
+}
+
+#[test]
+fn syntax_error_of_the_parser_comes_with_its_place() {
+    let src = format!("{BASE}situation S {{ ego in lane }}\n");
+    let ds: Vec<_> = diags_of(&src)
+        .into_iter()
+        .filter(|d| d.0 != "unused")
+        .collect();
+    assert_eq!(ds.len(), 1, "{ds:#?}");
+    assert_eq!(ds[0].0, "syntax");
+    assert_eq!(ds[0].1, "expected a lane name, found `}`");
+    assert_eq!(ds[0].2, "}");
+}
+
+/// The codes the checker can emit: every string literal that opens a
+/// `Diagnostic::error(`, `Diagnostic::warning(` or `unknown(` call in its sources.
+fn emitted_codes() -> Vec<String> {
+    let sources = [
+        include_str!("../src/check/mod.rs"),
+        include_str!("../src/check/declarations.rs"),
+        include_str!("../src/check/nodes.rs"),
+        include_str!("../src/check/expressions.rs"),
+        include_str!("../src/check/charts.rs"),
+        include_str!("../src/lib.rs"),
+    ];
+    let mut codes = Vec::new();
+    for src in sources {
+        for opener in ["Diagnostic::error(", "Diagnostic::warning(", "unknown("] {
+            for (at, _) in src.match_indices(opener) {
+                let rest = src[at + opener.len()..].trim_start();
+                let Some(rest) = rest.strip_prefix('"') else {
+                    continue;
+                };
+                if let Some(end) = rest.find('"') {
+                    codes.push(rest[..end].to_string());
+                }
+            }
+        }
+    }
+    codes.sort();
+    codes.dedup();
+    codes
+}
+
+#[test]
+fn every_code_the_checker_emits_has_a_test_here() {
+    let tests = include_str!("diagnostics.rs");
+    let codes = emitted_codes();
+    assert!(codes.len() >= 29, "{codes:?}");
+    let untested: Vec<&String> = codes
+        .iter()
+        .filter(|c| {
+            !tests.contains(&format!("\"{c}\",")) && !tests.contains(&format!("\"{c}\")"))
+        })
+        .collect();
+    assert!(untested.is_empty(), "codes without a test: {untested:?}");
+}

@@ -197,6 +197,22 @@ impl Diagnostic {
         self
     }
 
+    /// Appends to the help, as when a suggestion needs a word on the syntax.
+    pub fn with_help_suffix(mut self, suffix: impl AsRef<str>) -> Diagnostic {
+        self.help = Some(format!(
+            "{}{}",
+            self.help.unwrap_or_default(),
+            suffix.as_ref()
+        ));
+        self
+    }
+
+    /// Replaces the message, keeping code, span and help.
+    pub fn with_message(mut self, message: impl Into<String>) -> Diagnostic {
+        self.message = message.into();
+        self
+    }
+
     pub fn with_help(mut self, help: impl Into<String>) -> Diagnostic {
         self.help = Some(help.into());
         self
@@ -306,6 +322,20 @@ fn edit_distance(a: &str, b: &str) -> usize {
         prev = cur;
     }
     prev[b.len()]
+}
+
+/// An "unknown X" error: the name not found, with the nearest known name or the list of
+/// known ones as help. Every lookup of a user-written name reports through this, so that
+/// all of them read alike.
+pub fn unknown<'a>(
+    code: &'static str,
+    span: Span,
+    what: &str,
+    name: &str,
+    known: impl IntoIterator<Item = &'a str> + Clone,
+) -> Diagnostic {
+    Diagnostic::error(code, span, format!("unknown {what} `{name}`"))
+        .with_help(suggestion(what, name, known))
 }
 
 /// A help text suggesting the closest known name, or listing what is known.
