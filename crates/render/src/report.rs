@@ -8,8 +8,10 @@ use std::fmt::Write;
 use tscx_model::Model;
 use tscx_monitor::{Event, Kind, Stats};
 
+use crate::style::palette::*;
+use crate::style::{Paint, Rect, Stroke, Text};
 use crate::svg::{escape, Svg};
-use crate::{explanation, FONT, GREEN, RED};
+use crate::{explanation, FONT};
 
 /// One plotted signal over time.
 #[derive(Clone, Debug)]
@@ -115,50 +117,32 @@ pub fn figure(model: &Model, d: &Drive) -> String {
     for (name, a, b) in bands(d.events, t1) {
         let colour = BANDS[names.iter().position(|x| *x == name).unwrap_or(0) % BANDS.len()];
         s.open_group("band", &[("data-explanation", &name)]);
-        s.rect_opacity(
-            x(a),
-            top,
-            (x(b) - x(a)).max(1.0),
-            bottom - top,
-            colour,
-            0.28,
+        s.rect(
+            Rect::new(x(a), top, (x(b) - x(a)).max(1.0), bottom - top),
+            Paint::fill(colour).opacity(0.28),
             "band-area",
         );
         s.text(
-            (x(a) + x(b)) / 2.0,
-            top - 8.0,
+            ((x(a) + x(b)) / 2.0, top - 8.0),
             &name,
-            12.0,
-            "#1d2330",
-            "middle",
+            Text::new(12.0, INK).middle(),
             "band-label",
         );
         s.close_group();
     }
     for (a, b) in uncovered(d.events, t1) {
         s.rect(
-            x(a),
-            bottom + 2.0,
-            (x(b) - x(a)).max(1.0),
-            8.0,
-            0.0,
-            "#8c959f",
-            "none",
-            0.0,
-            "",
+            Rect::new(x(a), bottom + 2.0, (x(b) - x(a)).max(1.0), 8.0),
+            Paint::fill(MUTED),
             "uncovered",
         );
     }
     for e in d.events.iter().filter(|e| e.kind == Kind::Enter) {
         if let Some(t) = e.t {
             s.line(
-                x(t),
-                top,
-                x(t),
-                bottom,
-                "#1d2330",
-                1.2,
-                "5,4",
+                (x(t), top),
+                (x(t), bottom),
+                Stroke::new(INK, 1.2).dash("5,4"),
                 "recognition",
             );
         }
@@ -186,40 +170,37 @@ pub fn figure(model: &Model, d: &Drive) -> String {
         let (lo, hi) = (lo - pad, hi + pad);
         let y = |v: f64| py + panel_h - (v - lo) / (hi - lo) * panel_h;
         s.rect(
-            left,
-            py,
-            w - left - 20.0,
-            panel_h,
-            0.0,
-            "none",
-            "#5d6778",
-            1.0,
-            "",
+            Rect::new(left, py, w - left - 20.0, panel_h),
+            Paint::NONE.stroke(Stroke::new(SLATE, 1.0)),
             "panel",
         );
         let step = nice_step((hi - lo) * 2.0);
         let mut v = (lo / step).ceil() * step;
         while v <= hi + 1e-9 {
-            s.line(left - 4.0, y(v), left, y(v), "#5d6778", 1.0, "", "tick");
-            s.line(left, y(v), w - 20.0, y(v), "#e6e9ee", 0.8, "", "grid");
+            s.line(
+                (left - 4.0, y(v)),
+                (left, y(v)),
+                Stroke::new(SLATE, 1.0),
+                "tick",
+            );
+            s.line(
+                (left, y(v)),
+                (w - 20.0, y(v)),
+                Stroke::new(GRID, 0.8),
+                "grid",
+            );
             s.text(
-                left - 6.0,
-                y(v) + 4.0,
+                (left - 6.0, y(v) + 4.0),
                 &tscx_model::formula::fmt_num((v * 100.0).round() / 100.0),
-                11.0,
-                "#5d6778",
-                "end",
+                Text::new(11.0, SLATE).end(),
                 "tick-label",
             );
             v += step;
         }
         s.text(
-            left + 6.0,
-            py + 14.0,
+            (left + 6.0, py + 14.0),
             title,
-            12.0,
-            "#5d6778",
-            "start",
+            Text::new(12.0, SLATE),
             "panel-title",
         );
         let mut legend_x = w - 30.0;
@@ -242,7 +223,12 @@ pub fn figure(model: &Model, d: &Drive) -> String {
                 pen = true;
             }
             s.path(&path, c, "series");
-            s.text(legend_x, py + 14.0, &ser.name, 12.0, c, "end", "legend");
+            s.text(
+                (legend_x, py + 14.0),
+                &ser.name,
+                Text::new(12.0, c).end(),
+                "legend",
+            );
             legend_x -= 12.0 + 7.0 * ser.name.chars().count() as f64;
         }
     }
@@ -250,25 +236,24 @@ pub fn figure(model: &Model, d: &Drive) -> String {
     let step = nice_step(t1 - t0);
     let mut t = (t0 / step).ceil() * step;
     while t <= t1 + 1e-9 {
-        s.line(x(t), bottom, x(t), bottom + 4.0, "#5d6778", 1.0, "", "tick");
+        s.line(
+            (x(t), bottom),
+            (x(t), bottom + 4.0),
+            Stroke::new(SLATE, 1.0),
+            "tick",
+        );
         s.text(
-            x(t),
-            ay,
+            (x(t), ay),
             &tscx_model::formula::fmt_num((t * 100.0).round() / 100.0),
-            11.0,
-            "#5d6778",
-            "middle",
+            Text::new(11.0, SLATE).middle(),
             "tick-label",
         );
         t += step;
     }
     s.text(
-        w - 20.0,
-        ay + 14.0,
+        (w - 20.0, ay + 14.0),
         "t [s]",
-        11.0,
-        "#5d6778",
-        "end",
+        Text::new(11.0, SLATE).end(),
         "axis-title",
     );
     s.close_group();

@@ -3,6 +3,9 @@
 
 use std::fmt::Write;
 
+use crate::style::palette::*;
+use crate::style::{Paint, Rect, Stroke, Text};
+
 /// Escape text for XML.
 pub fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
@@ -14,14 +17,14 @@ pub fn escape(s: &str) -> String {
 /// The spec's colour names as hex; hex passes through.
 pub fn colour(name: &str) -> &str {
     match name {
-        "blue" => "#1f6feb",
-        "red" => "#d1242f",
-        "green" => "#2e8b3d",
+        "blue" => BLUE,
+        "red" => RED,
+        "green" => GREEN,
         "yellow" => "#f5c211",
         "orange" => "#e8790c",
-        "grey" | "gray" => "#8c959f",
-        "black" => "#1d2330",
-        "white" => "#ffffff",
+        "grey" | "gray" => MUTED,
+        "black" => INK,
+        "white" => WHITE,
         "purple" => "#8250df",
         "brown" => "#8a5a2b",
         "cyan" => "#1b9aaa",
@@ -60,99 +63,72 @@ impl Svg {
         );
     }
 
-    #[allow(clippy::too_many_arguments)]
-    pub fn rect(
-        &mut self,
-        x: f64,
-        y: f64,
-        w: f64,
-        h: f64,
-        r: f64,
-        fill: &str,
-        stroke: &str,
-        sw: f64,
-        dash: &str,
-        class: &str,
-    ) {
-        let dash = if dash.is_empty() {
-            String::new()
-        } else {
-            format!(" stroke-dasharray=\"{dash}\"")
-        };
-        let _ = writeln!(
+    pub fn rect(&mut self, r: Rect, paint: Paint, class: &str) {
+        let Rect { x, y, w, h } = r;
+        let _ = write!(
             self.out,
-            "<rect class=\"{class}\" x=\"{x:.1}\" y=\"{y:.1}\" width=\"{w:.1}\" height=\"{h:.1}\" rx=\"{r:.1}\" fill=\"{fill}\" stroke=\"{stroke}\" stroke-width=\"{sw}\"{dash}/>"
+            "<rect class=\"{class}\" x=\"{x:.1}\" y=\"{y:.1}\" width=\"{w:.1}\" height=\"{h:.1}\""
         );
+        if paint.radius > 0.0 {
+            let _ = write!(self.out, " rx=\"{:.1}\"", paint.radius);
+        }
+        let _ = write!(self.out, " fill=\"{}\"", paint.fill);
+        if paint.opacity < 1.0 {
+            let _ = write!(self.out, " fill-opacity=\"{}\"", paint.opacity);
+        }
+        if paint.stroke.colour != "none" {
+            self.stroke(paint.stroke);
+        }
+        self.out.push_str("/>\n");
     }
 
-    #[allow(clippy::too_many_arguments)]
+    fn stroke(&mut self, s: Stroke) {
+        let _ = write!(
+            self.out,
+            " stroke=\"{}\" stroke-width=\"{}\"",
+            s.colour, s.width
+        );
+        if !s.dash.is_empty() {
+            let _ = write!(self.out, " stroke-dasharray=\"{}\"", s.dash);
+        }
+    }
+
     pub fn line(
         &mut self,
-        x1: f64,
-        y1: f64,
-        x2: f64,
-        y2: f64,
-        stroke: &str,
-        sw: f64,
-        dash: &str,
+        (x1, y1): (f64, f64),
+        (x2, y2): (f64, f64),
+        stroke: Stroke,
         class: &str,
     ) {
-        let dash = if dash.is_empty() {
-            String::new()
-        } else {
-            format!(" stroke-dasharray=\"{dash}\"")
-        };
-        let _ = writeln!(
+        let _ = write!(
             self.out,
-            "<line class=\"{class}\" x1=\"{x1:.1}\" y1=\"{y1:.1}\" x2=\"{x2:.1}\" y2=\"{y2:.1}\" stroke=\"{stroke}\" stroke-width=\"{sw}\"{dash}/>"
+            "<line class=\"{class}\" x1=\"{x1:.1}\" y1=\"{y1:.1}\" x2=\"{x2:.1}\" y2=\"{y2:.1}\""
         );
+        self.stroke(stroke);
+        self.out.push_str("/>\n");
     }
 
     pub fn path(&mut self, d: &str, stroke: &str, class: &str) {
         let _ = writeln!(self.out, "<path class=\"{class}\" d=\"{d}\" fill=\"none\" stroke=\"{stroke}\" stroke-width=\"2\"/>");
     }
 
-    #[allow(clippy::too_many_arguments)]
-    pub fn rect_opacity(
-        &mut self,
-        x: f64,
-        y: f64,
-        w: f64,
-        h: f64,
-        fill: &str,
-        opacity: f64,
-        class: &str,
-    ) {
-        let _ = writeln!(
-            self.out,
-            "<rect class=\"{class}\" x=\"{x:.1}\" y=\"{y:.1}\" width=\"{w:.1}\" height=\"{h:.1}\" fill=\"{fill}\" fill-opacity=\"{opacity}\"/>"
-        );
-    }
-
-    pub fn circle(&mut self, cx: f64, cy: f64, r: f64, fill: &str, stroke: &str, class: &str) {
+    pub fn circle(&mut self, (cx, cy): (f64, f64), r: f64, fill: &str, stroke: &str, class: &str) {
         let _ = writeln!(self.out, "<circle class=\"{class}\" cx=\"{cx:.1}\" cy=\"{cy:.1}\" r=\"{r:.1}\" fill=\"{fill}\" stroke=\"{stroke}\" stroke-width=\"1\"/>");
     }
 
-    #[allow(clippy::too_many_arguments)]
-    pub fn text(
-        &mut self,
-        x: f64,
-        y: f64,
-        s: &str,
-        size: f64,
-        fill: &str,
-        anchor: &str,
-        class: &str,
-    ) {
+    pub fn text(&mut self, (x, y): (f64, f64), s: &str, style: Text, class: &str) {
         let _ = writeln!(
             self.out,
-            "<text class=\"{class}\" x=\"{x:.1}\" y=\"{y:.1}\" font-size=\"{size}\" fill=\"{fill}\" text-anchor=\"{anchor}\">{}</text>",
+            "<text class=\"{class}\" x=\"{x:.1}\" y=\"{y:.1}\" font-size=\"{}\" fill=\"{}\" text-anchor=\"{}\">{}</text>",
+            style.size,
+            style.fill,
+            style.anchor.svg(),
             escape(s)
         );
     }
 
-    /// An arrow from (x1, y1) to (x2, y2) with a filled head.
-    pub fn arrow(&mut self, x1: f64, y1: f64, x2: f64, y2: f64, stroke: &str, class: &str) {
+    /// An arrow from one point to another with a filled head.
+    pub fn arrow(&mut self, (x1, y1): (f64, f64), (x2, y2): (f64, f64), stroke: &str, class: &str) {
         let (dx, dy) = (x2 - x1, y2 - y1);
         let len = (dx * dx + dy * dy).sqrt().max(1e-6);
         let (ux, uy) = (dx / len, dy / len);
@@ -168,13 +144,10 @@ impl Svg {
     }
 
     /// A car seen from above, driving to the right, with its role name on it.
-    #[allow(clippy::too_many_arguments)]
     pub fn car(
         &mut self,
-        cx: f64,
-        cy: f64,
-        l: f64,
-        w: f64,
+        (cx, cy): (f64, f64),
+        (l, w): (f64, f64),
         fill: &str,
         label: &str,
         class: &str,
@@ -183,7 +156,7 @@ impl Svg {
         let (x, y) = (cx - l / 2.0, cy - w / 2.0);
         let _ = writeln!(
             self.out,
-            "<g class=\"{class}\" data-role=\"{}\" data-x=\"{cx:.1}\" data-y=\"{cy:.1}\"><rect x=\"{x:.1}\" y=\"{y:.1}\" width=\"{l:.1}\" height=\"{w:.1}\" rx=\"7\" fill=\"{fill}\" stroke=\"#1d2330\" stroke-width=\"1\"/><rect x=\"{:.1}\" y=\"{:.1}\" width=\"{:.1}\" height=\"{:.1}\" rx=\"3\" fill=\"#ffffff\" fill-opacity=\"0.55\"/>",
+            "<g class=\"{class}\" data-role=\"{}\" data-x=\"{cx:.1}\" data-y=\"{cy:.1}\"><rect x=\"{x:.1}\" y=\"{y:.1}\" width=\"{l:.1}\" height=\"{w:.1}\" rx=\"7\" fill=\"{fill}\" stroke=\"{INK}\" stroke-width=\"1\"/><rect x=\"{:.1}\" y=\"{:.1}\" width=\"{:.1}\" height=\"{:.1}\" rx=\"3\" fill=\"{WHITE}\" fill-opacity=\"0.55\"/>",
             escape(role),
             cx + l * 0.14,
             cy - w * 0.36,
@@ -193,7 +166,7 @@ impl Svg {
         if !label.is_empty() {
             let _ = write!(
                 self.out,
-                "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"11\" fill=\"#ffffff\" text-anchor=\"middle\" font-weight=\"bold\">{}</text>",
+                "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"11\" fill=\"{WHITE}\" text-anchor=\"middle\" font-weight=\"bold\">{}</text>",
                 cx - l * 0.1,
                 cy + 4.0,
                 escape(label)

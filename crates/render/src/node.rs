@@ -1,0 +1,259 @@
+//! One node (a spatial view) drawn in TSC's visual syntax: the invariant node's frame, the
+//! road and its line anchors, nowhere- and somewhere-boxes, velocity arrows, distance lines,
+//! the symbols with their blobs, and the clauses no symbol shows.
+
+use std::collections::BTreeMap;
+
+use tscx_model::ast::SpeedRel;
+use tscx_model::formula::CmpOp;
+use tscx_model::{ElementKind, Model, Node, NodeId, RoleId};
+
+use crate::layout::*;
+use crate::style::palette::*;
+use crate::style::{Paint, Rect, Stroke, Text};
+use crate::svg::Svg;
+use crate::{colour, Picture};
+
+const FRAME: Paint = Paint::fill(WHITE)
+    .stroke(Stroke::new(INK, 1.5))
+    .radius(10.0);
+const LINE_ANCHOR: Stroke = Stroke::new(SLATE, 2.0);
+const NOWHERE_BOX: Paint = Paint::fill(NOWHERE_FILL)
+    .stroke(Stroke::new(RED, 1.5).dash("6,4"))
+    .radius(4.0);
+const CROSS: Stroke = Stroke::new(RED, 3.0);
+const SOMEWHERE_BOX: Paint = Paint::NONE
+    .stroke(Stroke::new(SLATE, 1.2).dash("4,3"))
+    .radius(6.0);
+const DISTANCE: Stroke = Stroke::new(INK, 1.5);
+const DISTANCE_LEAD: Stroke = Stroke::new(MUTED, 1.0).dash("2,3");
+
+/// Draw one node (a spatial view).
+pub fn node(model: &Model, id: NodeId) -> Picture {
+    let n = &model.nodes[id.0];
+    let l = NodeLayout::new(model, n);
+    let mut s = Svg::default();
+    s.open_group("node", &[("data-node", n.name.as_deref().unwrap_or(""))]);
+    frame(&mut s, n, &l);
+    road(&mut s, &l);
+    nowhere_boxes(&mut s, model, n, &l);
+    somewhere_boxes(&mut s, &l);
+    velocities(&mut s, n, &l);
+    distance_lines(&mut s, model, n, &l);
+    symbols(&mut s, model, n, &l);
+    // What no symbol shows, under the canvas.
+    let mut y = l.road_bottom + 18.0;
+    for line in &l.list {
+        s.text((PAD, y), line, Text::new(12.5, INK), "clause");
+        y += LINE_TEXT;
+    }
+    s.close_group();
+    Picture {
+        svg: s.finish(),
+        width: l.width,
+        height: l.height,
+    }
+}
+
+/// The invariant node's frame; its name and duration sit in the bottom corners, clear of
+/// distance lines.
+fn frame(s: &mut Svg, n: &Node, l: &NodeLayout) {
+    let (width, height) = (l.width, l.height);
+    s.rect(
+        Rect::new(2.0, 2.0, width - 4.0, height - 4.0),
+        FRAME,
+        "node-frame",
+    );
+    if let Some(name) = &n.name {
+        let at = (width - PAD, height - 9.0);
+        s.text(at, name, Text::new(12.0, MUTED).end(), "node-name");
+    }
+    if n.min_duration > 0.0 {
+        let d = format!("≥ {} s", tscx_model::formula::fmt_num(n.min_duration));
+        s.text((PAD, height - 9.0), &d, Text::new(13.0, SLATE), "duration");
+    }
+}
+
+/// The road surface, the shoulder when an object is on it, and the line anchors.
+fn road(s: &mut Svg, l: &NodeLayout) {
+    let Some(rd) = &l.road else { return };
+    let w = l.width - 2.0 * PAD;
+    if l.shoulder {
+        let r = Rect::new(PAD, l.line_y(0), w, l.road_bottom - l.line_y(0));
+        s.rect(r, Paint::fill(SHOULDER), "shoulder");
+    }
+    let top = l.line_y(l.n_lines - 1);
+    s.rect(
+        Rect::new(PAD, top, w, l.line_y(0) - top),
+        Paint::fill(ROAD),
+        "road",
+    );
+    for k in 0..l.n_lines {
+        let y = l.line_y(k);
+        let stroke = if rd.styles[k as usize] == "dashed" {
+            LINE_ANCHOR.dash("10,8")
+        } else {
+            LINE_ANCHOR
+        };
+        s.line((PAD, y), (l.width - PAD, y), stroke, "line-anchor");
+        let name = &rd.names[k as usize];
+        s.text(
+            (PAD + 4.0, y - 4.0),
+            name,
+            Text::new(10.0, MUTED),
+            "anchor-name",
+        );
+    }
+}
+
+/// Nowhere-boxes: the region with a crossed-out symbol and what it excludes.
+fn nowhere_boxes(s: &mut Svg, model: &Model, n: &Node, l: &NodeLayout) {
+    let Some(rd) = &l.road else { return };
+    for e in &n.elements {
+        let ElementKind::Nowhere(r) = &e.kind else {
+            continue;
+        };
+        let (Some(a), Some(b)) = (
+            rd.lines.iter().position(|x| *x == r.lo.attr),
+            rd.lines.iter().position(|x| *x == r.hi.attr),
+        ) else {
+            continue;
+        };
+        let centre = l
+            .placed
+            .iter()
+            .find(|p| p.role == r.centre)
+            .map_or(l.width / 2.0, |p| p.x);
+        let (bx0, bx1) = (
+            (centre - SLOT * 0.9).max(PAD + 4.0),
+            (centre + SLOT * 1.6).min(l.width - PAD - 4.0),
+        );
+        let (by0, by1) = (l.line_y(b as i64) + 4.0, l.line_y(a as i64) - 4.0);
+        s.rect(
+            Rect::new(bx0, by0, bx1 - bx0, by1 - by0),
+            NOWHERE_BOX,
+            "nowhere-box",
+        );
+        let (cx, cy) = ((bx0 + bx1) / 2.0, (by0 + by1) / 2.0);
+        let size = (CAR_L * 0.8, CAR_W * 0.8);
+        s.car((cx, cy), size, CROSSED, "", "symbol crossed", "");
+        s.line(
+            (cx - 24.0, cy - 14.0),
+            (cx + 24.0, cy + 14.0),
+            CROSS,
+            "cross",
+        );
+        s.line(
+            (cx - 24.0, cy + 14.0),
+            (cx + 24.0, cy - 14.0),
+            CROSS,
+            "cross",
+        );
+        let class = model.classes[r.class.0].name.to_lowercase();
+        let what = match &r.within {
+            Some(w) => format!("no {class} within {}", length(model, w)),
+            None => format!("no {class}"),
+        };
+        let style = Text::new(11.0, RED).end();
+        s.text((bx1 - 6.0, by0 + 13.0), &what, style, "nowhere-label");
+    }
+}
+
+fn somewhere_boxes(s: &mut Svg, l: &NodeLayout) {
+    for p in l.placed.iter().filter(|p| p.boxed) {
+        let (y0, y1) = (l.line_y(p.band.1) + 3.0, l.line_y(p.band.0) - 3.0);
+        let r = Rect::new(p.x - CAR_L / 2.0 - 12.0, y0, CAR_L + 24.0, y1 - y0);
+        s.rect(r, SOMEWHERE_BOX, "somewhere-box");
+    }
+}
+
+/// Velocity relations: arrow lengths show which is faster; the relation is written on the
+/// arrow of the car it speaks of.
+fn velocities(s: &mut Svg, n: &Node, l: &NodeLayout) {
+    let mut arrows: BTreeMap<RoleId, (f64, Option<&str>)> = BTreeMap::new();
+    for e in &n.elements {
+        let ElementKind::Speed { a, rel, b } = &e.kind else {
+            continue;
+        };
+        let (la, lb, label) = match rel {
+            SpeedRel::Faster => (44.0, 20.0, "faster"),
+            SpeedRel::Slower => (20.0, 44.0, "slower"),
+            SpeedRel::NotFaster => (24.0, 34.0, "not faster"),
+            SpeedRel::NotSlower => (34.0, 24.0, "not slower"),
+        };
+        arrows.insert(*a, (la, Some(label)));
+        arrows.entry(*b).or_insert((lb, None));
+    }
+    for p in &l.placed {
+        if let Some((len, label)) = arrows.get(&p.role) {
+            let x = p.x + CAR_L / 2.0 + 3.0;
+            s.arrow((x, p.y), (x + len, p.y), INK, "velocity");
+            if let Some(label) = label {
+                let style = Text::new(10.0, INK);
+                s.text((x + 2.0, p.y - 5.0), label, style, "velocity-label");
+            }
+        }
+    }
+}
+
+/// Distance lines, stacked above the road: the spatial view's, and raw clauses that say
+/// the same.
+fn distance_lines(s: &mut Svg, model: &Model, n: &Node, l: &NodeLayout) {
+    let mut lines: Vec<(RoleId, RoleId, CmpOp, String)> = Vec::new();
+    for e in &n.elements {
+        match &e.kind {
+            ElementKind::Distance { a, b, op, bound } => {
+                lines.push((*a, *b, *op, bound_text(model, bound)))
+            }
+            ElementKind::Raw | ElementKind::Attribute => {
+                lines.extend(raw_distance(model, &e.clause))
+            }
+            _ => {}
+        }
+    }
+    let mut stacked = 0.0;
+    for (a, b, op, bound) in &lines {
+        let (Some(pa), Some(pb)) = (
+            l.placed.iter().find(|p| p.role == *a),
+            l.placed.iter().find(|p| p.role == *b),
+        ) else {
+            continue;
+        };
+        let y = TOP - 14.0 - stacked;
+        stacked += 16.0;
+        let (x1, x2) = (pa.x, pb.x);
+        s.line((x1, y), (x2, y), DISTANCE, "distance-line");
+        s.line((x1, y - 6.0), (x1, y + 6.0), DISTANCE, "distance-tick");
+        s.line((x2, y - 6.0), (x2, y + 6.0), DISTANCE, "distance-tick");
+        let lead_a = (x1, pa.y - CAR_W / 2.0);
+        let lead_b = (x2, pb.y - CAR_W / 2.0);
+        s.line((x1, y + 6.0), lead_a, DISTANCE_LEAD, "distance-lead");
+        s.line((x2, y + 6.0), lead_b, DISTANCE_LEAD, "distance-lead");
+        let label = format!("{} {bound}", op.symbol());
+        let style = Text::new(13.0, INK).middle();
+        s.text(((x1 + x2) / 2.0, y - 5.0), &label, style, "distance-label");
+    }
+}
+
+/// The objects' symbols in their role colours, with the blobs of the boolean attributes
+/// the node requires on.
+fn symbols(s: &mut Svg, model: &Model, n: &Node, l: &NodeLayout) {
+    let blobs = required_on(model, n);
+    for p in &l.placed {
+        let class = model.roles[p.role.0].class;
+        let sym = &model.symbols.classes[class.0];
+        let name = &model.roles[p.role.0].name;
+        let fill = role_colour(model, p.role);
+        let class = format!("symbol {}", sym.shape);
+        s.car((p.x, p.y), (CAR_L, CAR_W), &fill, name, &class, name);
+        for (r, attr) in &blobs {
+            if *r != p.role {
+                continue;
+            }
+            if let Some((_, at, c)) = sym.blobs.iter().find(|b| b.0 == *attr) {
+                let at = blob_position(at, p.x, p.y);
+                s.circle(at, 6.0, colour(c), BLOB_EDGE, "blob");
+            }
+        }
+    }
+}
