@@ -5,8 +5,8 @@ use std::fmt;
 use std::io::BufRead;
 
 use serde::de::{self, DeserializeSeed, Deserializer, IgnoredAny, MapAccess, SeqAccess, Visitor};
+use tscx_model::layout::{Layout, SlotFrame};
 use tscx_model::Type;
-use tscx_monitor::layout::{Layout, SlotFrame};
 
 /// Lines longer than this are refused (and skipped in bounded memory).
 pub const MAX_LINE: usize = 1 << 20;

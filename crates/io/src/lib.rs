@@ -12,7 +12,7 @@ pub mod write;
 
 use std::io::BufRead;
 
-use tscx_monitor::layout::{Layout, SlotFrame};
+use tscx_model::layout::{Layout, SlotFrame};
 
 pub use jsonl::{DecodeError, Decoder, Line, LineReader, MAX_LINE};
 pub use mapping::{CsvSource, Mapping, MappingError};

@@ -6,8 +6,8 @@ use std::collections::BTreeMap;
 use std::fmt;
 
 use serde::Deserialize;
+use tscx_model::layout::{Layout, SlotFrame};
 use tscx_model::{units, Type};
-use tscx_monitor::layout::{Layout, SlotFrame};
 
 use crate::jsonl::DecodeError;
 

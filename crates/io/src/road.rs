@@ -5,8 +5,8 @@
 
 use serde::Deserialize;
 use tscx_map::{Network, RoadPos};
+use tscx_model::layout::{Layout, SlotFrame};
 use tscx_model::{Model, Type};
-use tscx_monitor::layout::{Layout, SlotFrame};
 
 use crate::mapping::{locate_key, MappingError};
 

@@ -3,8 +3,8 @@
 //! malformed token, a type that does not fit — makes it give up, and the full serde
 //! decoder reads the line instead, so that every error is reported the same way.
 
+use tscx_model::layout::{Layout, SlotFrame};
 use tscx_model::Type;
-use tscx_monitor::layout::{Layout, SlotFrame};
 
 /// Why the fast path stepped aside; the caller falls back to the full decoder.
 pub struct GiveUp;

@@ -10,7 +10,7 @@
 //! from there, if need be, to the full decoder), which decides what it means and reports
 //! its errors. A hit gives the very frame those would give.
 
-use tscx_monitor::layout::{Layout, SlotFrame};
+use tscx_model::layout::{Layout, SlotFrame};
 
 use crate::scan::{Mark, Scan, To};
 

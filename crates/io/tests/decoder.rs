@@ -4,8 +4,8 @@
 use proptest::prelude::*;
 use tscx_io::Decoder;
 use tscx_model::frame::Frame;
+use tscx_model::layout::{Layout, SlotFrame};
 use tscx_model::{load, SourceFile};
-use tscx_monitor::layout::{Layout, SlotFrame};
 
 fn layout() -> Layout {
     let m = load(&SourceFile::new(

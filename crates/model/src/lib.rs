@@ -9,6 +9,7 @@ pub mod check;
 pub mod eval;
 pub mod formula;
 pub mod frame;
+pub mod layout;
 pub mod text;
 pub mod units;
 

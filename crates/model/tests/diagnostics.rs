@@ -581,9 +581,7 @@ fn every_code_the_checker_emits_has_a_test_here() {
     assert!(codes.len() >= 29, "{codes:?}");
     let untested: Vec<&String> = codes
         .iter()
-        .filter(|c| {
-            !tests.contains(&format!("\"{c}\",")) && !tests.contains(&format!("\"{c}\")"))
-        })
+        .filter(|c| !tests.contains(&format!("\"{c}\",")) && !tests.contains(&format!("\"{c}\")")))
         .collect();
     assert!(untested.is_empty(), "codes without a test: {untested:?}");
 }

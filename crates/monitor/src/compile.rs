@@ -12,8 +12,8 @@ use std::collections::HashMap;
 use tscx_model::formula::{CmpOp, Formula, LinExpr, Var};
 use tscx_model::{Chart, ClassId, Model, NodeId, RoleId, Span};
 
-use crate::layout::Layout;
 use crate::tape::Tape;
+use tscx_model::layout::Layout;
 
 /// Bit `r` is set when the conjunct mentions role `r`.
 pub type RoleMask = u64;

@@ -7,8 +7,8 @@ use tscx_model::eval::Truth;
 use tscx_model::formula::CmpOp;
 
 use crate::compile::{Atom, Compiled, CountAtom, Op, Program, MAX_ROLES};
-use crate::layout::SlotFrame;
 use crate::tape::{Tape, TAPE_BINDINGS};
+use tscx_model::layout::SlotFrame;
 
 pub const UNBOUND: u32 = u32::MAX;
 

@@ -9,7 +9,6 @@
 pub mod compile;
 pub mod eval;
 pub mod event;
-pub mod layout;
 pub mod stats;
 pub mod tape;
 pub mod track;
@@ -22,9 +21,9 @@ use tscx_model::{Model, NodeId, SourceFile};
 pub use compile::{compile, CompileError, Compiled};
 use eval::{Binding, ContextVerdict, Evaluator, UNBOUND};
 pub use event::{Event, Kind, OutcomeKind};
-pub use layout::{Layout, SlotFrame};
 pub use stats::Stats;
 use track::Tracker;
+pub use tscx_model::layout::{Layout, SlotFrame};
 
 #[derive(Clone, Debug)]
 pub struct Options {

@@ -16,7 +16,7 @@ use tscx_model::formula::CmpOp;
 
 use crate::compile::{Atom, Compiled, Group, Op, Program, MAX_ROLES};
 use crate::eval::{compare, Binding, ContextVerdict, Evaluator, Val};
-use crate::layout::SlotFrame;
+use tscx_model::layout::SlotFrame;
 
 /// How many variables a tape may have: its variable numbers are `u16`.
 pub const VARS: usize = 1 << 16;

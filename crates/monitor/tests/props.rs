@@ -3,10 +3,10 @@
 use proptest::prelude::*;
 use tscx_model::eval::{Evaluator as Reference, Truth};
 use tscx_model::frame::{Frame, Object, Value};
+use tscx_model::layout::SlotFrame;
 use tscx_model::{load, Chart, Model, NodeId, SourceFile};
 use tscx_monitor::compile::compile;
 use tscx_monitor::eval::{Evaluator, UNBOUND};
-use tscx_monitor::layout::SlotFrame;
 use tscx_monitor::track::Tracker;
 use tscx_monitor::{Coverage, Monitor};
 

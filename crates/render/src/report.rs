@@ -5,6 +5,7 @@
 
 use std::fmt::Write;
 
+use tscx_model::layout::{Layout, SlotFrame};
 use tscx_model::Model;
 use tscx_monitor::{Event, Kind, Stats};
 
@@ -413,4 +414,218 @@ th{{color:#5d6778;font-weight:600}}.expectable{{color:{GREEN}}}.unexpectable{{co
     }
     h.push_str("</section>\n</main></body></html>\n");
     h
+}
+
+/// A `--plot` item that is neither `distance` nor `ID.ATTRIBUTE[.x|.y]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlotError(pub String);
+
+impl std::fmt::Display for PlotError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "--plot: `{}` is not `distance` or ID.ATTRIBUTE[.x|.y]",
+            self.0
+        )
+    }
+}
+
+impl std::error::Error for PlotError {}
+
+/// A plotted signal: `distance` (ego to the explained car, along x) or `ID.ATTR[.x|.y]`.
+enum Signal {
+    Distance,
+    Attr {
+        id: String,
+        attr: String,
+        comp: Option<String>,
+    },
+}
+
+/// The signals of `--plot` (`distance`, `ID.ATTR[.x|.y]`, comma-separated), or the
+/// default figure: distance to the explained car and both lateral positions.
+fn signals(plot: Option<&str>) -> Result<Vec<(Signal, usize, String)>, PlotError> {
+    match plot {
+        None => Ok(vec![
+            (Signal::Distance, 0, "distance ego → other".into()),
+            (
+                Signal::Attr {
+                    id: "ego".into(),
+                    attr: "pos".into(),
+                    comp: Some("y".into()),
+                },
+                1,
+                "ego.pos.y".into(),
+            ),
+            (
+                Signal::Attr {
+                    id: "".into(),
+                    attr: "pos".into(),
+                    comp: Some("y".into()),
+                },
+                1,
+                "other.pos.y".into(),
+            ),
+        ]),
+        Some(list) => list
+            .split(',')
+            .enumerate()
+            .map(|(i, item)| {
+                let item = item.trim();
+                if item == "distance" {
+                    return Ok((Signal::Distance, i, item.to_string()));
+                }
+                let mut parts = item.splitn(3, '.');
+                let (Some(id), Some(attr)) = (parts.next(), parts.next()) else {
+                    return Err(PlotError(item.to_string()));
+                };
+                let comp = parts.next().map(str::to_string);
+                Ok((
+                    Signal::Attr {
+                        id: id.into(),
+                        attr: attr.into(),
+                        comp,
+                    },
+                    i,
+                    item.to_string(),
+                ))
+            })
+            .collect(),
+    }
+}
+
+/// One frame for the figure: its time, every object's position, the custom signals.
+type Sample = (f64, Vec<(String, f64, f64)>, Vec<f64>);
+
+/// Collects what the report's figure plots, frame by frame.
+pub struct Recorder {
+    wanted: Vec<(Signal, usize, String)>,
+    samples: Vec<Sample>,
+    layout: Layout,
+    plot_given: bool,
+}
+
+impl Recorder {
+    /// A recorder of the signals `plot` names (see [`PlotError`] for the syntax), or of
+    /// the default figure.
+    pub fn new(plot: Option<&str>, layout: &Layout) -> Result<Recorder, PlotError> {
+        Ok(Recorder {
+            wanted: signals(plot)?,
+            samples: Vec::new(),
+            layout: layout.clone(),
+            plot_given: plot.is_some(),
+        })
+    }
+
+    fn value(&self, f: &SlotFrame, id: &str, attr: &str, comp: &Option<String>) -> f64 {
+        let Some(o) = f.find(id) else { return f64::NAN };
+        let cl = &self.layout.classes[f.objects[o].class.0];
+        let Some(a) = cl.attr_name.iter().position(|n| n == attr) else {
+            return f64::NAN;
+        };
+        let slot = cl.attr_slot[a] + usize::from(comp.as_deref() == Some("y"));
+        f.slot(o, slot)
+    }
+
+    pub fn record(&mut self, frame: &SlotFrame) {
+        let mut pos = Vec::new();
+        for (i, o) in frame.objects.iter().enumerate() {
+            let cl = &self.layout.classes[o.class.0];
+            if let Some(a) = cl.attr_name.iter().position(|n| n == "pos") {
+                let s = cl.attr_slot[a];
+                pos.push((
+                    frame.id(i).to_string(),
+                    frame.slot(i, s),
+                    frame.slot(i, s + 1),
+                ));
+            }
+        }
+        let custom = self
+            .wanted
+            .iter()
+            .map(|(sig, _, _)| match sig {
+                Signal::Attr { id, attr, comp } if !id.is_empty() => {
+                    self.value(frame, id, attr, comp)
+                }
+                _ => f64::NAN,
+            })
+            .collect();
+        self.samples.push((frame.t, pos, custom));
+    }
+
+    /// The report of the recorded drive, as a self-contained HTML page.
+    pub fn html(
+        &self,
+        model: &Model,
+        title: String,
+        all: &[Event],
+        stats: &Stats,
+        plan: Option<String>,
+    ) -> String {
+        // The car the explanations are about: the first binding of `other`.
+        let other = all
+            .iter()
+            .find_map(|e| {
+                e.binding
+                    .iter()
+                    .find(|(r, _)| r == "other")
+                    .map(|(_, o)| o.clone())
+            })
+            .or_else(|| {
+                self.samples
+                    .first()
+                    .and_then(|s| s.1.iter().find(|p| p.0 != "ego").map(|p| p.0.clone()))
+            })
+            .unwrap_or_default();
+        let find = |pos: &[(String, f64, f64)], id: &str| {
+            pos.iter().find(|p| p.0 == id).map(|p| (p.1, p.2))
+        };
+        let panels: Vec<String> = if self.plot_given {
+            self.wanted.iter().map(|(_, _, n)| n.clone()).collect()
+        } else {
+            vec![
+                format!("distance ego → {other} along x [m]"),
+                "lateral position y [m]".into(),
+            ]
+        };
+        let mut series = Vec::new();
+        for (k, (sig, panel, name)) in self.wanted.iter().enumerate() {
+            let points = self
+                .samples
+                .iter()
+                .map(|(t, pos, custom)| {
+                    let v = match sig {
+                        Signal::Distance => match (find(pos, "ego"), find(pos, &other)) {
+                            (Some(e), Some(o)) => o.0 - e.0,
+                            _ => f64::NAN,
+                        },
+                        Signal::Attr { id, .. } if id.is_empty() => {
+                            find(pos, &other).map_or(f64::NAN, |p| p.1)
+                        }
+                        Signal::Attr { .. } => custom[k],
+                    };
+                    (*t, v)
+                })
+                .collect();
+            let name = match name.as_str() {
+                "other.pos.y" => format!("{other}.pos.y"),
+                "distance ego → other" => format!("distance ego → {other}"),
+                _ => name.clone(),
+            };
+            series.push(Series {
+                name,
+                panel: *panel,
+                points,
+            });
+        }
+        let drive = Drive {
+            title,
+            series,
+            panels,
+            events: all,
+            stats,
+            plan,
+        };
+        html(model, &drive)
+    }
 }

@@ -620,3 +620,12 @@ fn formulas(c: &Common) -> Result<u8, Error> {
     }
     Ok(EXIT_OK)
 }
+
+impl From<tscx_source::SourceError> for Error {
+    fn from(e: tscx_source::SourceError) -> Error {
+        match e {
+            tscx_source::SourceError::Io(e) => Error::Io(e),
+            other => Error::Usage(other.to_string()),
+        }
+    }
+}

@@ -118,15 +118,10 @@ fn read_recording(
         road: Vec::new(),
     };
     let mut sf = SlotFrame::default();
-    let road = src.road.take();
-    let mut count = 0;
-    while let Some(read) = crate::monitor::next_raw(
-        &mut src,
-        layout,
-        &mut sf,
-        &mut count,
-        " (left out of the replay)",
-    )? {
+    let road = src.take_road();
+    while let Some(read) =
+        crate::monitor::next_raw(&mut src, layout, &mut sf, " (left out of the replay)")?
+    {
         if !read {
             continue;
         }
@@ -337,7 +332,7 @@ fn feed(
     sf: &mut SlotFrame,
     frame: &Frame,
     events: &mut Vec<Event>,
-    rec: Option<&mut crate::pictures::Recorder>,
+    rec: Option<&mut tscx_render::report::Recorder>,
 ) {
     match sf.fill(monitor.layout(), frame) {
         Ok(()) => {
@@ -407,7 +402,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         let mut events = Vec::new();
         // The first drive goes into the report, if one is asked for.
         let mut rec = match (&c.report, round) {
-            (Some(_), 1) => Some(crate::pictures::Recorder::new(c, monitor.layout())?),
+            (Some(_), 1) => Some(crate::pictures::recorder(c, monitor.layout())?),
             _ => None,
         };
         let mut all = Vec::new();
@@ -435,14 +430,14 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         }
         if let (Some(r), Some(path)) = (&rec, &c.report) {
             all.extend(events.iter().cloned());
-            r.write(
+            let html = r.html(
                 &model,
                 format!("tscx demo, scenario `{}`", scenario.name),
                 &all,
                 &monitor.stats,
-                path,
                 None,
-            )?;
+            );
+            crate::pictures::write(path, &html)?;
             writeln!(stdout, "report of the drive: {path}")?;
         }
         writeln!(stdout, "— end of the drive; it starts again in 5 s —")?;
@@ -467,7 +462,7 @@ fn live(
             print_event(&mut stdout, e, color)?;
             hub.event(&e.to_json().to_string());
         }
-        src.publish(&events)?;
+        crate::monitor::publish(&src, &events)?;
         if let Some(f) = src.last_frame() {
             hub.frame(&frame_json(f));
         }
@@ -478,7 +473,7 @@ fn live(
         print_event(&mut stdout, e, color)?;
         hub.event(&e.to_json().to_string());
     }
-    src.publish(&events)?;
+    crate::monitor::publish(&src, &events)?;
     Ok(EXIT_OK)
 }
 
@@ -495,7 +490,7 @@ fn headless(
     let mut all = Vec::new();
     let mut events = Vec::new();
     let mut rec = match &c.report {
-        Some(_) => Some(crate::pictures::Recorder::new(c, monitor.layout())?),
+        Some(_) => Some(crate::pictures::recorder(c, monitor.layout())?),
         None => None,
     };
     let started = Instant::now();
@@ -508,14 +503,14 @@ fn headless(
     monitor.finish(&mut events);
     all.extend(events);
     if let (Some(r), Some(path)) = (&rec, &c.report) {
-        r.write(
+        let html = r.html(
             model,
             format!("tscx demo --headless, scenario `{}`", scenario.name),
             &all,
             &monitor.stats,
-            path,
             None,
-        )?;
+        );
+        crate::pictures::write(path, &html)?;
     }
     for e in &all {
         print_event(&mut out, e, color)?;

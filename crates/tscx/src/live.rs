@@ -6,11 +6,19 @@ use crate::cli::Common;
 use crate::cli::Error;
 
 #[cfg(feature = "ros2")]
-pub use tscx_ros2::live::{LiveOptions, LiveSource};
+pub use tscx_ros2::live::LiveOptions;
 
-/// The topic every event goes out on, as the event's JSON in a `std_msgs/String`.
+/// The live ROS 2 settings of the command line.
 #[cfg(feature = "ros2")]
-pub const EVENTS_TOPIC: &str = "/tscx/events";
+pub fn settings(c: &Common) -> Result<tscx_source::LiveSettings, Error> {
+    options(c)
+}
+
+/// Without live ROS 2 support, `--ros2` still opens a source, which says how to get it.
+#[cfg(not(feature = "ros2"))]
+pub fn settings(_: &crate::cli::Common) -> Result<tscx_source::LiveSettings, Error> {
+    Ok(tscx_source::LiveSettings)
+}
 
 #[cfg(not(feature = "ros2"))]
 pub fn unavailable() -> Error {

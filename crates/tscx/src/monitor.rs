@@ -1,10 +1,10 @@
 //! `tscx monitor`: frames in, events out, each event written and flushed as a whole line.
 
-use std::io::{BufRead, IsTerminal, Write};
+use std::io::{IsTerminal, Write};
 use std::time::Instant;
 
-use tscx_io::{Format, Input, Mapping, Next};
 use tscx_monitor::{Event, Monitor, Options, SlotFrame};
+use tscx_source::{Read, Source};
 
 use crate::cli::{spec_path, Common, Error, EXIT_OK, EXIT_SPEC};
 use crate::spec::{self, Loaded};
@@ -118,14 +118,14 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         for e in &events {
             sink.event(e)?;
         }
-        src.publish(&events)?;
+        publish(&src, &events)?;
     }
     events.clear();
     monitor.finish(&mut events);
     for e in &events {
         sink.event(e)?;
     }
-    src.publish(&events)?;
+    publish(&src, &events)?;
     if c.stats {
         let wall = started.elapsed().as_secs_f64();
         if sink.is_text() {
@@ -150,7 +150,7 @@ pub fn frames(c: &Common) -> Result<u8, Error> {
     let mut out = std::io::stdout().lock();
     let mut frame = SlotFrame::default();
     // The map is applied here, after reading, so that the frame as read can be shown.
-    let road = src.road.take();
+    let road = src.take_road();
     let road = road.as_deref();
     let emit = |frame: &mut SlotFrame, out: &mut std::io::StdoutLock| -> std::io::Result<()> {
         let Some(road) = road else {
@@ -177,8 +177,7 @@ pub fn frames(c: &Common) -> Result<u8, Error> {
         }
         writeln!(out, "{v}")
     };
-    let mut count = 0;
-    while let Some(read) = next_raw(&mut src, &layout, &mut frame, &mut count, "")? {
+    while let Some(read) = next_raw(&mut src, &layout, &mut frame, "")? {
         if read {
             emit(&mut frame, &mut out)?;
         }
@@ -186,208 +185,89 @@ pub fn frames(c: &Common) -> Result<u8, Error> {
     Ok(EXIT_OK)
 }
 
+/// The source options of the command line: what to read, through which mapping.
+pub fn source_options(c: &Common) -> Result<tscx_source::Options, Error> {
+    Ok(tscx_source::Options {
+        input: c.input.clone(),
+        format: c.input_format.clone(),
+        map: c.map.clone(),
+        rate: c.rate,
+        live: if c.ros2 {
+            Some(crate::live::settings(c)?)
+        } else {
+            None
+        },
+    })
+}
+
+/// The frames of `--input` (or of live topics with `--ros2`).
+pub fn open_input(
+    c: &Common,
+    model: &tscx_model::Model,
+    layout: &tscx_monitor::Layout,
+) -> Result<Source, Error> {
+    Ok(Source::open(&source_options(c)?, model, layout)?)
+}
+
 /// The next frame of a source as read, before its map, for the commands that show frames
 /// rather than monitor them: `Some(true)` with a frame in `frame`, `Some(false)` for a line
 /// or message that is no frame (reported on standard error, `skipped` appended), `None`
-/// at the end. `count` numbers a bag's frames and messages.
+/// at the end.
 pub fn next_raw(
-    src: &mut Frames,
+    src: &mut Source,
     layout: &tscx_monitor::Layout,
     frame: &mut SlotFrame,
-    count: &mut u64,
     skipped: &str,
 ) -> Result<Option<bool>, Error> {
-    match &mut src.kind {
-        FramesKind::Lines(input) => Ok(match input.next(layout, frame)? {
-            Next::End => None,
-            Next::Frame => Some(true),
-            Next::Bad {
-                line,
-                field,
-                message,
-                ..
-            } => {
+    if src.is_live() {
+        return Err("this command reads files: record the topics to a bag first (or monitor them with --ros2)".to_string().into());
+    }
+    Ok(match src.next_raw(layout, frame)? {
+        Read::End => None,
+        Read::Frame { .. } => Some(true),
+        Read::Warning(w) => {
+            eprintln!("warning: {w}");
+            Some(false)
+        }
+        Read::Bad {
+            number,
+            t,
+            field,
+            message,
+        } => {
+            let at = t.map_or(String::new(), |t| format!(" (t = {t} s)"));
+            if src.reads_lines() {
                 let field = if field.is_empty() {
                     String::new()
                 } else {
                     format!("field `{field}`: ")
                 };
+                let line = number.unwrap_or(0);
                 eprintln!("line {line}: {field}{message}{skipped}");
-                Some(false)
+            } else if let Some(n) = number {
+                eprintln!("message {n}{at}: {field}: {message}{skipped}");
+            } else {
+                let n = src.count();
+                eprintln!("frame {n}{at}: {message}{skipped}");
             }
-        }),
-        FramesKind::Bag { source, .. } => {
-            let item = source.next_item().map_err(|e| e.to_string())?;
-            *count += u64::from(item.as_ref().is_some_and(|i| !matches!(i, tscx_ros2::Item::Warning(_))));
-            Ok(match item {
-                None => None,
-                Some(tscx_ros2::Item::Frame(f)) => match frame.fill(layout, &f) {
-                    Ok(()) => Some(true),
-                    Err(e) => {
-                        eprintln!("frame {count} (t = {} s): {e}{skipped}", f.t);
-                        Some(false)
-                    }
-                },
-                Some(tscx_ros2::Item::Bad { t, field, message }) => {
-                    let at = t.map_or(String::new(), |t| format!(" (t = {t} s)"));
-                    eprintln!("message {count}{at}: {field}: {message}{skipped}");
-                    Some(false)
-                }
-                Some(tscx_ros2::Item::Warning(w)) => {
-                    eprintln!("warning: {w}");
-                    Some(false)
-                }
-            })
+            Some(false)
         }
-        #[cfg(feature = "ros2")]
-        FramesKind::Live { .. } => {
-            Err("this command reads files: record the topics to a bag first (or monitor them with --ros2)".to_string().into())
-        }
-    }
-}
-
-/// The frames of `--input`, and the map that turns their positions into road
-/// coordinates when the mapping names one.
-pub struct Frames {
-    pub kind: FramesKind,
-    pub road: Option<Box<tscx_io::road::RoadStage>>,
-}
-
-impl From<FramesKind> for Frames {
-    fn from(kind: FramesKind) -> Frames {
-        Frames { kind, road: None }
-    }
-}
-
-/// Where frames come from: lines (JSON Lines, CSV) or a ROS 2 bag.
-pub enum FramesKind {
-    Lines(Box<Input<Box<dyn BufRead>>>),
-    Bag {
-        source: Box<tscx_ros2::BagSource>,
-        /// Frames and bad messages so far: the number events carry.
-        count: u64,
-        last: Option<tscx_model::frame::Frame>,
-    },
-    /// Every event also goes out on /tscx/events, from the source's participant.
-    #[cfg(feature = "ros2")]
-    Live {
-        source: Box<crate::live::LiveSource>,
-        count: u64,
-        last: Option<tscx_model::frame::Frame>,
-    },
-}
-
-impl Frames {
-    /// The last frame read, for pictures of it (ROS 2 sources only).
-    pub fn last_frame(&self) -> Option<&tscx_model::frame::Frame> {
-        match &self.kind {
-            FramesKind::Lines(_) => None,
-            FramesKind::Bag { last, .. } => last.as_ref(),
-            #[cfg(feature = "ros2")]
-            FramesKind::Live { last, .. } => last.as_ref(),
-        }
-    }
-
-    /// Send events on to the ROS 2 graph when the frames come from it.
-    pub fn publish(&self, events: &[Event]) -> Result<(), Error> {
-        #[cfg(feature = "ros2")]
-        if let FramesKind::Live { source, .. } = &self.kind {
-            for e in events {
-                source.publish_string(crate::live::EVENTS_TOPIC, &e.to_json().to_string())?;
-            }
-        }
-        let _ = events;
-        Ok(())
-    }
+    })
 }
 
 /// Read the next frame into the monitor; its events replace `events`. `None` at the end;
 /// `Some(true)` when a frame was evaluated, `Some(false)` for a bad line or message
 /// (reported with its number).
 pub fn next_into(
-    src: &mut Frames,
+    src: &mut Source,
     monitor: &mut Monitor,
     frame: &mut SlotFrame,
     events: &mut Vec<Event>,
-) -> std::io::Result<Option<bool>> {
+) -> Result<Option<bool>, Error> {
     events.clear();
-    let road = src.road.as_deref();
-    let (item, count, last) = match &mut src.kind {
-        FramesKind::Lines(src) => return next_line_into(src, road, monitor, frame, events),
-        FramesKind::Bag {
-            source,
-            count,
-            last,
-        } => (
-            source
-                .next_item()
-                .map_err(|e| std::io::Error::other(e.to_string()))?,
-            count,
-            last,
-        ),
-        #[cfg(feature = "ros2")]
-        FramesKind::Live {
-            source,
-            count,
-            last,
-            ..
-        } => (
-            source.next_item().map_err(std::io::Error::other)?,
-            count,
-            last,
-        ),
-    };
-    let Some(item) = item else { return Ok(None) };
-    *count += 1;
-    match item {
-        tscx_ros2::Item::Frame(f) => {
-            let r = match frame.fill(monitor.layout(), &f) {
-                Ok(()) => {
-                    if let Some(road) = road {
-                        road.apply(frame);
-                    }
-                    monitor.step(frame, events);
-                    let bad = events
-                        .first()
-                        .is_some_and(|e| e.kind == tscx_monitor::Kind::BadFrame);
-                    Ok(Some(!bad))
-                }
-                Err(e) => {
-                    monitor.bad_frame(Some(f.t), "", e.to_string(), events);
-                    Ok(Some(false))
-                }
-            };
-            *last = Some(f);
-            r
-        }
-        tscx_ros2::Item::Bad { t, field, message } => {
-            monitor.bad_frame(t, field, message, events);
-            if let Some(e) = events.last_mut() {
-                e.frame = *count;
-            }
-            Ok(Some(false))
-        }
-        tscx_ros2::Item::Warning(message) => {
-            *count -= 1;
-            eprintln!("warning: {message}");
-            Ok(Some(false))
-        }
-    }
-}
-
-fn next_line_into(
-    src: &mut Input<Box<dyn BufRead>>,
-    road: Option<&tscx_io::road::RoadStage>,
-    monitor: &mut Monitor,
-    frame: &mut SlotFrame,
-    events: &mut Vec<Event>,
-) -> std::io::Result<Option<bool>> {
-    match src.next(monitor.layout(), frame)? {
-        Next::End => Ok(None),
-        Next::Frame => {
-            if let Some(road) = road {
-                road.apply(frame);
-            }
+    Ok(match src.next(monitor.layout(), frame)? {
+        Read::End => None,
+        Read::Frame { line } => {
             monitor.step(frame, events);
             // A frame the monitor refuses (time going backwards) is named by its line.
             match events
@@ -395,208 +275,38 @@ fn next_line_into(
                 .filter(|e| e.kind == tscx_monitor::Kind::BadFrame)
             {
                 Some(e) => {
-                    e.frame = src.line();
-                    Ok(Some(false))
+                    if let Some(line) = line {
+                        e.frame = line;
+                    }
+                    Some(false)
                 }
-                None => Ok(Some(true)),
+                None => Some(true),
             }
         }
-        Next::Bad {
-            line,
+        Read::Bad {
+            number,
             t,
             field,
             message,
         } => {
             monitor.bad_frame(t, field, message, events);
-            if let Some(e) = events.last_mut() {
-                e.frame = line;
+            if let (Some(e), Some(n)) = (events.last_mut(), number) {
+                e.frame = n;
             }
-            Ok(Some(false))
+            Some(false)
         }
-    }
-}
-
-/// The frames of `--input`: JSON Lines, or CSV through `--map`.
-pub fn open_input(
-    c: &Common,
-    model: &tscx_model::Model,
-    layout: &tscx_monitor::Layout,
-) -> Result<Frames, Error> {
-    if c.ros2 && c.input.is_none() {
-        return open_live(c, model);
-    }
-    let input = c
-        .input
-        .as_deref()
-        .ok_or_else(|| "monitor needs --input FILE (or - for standard input)".to_string())?;
-    if tscx_ros2::is_bag(input) {
-        return open_bag(c, model, input);
-    }
-    if c.ros2 {
-        return Err("--ros2 reads live topics: leave out --input"
-            .to_string()
-            .into());
-    }
-    let format = match c.input_format.as_deref() {
-        Some("csv") => Format::Csv,
-        Some("jsonl") | Some("json") => Format::Jsonl,
-        Some(other) => {
-            return Err(format!("unknown input format `{other}`: use jsonl or csv").into())
+        Read::Warning(message) => {
+            eprintln!("warning: {message}");
+            Some(false)
         }
-        None if input.ends_with(".csv") => Format::Csv,
-        None => Format::Jsonl,
-    };
-    let reader: Box<dyn BufRead> = if input == "-" {
-        Box::new(std::io::stdin().lock())
-    } else {
-        let f = std::fs::File::open(input).map_err(|e| format!("cannot read `{input}`: {e}"))?;
-        Box::new(std::io::BufReader::with_capacity(1 << 16, f))
-    };
-    let src = match format {
-        Format::Jsonl => {
-            // JSON Lines carry the object model's names: a mapping may only name a map.
-            if let Some(map_path) = c.map.as_deref() {
-                let text = std::fs::read_to_string(map_path)
-                    .map_err(|e| format!("cannot read `{map_path}`: {e}"))?;
-                let mapping = Mapping::parse(map_path, &text, layout).map_err(|e| e.to_string())?;
-                let Some(spec) = &mapping.map else {
-                    return Err(format!("{map_path}: JSON Lines frames carry the object model's names; a mapping for them has only a [map] table (CSV input is what [objects] are for)").into());
-                };
-                if mapping.objects().next().is_some() {
-                    return Err(format!("{map_path}: JSON Lines frames carry their objects; a mapping for them has only a [map] table").into());
-                }
-                let road = road_stage(spec, model, layout, map_path, &text, Vec::new())?;
-                return Ok(Frames {
-                    kind: FramesKind::Lines(Box::new(Input::jsonl(reader))),
-                    road: Some(road),
-                });
-            }
-            Input::jsonl(reader)
-        }
-        Format::Csv => {
-            let map_path = c.map.as_deref().ok_or_else(|| "CSV input needs --map MAPPING.toml: it gives each object its class and each column its attribute".to_string())?;
-            let text = std::fs::read_to_string(map_path)
-                .map_err(|e| format!("cannot read `{map_path}`: {e}"))?;
-            let mapping = Mapping::parse(map_path, &text, layout).map_err(|e| e.to_string())?;
-            let road = match &mapping.map {
-                Some(spec) => {
-                    let roads: Vec<String> = mapping
-                        .objects()
-                        .filter(|(_, c)| !model.classes[c.0].lanes.is_empty())
-                        .map(|(id, _)| id.to_string())
-                        .collect();
-                    Some(road_stage(spec, model, layout, map_path, &text, roads)?)
-                }
-                None => None,
-            };
-            let input = Input::csv(reader, mapping, layout).map_err(|e| format!("{input}: {e}"))?;
-            return Ok(Frames {
-                kind: FramesKind::Lines(Box::new(input)),
-                road,
-            });
-        }
-    };
-    Ok(FramesKind::Lines(Box::new(src)).into())
-}
-
-/// The road stage of a mapping's `[map]` table: the map read (relative to the mapping
-/// file) and resolved against the spec.
-pub fn road_stage(
-    spec: &tscx_io::road::MapSpec,
-    model: &tscx_model::Model,
-    layout: &tscx_monitor::Layout,
-    map_path: &str,
-    text: &str,
-    roads: Vec<String>,
-) -> Result<Box<tscx_io::road::RoadStage>, Error> {
-    let dir = std::path::Path::new(map_path)
-        .parent()
-        .unwrap_or(std::path::Path::new(""));
-    let file = dir.join(&spec.file);
-    let net = tscx_map::load(&file).map_err(|e| e.to_string())?;
-    let default_road = match roads.as_slice() {
-        [one] => Some(one.clone()),
-        _ => None,
-    };
-    let stage =
-        tscx_io::road::RoadStage::new(spec, net, model, layout, map_path, text, default_road)
-            .map_err(|e| e.to_string())?;
-    Ok(Box::new(stage))
-}
-
-fn ros2_mapping(c: &Common, model: &tscx_model::Model) -> Result<tscx_ros2::RosMapping, Error> {
-    let map_path = c.map.as_deref().ok_or_else(|| {
-        "ROS 2 data needs --map MAPPING.toml: it says which topic and field feed which attribute (examples/carla.toml is one for the CARLA bridge)".to_string()
-    })?;
-    let text =
-        std::fs::read_to_string(map_path).map_err(|e| format!("cannot read `{map_path}`: {e}"))?;
-    let mut mapping =
-        tscx_ros2::RosMapping::parse(map_path, &text, model).map_err(|e| e.to_string())?;
-    if let Some(r) = c.rate {
-        if !(r > 0.0 && r <= 1000.0) {
-            return Err(format!("--rate {r} must be between 0 and 1000").into());
-        }
-        mapping.clock = tscx_ros2::Clock::Rate(r);
-    }
-    Ok(mapping)
-}
-
-/// Live ROS 2 topics through a ROS 2 mapping; events go out on /tscx/events.
-fn open_live(c: &Common, model: &tscx_model::Model) -> Result<Frames, Error> {
-    #[cfg(feature = "ros2")]
-    {
-        let mapping = ros2_mapping(c, model)?;
-        let options = crate::live::options(c)?;
-        let mut source = crate::live::LiveSource::open(mapping, options)?;
-        source.string_topic(crate::live::EVENTS_TOPIC)?;
-        Ok(FramesKind::Live {
-            source: Box::new(source),
-            count: 0,
-            last: None,
-        }
-        .into())
-    }
-    #[cfg(not(feature = "ros2"))]
-    {
-        let _ = (c, model);
-        Err(crate::live::unavailable())
-    }
-}
-
-/// A ROS 2 bag through a ROS 2 mapping (`--map`, e.g. examples/carla.toml).
-fn open_bag(c: &Common, model: &tscx_model::Model, input: &str) -> Result<Frames, Error> {
-    let mapping = ros2_mapping(c, model)?;
-    let road = ros2_road(&mapping, model)?;
-    let source = tscx_ros2::BagSource::open(std::path::Path::new(input), mapping)
-        .map_err(|e| e.to_string())?;
-    Ok(Frames {
-        kind: FramesKind::Bag {
-            source: Box::new(source),
-            count: 0,
-            last: None,
-        },
-        road,
     })
 }
 
-/// The road stage of a ROS 2 mapping's `[map]` table.
-pub fn ros2_road(
-    mapping: &tscx_ros2::RosMapping,
-    model: &tscx_model::Model,
-) -> Result<Option<Box<tscx_io::road::RoadStage>>, Error> {
-    let Some(spec) = &mapping.map else {
-        return Ok(None);
-    };
-    let text = std::fs::read_to_string(&mapping.file)
-        .map_err(|e| format!("cannot read `{}`: {e}", mapping.file))?;
-    let layout = tscx_monitor::Layout::new(model);
-    let roads: Vec<String> = (mapping.objects.iter())
-        .filter(|o| {
-            model
-                .class(&o.class)
-                .is_some_and(|c| !model.classes[c.0].lanes.is_empty())
-        })
-        .map(|o| o.id.clone())
-        .collect();
-    road_stage(spec, model, &layout, &mapping.file, &text, roads).map(Some)
+/// Send events on to the ROS 2 graph when the frames come from it.
+pub fn publish(src: &Source, events: &[Event]) -> Result<(), Error> {
+    if src.is_live() {
+        let lines: Vec<String> = events.iter().map(|e| e.to_json().to_string()).collect();
+        src.publish(lines.iter().map(String::as_str))?;
+    }
+    Ok(())
 }

@@ -130,209 +130,18 @@ pub fn explain(c: &Common) -> Result<u8, Error> {
     .into())
 }
 
-/// A plotted signal: `distance` (ego to the explained car, along x) or `ID.ATTR[.x|.y]`.
-enum Signal {
-    Distance,
-    Attr {
-        id: String,
-        attr: String,
-        comp: Option<String>,
-    },
+/// A recorder of the signals of `--plot` for a drive report.
+pub fn recorder(
+    c: &Common,
+    layout: &tscx_monitor::Layout,
+) -> Result<tscx_render::report::Recorder, Error> {
+    tscx_render::report::Recorder::new(c.plot.as_deref(), layout)
+        .map_err(|e| Error::Usage(e.to_string()))
 }
 
-fn signals(c: &Common) -> Result<Vec<(Signal, usize, String)>, Error> {
-    match &c.plot {
-        None => Ok(vec![
-            (Signal::Distance, 0, "distance ego → other".into()),
-            (
-                Signal::Attr {
-                    id: "ego".into(),
-                    attr: "pos".into(),
-                    comp: Some("y".into()),
-                },
-                1,
-                "ego.pos.y".into(),
-            ),
-            (
-                Signal::Attr {
-                    id: "".into(),
-                    attr: "pos".into(),
-                    comp: Some("y".into()),
-                },
-                1,
-                "other.pos.y".into(),
-            ),
-        ]),
-        Some(list) => list
-            .split(',')
-            .enumerate()
-            .map(|(i, item)| {
-                let item = item.trim();
-                if item == "distance" {
-                    return Ok((Signal::Distance, i, item.to_string()));
-                }
-                let mut parts = item.splitn(3, '.');
-                let (Some(id), Some(attr)) = (parts.next(), parts.next()) else {
-                    return Err(Error::Usage(format!(
-                        "--plot: `{item}` is not `distance` or ID.ATTRIBUTE[.x|.y]"
-                    )));
-                };
-                let comp = parts.next().map(str::to_string);
-                Ok((
-                    Signal::Attr {
-                        id: id.into(),
-                        attr: attr.into(),
-                        comp,
-                    },
-                    i,
-                    item.to_string(),
-                ))
-            })
-            .collect(),
-    }
-}
-
-/// One frame for the figure: its time, every object's position, the custom signals.
-type Sample = (f64, Vec<(String, f64, f64)>, Vec<f64>);
-
-/// Collects what the report's figure plots, frame by frame.
-pub struct Recorder {
-    wanted: Vec<(Signal, usize, String)>,
-    samples: Vec<Sample>,
-    layout: tscx_monitor::Layout,
-    plot_given: bool,
-}
-
-impl Recorder {
-    pub fn new(c: &Common, layout: &tscx_monitor::Layout) -> Result<Recorder, Error> {
-        Ok(Recorder {
-            wanted: signals(c)?,
-            samples: Vec::new(),
-            layout: layout.clone(),
-            plot_given: c.plot.is_some(),
-        })
-    }
-
-    fn value(
-        &self,
-        f: &tscx_monitor::SlotFrame,
-        id: &str,
-        attr: &str,
-        comp: &Option<String>,
-    ) -> f64 {
-        let Some(o) = f.find(id) else { return f64::NAN };
-        let cl = &self.layout.classes[f.objects[o].class.0];
-        let Some(a) = cl.attr_name.iter().position(|n| n == attr) else {
-            return f64::NAN;
-        };
-        let slot = cl.attr_slot[a] + usize::from(comp.as_deref() == Some("y"));
-        f.slot(o, slot)
-    }
-
-    pub fn record(&mut self, frame: &tscx_monitor::SlotFrame) {
-        let mut pos = Vec::new();
-        for (i, o) in frame.objects.iter().enumerate() {
-            let cl = &self.layout.classes[o.class.0];
-            if let Some(a) = cl.attr_name.iter().position(|n| n == "pos") {
-                let s = cl.attr_slot[a];
-                pos.push((
-                    frame.id(i).to_string(),
-                    frame.slot(i, s),
-                    frame.slot(i, s + 1),
-                ));
-            }
-        }
-        let custom = self
-            .wanted
-            .iter()
-            .map(|(sig, _, _)| match sig {
-                Signal::Attr { id, attr, comp } if !id.is_empty() => {
-                    self.value(frame, id, attr, comp)
-                }
-                _ => f64::NAN,
-            })
-            .collect();
-        self.samples.push((frame.t, pos, custom));
-    }
-
-    /// Write the report of the recorded drive.
-    pub fn write(
-        &self,
-        model: &tscx_model::Model,
-        title: String,
-        all: &[tscx_monitor::Event],
-        stats: &tscx_monitor::Stats,
-        out_path: &str,
-        plan: Option<String>,
-    ) -> Result<(), Error> {
-        // The car the explanations are about: the first binding of `other`.
-        let other = all
-            .iter()
-            .find_map(|e| {
-                e.binding
-                    .iter()
-                    .find(|(r, _)| r == "other")
-                    .map(|(_, o)| o.clone())
-            })
-            .or_else(|| {
-                self.samples
-                    .first()
-                    .and_then(|s| s.1.iter().find(|p| p.0 != "ego").map(|p| p.0.clone()))
-            })
-            .unwrap_or_default();
-        let find = |pos: &[(String, f64, f64)], id: &str| {
-            pos.iter().find(|p| p.0 == id).map(|p| (p.1, p.2))
-        };
-        let panels: Vec<String> = if self.plot_given {
-            self.wanted.iter().map(|(_, _, n)| n.clone()).collect()
-        } else {
-            vec![
-                format!("distance ego → {other} along x [m]"),
-                "lateral position y [m]".into(),
-            ]
-        };
-        let mut series = Vec::new();
-        for (k, (sig, panel, name)) in self.wanted.iter().enumerate() {
-            let points = self
-                .samples
-                .iter()
-                .map(|(t, pos, custom)| {
-                    let v = match sig {
-                        Signal::Distance => match (find(pos, "ego"), find(pos, &other)) {
-                            (Some(e), Some(o)) => o.0 - e.0,
-                            _ => f64::NAN,
-                        },
-                        Signal::Attr { id, .. } if id.is_empty() => {
-                            find(pos, &other).map_or(f64::NAN, |p| p.1)
-                        }
-                        Signal::Attr { .. } => custom[k],
-                    };
-                    (*t, v)
-                })
-                .collect();
-            let name = match name.as_str() {
-                "other.pos.y" => format!("{other}.pos.y"),
-                "distance ego → other" => format!("distance ego → {other}"),
-                _ => name.clone(),
-            };
-            series.push(tscx_render::report::Series {
-                name,
-                panel: *panel,
-                points,
-            });
-        }
-        let drive = tscx_render::report::Drive {
-            title,
-            series,
-            panels,
-            events: all,
-            stats,
-            plan,
-        };
-        let html = tscx_render::report::html(model, &drive);
-        std::fs::write(out_path, html).map_err(|e| format!("cannot write `{out_path}`: {e}"))?;
-        Ok(())
-    }
+/// Write a page or picture, naming the file when that fails.
+pub fn write(path: &str, content: &str) -> Result<(), Error> {
+    std::fs::write(path, content).map_err(|e| format!("cannot write `{path}`: {e}").into())
 }
 
 pub fn report(c: &Common) -> Result<u8, Error> {
@@ -354,7 +163,7 @@ pub fn report(c: &Common) -> Result<u8, Error> {
     };
     let mut src = crate::monitor::open_input(c, &model, monitor.layout())?;
     let layout = monitor.layout().clone();
-    let mut rec = Recorder::new(c, &layout)?;
+    let mut rec = recorder(c, &layout)?;
     let mut frame = tscx_monitor::SlotFrame::default();
     let mut events = Vec::new();
     let mut all = Vec::new();
@@ -365,7 +174,7 @@ pub fn report(c: &Common) -> Result<u8, Error> {
     {
         if stepped {
             rec.record(&frame);
-            if let Some(road) = &src.road {
+            if let Some(road) = src.road() {
                 path.push((frame.t, road.ego_map()));
             }
         }
@@ -375,11 +184,9 @@ pub fn report(c: &Common) -> Result<u8, Error> {
     monitor.finish(&mut events);
     all.extend(events);
     let title = format!("{} on {}", spec_path(c)?, c.input.as_deref().unwrap_or("?"));
-    let plan = src
-        .road
-        .as_deref()
-        .and_then(|r| plan_svg(r.network(), &path, &all));
-    rec.write(&model, title, &all, &monitor.stats, out_path, plan)?;
+    let plan = src.road().and_then(|r| plan_svg(r.network(), &path, &all));
+    let html = rec.html(&model, title, &all, &monitor.stats, plan);
+    write(out_path, &html)?;
     println!(
         "{out_path}: {} frames, {} events",
         monitor.stats.frames,

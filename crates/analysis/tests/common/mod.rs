@@ -5,10 +5,10 @@
 use tscx_analysis::Finding;
 use tscx_model::eval::Truth;
 use tscx_model::frame::Frame;
+use tscx_model::layout::SlotFrame;
 use tscx_model::{Model, SourceFile};
 use tscx_monitor::compile::compile;
 use tscx_monitor::eval::{Binding, Evaluator, UNBOUND};
-use tscx_monitor::layout::SlotFrame;
 use tscx_monitor::track::Tracker;
 
 pub fn load_file(path: &str) -> (Model, SourceFile) {

@@ -3,9 +3,9 @@
 
 use std::collections::HashMap;
 
-use tscx_model::formula::{Comp, Field};
-use tscx_model::frame::{Frame, Value};
-use tscx_model::{ClassId, Model, Type};
+use crate::formula::{Comp, Field};
+use crate::frame::{Frame, Value};
+use crate::{ClassId, Model, Type};
 
 #[derive(Clone, Debug)]
 pub struct ClassLayout {
@@ -260,7 +260,7 @@ impl SlotFrame {
     /// The frame in the JSON Lines contract, as the monitor sees it: a missing signal
     /// (NaN) is left out, a boolean slot is `true` or `false`.
     pub fn to_frame(&self, layout: &Layout, ego: &str) -> Frame {
-        use tscx_model::frame::Object;
+        use crate::frame::Object;
         let objects = (0..self.objects.len())
             .map(|o| {
                 let row = self.objects[o];
