@@ -18,7 +18,7 @@ fn paper_model(c: &mut Criterion) {
     g.throughput(Throughput::Elements(1));
     // V(σ, E): the four context monitors on one frame.
     g.bench_function("contexts_per_frame", |b| {
-        let mut ev = Evaluator::new(&compiled);
+        let mut ev = Evaluator::new(&compiled).expect("the tapes build");
         let mut out = vec![Default::default(); compiled.contexts.len()];
         // The frames in turn, without a division per frame (a 64-bit one costs about a
         // third of what is being measured).
@@ -59,7 +59,7 @@ fn scaled(c: &mut Criterion) {
     g.sample_size(20);
     g.throughput(Throughput::Elements(1));
     g.bench_function("contexts_per_frame", |b| {
-        let mut ev = Evaluator::new(&compiled);
+        let mut ev = Evaluator::new(&compiled).expect("the tapes build");
         let mut out = vec![Default::default(); compiled.contexts.len()];
         b.iter(|| {
             ev.begin_frame();

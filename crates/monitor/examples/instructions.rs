@@ -32,13 +32,14 @@ fn main() {
     let c = compile(&m).expect("the case study compiles");
     let (lines, frames) = data::frames(&m, 2000);
     if std::env::var_os("TAPE_DUMP").is_some() {
-        for t in &c.tapes {
+        let ev = Evaluator::new(&c).expect("the tapes build");
+        for t in &ev.tapes().groups {
             eprintln!("{t:#?}");
         }
     }
     match stage.as_str() {
         "contexts" => {
-            let mut ev = Evaluator::new(&c);
+            let mut ev = Evaluator::new(&c).expect("the tapes build");
             let mut out = vec![Default::default(); c.contexts.len()];
             for f in frames.iter().cycle().take(n) {
                 ev.begin_frame();
@@ -64,7 +65,7 @@ fn main() {
             let m = data::model(&data::scaled_spec());
             let c = compile(&m).expect("the scaled spec compiles");
             let f = data::scaled_frame(&c);
-            let mut ev = Evaluator::new(&c);
+            let mut ev = Evaluator::new(&c).expect("the tapes build");
             let mut out = vec![Default::default(); c.contexts.len()];
             for _ in 0..n {
                 ev.begin_frame();

@@ -12,7 +12,6 @@ use std::collections::HashMap;
 use tscx_model::formula::{CmpOp, Formula, LinExpr, Var};
 use tscx_model::{Chart, ClassId, Model, NodeId, RoleId, Span};
 
-use crate::tape::Tape;
 use tscx_model::layout::Layout;
 
 /// Bit `r` is set when the conjunct mentions role `r`.
@@ -205,11 +204,6 @@ pub struct Compiled {
     /// Contexts that bind the same roles in the same order, evaluated together: one
     /// enumeration of bindings, and each shared atom evaluated once per binding.
     pub groups: Vec<Group>,
-    /// The straight-line program of each group, for frames with few bindings.
-    pub tapes: Vec<Tape>,
-    /// Per explanation, the straight-line program of every node its manoeuvres use,
-    /// each reported under its own index: tracking evaluates them under one binding.
-    pub manoeuvre_tapes: Vec<Tape>,
     /// Every class invariant, checked on every object of its class in every frame.
     pub invariants: Vec<CompiledInvariant>,
     /// The invariants' short comparisons, in one flat list.
@@ -398,9 +392,7 @@ pub fn compile(model: &Model) -> Result<Compiled, CompileError> {
             })
             .collect();
     }
-    let mut compiled = Compiled {
-        tapes: Vec::new(),
-        manoeuvre_tapes: Vec::new(),
+    let compiled = Compiled {
         groups,
         role_anchor,
         role_class: model.roles.iter().map(|r| r.class).collect(),
@@ -413,33 +405,6 @@ pub fn compile(model: &Model) -> Result<Compiled, CompileError> {
         invariants,
         invariant_checks,
     };
-    compiled.tapes = compiled
-        .groups
-        .iter()
-        .map(|g| Tape::build(&compiled, g))
-        .collect();
-    compiled.manoeuvre_tapes = compiled
-        .manoeuvres
-        .iter()
-        .map(|ms| {
-            let mut nodes = Vec::new();
-            for (_, _, chart) in ms {
-                chart.nodes(&mut nodes);
-            }
-            let roots: Vec<(usize, usize)> = nodes.iter().map(|&n| (n, n)).collect();
-            Tape::of_nodes(&compiled, &roots)
-        })
-        .collect();
-    let signals = (compiled.tapes.iter())
-        .chain(&compiled.manoeuvre_tapes)
-        .map(Tape::signals)
-        .max();
-    if let Some(n) = signals.filter(|&n| n > crate::tape::VARS) {
-        return Err(CompileError::Unsupported(format!(
-            "a context or its manoeuvres read {n} distinct signals of their roles; the monitor supports {}",
-            crate::tape::VARS
-        )));
-    }
     Ok(compiled)
 }
 

@@ -12,6 +12,7 @@ pub mod event;
 pub mod stats;
 pub mod tape;
 pub mod track;
+pub mod value;
 
 use std::time::Instant;
 
@@ -121,7 +122,7 @@ pub struct Monitor {
 impl Monitor {
     pub fn new(model: &Model, options: Options) -> Result<Monitor, CompileError> {
         let compiled = compile(model)?;
-        let mut eval = Evaluator::new(&compiled);
+        let mut eval = Evaluator::new(&compiled)?;
         eval.exact = options.exact || options.hysteresis > 0.0;
         let n = compiled.contexts.len();
         let implied = (0..n)
@@ -317,7 +318,7 @@ impl Monitor {
                 let [a, b, d] = chk.terms;
                 let v = chk.k + a.0 * s(a.1) + b.0 * s(b.1) + d.0 * s(d.1);
                 // NaN (a missing signal) breaks nothing: unknown is not false.
-                if !v.is_nan() && eval::compare(v, chk.op).truth == Truth::from_bool(chk.negated) {
+                if !v.is_nan() && value::compare(v, chk.op).truth == Truth::from_bool(chk.negated) {
                     broken.push((chk.invariant, o));
                 }
             }
@@ -606,7 +607,6 @@ impl Monitor {
                 self.cached - 1
             }
         };
-        let tape = &self.compiled.manoeuvre_tapes[ei];
         let cache = &mut self.truth_cache[slot].1;
         if self.instances[k]
             .trackers
@@ -615,7 +615,7 @@ impl Monitor {
         {
             // Every node of the explanation's manoeuvres at once. A node holds only when
             // it is known to hold: unknown is not performed.
-            self.eval.node_truths(&self.compiled, tape, f, &b, |n, t| {
+            self.eval.node_truths(&self.compiled, ei, f, &b, |n, t| {
                 cache[n] = Some(t == Truth::True)
             });
         }

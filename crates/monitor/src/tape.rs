@@ -14,12 +14,52 @@
 use tscx_model::eval::Truth;
 use tscx_model::formula::CmpOp;
 
-use crate::compile::{Atom, Compiled, Group, Op, Program, MAX_ROLES};
-use crate::eval::{compare, Binding, ContextVerdict, Evaluator, Val};
+use crate::compile::{Atom, CompileError, Compiled, Group, Op, Program, MAX_ROLES};
+use crate::value::{self, compare, Binding, ContextVerdict, Val};
 use tscx_model::layout::SlotFrame;
 
 /// How many variables a tape may have: its variable numbers are `u16`.
 pub const VARS: usize = 1 << 16;
+
+/// Every tape of a compiled model: one per group of contexts, for frames with few
+/// bindings, and one per explanation with every node its manoeuvres use, each reported
+/// under its own index (tracking evaluates them under one binding).
+#[derive(Debug, Default)]
+pub struct Tapes {
+    pub groups: Vec<Tape>,
+    pub manoeuvres: Vec<Tape>,
+}
+
+impl Tapes {
+    /// The tapes of `compiled`; refused when one reads more signals than a tape's
+    /// variable buffer holds.
+    pub fn build(compiled: &Compiled) -> Result<Tapes, CompileError> {
+        let groups: Vec<Tape> = compiled
+            .groups
+            .iter()
+            .map(|g| Tape::build(compiled, g))
+            .collect();
+        let manoeuvres: Vec<Tape> = compiled
+            .manoeuvres
+            .iter()
+            .map(|ms| {
+                let mut nodes = Vec::new();
+                for (_, _, chart) in ms {
+                    chart.nodes(&mut nodes);
+                }
+                let roots: Vec<(usize, usize)> = nodes.iter().map(|&n| (n, n)).collect();
+                Tape::of_nodes(compiled, &roots)
+            })
+            .collect();
+        let signals = groups.iter().chain(&manoeuvres).map(Tape::signals).max();
+        if let Some(n) = signals.filter(|&n| n > VARS) {
+            return Err(CompileError::Unsupported(format!(
+                "a context or its manoeuvres read {n} distinct signals of their roles; the monitor supports {VARS}"
+            )));
+        }
+        Ok(Tapes { groups, manoeuvres })
+    }
+}
 
 /// The variables of one binding, by a tape's variable number. The buffer has room for
 /// every number a `u16` can hold, so that no read needs a bounds check; the pages no
@@ -544,7 +584,7 @@ impl Tape {
         };
         let centre = b[ca.centre as usize % MAX_ROLES];
         let region = (x.at(r.lo), x.at(r.hi), centre, x.at(r.centre_x));
-        Evaluator::count_truth(ca, f, region)
+        value::count_truth(ca, f, region)
     }
 
     /// A long linear atom's value.
@@ -585,7 +625,7 @@ impl Tape {
         }
         for r in &self.counts {
             if let Atom::Count(ca) = &c.atoms[r.atom as usize] {
-                atoms[i] = Evaluator::count(ca, f, b);
+                atoms[i] = value::count(ca, f, b);
             }
             i += 1;
         }
@@ -710,7 +750,7 @@ fn distance(c: &Compiled, f: &SlotFrame, b: &Binding, unique: bool) -> f64 {
     if unique {
         0.0
     } else {
-        Evaluator::distance(c, f, b)
+        value::distance(c, f, b)
     }
 }
 

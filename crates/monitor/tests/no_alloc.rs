@@ -60,7 +60,7 @@ fn decoding_evaluating_and_tracking_do_not_allocate_per_frame() {
             f
         })
         .collect();
-    let mut ev = tscx_monitor::eval::Evaluator::new(&c);
+    let mut ev = tscx_monitor::eval::Evaluator::new(&c).expect("the tapes build");
     let mut out = vec![Default::default(); c.contexts.len()];
     ev.contexts(&c, &frames[0], &mut out);
     let n = count(|| {

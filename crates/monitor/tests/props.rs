@@ -106,7 +106,7 @@ fn check_frame(m: &Model, f: &Frame) -> Result<(), TestCaseError> {
     let mut sf = SlotFrame::default();
     sf.fill(&c.layout, f).expect("lays out");
     for (exact, joint) in [(false, false), (true, false), (false, true), (true, true)] {
-        let mut ev = Evaluator::new(&c);
+        let mut ev = Evaluator::new(&c).expect("the tapes build");
         ev.exact = exact;
         ev.begin_frame();
         let mut all = vec![Default::default(); c.contexts.len()];
@@ -151,7 +151,7 @@ fn check_tape(m: &Model, f: &Frame) -> Result<(), TestCaseError> {
     let mut sf = SlotFrame::default();
     sf.fill(&c.layout, f).expect("lays out");
     let run = |tape: bool, exact: bool| {
-        let mut ev = Evaluator::new(&c);
+        let mut ev = Evaluator::new(&c).expect("the tapes build");
         ev.tape = tape;
         ev.exact = exact;
         ev.begin_frame();
@@ -204,7 +204,7 @@ fn check_node_tapes(m: &Model, f: &Frame) -> Result<(), TestCaseError> {
     let mut sf = SlotFrame::default();
     sf.fill(&c.layout, f).expect("lays out");
     let Some(ego) = sf.ego else { return Ok(()) };
-    let mut ev = Evaluator::new(&c);
+    let mut ev = Evaluator::new(&c).expect("the tapes build");
     let cars = sf.by_class[c.role_class[1].0].clone();
     let roads = sf.by_class[c.role_class[2].0].clone();
     for &other in cars
@@ -215,9 +215,9 @@ fn check_node_tapes(m: &Model, f: &Frame) -> Result<(), TestCaseError> {
         for &lane in roads.iter().chain([&UNBOUND]) {
             let mut b = [UNBOUND; tscx_monitor::compile::MAX_ROLES];
             (b[0], b[1], b[2]) = (ego as u32, other, lane);
-            for tape in &c.manoeuvre_tapes {
+            for ei in 0..c.manoeuvres.len() {
                 let mut got = Vec::new();
-                ev.node_truths(&c, tape, &sf, &b, |n, t| got.push((n, t)));
+                ev.node_truths(&c, ei, &sf, &b, |n, t| got.push((n, t)));
                 prop_assert!(!got.is_empty());
                 for (n, t) in got {
                     let want = ev.node(&c, n, &sf, &b).truth;
@@ -451,7 +451,7 @@ proptest! {
         let implied = |n: usize| implied_model(c.node_origin[n]);
         for (j, (mi, _, chart)) in c.manoeuvres[0].iter().enumerate() {
             let mut tracker = Tracker::new(chart, &min, &implied);
-            let mut ev = Evaluator::new(&c);
+            let mut ev = Evaluator::new(&c).expect("the tapes build");
             let mut sf = SlotFrame::default();
             let mchart = &m.manoeuvres[*mi].chart;
             let rb = reference.bindings(&frames[0], &m.chart_roles(mchart))[0].clone();

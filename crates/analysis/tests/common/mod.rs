@@ -59,7 +59,7 @@ pub fn monitor_contexts(model: &Model, frame: &Frame) -> Vec<(String, Truth)> {
     let c = compile(model).expect("compiles");
     let mut sf = SlotFrame::default();
     sf.fill(&c.layout, frame).expect("the witness lays out");
-    let mut ev = Evaluator::new(&c);
+    let mut ev = Evaluator::new(&c).expect("the tapes build");
     ev.exact = true;
     ev.begin_frame();
     (0..c.contexts.len())
@@ -93,7 +93,7 @@ pub fn monitor_completes(model: &Model, frames: &[Frame], manoeuvre: &str) -> bo
         .expect("the manoeuvre belongs to an explanation");
     let min = |n: usize| c.nodes[n].min_duration;
     let mut tracker = Tracker::new(&chart, &min, &|_| false);
-    let mut ev = Evaluator::new(&c);
+    let mut ev = Evaluator::new(&c).expect("the tapes build");
     let mut sf = SlotFrame::default();
     let mut done = None;
     for (k, f) in frames.iter().enumerate() {
