@@ -7,7 +7,7 @@ use std::time::Instant;
 use tscx_analysis::{Analysis, Kind, Options};
 use tscx_model::{Model, SourceFile};
 
-use crate::cli::{spec_path, Common, Error, EXIT_OK, EXIT_SPEC};
+use crate::args::{spec_path, Common, Error, EXIT_OK, EXIT_SPEC};
 use crate::spec::{self, Loaded};
 
 fn options(c: &Common) -> Options {

@@ -1,158 +1,437 @@
-//! Argument parsing and the commands.
+//! The command line, from one definition: every option once ([`OPTIONS`]: its names,
+//! value and help) and every command once ([`COMMANDS`]: its synopsis, what it does, the
+//! options it uses). The parser, `tscx help COMMAND`, the refusal of options a command
+//! does not use, the shell completions and the man page are all made from these tables.
 
 use std::ffi::OsString;
-use std::io::Write;
 
-use crate::spec::{self, Loaded};
+use crate::args::{Common, Error, Format, EXIT_OK};
 
-pub const EXIT_OK: u8 = 0;
-pub const EXIT_SPEC: u8 = 1;
-pub const EXIT_USAGE: u8 = 2;
-
-const USAGE: &str = "\
-tscx — context-aware, ante-hoc explanations of driving behaviour from Traffic Sequence Charts
-
-Usage:
-  tscx check SPEC [--param NAME=VALUE]... [--format text|json] [--strict]
-             [--emit-smt2 DIR] [--extra-objects N] [--overlap-objects N] [--no-analysis]
-      Check a spec: names, types, linearity, explanations; then analyse it with the SMT
-      solver: overlapping contexts, vacuous nodes, sequences that need a jump, ambiguous
-      manoeuvres, situations of the domain no context covers, manoeuvres that cannot
-      start from their context, lanes of unordered width; each with a witness or the
-      clauses that contradict each other.
-      --strict makes overlaps errors; --overlap-objects 1 also looks for contexts that
-      hold at once for different objects (two cars ahead). Exit 0 clean or warnings only, 1 errors, 2 usage
-      or I/O error.
-  tscx formulas SPEC [--param NAME=VALUE]... [--format text|json]
-      Print every context and every manoeuvre as a formula in the paper's notation.
-  tscx monitor SPEC --input FILE|- [--map MAPPING.toml] [--input-format jsonl|csv]
-               [--format jsonl|text] [--events FILE] [--every-frame] [--horizon S]
-               [--debounce S] [--hysteresis M] [--stats] [--param NAME=VALUE]...
-      Recognise contexts in a stream of frames; print enter, leave, rebind, uncovered,
-      uncovered_unknown, covered, outcome (expectable, unexpectable, none, with onset
-      and lead time), unknown, invalid_frame and bad_frame events (docs/events.md). JSON Lines frames by default; a .csv input is read through --map, and so
-      is a ROS 2 bag (.mcap or a rosbag2 directory; examples/carla.toml for the CARLA
-      bridge). With --ros2 [--domain N] [--discovery localhost|network] [--idle S] the
-      frames come from live ROS 2 topics, and every event goes out on /tscx/events
-      (std_msgs/String, the event's JSON). Live topics need a build with --features ros2.
-
-  tscx frames SPEC --input FILE|- [--map MAPPING.toml] [--input-format jsonl|csv]
-      Print the frames as the monitor sees them, JSON Lines in the frame contract: the
-      mapping applied, positions in road coordinates when the mapping names a map.
-
-  tscx simulate --scenario NAME|FILE.toml [--rate 20] [--duration S] [--seed N] --out FILE
-      Run the embedded overtaking simulator; writes JSON Lines frames, CSV when FILE ends
-      in .csv, a ROS 2 bag of the CARLA bridge's topics when it ends in .mcap. With
-      --ros2 [--speed 1.0] [--wait S] it publishes those topics live instead.
-      Scenarios: overtaking, overtake-right, abort, blocked, noisy.
-  tscx demo [--scenario NAME] [--spec FILE] [--port 8080] [--bind ADDR] [--speed 1.0]
-            [--headless] [--debounce S] [--hysteresis M] [--input FILE [--map M]]
-      Simulate at real time × speed, monitor every frame, and serve a live page with the
-      explanations as they appear (http://127.0.0.1:8080/). --headless runs as fast as
-      possible without a server and prints the event summary. --input replays a
-      recording (JSON Lines, CSV or a ROS 2 bag, through --map) on the page, with a
-      scrubber, and with the map's real lanes when the mapping names one.
-
-  tscx render SPEC --out DIR [--png]
-      Draw every node, chart and explanation as SVG (and PNG), with an index.html gallery.
-  tscx explain SPEC NAME
-      An explanation, manoeuvre, situation or node as text, with its formula.
-  tscx report SPEC --input TRACE [--map MAPPING.toml] --out report.html [--plot SIGNALS]
-      A self-contained HTML drive report: the paper's evaluation figure, events, outcomes
-      with lead times, uncovered stretches, statistics and the pictures shown.
-
-SPEC is a .tsc file; `builtin:overtaking` is the paper's case study built into tscx.
-";
-
-/// A usage or I/O error: exit code 2.
-#[derive(Debug)]
-pub enum Error {
-    Usage(String),
-    Io(std::io::Error),
+/// One option.
+pub struct Opt {
+    pub long: &'static str,
+    pub short: Option<char>,
+    /// The value's placeholder, `None` for a flag.
+    pub value: Option<&'static str>,
+    /// A valid value, for the tests that parse every option.
+    #[cfg_attr(not(test), allow(dead_code))]
+    pub example: &'static str,
+    pub help: &'static str,
 }
 
-impl std::fmt::Display for Error {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Error::Usage(s) => f.write_str(s),
-            Error::Io(e) => write!(f, "{e}"),
+/// One command.
+pub struct Command {
+    pub name: &'static str,
+    /// The synopsis lines, without the leading `tscx `.
+    pub synopsis: &'static str,
+    pub about: &'static str,
+    /// Long names of the options it uses (without `--`).
+    pub options: &'static [&'static str],
+}
+
+const fn opt(
+    long: &'static str,
+    value: Option<&'static str>,
+    example: &'static str,
+    help: &'static str,
+) -> Opt {
+    Opt {
+        long,
+        short: None,
+        value,
+        example,
+        help,
+    }
+}
+
+const fn short(o: Opt, c: char) -> Opt {
+    Opt {
+        short: Some(c),
+        ..o
+    }
+}
+
+pub const OPTIONS: &[Opt] = &[
+    opt("param", Some("NAME=VALUE"), "safe_dist=25", "override a parameter of the spec (repeatable)"),
+    opt("format", Some("text|json"), "json", "output format: text for people, json (JSON Lines) for programs"),
+    opt("strict", None, "", "overlapping contexts are errors, not warnings"),
+    opt("emit-smt2", Some("DIR"), "smt2", "write every solver query as SMT-LIB 2 into DIR"),
+    opt("extra-objects", Some("N"), "1", "objects beyond the roles in the coverage check (default 1)"),
+    opt("overlap-objects", Some("N"), "1", "also look for contexts that hold at once for N more objects"),
+    opt("no-analysis", None, "", "check names and types only; skip the SMT analysis"),
+    short(opt("input", Some("FILE|-"), "drive.jsonl", "the frames: JSON Lines, CSV, a ROS 2 bag (.mcap or rosbag2 directory), - for standard input"), 'i'),
+    opt("map", Some("MAPPING.toml"), "mapping.toml", "how CSV columns or ROS 2 topics become attributes, and an optional OpenDRIVE map"),
+    opt("input-format", Some("jsonl|csv"), "jsonl", "the input's format when its name does not say"),
+    opt("events", Some("FILE"), "events.jsonl", "write events to FILE instead of standard output"),
+    opt("every-frame", None, "", "a verdict report for every frame, with exact robustness"),
+    opt("horizon", Some("S"), "10", "seconds after leaving a context within which its manoeuvre must complete (default 10)"),
+    opt("debounce", Some("S"), "0.2", "seconds a context must hold before it is entered"),
+    opt("hysteresis", Some("M"), "0.3", "robustness margin a context must lose by before it is left"),
+    opt("stats", None, "", "frames, events and time per frame at the end"),
+    opt("rate", Some("HZ"), "20", "frames per second (simulator), or frames cut at this rate from ROS 2 data"),
+    opt("ros2", None, "", "live ROS 2 topics (needs a build with --features ros2)"),
+    opt("domain", Some("N"), "0", "ROS_DOMAIN_ID, 0 to 232"),
+    opt("discovery", Some("localhost|network"), "localhost", "where DDS discovery reaches (default localhost)"),
+    opt("idle", Some("S"), "3", "end after S seconds without a message, once one has come"),
+    opt("wait", Some("S"), "10", "seconds to wait for subscribers before publishing"),
+    opt("scenario", Some("NAME|FILE.toml"), "overtaking", "a built-in scenario (overtaking, overtake-right, abort, blocked, noisy) or a scenario file"),
+    opt("duration", Some("S"), "5", "seconds to simulate"),
+    opt("seed", Some("N"), "7", "seed of the simulator's noise"),
+    short(opt("out", Some("FILE|DIR"), "out", "where to write"), 'o'),
+    opt("speed", Some("X"), "2", "times real time"),
+    opt("spec", Some("FILE"), "builtin:overtaking", "the spec to explain with (default: the case study)"),
+    opt("port", Some("PORT"), "8080", "the dashboard's port (default 8080)"),
+    opt("bind", Some("ADDR"), "127.0.0.1", "the dashboard's address (default 127.0.0.1)"),
+    opt("headless", None, "", "no server: run as fast as possible and print the summary"),
+    opt("report", Some("FILE.html"), "report.html", "also write the drive report"),
+    opt("png", None, "", "PNG beside every SVG"),
+    opt("plot", Some("SIGNALS"), "distance,ego.v", "the report's figure: distance and ID.ATTR[.x|.y], comma-separated"),
+];
+
+const MONITOR_OPTIONS: &[&str] = &[
+    "param",
+    "format",
+    "input",
+    "map",
+    "input-format",
+    "events",
+    "every-frame",
+    "horizon",
+    "debounce",
+    "hysteresis",
+    "stats",
+    "rate",
+    "ros2",
+    "domain",
+    "discovery",
+    "idle",
+];
+
+pub const COMMANDS: &[Command] = &[
+    Command {
+        name: "check",
+        synopsis: "check SPEC [--param NAME=VALUE]... [--format text|json] [--strict]\n           [--emit-smt2 DIR] [--extra-objects N] [--overlap-objects N] [--no-analysis]",
+        about: "Check a spec: names, types, linearity, explanations; then analyse it with the SMT solver: overlapping contexts, vacuous nodes, sequences that need a jump, ambiguous manoeuvres, situations of the domain no context covers, manoeuvres that cannot start from their context, lanes of unordered width; each with a witness or the clauses that contradict each other. Exit 0 clean or warnings only, 1 errors, 2 usage or I/O error.",
+        options: &["param", "format", "strict", "emit-smt2", "extra-objects", "overlap-objects", "no-analysis"],
+    },
+    Command {
+        name: "formulas",
+        synopsis: "formulas SPEC [--param NAME=VALUE]... [--format text|json]",
+        about: "Print every context and every manoeuvre as a formula in the paper's notation; nodes a context implies are marked.",
+        options: &["param", "format"],
+    },
+    Command {
+        name: "monitor",
+        synopsis: "monitor SPEC --input FILE|- [--map MAPPING.toml] [--input-format jsonl|csv]\n             [--format jsonl|text] [--events FILE] [--every-frame] [--horizon S]\n             [--debounce S] [--hysteresis M] [--stats] [--rate HZ] [--param NAME=VALUE]...\n     monitor SPEC --ros2 --map MAPPING.toml [--domain N] [--discovery localhost|network] [--idle S]",
+        about: "Recognise contexts in a stream of frames; print enter, leave, rebind, uncovered, uncovered_unknown, covered, outcome (expectable, unexpectable, none, with onset and lead time), unknown, invalid_frame and bad_frame events (docs/events.md). JSON Lines frames by default; a .csv input is read through --map, and so is a ROS 2 bag (.mcap or a rosbag2 directory; examples/carla.toml for the CARLA bridge). With --ros2 the frames come from live ROS 2 topics, and every event goes out on /tscx/events (std_msgs/String, the event's JSON).",
+        options: MONITOR_OPTIONS,
+    },
+    Command {
+        name: "frames",
+        synopsis: "frames SPEC --input FILE|- [--map MAPPING.toml] [--input-format jsonl|csv] [--rate HZ]",
+        about: "Print the frames as the monitor sees them, JSON Lines in the frame contract (docs/frames.md): the mapping applied, positions in road coordinates when the mapping names a map.",
+        options: &["param", "input", "map", "input-format", "rate"],
+    },
+    Command {
+        name: "simulate",
+        synopsis: "simulate --scenario NAME|FILE.toml [--rate 20] [--duration S] [--seed N] --out FILE|-\n     simulate --scenario NAME --ros2 [--speed 1.0] [--wait S] [--domain N] [--discovery localhost|network]",
+        about: "Run the embedded overtaking simulator; writes JSON Lines frames, CSV when FILE ends in .csv, a ROS 2 bag of the CARLA bridge's topics when it ends in .mcap. With --ros2 it publishes those topics live instead.",
+        options: &["scenario", "rate", "duration", "seed", "out", "ros2", "speed", "wait", "domain", "discovery"],
+    },
+    Command {
+        name: "demo",
+        synopsis: "demo [--scenario NAME] [--spec FILE] [--port 8080] [--bind ADDR] [--speed 1.0]\n          [--headless] [--report FILE.html] [--debounce S] [--hysteresis M]\n     demo --input FILE [--map MAPPING.toml] [--spec FILE]",
+        about: "Simulate at real time × speed, monitor every frame, and serve a live page with the explanations as they appear (http://127.0.0.1:8080/). --headless runs as fast as possible without a server and prints the event summary. --input replays a recording (JSON Lines, CSV or a ROS 2 bag, through --map) on the page, with a scrubber, and with the map's real lanes when the mapping names one.",
+        options: &["param", "scenario", "spec", "port", "bind", "speed", "headless", "horizon", "debounce", "hysteresis", "report", "seed", "duration", "rate", "ros2", "map", "domain", "discovery", "idle", "input", "input-format"],
+    },
+    Command {
+        name: "render",
+        synopsis: "render SPEC --out DIR [--png] [--param NAME=VALUE]...",
+        about: "Draw every node, chart and explanation as SVG (and PNG), with an index.html gallery.",
+        options: &["param", "out", "png"],
+    },
+    Command {
+        name: "explain",
+        synopsis: "explain SPEC NAME [--param NAME=VALUE]...",
+        about: "An explanation, manoeuvre, situation or node as text, with its formula.",
+        options: &["param"],
+    },
+    Command {
+        name: "report",
+        synopsis: "report SPEC --input TRACE [--map MAPPING.toml] --out report.html [--plot SIGNALS]",
+        about: "A self-contained HTML drive report: the paper's evaluation figure, events, outcomes with lead times, uncovered stretches, statistics and the pictures shown.",
+        options: &["param", "input", "map", "input-format", "out", "plot", "horizon", "debounce", "hysteresis", "rate"],
+    },
+    Command {
+        name: "help",
+        synopsis: "help [COMMAND]",
+        about: "This text, or one command's usage and options.",
+        options: &[],
+    },
+    Command {
+        name: "completions",
+        synopsis: "completions bash|zsh|fish",
+        about: "A completion script for the shell, on standard output.",
+        options: &[],
+    },
+    Command {
+        name: "man",
+        synopsis: "man",
+        about: "The manual page, in roff, on standard output (tscx man > tscx.1).",
+        options: &[],
+    },
+];
+
+const HEAD: &str =
+    "tscx — context-aware, ante-hoc explanations of driving behaviour from Traffic Sequence Charts";
+const FOOT: &str =
+    "SPEC is a .tsc file; `builtin:overtaking` is the paper's case study built into tscx.";
+
+pub fn command(name: &str) -> Option<&'static Command> {
+    COMMANDS.iter().find(|c| c.name == name)
+}
+
+pub fn option(long: &str) -> Option<&'static Opt> {
+    OPTIONS.iter().find(|o| o.long == long)
+}
+
+/// Text wrapped at `width` columns, each line indented.
+fn wrap(text: &str, indent: usize, width: usize) -> String {
+    let pad = " ".repeat(indent);
+    let mut out = String::new();
+    let mut line = String::new();
+    for word in text.split_whitespace() {
+        if !line.is_empty() && indent + line.chars().count() + 1 + word.chars().count() > width {
+            out.push_str(&pad);
+            out.push_str(&line);
+            out.push('\n');
+            line.clear();
+        }
+        if !line.is_empty() {
+            line.push(' ');
+        }
+        line.push_str(word);
+    }
+    if !line.is_empty() {
+        out.push_str(&pad);
+        out.push_str(&line);
+        out.push('\n');
+    }
+    out
+}
+
+/// A command's synopses, each one line: a line of `synopsis` that does not start with the
+/// command's name continues the one before.
+fn synopses(c: &Command) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for l in c.synopsis.lines().map(str::trim) {
+        match out.last_mut() {
+            Some(last) if !l.starts_with(c.name) => {
+                last.push(' ');
+                last.push_str(l);
+            }
+            _ => out.push(l.to_string()),
         }
     }
+    out
 }
 
-impl From<String> for Error {
-    fn from(s: String) -> Error {
-        Error::Usage(s)
+fn synopsis(c: &Command) -> String {
+    let indent = " ".repeat(c.name.len() + 8);
+    c.synopsis
+        .lines()
+        .map(|l| {
+            let l = l.trim();
+            if l.starts_with(c.name) {
+                format!("  tscx {l}\n")
+            } else {
+                format!("{indent}{l}\n")
+            }
+        })
+        .collect()
+}
+
+/// `tscx --help`: every command's synopsis and what it does.
+pub fn usage() -> String {
+    let mut s = format!("{HEAD}\n\nUsage:\n");
+    for c in COMMANDS {
+        s.push_str(&synopsis(c));
+        s.push_str(&wrap(c.about, 6, 90));
     }
+    s.push('\n');
+    s.push_str(FOOT);
+    s.push_str("\n`tscx help COMMAND` shows a command's options.\n");
+    s
 }
 
-impl From<std::io::Error> for Error {
-    fn from(e: std::io::Error) -> Error {
-        Error::Io(e)
-    }
-}
-
-impl From<lexopt::Error> for Error {
-    fn from(e: lexopt::Error) -> Error {
-        Error::Usage(e.to_string())
-    }
-}
-
-#[derive(Clone, Copy, PartialEq)]
-enum Format {
-    Text,
-    Json,
-}
-
-pub struct Common {
-    pub spec: Option<String>,
-    pub params: Vec<(String, String)>,
-    format: Format,
-    format_given: bool,
-    pub input: Option<String>,
-    pub map: Option<String>,
-    pub input_format: Option<String>,
-    pub events: Option<String>,
-    pub every_frame: bool,
-    pub horizon: Option<f64>,
-    pub debounce: Option<f64>,
-    pub hysteresis: Option<f64>,
-    pub stats: bool,
-    pub scenario: Option<String>,
-    pub rate: Option<f64>,
-    pub duration: Option<f64>,
-    pub seed: Option<u64>,
-    pub out: Option<String>,
-    pub port: Option<u16>,
-    pub bind: Option<String>,
-    pub speed: Option<f64>,
-    pub headless: bool,
-    pub report: Option<String>,
-    pub png: bool,
-    pub plot: Option<String>,
-    pub strict: bool,
-    pub emit_smt2: Option<String>,
-    pub extra_objects: Option<usize>,
-    pub overlap_objects: Option<usize>,
-    pub no_analysis: bool,
-    pub ros2: bool,
-    pub domain: Option<u16>,
-    pub discovery: Option<String>,
-    pub idle: Option<f64>,
-    pub wait: Option<f64>,
-    /// Further positional arguments after SPEC (e.g. the name for `explain`).
-    pub rest: Vec<String>,
-}
-
-impl Common {
-    /// `--format jsonl|text` for event streams: text on a terminal, jsonl otherwise.
-    pub fn event_format_text(&self, tty: bool) -> bool {
-        if self.format_given {
-            self.format == Format::Text
-        } else {
-            tty
+/// `tscx help COMMAND`: its synopsis, what it does, and each of its options.
+pub fn help(c: &Command) -> String {
+    let mut s = format!("Usage:\n{}\n", synopsis(c));
+    s.push_str(&wrap(c.about, 2, 90));
+    if !c.options.is_empty() {
+        s.push_str("\nOptions:\n");
+        for name in c.options {
+            let Some(o) = option(name) else { continue };
+            let mut head = String::from("  ");
+            if let Some(ch) = o.short {
+                head.push_str(&format!("-{ch}, "));
+            }
+            head.push_str(&format!("--{}", o.long));
+            if let Some(v) = o.value {
+                head.push_str(&format!(" {v}"));
+            }
+            s.push_str(&head);
+            s.push('\n');
+            s.push_str(&wrap(o.help, 8, 90));
         }
     }
+    if c.synopsis.contains("SPEC") {
+        s.push('\n');
+        s.push_str(FOOT);
+        s.push('\n');
+    }
+    s
+}
+
+/// A completion script for bash, zsh or fish.
+pub fn completions(shell: &str) -> Result<String, Error> {
+    let names: Vec<&str> = COMMANDS.iter().map(|c| c.name).collect();
+    let flags = |c: &Command| -> Vec<String> {
+        let mut v: Vec<String> = c.options.iter().map(|o| format!("--{o}")).collect();
+        v.push("--help".into());
+        v
+    };
+    match shell {
+        "bash" => {
+            let mut s = String::from("# bash completion for tscx: source it, or put it in ~/.local/share/bash-completion/completions/tscx\n_tscx() {\n  local cur=\"${COMP_WORDS[COMP_CWORD]}\" cmd=\"${COMP_WORDS[1]}\"\n  if [ \"$COMP_CWORD\" -eq 1 ]; then\n");
+            s.push_str(&format!("    COMPREPLY=($(compgen -W \"{}\" -- \"$cur\"))\n    return\n  fi\n  case \"$cmd\" in\n", names.join(" ")));
+            for c in COMMANDS {
+                let words = if c.name == "help" {
+                    names.join(" ")
+                } else if c.name == "completions" {
+                    "bash zsh fish".into()
+                } else {
+                    flags(c).join(" ")
+                };
+                s.push_str(&format!("    {}) COMPREPLY=($(compgen -W \"{words}\" -- \"$cur\"))\n       [[ \"$cur\" != -* ]] && COMPREPLY+=($(compgen -f -- \"$cur\")) ;;\n", c.name));
+            }
+            s.push_str("  esac\n}\ncomplete -F _tscx tscx\n");
+            Ok(s)
+        }
+        "zsh" => {
+            let mut s = String::from("#compdef tscx\n# zsh completion for tscx: put it on $fpath as _tscx\n_tscx() {\n  local -a commands\n  commands=(\n");
+            for c in COMMANDS {
+                let about = c.about.split(". ").next().unwrap_or("").replace('\'', "");
+                s.push_str(&format!("    '{}:{}'\n", c.name, about.replace(':', "\\:")));
+            }
+            s.push_str("  )\n  if (( CURRENT == 2 )); then\n    _describe command commands\n    return\n  fi\n  case $words[2] in\n");
+            for c in COMMANDS {
+                s.push_str(&format!("    {})\n      _arguments", c.name));
+                for name in c.options {
+                    let Some(o) = option(name) else { continue };
+                    let help = o.help.replace(['\'', '[', ']', ':'], " ");
+                    let value = if o.value.is_some() {
+                        ":value:_files"
+                    } else {
+                        ""
+                    };
+                    s.push_str(&format!(" \\\n        '--{}[{help}]{value}'", o.long));
+                }
+                s.push_str(" \\\n        '*:file:_files' ;;\n");
+            }
+            s.push_str("  esac\n}\n_tscx \"$@\"\n");
+            Ok(s)
+        }
+        "fish" => {
+            let mut s = String::from("# fish completion for tscx: put it in ~/.config/fish/completions/tscx.fish\ncomplete -c tscx -f\n");
+            for c in COMMANDS {
+                let about = c
+                    .about
+                    .split(". ")
+                    .next()
+                    .unwrap_or("")
+                    .replace('\'', "\\'");
+                s.push_str(&format!(
+                    "complete -c tscx -n __fish_use_subcommand -a {} -d '{about}'\n",
+                    c.name
+                ));
+                for name in c.options {
+                    let Some(o) = option(name) else { continue };
+                    let help = o.help.replace('\'', "\\'");
+                    let r = if o.value.is_some() { " -r -F" } else { "" };
+                    let sh = o.short.map(|ch| format!(" -s {ch}")).unwrap_or_default();
+                    s.push_str(&format!("complete -c tscx -n '__fish_seen_subcommand_from {}' -l {}{sh}{r} -d '{help}'\n", c.name, o.long));
+                }
+            }
+            Ok(s)
+        }
+        other => Err(format!("completions for `{other}`: use bash, zsh or fish").into()),
+    }
+}
+
+/// Text for roff: backslashes and leading dots and quotes escaped, dashes as minus signs.
+fn roff(s: &str) -> String {
+    let s = s.replace('\\', "\\e").replace('-', "\\-");
+    s.lines()
+        .map(|l| {
+            if l.starts_with('.') || l.starts_with('\'') {
+                format!("\\&{l}")
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// The manual page, tscx(1), in roff.
+pub fn man() -> String {
+    let mut s = format!(
+        ".TH TSCX 1 \"\" \"tscx {}\" \"User Commands\"\n.SH NAME\ntscx \\- {}\n.SH SYNOPSIS\n",
+        env!("CARGO_PKG_VERSION"),
+        roff(HEAD.trim_start_matches("tscx — "))
+    );
+    for c in COMMANDS {
+        for l in synopses(c) {
+            s.push_str(&format!(".B tscx\n{}\n.br\n", roff(&l)));
+        }
+    }
+    s.push_str(".SH COMMANDS\n");
+    for c in COMMANDS {
+        s.push_str(&format!(".SS {}\n", c.name));
+        for l in synopses(c) {
+            s.push_str(&format!(".B tscx {}\n.br\n", roff(&l)));
+        }
+        s.push_str(&format!(".PP\n{}\n", roff(c.about)));
+        if !c.options.is_empty() {
+            s.push_str(&format!(
+                ".PP\nOptions: {}.\n",
+                roff(
+                    &c.options
+                        .iter()
+                        .map(|o| format!("--{o}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            ));
+        }
+    }
+    s.push_str(".SH OPTIONS\n");
+    for o in OPTIONS {
+        let mut head = format!("\\fB\\-\\-{}\\fR", roff(o.long));
+        if let Some(ch) = o.short {
+            head = format!("\\fB\\-{ch}\\fR, {head}");
+        }
+        if let Some(v) = o.value {
+            head.push_str(&format!(" \\fI{}\\fR", roff(v)));
+        }
+        s.push_str(&format!(".TP\n{head}\n{}\n", roff(o.help)));
+    }
+    s.push_str(&format!(
+        ".SH EXIT STATUS\n0: success (a spec with warnings only); 1: errors in the spec; 2: a usage or I/O error.\n.SH NOTES\n{}\n",
+        roff(FOOT)
+    ));
+    s
 }
 
 fn seconds(parser: &mut lexopt::Parser, flag: &str) -> Result<f64, Error> {
@@ -163,65 +442,66 @@ fn seconds(parser: &mut lexopt::Parser, flag: &str) -> Result<f64, Error> {
     }
 }
 
-pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
-    let mut parser = lexopt::Parser::from_args(args);
+fn whole<T: std::str::FromStr>(
+    parser: &mut lexopt::Parser,
+    flag: &str,
+    what: &str,
+) -> Result<T, Error> {
+    let v = lexopt::ValueExt::string(parser.value()?)?;
+    v.trim()
+        .parse()
+        .map_err(|_| format!("{flag} takes {what}, not `{v}`").into())
+}
+
+/// What the command line asks for.
+pub enum Parsed {
+    /// Print this text and end with exit 0.
+    Print(String),
+    /// Run the command with these options.
+    Run(Box<Common>),
+}
+
+/// Parse a command line (without the program name).
+pub fn parse(args: Vec<OsString>) -> Result<Parsed, Error> {
     use lexopt::prelude::*;
+    let mut parser = lexopt::Parser::from_args(args);
     let cmd = match parser.next()? {
         Some(Value(v)) => v.string()?,
-        Some(Long("help")) | Some(Short('h')) | None => {
-            print!("{USAGE}");
-            return Ok(EXIT_OK);
-        }
+        Some(Long("help")) | Some(Short('h')) | None => return Ok(Parsed::Print(usage())),
         Some(Long("version")) => {
-            println!("tscx {}", env!("CARGO_PKG_VERSION"));
-            return Ok(EXIT_OK);
+            return Ok(Parsed::Print(format!(
+                "tscx {}\n",
+                env!("CARGO_PKG_VERSION")
+            )))
         }
-        Some(other) => return Err(format!("{}\n\n{USAGE}", other.unexpected()).into()),
+        Some(other) => return Err(format!("{}\n\n{}", other.unexpected(), usage()).into()),
     };
-    let mut common = Common {
-        spec: None,
-        params: Vec::new(),
-        format: Format::Text,
-        format_given: false,
-        input: None,
-        map: None,
-        input_format: None,
-        events: None,
-        every_frame: false,
-        horizon: None,
-        debounce: None,
-        hysteresis: None,
-        stats: false,
-        scenario: None,
-        rate: None,
-        duration: None,
-        seed: None,
-        out: None,
-        port: None,
-        bind: None,
-        speed: None,
-        headless: false,
-        report: None,
-        png: false,
-        plot: None,
-        strict: false,
-        emit_smt2: None,
-        extra_objects: None,
-        overlap_objects: None,
-        no_analysis: false,
-        ros2: false,
-        domain: None,
-        discovery: None,
-        idle: None,
-        wait: None,
-        rest: Vec::new(),
+    let Some(command) = command(&cmd) else {
+        let names: Vec<&str> = COMMANDS.iter().map(|c| c.name).collect();
+        let hint = tscx_reporting::suggestion("command", &cmd, names.iter().copied());
+        return Err(format!("unknown command `{cmd}`: {hint}\n\n{}", usage()).into());
     };
-    let mut given: Vec<String> = Vec::new();
+    let mut c = Common {
+        command: cmd.clone(),
+        ..Common::default()
+    };
     while let Some(arg) = parser.next()? {
-        match &arg {
-            Long(name) => given.push(format!("--{name}")),
-            Short(c) => given.push(format!("-{c}")),
-            Value(_) => {}
+        if let Long("help") | Short('h') = arg {
+            return Ok(Parsed::Print(help(command)));
+        }
+        // An option is refused before its value is read: the message names the commands
+        // that take it.
+        let name = match &arg {
+            Long(name) => Some(name.to_string()),
+            Short(ch) => OPTIONS
+                .iter()
+                .find(|o| o.short == Some(*ch))
+                .map(|o| o.long.to_string())
+                .or_else(|| Some(ch.to_string())),
+            Value(_) => None,
+        };
+        if let Some(name) = &name {
+            refuse_foreign(command, name, &arg)?;
         }
         match arg {
             Long("param") => {
@@ -229,403 +509,336 @@ pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
                 let (k, val) = v
                     .split_once('=')
                     .ok_or_else(|| format!("--param takes NAME=VALUE, not `{v}`"))?;
-                common
-                    .params
+                c.params
                     .push((k.trim().to_string(), val.trim().to_string()));
             }
             Long("format") => {
                 let v = parser.value()?.string()?;
-                common.format = match v.as_str() {
+                c.format = match v.as_str() {
                     "text" => Format::Text,
                     "json" | "jsonl" => Format::Json,
                     other => {
                         return Err(format!("unknown format `{other}`: use text or json").into())
                     }
                 };
-                common.format_given = true;
+                c.format_given = true;
             }
-            Long("input") | Short('i') => common.input = Some(parser.value()?.string()?),
-            Long("map") => common.map = Some(parser.value()?.string()?),
-            Long("input-format") => common.input_format = Some(parser.value()?.string()?),
-            Long("events") => common.events = Some(parser.value()?.string()?),
-            Long("every-frame") => common.every_frame = true,
-            Long("stats") => common.stats = true,
-            Long("horizon") => common.horizon = Some(seconds(&mut parser, "--horizon")?),
-            Long("debounce") => common.debounce = Some(seconds(&mut parser, "--debounce")?),
-            Long("hysteresis") => common.hysteresis = Some(seconds(&mut parser, "--hysteresis")?),
-            Long("scenario") => common.scenario = Some(parser.value()?.string()?),
-            Long("rate") => common.rate = Some(seconds(&mut parser, "--rate")?),
-            Long("duration") => common.duration = Some(seconds(&mut parser, "--duration")?),
-            Long("speed") => common.speed = Some(seconds(&mut parser, "--speed")?),
-            Long("seed") => {
-                let v = parser.value()?.string()?;
-                common.seed = Some(
-                    v.parse()
-                        .map_err(|_| format!("--seed takes a whole number, not `{v}`"))?,
-                );
-            }
-            Long("port") => {
-                let v = parser.value()?.string()?;
-                common.port = Some(
-                    v.parse()
-                        .map_err(|_| format!("--port takes a port number, not `{v}`"))?,
-                );
-            }
-            Long("out") | Short('o') => common.out = Some(parser.value()?.string()?),
-            Long("bind") => common.bind = Some(parser.value()?.string()?),
-            Long("spec") => common.spec = Some(parser.value()?.string()?),
-            Long("report") => common.report = Some(parser.value()?.string()?),
-            Long("headless") => common.headless = true,
-            Long("png") => common.png = true,
-            Long("plot") => common.plot = Some(parser.value()?.string()?),
-            Long("strict") => common.strict = true,
-            Long("no-analysis") => common.no_analysis = true,
-            Long("ros2") => common.ros2 = true,
-            Long("idle") => common.idle = Some(seconds(&mut parser, "--idle")?),
-            Long("wait") => common.wait = Some(seconds(&mut parser, "--wait")?),
-            Long("discovery") => common.discovery = Some(parser.value()?.string()?),
+            Long("input") | Short('i') => c.input = Some(parser.value()?.string()?),
+            Long("map") => c.map = Some(parser.value()?.string()?),
+            Long("input-format") => c.input_format = Some(parser.value()?.string()?),
+            Long("events") => c.events = Some(parser.value()?.string()?),
+            Long("every-frame") => c.every_frame = true,
+            Long("stats") => c.stats = true,
+            Long("horizon") => c.horizon = Some(seconds(&mut parser, "--horizon")?),
+            Long("debounce") => c.debounce = Some(seconds(&mut parser, "--debounce")?),
+            Long("hysteresis") => c.hysteresis = Some(seconds(&mut parser, "--hysteresis")?),
+            Long("scenario") => c.scenario = Some(parser.value()?.string()?),
+            Long("rate") => c.rate = Some(seconds(&mut parser, "--rate")?),
+            Long("duration") => c.duration = Some(seconds(&mut parser, "--duration")?),
+            Long("speed") => c.speed = Some(seconds(&mut parser, "--speed")?),
+            Long("seed") => c.seed = Some(whole(&mut parser, "--seed", "a whole number")?),
+            Long("port") => c.port = Some(whole(&mut parser, "--port", "a port number")?),
+            Long("out") | Short('o') => c.out = Some(parser.value()?.string()?),
+            Long("bind") => c.bind = Some(parser.value()?.string()?),
+            Long("spec") => c.spec = Some(parser.value()?.string()?),
+            Long("report") => c.report = Some(parser.value()?.string()?),
+            Long("headless") => c.headless = true,
+            Long("png") => c.png = true,
+            Long("plot") => c.plot = Some(parser.value()?.string()?),
+            Long("strict") => c.strict = true,
+            Long("no-analysis") => c.no_analysis = true,
+            Long("ros2") => c.ros2 = true,
+            Long("idle") => c.idle = Some(seconds(&mut parser, "--idle")?),
+            Long("wait") => c.wait = Some(seconds(&mut parser, "--wait")?),
+            Long("discovery") => c.discovery = Some(parser.value()?.string()?),
             Long("domain") => {
                 let v = parser.value()?.string()?;
-                common.domain =
-                    Some(v.parse().ok().filter(|d: &u16| *d <= 232).ok_or_else(|| {
-                        format!("--domain takes a ROS domain id between 0 and 232, not `{v}`")
-                    })?);
+                c.domain = Some(v.parse().ok().filter(|d: &u16| *d <= 232).ok_or_else(|| {
+                    format!("--domain takes a ROS domain id between 0 and 232, not `{v}`")
+                })?);
             }
-            Long("emit-smt2") => common.emit_smt2 = Some(parser.value()?.string()?),
+            Long("emit-smt2") => c.emit_smt2 = Some(parser.value()?.string()?),
             Long("extra-objects") => {
-                let v = parser.value()?.string()?;
-                common.extra_objects = Some(
-                    v.parse()
-                        .map_err(|_| format!("--extra-objects takes a whole number, not `{v}`"))?,
-                );
+                c.extra_objects = Some(whole(&mut parser, "--extra-objects", "a whole number")?)
             }
             Long("overlap-objects") => {
-                let v = parser.value()?.string()?;
-                common.overlap_objects =
-                    Some(v.parse().map_err(|_| {
-                        format!("--overlap-objects takes a whole number, not `{v}`")
-                    })?);
+                c.overlap_objects = Some(whole(&mut parser, "--overlap-objects", "a whole number")?)
             }
-            Long("help") | Short('h') => {
-                print!("{USAGE}");
-                return Ok(EXIT_OK);
+            Value(v) if command.synopsis.contains("SPEC") && c.spec.is_none() => {
+                c.spec = Some(v.string()?)
             }
-            Value(v) if common.spec.is_none() => {
-                common.spec = Some(v.string()?);
+            Value(v)
+                if matches!(cmd.as_str(), "explain" | "help" | "completions")
+                    && c.rest.is_empty() =>
+            {
+                c.rest.push(v.string()?)
             }
-            Value(v) if cmd == "explain" && common.rest.is_empty() => common.rest.push(v.string()?),
             other => return Err(other.unexpected().into()),
         }
     }
-    refuse_foreign(&cmd, &given)?;
-    match cmd.as_str() {
-        "check" => check(&common),
-        "frames" => crate::monitor::frames(&common),
-        "formulas" => formulas(&common),
-        "monitor" => crate::monitor::run(&common),
-        "simulate" => crate::simulate::run(&common),
-        "demo" => crate::demo::run(&common),
-        "render" => crate::pictures::render(&common),
-        "explain" => crate::pictures::explain(&common),
-        "report" => crate::pictures::report(&common),
-        other => Err(format!("unknown command `{other}`\n\n{USAGE}").into()),
-    }
+    Ok(Parsed::Run(Box::new(c)))
 }
-
-/// The options each command uses; any other is refused, never ignored.
-pub const OPTIONS: &[(&str, &[&str])] = &[
-    (
-        "check",
-        &[
-            "--param",
-            "--format",
-            "--strict",
-            "--emit-smt2",
-            "--extra-objects",
-            "--overlap-objects",
-            "--no-analysis",
-        ],
-    ),
-    ("formulas", &["--param", "--format"]),
-    (
-        "monitor",
-        &[
-            "--param",
-            "--format",
-            "--input",
-            "-i",
-            "--map",
-            "--input-format",
-            "--events",
-            "--every-frame",
-            "--horizon",
-            "--debounce",
-            "--hysteresis",
-            "--stats",
-            "--rate",
-            "--ros2",
-            "--domain",
-            "--discovery",
-            "--idle",
-        ],
-    ),
-    (
-        "frames",
-        &[
-            "--param",
-            "--input",
-            "-i",
-            "--map",
-            "--input-format",
-            "--rate",
-            "--ros2",
-            "--domain",
-            "--discovery",
-            "--idle",
-        ],
-    ),
-    (
-        "simulate",
-        &[
-            "--scenario",
-            "--rate",
-            "--duration",
-            "--seed",
-            "--out",
-            "-o",
-            "--ros2",
-            "--speed",
-            "--wait",
-            "--domain",
-            "--discovery",
-        ],
-    ),
-    (
-        "demo",
-        &[
-            "--param",
-            "--scenario",
-            "--spec",
-            "--port",
-            "--bind",
-            "--speed",
-            "--headless",
-            "--horizon",
-            "--debounce",
-            "--hysteresis",
-            "--report",
-            "--seed",
-            "--duration",
-            "--rate",
-            "--ros2",
-            "--map",
-            "--domain",
-            "--discovery",
-            "--idle",
-            "--input",
-            "-i",
-            "--input-format",
-        ],
-    ),
-    ("render", &["--param", "--out", "-o", "--png"]),
-    ("explain", &["--param"]),
-    (
-        "report",
-        &[
-            "--param",
-            "--input",
-            "-i",
-            "--map",
-            "--input-format",
-            "--out",
-            "-o",
-            "--plot",
-            "--horizon",
-            "--debounce",
-            "--hysteresis",
-            "--rate",
-        ],
-    ),
-];
 
 /// An option the command does not use is an error that names the commands that do.
-fn refuse_foreign(cmd: &str, given: &[String]) -> Result<(), Error> {
-    let Some((_, allowed)) = OPTIONS.iter().find(|(c, _)| *c == cmd) else {
+fn refuse_foreign(cmd: &Command, name: &str, arg: &lexopt::Arg) -> Result<(), Error> {
+    if cmd.options.contains(&name) {
         return Ok(());
-    };
-    for g in given {
-        if g == "--help" || g == "-h" || allowed.contains(&g.as_str()) {
-            continue;
-        }
-        let users: Vec<&str> = (OPTIONS.iter())
-            .filter(|(_, opts)| opts.contains(&g.as_str()))
-            .map(|(c, _)| *c)
-            .collect();
-        let hint = match users.as_slice() {
-            [] => String::new(),
-            [one] => format!("; `tscx {one}` takes it"),
-            many => format!(
-                "; {} take it",
-                many.iter()
-                    .map(|c| format!("`tscx {c}`"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        };
-        return Err(format!("`tscx {cmd}` does not use {g}{hint}").into());
     }
-    Ok(())
-}
-
-pub fn spec_path(c: &Common) -> Result<&str, Error> {
-    c.spec
-        .as_deref()
-        .ok_or_else(|| format!("missing SPEC, the .tsc file\n\n{USAGE}").into())
-}
-
-fn check(c: &Common) -> Result<u8, Error> {
-    crate::analysis::check(c, c.format == Format::Json)
-}
-
-fn formulas(c: &Common) -> Result<u8, Error> {
-    let path = spec_path(c)?;
-    let (model, file) = match spec::load(path, &c.params, true)? {
-        Loaded::SpecErrors => return Ok(EXIT_SPEC),
-        Loaded::Model(m, f, _) => (m, f),
+    let shown = match arg {
+        lexopt::Arg::Short(ch) => format!("-{ch}"),
+        _ => format!("--{name}"),
     };
-    let mut out = std::io::stdout().lock();
-    let w = |out: &mut std::io::StdoutLock, s: String| writeln!(out, "{s}");
-    // Which of each explanation's manoeuvre nodes its context implies (the onset skips
-    // them), as 1-based positions in the manoeuvre's chart.
-    let implied = tscx_analysis::implied(&model, &tscx_analysis::Options::default());
-    let implied_in = |e: usize, m: &tscx_model::Manoeuvre| -> (Vec<usize>, usize) {
-        let mut nodes = Vec::new();
-        m.chart.nodes(&mut nodes);
-        let pos = (nodes.iter().enumerate())
-            .filter(|(_, n)| implied.contains(&(e, **n)))
-            .map(|(k, _)| k + 1)
-            .collect();
-        (pos, nodes.len())
-    };
-    if c.format == Format::Json {
-        let mut v = model.formulas_json(&file);
-        if let Some(ms) = v["manoeuvres"].as_array_mut() {
-            for (mi, mv) in ms.iter_mut().enumerate() {
-                let Some(of) = mv["explanations"].as_array_mut() else {
-                    continue;
-                };
-                for x in of {
-                    let Some(ei) = (model.explanations.iter())
-                        .position(|e| x["explanation"] == e.name.as_str())
-                    else {
-                        continue;
-                    };
-                    x["implied_nodes"] = implied_in(ei, &model.manoeuvres[mi]).0.into();
-                }
-            }
-        }
-        w(&mut out, v.to_string())?;
-        return Ok(EXIT_OK);
-    }
-    let block =
-        |out: &mut std::io::StdoutLock, head: String, lines: Vec<String>| -> std::io::Result<()> {
-            let indent = " ".repeat(head.chars().count() + 1);
-            for (i, l) in lines.iter().enumerate() {
-                if i == 0 {
-                    writeln!(out, "{head} {l}")?;
-                } else {
-                    writeln!(out, "{indent}{l}")?;
-                }
-            }
-            Ok(())
-        };
-    let mut listed_m = vec![false; model.manoeuvres.len()];
-    let mut listed_s = vec![false; model.situations.len()];
-    for (ei, e) in model.explanations.iter().enumerate() {
-        w(
-            &mut out,
+    let users: Vec<&str> = (COMMANDS.iter())
+        .filter(|c| c.options.contains(&name))
+        .map(|c| c.name)
+        .collect();
+    let hint = match users.as_slice() {
+        [] => {
+            let known: Vec<&str> = cmd.options.to_vec();
             format!(
-                "// explanation {}{}",
-                e.name,
-                e.description
-                    .as_ref()
-                    .map(|d| format!(": {d}"))
-                    .unwrap_or_default()
-            ),
-        )?;
-        let s = &model.situations[e.context.0];
-        listed_s[e.context.0] = true;
-        block(
-            &mut out,
-            format!("{} =", s.name),
-            model.node_to_lines(s.node),
-        )?;
-        for (kind, set) in [("F_E", &e.expectable), ("F_V", &e.unexpectable)] {
-            for m in set.iter() {
-                listed_m[m.0] = true;
-                let man = &model.manoeuvres[m.0];
-                block(
-                    &mut out,
-                    format!("{kind} {} =", man.name),
-                    model.chart_to_lines(&man.chart),
-                )?;
-                let (pos, n) = implied_in(ei, man);
-                if !pos.is_empty() {
-                    let list: Vec<String> = pos.iter().map(|p| p.to_string()).collect();
-                    let onset = if pos.len() == n {
-                        "it has no onset".to_string()
-                    } else {
-                        "its onset is the first frame of the first node it does not imply"
-                            .to_string()
-                    };
-                    w(
-                        &mut out,
-                        format!(
-                            "    // ⊨ {} implies node{} {} of {n}: {onset}",
-                            s.name,
-                            if pos.len() == 1 { "" } else { "s" },
-                            list.join(", ")
-                        ),
-                    )?;
+                "; {}",
+                tscx_reporting::suggestion("option", name, known.iter().copied())
+            )
+        }
+        [one] => format!("; `tscx {one}` takes it"),
+        many => format!(
+            "; {} take it",
+            many.iter()
+                .map(|c| format!("`tscx {c}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    };
+    Err(format!("`tscx {}` does not use {shown}{hint}", cmd.name).into())
+}
+
+pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
+    let c = match parse(args)? {
+        Parsed::Print(text) => {
+            print!("{text}");
+            return Ok(EXIT_OK);
+        }
+        Parsed::Run(c) => c,
+    };
+    match c.command.as_str() {
+        "check" => crate::analysis::check(&c, c.json()),
+        "frames" => crate::monitor::frames(&c),
+        "formulas" => crate::formulas::formulas(&c),
+        "monitor" => crate::monitor::run(&c),
+        "simulate" => crate::simulate::run(&c),
+        "demo" => crate::demo::run(&c),
+        "render" => crate::pictures::render(&c),
+        "explain" => crate::pictures::explain(&c),
+        "report" => crate::pictures::report(&c),
+        "help" => {
+            let text = match c.rest.first() {
+                None => usage(),
+                Some(name) => match command(name) {
+                    Some(cmd) => help(cmd),
+                    None => return Err(format!("unknown command `{name}`\n\n{}", usage()).into()),
+                },
+            };
+            print!("{text}");
+            Ok(EXIT_OK)
+        }
+        "completions" => {
+            let shell = c.rest.first().map(String::as_str).unwrap_or("");
+            print!("{}", completions(shell)?);
+            Ok(EXIT_OK)
+        }
+        "man" => {
+            print!("{}", man());
+            Ok(EXIT_OK)
+        }
+        other => Err(format!("unknown command `{other}`").into()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(a: &[&str]) -> Vec<OsString> {
+        a.iter().map(OsString::from).collect()
+    }
+
+    fn given(o: &Opt) -> Vec<&'static str> {
+        match o.value {
+            Some(_) => vec![
+                Box::leak(format!("--{}", o.long).into_boxed_str()),
+                o.example,
+            ],
+            None => vec![Box::leak(format!("--{}", o.long).into_boxed_str())],
+        }
+    }
+
+    #[test]
+    fn every_option_of_every_command_parses_and_every_other_is_refused() {
+        for c in COMMANDS {
+            for o in OPTIONS {
+                let mut a = vec![c.name];
+                a.extend(given(o));
+                let r = parse(args(&a));
+                if c.options.contains(&o.long) {
+                    assert!(
+                        matches!(r, Ok(Parsed::Run(_))),
+                        "tscx {} --{}: {:?}",
+                        c.name,
+                        o.long,
+                        r.err()
+                    );
+                } else {
+                    let err = r.err().map(|e| e.to_string()).unwrap_or_default();
+                    assert!(
+                        err.contains(&format!("`tscx {}` does not use --{}", c.name, o.long)),
+                        "tscx {} --{}: {err}",
+                        c.name,
+                        o.long
+                    );
                 }
             }
         }
-        w(&mut out, String::new())?;
     }
-    for (_, s) in model
-        .situations
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| !listed_s[*i])
-    {
-        w(&mut out, "// situation in no explanation".into())?;
-        block(
-            &mut out,
-            format!("{} =", s.name),
-            model.node_to_lines(s.node),
-        )?;
-    }
-    for (_, m) in model
-        .manoeuvres
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| !listed_m[*i])
-    {
-        w(&mut out, "// manoeuvre in no explanation".into())?;
-        block(
-            &mut out,
-            format!("{} =", m.name),
-            model.chart_to_lines(&m.chart),
-        )?;
-    }
-    Ok(EXIT_OK)
-}
 
-impl From<tscx_source::SourceError> for Error {
-    fn from(e: tscx_source::SourceError) -> Error {
-        match e {
-            tscx_source::SourceError::Io(e) => Error::Io(e),
-            other => Error::Usage(other.to_string()),
+    #[test]
+    fn every_option_a_command_names_exists_and_has_help() {
+        for c in COMMANDS {
+            for name in c.options {
+                let o = option(name).unwrap_or_else(|| panic!("{}: no option --{name}", c.name));
+                assert!(!o.help.is_empty());
+            }
+        }
+    }
+
+    /// Every `--option` in a command's synopsis, and in the docs on a line that runs
+    /// `tscx COMMAND`, is one the command uses.
+    #[test]
+    fn the_synopses_and_the_docs_mention_only_options_their_command_uses() {
+        let mut docs = Vec::new();
+        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+        for dir in ["docs", "."] {
+            let Ok(entries) = std::fs::read_dir(format!("{root}/{dir}")) else {
+                continue;
+            };
+            for e in entries.flatten() {
+                if e.path().extension().is_some_and(|x| x == "md") {
+                    docs.push((
+                        e.path().display().to_string(),
+                        std::fs::read_to_string(e.path()).unwrap_or_default(),
+                    ));
+                }
+            }
+        }
+        assert!(docs.len() >= 5, "the docs are found: {}", docs.len());
+        let flags = |line: &str| -> Vec<String> {
+            line.split(|ch: char| ch.is_whitespace() || "[]()`|,".contains(ch))
+                .filter(|w| w.starts_with("--") && w.len() > 2)
+                .map(|w| {
+                    w.trim_start_matches('-')
+                        .split('=')
+                        .next()
+                        .unwrap_or("")
+                        .to_string()
+                })
+                .collect()
+        };
+        for c in COMMANDS {
+            for f in flags(c.synopsis) {
+                assert!(
+                    c.options.contains(&f.as_str()),
+                    "synopsis of {} names --{f}",
+                    c.name
+                );
+            }
+            let head = format!("tscx {} ", c.name);
+            let mut seen = 0;
+            for (path, text) in &docs {
+                for line in text.lines() {
+                    let Some(at) = line.find(&head) else { continue };
+                    // Up to the next command on the line (a pipe, a second tscx).
+                    let rest = &line[at + head.len()..];
+                    let rest = rest.split(['|', ';']).next().unwrap_or("");
+                    let rest = rest.split("tscx ").next().unwrap_or("");
+                    let rest = rest.split("cargo ").next().unwrap_or("");
+                    seen += 1;
+                    for f in flags(rest) {
+                        if f == "help" || f == "features" || f == "release" {
+                            continue;
+                        }
+                        assert!(
+                            c.options.contains(&f.as_str()),
+                            "{path}: `{}` names --{f}, which `tscx {}` does not use",
+                            line.trim(),
+                            c.name
+                        );
+                    }
+                }
+            }
+            let _ = seen;
+        }
+    }
+
+    #[test]
+    fn help_of_a_command_is_its_usage_alone() {
+        let Ok(Parsed::Print(h)) = parse(args(&["monitor", "--help"])) else {
+            panic!("no help")
+        };
+        assert!(h.contains("tscx monitor SPEC --input"), "{h}");
+        assert!(h.contains("--hysteresis M"), "{h}");
+        assert!(!h.contains("tscx render"), "{h}");
+        assert!(!h.contains("--png"), "{h}");
+        assert_eq!(help(command("monitor").unwrap()), h);
+    }
+
+    #[test]
+    fn a_misspelt_command_or_option_gets_a_suggestion() {
+        let err = parse(args(&["monitr"]))
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(err.contains("did you mean `monitor`?"), "{err}");
+        let err = parse(args(&["monitor", "--hysteresys", "1"]))
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default();
+        assert!(err.contains("did you mean `hysteresis`?"), "{err}");
+    }
+
+    #[test]
+    fn completions_name_every_command_and_its_options() {
+        for shell in ["bash", "zsh", "fish"] {
+            let s = completions(shell).unwrap_or_default();
+            for c in COMMANDS {
+                assert!(s.contains(c.name), "{shell}: {}", c.name);
+                for o in c.options {
+                    assert!(s.contains(*o), "{shell}: {} --{o}", c.name);
+                }
+            }
+        }
+        assert!(completions("tcsh").is_err());
+    }
+
+    #[test]
+    fn the_man_page_is_roff_with_every_command_and_option() {
+        let m = man();
+        assert!(m.starts_with(".TH TSCX 1"));
+        for c in COMMANDS {
+            assert!(m.contains(&format!(".SS {}", c.name)), "{}", c.name);
+        }
+        for o in OPTIONS {
+            assert!(
+                m.contains(&format!("\\fB\\-\\-{}\\fR", o.long.replace('-', "\\-"))),
+                "--{}",
+                o.long
+            );
+        }
+        // No line starts with a dot that roff would take for a request.
+        for l in m.lines().filter(|l| l.starts_with('.')) {
+            let req = l.split_whitespace().next().unwrap_or("");
+            assert!(
+                [".TH", ".SH", ".SS", ".B", ".br", ".PP", ".TP"].contains(&req),
+                "{l}"
+            );
         }
     }
 }

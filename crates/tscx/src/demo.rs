@@ -12,7 +12,7 @@ use tscx_model::Model;
 use tscx_monitor::{Event, Kind, Monitor, SlotFrame};
 use tscx_sim::{Scenario, Simulation};
 
-use crate::cli::{Common, Error, EXIT_OK, EXIT_SPEC};
+use crate::args::{Common, Error, EXIT_OK, EXIT_SPEC};
 use crate::spec::{self, Loaded};
 
 /// What the page needs of the spec: every explanation with its context and manoeuvres, as

@@ -2,8 +2,8 @@
 //! bridge's topics. Built with `--features ros2`; without it the flag explains how.
 
 #[cfg(feature = "ros2")]
-use crate::cli::Common;
-use crate::cli::Error;
+use crate::args::Common;
+use crate::args::Error;
 
 #[cfg(feature = "ros2")]
 pub use tscx_ros2::live::LiveOptions;
@@ -16,7 +16,7 @@ pub fn settings(c: &Common) -> Result<tscx_source::LiveSettings, Error> {
 
 /// Without live ROS 2 support, `--ros2` still opens a source, which says how to get it.
 #[cfg(not(feature = "ros2"))]
-pub fn settings(_: &crate::cli::Common) -> Result<tscx_source::LiveSettings, Error> {
+pub fn settings(_: &crate::args::Common) -> Result<tscx_source::LiveSettings, Error> {
     Ok(tscx_source::LiveSettings)
 }
 
@@ -90,5 +90,5 @@ pub fn simulate(c: &Common, s: tscx_sim::Scenario) -> Result<u8, Error> {
         "published {} frames of scenario `{name}` on the CARLA bridge's topics",
         frames.len()
     );
-    Ok(crate::cli::EXIT_OK)
+    Ok(crate::args::EXIT_OK)
 }

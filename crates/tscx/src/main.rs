@@ -46,8 +46,10 @@ macro_rules! eprintln {
 }
 
 mod analysis;
+mod args;
 mod cli;
 mod demo;
+mod formulas;
 mod live;
 mod monitor;
 mod pictures;
@@ -61,23 +63,23 @@ fn main() -> ExitCode {
     // A reader that went away (`tscx check … | head -1`) ends the command quietly.
     let closed = |k: std::io::ErrorKind| k == std::io::ErrorKind::BrokenPipe;
     match (result, output::failure()) {
-        (Err(cli::Error::Io(e)), _) if closed(e.kind()) => ExitCode::SUCCESS,
+        (Err(args::Error::Io(e)), _) if closed(e.kind()) => ExitCode::SUCCESS,
         (_, Some(k)) if closed(k) => ExitCode::SUCCESS,
         (_, Some(k)) => {
             eprintln!(
                 "error: cannot write to standard output: {}",
                 std::io::Error::from(k)
             );
-            ExitCode::from(cli::EXIT_USAGE)
+            ExitCode::from(args::EXIT_USAGE)
         }
         (Ok(code), None) => ExitCode::from(code),
-        (Err(cli::Error::Io(e)), None) => {
+        (Err(args::Error::Io(e)), None) => {
             eprintln!("error: cannot write the output: {e}");
-            ExitCode::from(cli::EXIT_USAGE)
+            ExitCode::from(args::EXIT_USAGE)
         }
         (Err(e), None) => {
             eprintln!("error: {e}");
-            ExitCode::from(cli::EXIT_USAGE)
+            ExitCode::from(args::EXIT_USAGE)
         }
     }
 }

@@ -6,7 +6,7 @@ use std::time::Instant;
 use tscx_monitor::{Event, Monitor, Options, SlotFrame};
 use tscx_source::{Read, Source};
 
-use crate::cli::{spec_path, Common, Error, EXIT_OK, EXIT_SPEC};
+use crate::args::{spec_path, Common, Error, EXIT_OK, EXIT_SPEC};
 use crate::spec::{self, Loaded};
 
 /// Where events go: a terminal (coloured text) or a JSON Lines consumer.

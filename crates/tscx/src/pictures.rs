@@ -2,7 +2,7 @@
 
 use std::io::Write;
 
-use crate::cli::{spec_path, Common, Error, EXIT_OK, EXIT_SPEC};
+use crate::args::{spec_path, Common, Error, EXIT_OK, EXIT_SPEC};
 use crate::spec::{self, Loaded};
 
 fn model(c: &Common) -> Result<Option<Box<tscx_model::Model>>, Error> {

@@ -4,7 +4,7 @@ use std::io::{BufWriter, Write};
 
 use tscx_sim::{Scenario, BUILTIN};
 
-use crate::cli::{Common, Error, EXIT_OK};
+use crate::args::{Common, Error, EXIT_OK};
 
 /// A built-in scenario by name, or a scenario file.
 pub fn scenario(c: &Common, default: &str) -> Result<Scenario, Error> {
