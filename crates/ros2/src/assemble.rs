@@ -503,7 +503,7 @@ impl BagSource {
                 Err(e) => self.queue.push_back(Item::Bad {
                     t: Some(self.asm.time(m.log_time)),
                     field: topic,
-                    message: e,
+                    message: e.to_string(),
                 }),
             }
         }

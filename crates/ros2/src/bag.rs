@@ -196,7 +196,9 @@ impl BagReader {
                         Record::Schema { header, data } => {
                             let schema = if header.encoding == "ros2msg" {
                                 match std::str::from_utf8(&data) {
-                                    Ok(text) => Schema::parse(&header.name, text).map(Arc::new),
+                                    Ok(text) => Schema::parse(&header.name, text)
+                                        .map(Arc::new)
+                                        .map_err(|e| e.to_string()),
                                     Err(_) => Err("the schema text is not UTF-8".into()),
                                 }
                             } else {
@@ -254,6 +256,7 @@ impl BagReader {
 pub struct BagWriter {
     inner: mcap::Writer<BufWriter<File>>,
     channels: HashMap<String, (u16, Arc<Schema>)>,
+    file: String,
 }
 
 impl BagWriter {
@@ -271,56 +274,74 @@ impl BagWriter {
         Ok(BagWriter {
             inner,
             channels: HashMap::new(),
+            file: path.display().to_string(),
         })
     }
 
+    fn err(&self, message: impl std::fmt::Display) -> BagError {
+        BagError {
+            file: self.file.clone(),
+            message: message.to_string(),
+        }
+    }
+
     /// Add a topic of a type whose schema text is given.
-    pub fn topic(&mut self, topic: &str, type_name: &str, schema_text: &str) -> Result<(), String> {
-        let schema = Arc::new(Schema::parse(type_name, schema_text)?);
+    pub fn topic(
+        &mut self,
+        topic: &str,
+        type_name: &str,
+        schema_text: &str,
+    ) -> Result<(), BagError> {
+        let schema = Schema::parse(type_name, schema_text).map_err(|e| self.err(e))?;
+        let schema = Arc::new(schema);
         let sid = self
             .inner
             .add_schema(type_name, "ros2msg", schema_text.as_bytes())
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| BagError {
+                file: self.file.clone(),
+                message: e.to_string(),
+            })?;
         let mut meta = BTreeMap::new();
         meta.insert("offered_qos_profiles".to_string(), String::new());
-        let cid = self
-            .inner
-            .add_channel(sid, topic, "cdr", &meta)
-            .map_err(|e| e.to_string())?;
+        let cid = (self.inner.add_channel(sid, topic, "cdr", &meta)).map_err(|e| BagError {
+            file: self.file.clone(),
+            message: e.to_string(),
+        })?;
         self.channels.insert(topic.to_string(), (cid, schema));
         Ok(())
     }
 
     /// Names for array elements, read back by tscx (`tscx.names` metadata).
-    pub fn names(&mut self, names: &BTreeMap<String, String>) -> Result<(), String> {
-        self.inner
-            .write_metadata(&mcap::records::Metadata {
-                name: "tscx.names".into(),
-                metadata: names.clone(),
-            })
-            .map_err(|e| e.to_string())
+    pub fn names(&mut self, names: &BTreeMap<String, String>) -> Result<(), BagError> {
+        let r = self.inner.write_metadata(&mcap::records::Metadata {
+            name: "tscx.names".into(),
+            metadata: names.clone(),
+        });
+        r.map_err(|e| self.err(e))
     }
 
-    pub fn write(&mut self, topic: &str, log_time: u64, v: &Value) -> Result<(), String> {
-        let (cid, schema) = self
-            .channels
-            .get(topic)
-            .ok_or_else(|| format!("topic `{topic}` was not added"))?;
-        let data = schema.encode(v)?;
-        self.inner
-            .write_to_known_channel(
-                &MessageHeader {
-                    channel_id: *cid,
-                    sequence: 0,
-                    log_time,
-                    publish_time: log_time,
-                },
-                &data,
-            )
-            .map_err(|e| e.to_string())
+    pub fn write(&mut self, topic: &str, log_time: u64, v: &Value) -> Result<(), BagError> {
+        let Some((cid, schema)) = self.channels.get(topic) else {
+            return Err(self.err(format!("topic `{topic}` was not added")));
+        };
+        let data = schema
+            .encode(v)
+            .map_err(|e| self.err(format!("topic `{topic}`: {e}")))?;
+        let cid = *cid;
+        let r = self.inner.write_to_known_channel(
+            &MessageHeader {
+                channel_id: cid,
+                sequence: 0,
+                log_time,
+                publish_time: log_time,
+            },
+            &data,
+        );
+        r.map_err(|e| self.err(e))
     }
 
-    pub fn finish(mut self) -> Result<(), String> {
-        self.inner.finish().map(|_| ()).map_err(|e| e.to_string())
+    pub fn finish(mut self) -> Result<(), BagError> {
+        let r = self.inner.finish().map(|_| ());
+        r.map_err(|e| self.err(e))
     }
 }

@@ -42,7 +42,7 @@ pub fn write_carla_bag(
     let schemas = carla::TOPICS.map(|(_, ty)| carla::schema(ty));
     for (topic, ty) in carla::TOPICS {
         let text = carla::schema_text(ty).ok_or_else(|| err(format!("no schema for {ty}")))?;
-        w.topic(topic, ty, &text).map_err(err)?;
+        w.topic(topic, ty, &text)?;
     }
     let mut ids = carla::ActorIds::default();
     let mut n = 0u64;
@@ -50,7 +50,7 @@ pub fn write_carla_bag(
     // The names go first, so that a reader knows them before the first array.
     if let Some(first) = frames.peek() {
         ids.observe(first);
-        w.names(&ids.names()).map_err(err)?;
+        w.names(&ids.names())?;
     }
     for f in frames {
         ids.observe(&f);
@@ -62,10 +62,10 @@ pub fn write_carla_bag(
             (carla::STATUS, &m.status),
             (carla::LIGHTS, &m.lights),
         ] {
-            w.write(topic, t_ns, v).map_err(err)?;
+            w.write(topic, t_ns, v)?;
         }
         n += 1;
     }
-    w.finish().map_err(err)?;
+    w.finish()?;
     Ok(n)
 }

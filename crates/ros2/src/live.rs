@@ -28,6 +28,27 @@ use crate::schema::{Schema, Value};
 
 use crate::serde_cdr::{Encoded, MessageSeed};
 
+/// Why live ROS 2 cannot be joined, a topic subscribed or published, or a message read;
+/// the message names the domain or topic at fault.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LiveError {
+    pub message: String,
+}
+
+impl std::fmt::Display for LiveError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for LiveError {}
+
+impl From<String> for LiveError {
+    fn from(message: String) -> LiveError {
+        LiveError { message }
+    }
+}
+
 /// How to join the ROS 2 graph.
 #[derive(Debug, Clone)]
 pub struct LiveOptions {
@@ -54,7 +75,7 @@ impl Default for LiveOptions {
 }
 
 /// A DDS participant for tscx, on the loopback interface unless asked otherwise.
-pub fn context(o: &LiveOptions) -> Result<Context, String> {
+pub fn context(o: &LiveOptions) -> Result<Context, LiveError> {
     let mut b = DomainParticipantBuilder::new(o.domain);
     if o.localhost_only {
         b = b.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
@@ -62,12 +83,14 @@ pub fn context(o: &LiveOptions) -> Result<Context, String> {
     let dp = b
         .build()
         .map_err(|e| format!("cannot join DDS domain {}: {e}", o.domain))?;
-    Context::from_domain_participant(dp).map_err(|e| format!("cannot start ROS 2: {e}"))
+    Context::from_domain_participant(dp)
+        .map_err(|e| format!("cannot start ROS 2: {e}"))
+        .map_err(LiveError::from)
 }
 
 /// A node whose spinner runs on a thread of its own: it keeps the node's view of the
 /// graph (who subscribes to what) and announces the node's own topics.
-pub fn node(ctx: &Context, name: &str) -> Result<Node, String> {
+pub fn node(ctx: &Context, name: &str) -> Result<Node, LiveError> {
     let name = NodeName::new("/", name).map_err(|e| format!("node name `{name}`: {e:?}"))?;
     let mut node = ctx
         .new_node(name, NodeOptions::new().enable_rosout(false))
@@ -110,7 +133,7 @@ pub fn events_qos() -> QosProfile {
 
 /// The type and schema of a mapped topic: declared in the mapping (`[topics."T"] type`,
 /// with `schema` for a type tscx does not know), or the CARLA bridge's.
-pub fn topic_schema(map: &RosMapping, topic: &str) -> Result<(String, Schema), String> {
+pub fn topic_schema(map: &RosMapping, topic: &str) -> Result<(String, Schema), LiveError> {
     let (ty, file) = match map.types.get(topic) {
         Some((ty, file)) => (ty.clone(), file.clone()),
         None => match carla::TOPICS.iter().find(|(t, _)| *t == topic) {
@@ -118,7 +141,7 @@ pub fn topic_schema(map: &RosMapping, topic: &str) -> Result<(String, Schema), S
             None => {
                 return Err(format!(
                     "live topic `{topic}`: give its type in the mapping, `[topics.\"{topic}\"] type = \"pkg/msg/Type\"` (DDS does not carry message definitions)"
-                ))
+                ).into())
             }
         },
     };
@@ -188,7 +211,7 @@ pub struct LiveSource {
 }
 
 impl LiveSource {
-    pub fn open(mapping: RosMapping, options: LiveOptions) -> Result<LiveSource, String> {
+    pub fn open(mapping: RosMapping, options: LiveOptions) -> Result<LiveSource, LiveError> {
         let ctx = context(&options)?;
         let mut node = node(&ctx, "tscx_monitor")?;
         let poll = Poll::new().map_err(|e| e.to_string())?;
@@ -232,12 +255,14 @@ impl LiveSource {
 
     /// Publish text on `topic` (std_msgs/String, reliable, transient-local) from this
     /// source's own participant: one participant per monitor keeps discovery small.
-    pub fn string_topic(&mut self, topic: &str) -> Result<(), String> {
-        self.strings.add(&mut self._node, topic)
+    pub fn string_topic(&mut self, topic: &str) -> Result<(), LiveError> {
+        self.strings
+            .add(&mut self._node, topic)
+            .map_err(LiveError::from)
     }
 
-    pub fn publish_string(&self, topic: &str, text: &str) -> Result<(), String> {
-        self.strings.publish(topic, text)
+    pub fn publish_string(&self, topic: &str, text: &str) -> Result<(), LiveError> {
+        self.strings.publish(topic, text).map_err(LiveError::from)
     }
 
     /// Put settled messages, oldest written first, into the assembler.
@@ -270,7 +295,7 @@ impl LiveSource {
 
     /// The next frame or bad message; `None` once the topics have been quiet for the
     /// idle time.
-    pub fn next_item(&mut self) -> Result<Option<Item>, String> {
+    pub fn next_item(&mut self) -> Result<Option<Item>, LiveError> {
         loop {
             if let Some(i) = self.queue.pop_front() {
                 return Ok(Some(i));
@@ -376,7 +401,7 @@ pub struct LivePublisher {
 }
 
 impl LivePublisher {
-    pub fn new(options: &LiveOptions, name: &str) -> Result<LivePublisher, String> {
+    pub fn new(options: &LiveOptions, name: &str) -> Result<LivePublisher, LiveError> {
         let ctx = context(options)?;
         let node = node(&ctx, name)?;
         Ok(LivePublisher {
@@ -387,7 +412,7 @@ impl LivePublisher {
         })
     }
 
-    pub fn topic(&mut self, topic: &str, ty: &str, schema: Schema) -> Result<(), String> {
+    pub fn topic(&mut self, topic: &str, ty: &str, schema: Schema) -> Result<(), LiveError> {
         let t = self
             .node
             .create_topic(&topic_name(topic)?, type_name(ty)?, &qos())
@@ -401,11 +426,13 @@ impl LivePublisher {
     }
 
     /// A `std_msgs/String` topic, e.g. `/tscx/events`.
-    pub fn string_topic(&mut self, topic: &str) -> Result<(), String> {
-        self.strings.add(&mut self.node, topic)
+    pub fn string_topic(&mut self, topic: &str) -> Result<(), LiveError> {
+        self.strings
+            .add(&mut self.node, topic)
+            .map_err(LiveError::from)
     }
 
-    pub fn publish(&self, topic: &str, value: &Value) -> Result<(), String> {
+    pub fn publish(&self, topic: &str, value: &Value) -> Result<(), LiveError> {
         let (schema, p) = self
             .pubs
             .get(topic)
@@ -415,15 +442,20 @@ impl LivePublisher {
             value: value.clone(),
         })
         .map_err(|e| format!("publishing on `{topic}`: {e}"))
+        .map_err(LiveError::from)
     }
 
-    pub fn publish_string(&self, topic: &str, text: &str) -> Result<(), String> {
-        self.strings.publish(topic, text)
+    pub fn publish_string(&self, topic: &str, text: &str) -> Result<(), LiveError> {
+        self.strings.publish(topic, text).map_err(LiveError::from)
     }
 
     /// Wait until `topic` has a subscriber, at most `timeout`; false on timeout. A
     /// subscriber's other topics match at about the same time: a short grace follows.
-    pub fn wait_for_subscriber(&mut self, topic: &str, timeout: Duration) -> Result<bool, String> {
+    pub fn wait_for_subscriber(
+        &mut self,
+        topic: &str,
+        timeout: Duration,
+    ) -> Result<bool, LiveError> {
         let (_, p) = self
             .pubs
             .get(topic)
@@ -449,7 +481,7 @@ pub struct CarlaPublisher {
 }
 
 impl CarlaPublisher {
-    pub fn new(options: &LiveOptions) -> Result<CarlaPublisher, String> {
+    pub fn new(options: &LiveOptions) -> Result<CarlaPublisher, LiveError> {
         let mut publisher = LivePublisher::new(options, "tscx_simulator")?;
         let schemas = carla::TOPICS.map(|(_, ty)| carla::schema(ty));
         for ((topic, ty), schema) in carla::TOPICS.iter().zip(schemas.iter()) {
@@ -464,7 +496,7 @@ impl CarlaPublisher {
 
     /// One frame: odometry first (the trigger), then the objects, status and lights.
     /// Cars get ids 1, 2, … in the order they appear (`carla::ActorIds`).
-    pub fn publish(&mut self, f: &tscx_model::frame::Frame) -> Result<(), String> {
+    pub fn publish(&mut self, f: &tscx_model::frame::Frame) -> Result<(), LiveError> {
         self.ids.observe(f);
         let t_ns = (f.t * 1e9).round().max(0.0) as u64;
         let ids = &self.ids;

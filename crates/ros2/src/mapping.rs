@@ -509,7 +509,7 @@ impl RosMapping {
 }
 
 fn check_source(schema: &Schema, s: &Source) -> Result<(), String> {
-    let leaf = schema.leaf(&s.field)?;
+    let leaf = schema.leaf(&s.field).map_err(|e| e.to_string())?;
     let ok = match (&leaf, s.ty) {
         (Leaf::Message(_), Type::Vec2) => s.transform,
         (Leaf::Message(_), Type::Real) => s.norm,

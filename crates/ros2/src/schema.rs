@@ -50,8 +50,38 @@ impl TypeResolver for Schema {
     }
 }
 
+/// Why a schema cannot be read, a message decoded or encoded, or a field path followed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SchemaError {
+    /// The `ros2msg` text of a schema (or one of its dependencies) is not valid.
+    Parse(String),
+    /// A CDR payload that does not fit its schema.
+    Decode(String),
+    /// A value that does not fit the schema it is written with.
+    Encode(String),
+    /// A dotted field path that the message type does not have.
+    Path(String),
+}
+
+impl std::fmt::Display for SchemaError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SchemaError::Parse(m)
+            | SchemaError::Decode(m)
+            | SchemaError::Encode(m)
+            | SchemaError::Path(m) => f.write_str(m),
+        }
+    }
+}
+
+impl std::error::Error for SchemaError {}
+
 impl Schema {
-    pub fn parse(name: &str, text: &str) -> Result<Schema, String> {
+    pub fn parse(name: &str, text: &str) -> Result<Schema, SchemaError> {
+        Schema::parse_text(name, text).map_err(SchemaError::Parse)
+    }
+
+    fn parse_text(name: &str, text: &str) -> Result<Schema, String> {
         let parsed = MessageSchema::parse(name, text).map_err(|e| format!("{e:#}"))?;
         let mut types = HashMap::new();
         for d in parsed.dependencies {
@@ -122,7 +152,11 @@ impl Schema {
     /// Decode a CDR payload: 4 bytes of encapsulation, then the message. Arrays grow
     /// element by element, so a damaged length cannot make the decoder allocate ahead
     /// of what the payload holds.
-    pub fn decode(&self, payload: &[u8]) -> Result<Value, String> {
+    pub fn decode(&self, payload: &[u8]) -> Result<Value, SchemaError> {
+        self.decode_cdr(payload).map_err(SchemaError::Decode)
+    }
+
+    fn decode_cdr(&self, payload: &[u8]) -> Result<Value, String> {
         if payload.len() < 4 {
             return Err(format!(
                 "{} bytes are too few for a CDR message",
@@ -146,7 +180,12 @@ impl Schema {
     }
 
     /// The same through re_ros_msg's decoder, which reads the schema directly.
-    pub fn decode_direct(&self, payload: &[u8]) -> Result<Value, String> {
+    pub fn decode_direct(&self, payload: &[u8]) -> Result<Value, SchemaError> {
+        self.decode_with_re_ros_msg(payload)
+            .map_err(SchemaError::Decode)
+    }
+
+    fn decode_with_re_ros_msg(&self, payload: &[u8]) -> Result<Value, String> {
         if payload.len() < 4 {
             return Err(format!(
                 "{} bytes are too few for a CDR message",
@@ -217,7 +256,11 @@ impl Schema {
     }
 
     /// Encode a message as little-endian CDR with its encapsulation header.
-    pub fn encode(&self, v: &Value) -> Result<Vec<u8>, String> {
+    pub fn encode(&self, v: &Value) -> Result<Vec<u8>, SchemaError> {
+        self.encode_cdr(v).map_err(SchemaError::Encode)
+    }
+
+    fn encode_cdr(&self, v: &Value) -> Result<Vec<u8>, String> {
         let mut out = vec![0x00, 0x01, 0x00, 0x00];
         {
             let mut w = CdrWriter::<LittleEndian>::new(&mut out);
@@ -298,8 +341,8 @@ impl Schema {
     }
 
     /// What a dotted field path of this message type leads to.
-    pub fn leaf(&self, path: &str) -> Result<Leaf, String> {
-        self.leaf_in(&self.main, path)
+    pub fn leaf(&self, path: &str) -> Result<Leaf, SchemaError> {
+        self.leaf_in(&self.main, path).map_err(SchemaError::Path)
     }
 
     /// The type of the messages of an array field, for paths inside its elements.

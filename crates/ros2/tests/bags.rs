@@ -77,6 +77,11 @@ fn schemas_carry_every_dependency_the_way_rosbag2_writes_them() {
     // A schema missing a dependency is refused when read, naming the type.
     let cut = text.split(&sep).next().expect("main part");
     let e = Schema::parse("nav_msgs/msg/Odometry", cut).expect_err("incomplete");
+    assert!(
+        matches!(e, tscx_ros2::schema::SchemaError::Parse(_)),
+        "{e:?}"
+    );
+    let e = e.to_string();
     assert!(e.contains("std_msgs/Header") && e.contains("MSG:"), "{e}");
 }
 
@@ -470,7 +475,6 @@ fn a_rosbag2_directory_is_read_through_its_metadata() {
         e.contains("sqlite3") && e.contains("ros2 bag convert"),
         "{e}"
     );
-    let _ = BTreeMap::<String, String>::new();
 }
 
 #[test]

@@ -69,7 +69,8 @@ pub enum SourceError {
     /// A bag that cannot be read on.
     Bag(tscx_ros2::SourceError),
     /// Live topics that cannot be joined or read.
-    Live(String),
+    #[cfg(feature = "live")]
+    Live(tscx_ros2::live::LiveError),
     /// Reading the input failed.
     Io(std::io::Error),
 }
@@ -77,7 +78,9 @@ pub enum SourceError {
 impl std::fmt::Display for SourceError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            SourceError::Usage(s) | SourceError::Live(s) => f.write_str(s),
+            SourceError::Usage(s) => f.write_str(s),
+            #[cfg(feature = "live")]
+            SourceError::Live(e) => write!(f, "{e}"),
             SourceError::Read { path, error } => write!(f, "cannot read `{path}`: {error}"),
             SourceError::Mapping(e) => write!(f, "{e}"),
             SourceError::Map(e) => write!(f, "{e}"),

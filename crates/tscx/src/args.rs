@@ -127,3 +127,10 @@ pub fn spec_path(c: &Common) -> Result<&str, Error> {
         .into()
     })
 }
+
+#[cfg(feature = "ros2")]
+impl From<tscx_ros2::live::LiveError> for Error {
+    fn from(e: tscx_ros2::live::LiveError) -> Error {
+        Error::Usage(e.to_string())
+    }
+}
