@@ -310,3 +310,92 @@ fn lines_of_one_shape_are_read_by_their_values() {
         assert!(same(&f, &full), "{i}: {line}");
     }
 }
+
+/// A valid frame of the case study's object model: ego, up to three other cars with
+/// any subset of their attributes, and the road; finite numbers of any magnitude.
+fn valid_frame() -> impl Strategy<Value = Frame> {
+    use tscx_model::frame::{Object, Value as V};
+    let num = prop_oneof![
+        -1e6f64..1e6,
+        -1.0f64..1.0,
+        (-300i32..300).prop_map(|e| 1.5 * 10f64.powi(e)),
+        Just(0.0),
+        (-1000i64..1000).prop_map(|n| n as f64),
+    ];
+    let car = (
+        "[a-z][a-z0-9_]{0,7}",
+        proptest::option::of((num.clone(), num.clone())),
+        proptest::option::of(num.clone()),
+        proptest::option::of(any::<bool>()),
+        proptest::option::of(any::<bool>()),
+    )
+        .prop_map(|(id, pos, v, l, r)| {
+            let mut attrs = Vec::new();
+            if let Some((x, y)) = pos {
+                attrs.push(("pos".to_string(), V::Vec2(x, y)));
+            }
+            if let Some(v) = v {
+                attrs.push(("v".to_string(), V::Num(v)));
+            }
+            if let Some(l) = l {
+                attrs.push(("indicators_left".to_string(), V::Bool(l)));
+            }
+            if let Some(r) = r {
+                attrs.push(("indicators_right".to_string(), V::Bool(r)));
+            }
+            Object {
+                id,
+                class: "Car".into(),
+                attrs,
+            }
+        });
+    (
+        num.clone(),
+        car.clone(),
+        proptest::collection::vec(car, 0..4),
+        (num.clone(), num.clone(), num),
+    )
+        .prop_map(|(t, mut ego, others, (r, m, l))| {
+            ego.id = "ego".into();
+            let mut objects = vec![ego];
+            for (i, mut o) in others.into_iter().enumerate() {
+                o.id = format!("{}{i}", o.id);
+                objects.push(o);
+            }
+            objects.push(Object {
+                id: "road".into(),
+                class: "DoubleLane".into(),
+                attrs: vec![
+                    ("yR".into(), V::Num(r)),
+                    ("yM".into(), V::Num(m)),
+                    ("yL".into(), V::Num(l)),
+                ],
+            });
+            Frame {
+                t: t.abs(),
+                ego: "ego".into(),
+                objects,
+            }
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
+
+    /// The other way round: a frame in the native contract, as tscx and the interop
+    /// scripts write it (compact JSON, no escapes), is always taken by the fast path, and
+    /// it reads what the full decoder reads. A fast path that gave up on such lines would
+    /// still be correct, and slow; this property makes that a failure.
+    #[test]
+    fn the_fast_path_takes_every_frame_in_the_native_contract(f in valid_frame()) {
+        let l = layout();
+        let line = f.to_json().to_string();
+        let mut full = SlotFrame::default();
+        let r = Decoder::default().decode_full(&l, &line, &mut full);
+        prop_assert!(r.is_ok(), "the full decoder refuses a valid frame: {line}: {r:?}");
+        let mut fast = SlotFrame::default();
+        let took = tscx_io::scan::decode(&l, &line, &mut fast, &mut Default::default(), false).is_ok();
+        prop_assert!(took, "the fast path gave up on a native line: {line}");
+        prop_assert!(same(&fast, &full), "{line}");
+    }
+}

@@ -1,8 +1,6 @@
 //! Each check on small specs made for it; every witness replayed through the monitor.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use tscx_analysis::{analyse, Kind, Options};
 use tscx_model::eval::Truth;
 use tscx_model::frame::Value;

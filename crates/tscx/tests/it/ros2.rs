@@ -3,14 +3,12 @@
 //! mcap-ros2-support, `tests/fixtures/ros2/make_bag.py`) gives the events of the same
 //! trace read as CSV, and damaged bags are errors that keep what was already printed.
 
-mod common;
-
-use common::tscx;
+use crate::common::tscx;
 
 use serde_json::Value;
 
 fn temp(name: &str) -> String {
-    common::temp(name).to_string_lossy().into_owned()
+    crate::common::temp(name).to_string_lossy().into_owned()
 }
 
 fn events(out: &str) -> Vec<Value> {
@@ -228,7 +226,7 @@ fn a_topic_that_goes_quiet_makes_the_verdicts_that_need_it_unknown() {
 fn a_map_frame_bag_on_a_curved_town_gives_the_events_of_the_road_frame_drive() {
     // The simulator's nominal drive laid on SUMO's curved motorway (3.2 m lanes), written
     // as the CARLA bridge would publish it in the town's map frame.
-    let root = common::root();
+    let root = crate::common::root();
     let map = root.join("tests/fixtures/maps/curved-motorway-2.xodr");
     let net = tscx_map::load(&map).expect("map");
     let sc = tscx_sim::BUILTIN
@@ -323,7 +321,7 @@ fn a_map_frame_bag_on_a_curved_town_gives_the_events_of_the_road_frame_drive() {
 
 #[test]
 fn a_simulated_drive_on_a_map_is_a_map_frame_bag() {
-    let root = common::root();
+    let root = crate::common::root();
     let bag = temp("curved-cut-in.mcap");
     let jsonl = temp("curved-cut-in.jsonl");
     for out in [&bag, &jsonl] {

@@ -1,8 +1,6 @@
 //! The command line, run as a user runs it.
 
-mod common;
-
-use common::{root, tscx};
+use crate::common::{root, tscx};
 
 #[test]
 fn check_on_the_case_study_is_clean_with_a_summary() {
@@ -97,25 +95,38 @@ fn formulas_as_json_carry_clauses_with_their_elements_and_spans() {
 
 #[test]
 fn param_overrides_change_the_formulas_values_not_their_text() {
-    let (code, _, err) = tscx(&[
-        "check",
-        "examples/overtaking.tsc",
-        "--param",
-        "safe_dist=30",
-    ]);
+    let spec = "examples/overtaking.tsc";
+    let (code, base, err) = tscx(&["formulas", spec]);
     assert_eq!(code, 0, "{err}");
-    let (code, _, err) = tscx(&["check", "examples/overtaking.tsc", "--param", "safe_dst=30"]);
+    let (code, wider, err) = tscx(&["formulas", spec, "--param", "safe_dist=30"]);
+    assert_eq!(code, 0, "{err}");
+    // The text is the formula as written: the parameter keeps its name.
+    let formulas = |out: &str| -> Vec<String> {
+        out.lines()
+            .filter(|l| !l.trim_start().starts_with("// ⊨"))
+            .map(str::to_string)
+            .collect()
+    };
+    assert_eq!(formulas(&base), formulas(&wider));
+    assert!(
+        base.contains("ego.pos.x + safe_dist ≤ other.pos.x"),
+        "{base}"
+    );
+    // The value is what the solver decides with: S1 (more than 25 m behind) implies the
+    // first node of approach_stay_behind (`ego.pos.x + safe_dist < other.pos.x`) at 20 m,
+    // not at 30 m; the first node of approach_pass_right does not mention safe_dist.
+    let implied = "// ⊨ S1 implies node 1 of 2";
+    assert_eq!(base.matches(implied).count(), 2, "{base}");
+    assert_eq!(wider.matches(implied).count(), 1, "{wider}");
+    let (code, _, err) = tscx(&["check", spec, "--param", "safe_dist=30"]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = tscx(&["check", spec, "--param", "safe_dst=30"]);
     assert_eq!(code, 2);
     assert!(
         err.contains("unknown parameter `safe_dst`: did you mean `safe_dist`?"),
         "{err}"
     );
-    let (code, _, err) = tscx(&[
-        "check",
-        "examples/overtaking.tsc",
-        "--param",
-        "safe_dist=far",
-    ]);
+    let (code, _, err) = tscx(&["check", spec, "--param", "safe_dist=far"]);
     assert_eq!(code, 2);
     assert!(err.contains("not a number"), "{err}");
 }
@@ -273,7 +284,7 @@ fn output_that_cannot_be_written_is_an_error_or_a_quiet_end_never_a_panic() {
     ];
     for args in cases {
         // A full disk: exit 2, and the error says what could not be written.
-        let out = common::command()
+        let out = crate::common::command()
             .args(args)
             .stdout(full())
             .stderr(Stdio::piped())
@@ -286,7 +297,7 @@ fn output_that_cannot_be_written_is_an_error_or_a_quiet_end_never_a_panic() {
             "{args:?}: {err}"
         );
         // A reader that goes away after the first line: a quiet end.
-        let mut child = common::command()
+        let mut child = crate::common::command()
             .args(args)
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
@@ -304,20 +315,20 @@ fn output_that_cannot_be_written_is_an_error_or_a_quiet_end_never_a_panic() {
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
     // Standard error full: no panic, and the command's own result.
-    let out = common::command()
+    let out = crate::common::command()
         .args([
             "simulate",
             "--scenario",
             "overtaking",
             "--out",
-            &common::temp("full.jsonl").to_string_lossy(),
+            &crate::common::temp("full.jsonl").to_string_lossy(),
         ])
         .stderr(full())
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(0));
     // `--out -` is standard output, not a file named `-`.
-    let out = common::command()
+    let out = crate::common::command()
         .args([
             "simulate",
             "--scenario",
@@ -330,5 +341,5 @@ fn output_that_cannot_be_written_is_an_error_or_a_quiet_end_never_a_panic() {
         .output()
         .unwrap();
     assert_eq!(String::from_utf8_lossy(&out.stdout).lines().count(), 21);
-    assert!(!common::root().join("-").exists());
+    assert!(!crate::common::root().join("-").exists());
 }

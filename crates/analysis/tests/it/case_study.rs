@@ -1,9 +1,7 @@
 //! The overtaking case study: the shipped example is clean; the annex as printed has
 //! exactly its known defects (the swapped 25 m bounds, the jump, the overlaps), and the monitor agrees with every witness.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use tscx_analysis::{analyse, Kind, Options};
 use tscx_model::eval::Truth;
 use tscx_model::Severity;

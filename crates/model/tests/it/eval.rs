@@ -6,7 +6,7 @@ use tscx_model::frame::Frame;
 use tscx_model::{load, Model, SourceFile};
 
 fn model() -> Model {
-    let text = include_str!("../../../examples/overtaking.tsc");
+    let text = include_str!("../../../../examples/overtaking.tsc");
     load(&SourceFile::new("overtaking.tsc", text))
         .model
         .expect("the example checks")

@@ -548,12 +548,12 @@ fn syntax_error_of_the_parser_comes_with_its_place() {
 /// `Diagnostic::error(`, `Diagnostic::warning(` or `unknown(` call in its sources.
 fn emitted_codes() -> Vec<String> {
     let sources = [
-        include_str!("../src/check/mod.rs"),
-        include_str!("../src/check/declarations.rs"),
-        include_str!("../src/check/nodes.rs"),
-        include_str!("../src/check/expressions.rs"),
-        include_str!("../src/check/charts.rs"),
-        include_str!("../src/lib.rs"),
+        include_str!("../../src/check/mod.rs"),
+        include_str!("../../src/check/declarations.rs"),
+        include_str!("../../src/check/nodes.rs"),
+        include_str!("../../src/check/expressions.rs"),
+        include_str!("../../src/check/charts.rs"),
+        include_str!("../../src/lib.rs"),
     ];
     let mut codes = Vec::new();
     for src in sources {

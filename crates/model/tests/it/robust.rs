@@ -2,8 +2,8 @@
 use proptest::prelude::*;
 use tscx_model::{load, SourceFile};
 
-const SEED: &str = include_str!("../../../examples/overtaking.tsc");
-const PRINTED: &str = include_str!("../../../tests/fixtures/paper-as-printed.tsc");
+const SEED: &str = include_str!("../../../../examples/overtaking.tsc");
+const PRINTED: &str = include_str!("../../../../tests/fixtures/paper-as-printed.tsc");
 
 fn check(text: &str) {
     let file = SourceFile::new("fuzz.tsc", text);

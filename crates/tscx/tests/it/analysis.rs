@@ -1,11 +1,9 @@
 //! `tscx check` with the SMT analysis, as a user runs it: findings as JSON lines and as
 //! reports, witnesses that `tscx monitor` replays, SMT-LIB files, exit codes.
 
-mod common;
-
 use std::path::PathBuf;
 
-use common::{root, tscx};
+use crate::common::{root, tscx};
 
 use serde_json::Value;
 

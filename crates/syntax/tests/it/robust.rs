@@ -2,7 +2,7 @@
 use proptest::prelude::*;
 use tscx_syntax::parse;
 
-const SEED: &str = include_str!("../../../examples/overtaking.tsc");
+const SEED: &str = include_str!("../../../../examples/overtaking.tsc");
 
 proptest! {
     #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]

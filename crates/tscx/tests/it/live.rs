@@ -5,12 +5,12 @@
 //!
 //! DDS discovery uses multicast, which must never leave the machine: these tests run
 //! only inside a network namespace with nothing but loopback, which `.ci/run` creates
-//! (`ip netns add tscx-test`) and names in `TSCX_NETNS`. Anywhere else they refuse to run.
+//! (`ip netns add tscx-test`) and names in `TSCX_NETNS`. They are marked ignored, so that
+//! `cargo test` shows them as skipped; `.ci/run` runs them with `--include-ignored` in the
+//! namespace, and run anywhere else they fail rather than touch the network.
 #![cfg(feature = "ros2")]
 
-mod common;
-
-use common::{command as tscx, root, temp};
+use crate::common::{command as tscx, root, temp};
 
 use std::path::PathBuf;
 use std::process::Stdio;
@@ -22,14 +22,12 @@ fn serial() -> std::sync::MutexGuard<'static, ()> {
     GRAPH.lock().unwrap_or_else(|p| p.into_inner())
 }
 
-/// True only in an isolated namespace: `TSCX_NETNS` set and no interface but `lo`.
-fn isolated() -> bool {
-    if std::env::var_os("TSCX_NETNS").is_none() {
-        eprintln!(
-            "not run: live ROS 2 tests run only in the namespace .ci/run creates (TSCX_NETNS)"
-        );
-        return false;
-    }
+/// Panics unless in an isolated namespace: `TSCX_NETNS` set and no interface but `lo`.
+fn isolated() {
+    assert!(
+        std::env::var_os("TSCX_NETNS").is_some(),
+        "live ROS 2 tests run only in the namespace .ci/run creates (TSCX_NETNS)"
+    );
     let dev = std::fs::read_to_string("/proc/net/dev").expect("/proc/net/dev");
     let ifaces: Vec<&str> = dev
         .lines()
@@ -42,7 +40,6 @@ fn isolated() -> bool {
         vec!["lo"],
         "TSCX_NETNS is set, but this namespace has more than loopback"
     );
-    true
 }
 
 /// carla.toml with the simulator's actor ids named, as `simulate --ros2` prints them.
@@ -98,10 +95,9 @@ fn file_events(scenario: &str) -> String {
 }
 
 #[test]
+#[ignore = "live ROS 2 runs only in the network namespace .ci/run creates"]
 fn live_topics_give_the_events_of_the_same_run_from_a_file() {
-    if !isolated() {
-        return;
-    }
+    isolated();
     let _graph = serial();
     for (scenario, names) in [
         ("overtaking", vec![("1", "van")]),
@@ -145,10 +141,9 @@ fn live_topics_give_the_events_of_the_same_run_from_a_file() {
 }
 
 #[test]
+#[ignore = "live ROS 2 runs only in the network namespace .ci/run creates"]
 fn live_mode_needs_a_mapping_and_names_missing_types() {
-    if !isolated() {
-        return;
-    }
+    isolated();
     let _graph = serial();
     let out = tscx()
         .args(["monitor", "examples/overtaking.tsc", "--ros2"])
@@ -182,10 +177,9 @@ fn live_mode_needs_a_mapping_and_names_missing_types() {
 }
 
 #[test]
+#[ignore = "live ROS 2 runs only in the network namespace .ci/run creates"]
 fn the_demo_page_shows_live_topics() {
-    if !isolated() {
-        return;
-    }
+    isolated();
     let _graph = serial();
     let map = mapping(&[("1", "van")]);
     let demo = tscx()

@@ -3,9 +3,7 @@
 //! evaluator finds it true, for every node of the case study and its printed annex;
 //! and a node's closure contains the node.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use proptest::prelude::*;
 use tscx_analysis::encode::{rational, Encoder, Slot, Universe, Vars};
 use tscx_model::eval::{Evaluator as Reference, Truth};

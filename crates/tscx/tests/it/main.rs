@@ -1,0 +1,10 @@
+//! The command line end to end: every command on the case study and on bad input. One test binary for the crate, so that linking costs once.
+
+mod common;
+
+mod analysis;
+mod cli;
+mod demo;
+mod live;
+mod monitor;
+mod ros2;
