@@ -260,10 +260,7 @@ impl Mapping {
                     Some(u) => {
                         units::parse_written(u)
                             .map_err(|bad| {
-                                err(
-                                    locate(text, u),
-                                    format!("object `{id}`, `{key}`: unknown unit `{bad}`"),
-                                )
+                                err(locate(text, u), format!("object `{id}`, `{key}`: {bad}"))
                             })?
                             .0
                     }

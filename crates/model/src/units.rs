@@ -62,20 +62,39 @@ fn simple(name: &str) -> Option<(f64, Dim)> {
     UNITS.iter().find(|u| u.0 == name).map(|u| (u.1, u.2))
 }
 
+/// The part of a unit that names no known unit, e.g. `kmh` of `kmh/s`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct UnknownUnit(pub String);
+
+impl UnknownUnit {
+    /// The nearest known unit, or the list of them.
+    pub fn help(&self) -> String {
+        tscx_reporting::suggestion("unit", &self.0, unit_names())
+    }
+}
+
+impl std::fmt::Display for UnknownUnit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "unknown unit `{}` ({})", self.0, self.help())
+    }
+}
+
+impl std::error::Error for UnknownUnit {}
+
 /// Factor to SI and dimension of `num[/den]`, or the part that is unknown.
-pub fn parse(num: &str, den: Option<&str>) -> Result<(f64, Dim), String> {
-    let (f, d) = simple(num).ok_or_else(|| num.to_string())?;
+pub fn parse(num: &str, den: Option<&str>) -> Result<(f64, Dim), UnknownUnit> {
+    let (f, d) = simple(num).ok_or_else(|| UnknownUnit(num.to_string()))?;
     match den {
         None => Ok((f, d)),
         Some(den) => {
-            let (g, e) = simple(den).ok_or_else(|| den.to_string())?;
+            let (g, e) = simple(den).ok_or_else(|| UnknownUnit(den.to_string()))?;
             Ok((f / g, d.per(e)))
         }
     }
 }
 
 /// A unit as written, `km/h`: factor to SI and dimension, or the part that is unknown.
-pub fn parse_written(unit: &str) -> Result<(f64, Dim), String> {
+pub fn parse_written(unit: &str) -> Result<(f64, Dim), UnknownUnit> {
     let mut it = unit.splitn(2, '/');
     parse(it.next().unwrap_or(""), it.next())
 }
@@ -103,7 +122,10 @@ mod tests {
                 time: -1
             }
         );
-        assert_eq!(parse("furlong", None), Err("furlong".to_string()));
+        assert_eq!(
+            parse("furlong", None),
+            Err(UnknownUnit("furlong".to_string()))
+        );
         assert_eq!(parse_written("km/h"), parse("km", Some("h")));
         assert!(is_si("m", Some("s")) && !is_si("km", Some("h")));
     }

@@ -5,6 +5,7 @@
 //! turns verdict changes into `enter` / `leave` / `uncovered` / `covered` events, and
 //! tracks online which manoeuvre of F_E ∪ F_V the vehicle then performed: the
 //! explanation's outcome, with its lead time. Semantics: docs/semantics.md; events: docs/events.md.
+#![forbid(unsafe_code)]
 
 pub mod compile;
 pub mod eval;

@@ -10,6 +10,22 @@
 //! Without exact robustness ([`crate::eval::Evaluator::exact`]) a tape computes truth
 //! only: atoms become bits, and a node that is a conjunction of atoms and negated atoms
 //! (most are) is decided by a few word operations on them.
+//!
+//! How the evaluator uses tapes: `eval::Evaluator::contexts` evaluates all contexts that
+//! bind the same roles together (a `Group`). A frame with at most four candidate bindings
+//! (the case study always has one) runs the group's `Tape`: a straight-line program that gathers the binding's
+//! variables into a dense buffer, evaluates every atom the group needs once, in a loop
+//! per kind (short linear, long linear, boolean, count), then decides each node. Without
+//! `exact` a tape computes truth only: atoms become bits, and a node that is a
+//! conjunction of literals is decided by a few word operations on them. When the atoms
+//! fit one word (the case study: 12) the bits stay in registers: short linear atoms are
+//! all `> 0` (`< 0` is `−v > 0`) and tested without branches, and the count atoms are
+//! skipped when every root that uses one is already false. The variable buffer
+//! (`Vars`) has room for every `u16` variable number, so that no read needs a
+//! bounds check, and variables are numbered in (role, slot) order and gathered one role
+//! at a time; the frame's only binding writes its verdicts directly. A frame with more
+//! bindings goes through the pruning enumeration: each conjunct tested as soon as its
+//! roles are bound, each atom memoised for the binding at its level.
 
 use tscx_model::eval::Truth;
 use tscx_model::formula::CmpOp;

@@ -1,6 +1,8 @@
 //! Monitoring allocates nothing per frame once its buffers have grown: decoding a frame,
 //! evaluating the contexts, tracking manoeuvres. Only frames that emit events allocate
 //! (the events themselves). Counted with a counting allocator, not timed.
+// A global allocator is unsafe to implement; this one only counts and defers to System.
+#![allow(unsafe_code)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};

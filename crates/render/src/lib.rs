@@ -24,7 +24,7 @@ pub use explanation::{expectable_colour, explanation};
 pub use gallery::{all, gallery};
 pub use node::node;
 #[cfg(feature = "png")]
-pub use raster::{png, Rasterizer};
+pub use raster::{png, RasterError, Rasterizer};
 pub use style::palette::{BLUE, GREEN, RED};
 pub use svg::{colour, escape};
 

@@ -294,7 +294,7 @@ impl RosMapping {
                 None => 1.0,
                 Some(u) => {
                     units::parse_written(u)
-                        .map_err(|bad| err(at, format!("`{key}`: unknown unit `{bad}`")))?
+                        .map_err(|bad| err(at, format!("`{key}`: {bad}")))?
                         .0
                 }
             };

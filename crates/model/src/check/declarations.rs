@@ -47,7 +47,7 @@ impl<'a> Checker<'a> {
                 if let Some(u) = unit {
                     match units::parse(&u.num, u.den.as_deref()) {
                         Err(bad) => {
-                            self.err(unknown("unknown-unit", u.span, "unit", &bad, units::unit_names()));
+                            self.err(unknown("unknown-unit", u.span, "unit", &bad.0, units::unit_names()));
                         }
                         Ok(_) if !units::is_si(&u.num, u.den.as_deref()) => self.err(
                             Diagnostic::error(
@@ -259,7 +259,7 @@ impl<'a> Checker<'a> {
                         "unknown-unit",
                         u.span,
                         "unit",
-                        &bad,
+                        &bad.0,
                         units::unit_names(),
                     ));
                     (q.value, None)

@@ -3,6 +3,7 @@
 mod common;
 
 mod analysis;
+mod architecture;
 mod cli;
 mod demo;
 mod live;

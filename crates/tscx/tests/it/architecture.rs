@@ -1,0 +1,96 @@
+//! ARCHITECTURE.md's dependency rules hold: every library depends (outside its tests)
+//! only on the workspace crates its row allows. The rules are read from the document, so
+//! that changing one without the other fails here.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use crate::common::root;
+
+/// `crate → allowed dependencies`, from the table under "## Dependency rules".
+fn rules() -> BTreeMap<String, Option<BTreeSet<String>>> {
+    let text = std::fs::read_to_string(root().join("ARCHITECTURE.md")).expect("ARCHITECTURE.md");
+    let section = text
+        .split("## Dependency rules")
+        .nth(1)
+        .expect("a section of dependency rules");
+    let section = section.split("\n## ").next().unwrap_or("");
+    let mut out = BTreeMap::new();
+    for line in section.lines().filter(|l| l.starts_with("| `tscx")) {
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        let name = cells[1].trim_matches('`').to_string();
+        let allowed = cells[2];
+        let set = if allowed == "every crate" {
+            None
+        } else {
+            Some(
+                allowed
+                    .split(',')
+                    .map(|c| c.trim().trim_matches('`').to_string())
+                    .filter(|c| c.starts_with("tscx"))
+                    .collect(),
+            )
+        };
+        out.insert(name, set);
+    }
+    out
+}
+
+#[test]
+fn no_crate_depends_against_its_stated_direction() {
+    let out = std::process::Command::new(env!("CARGO"))
+        .args([
+            "metadata",
+            "--format-version",
+            "1",
+            "--no-deps",
+            "--offline",
+        ])
+        .current_dir(root())
+        .output()
+        .expect("cargo metadata runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let meta: serde_json::Value = serde_json::from_slice(&out.stdout).expect("metadata is JSON");
+    let rules = rules();
+    let packages = meta["packages"].as_array().expect("packages");
+    let names: BTreeSet<String> = packages
+        .iter()
+        .filter_map(|p| p["name"].as_str().map(str::to_string))
+        .collect();
+    // Every crate of the workspace has a row, and every row a crate.
+    assert_eq!(
+        names,
+        rules.keys().cloned().collect::<BTreeSet<_>>(),
+        "ARCHITECTURE.md's rules name exactly the workspace's crates"
+    );
+    for p in packages {
+        let name = p["name"].as_str().unwrap_or("");
+        let Some(Some(allowed)) = rules.get(name) else {
+            continue;
+        };
+        for d in p["dependencies"].as_array().into_iter().flatten() {
+            let dep = d["name"].as_str().unwrap_or("");
+            if !names.contains(dep) || d["kind"].as_str() == Some("dev") {
+                continue;
+            }
+            assert!(
+                allowed.contains(dep),
+                "{name} depends on {dep}, which ARCHITECTURE.md does not allow it"
+            );
+        }
+    }
+    // Nothing depends on the binary.
+    for p in packages {
+        for d in p["dependencies"].as_array().into_iter().flatten() {
+            assert_ne!(
+                d["name"].as_str(),
+                Some("tscx"),
+                "{} depends on tscx",
+                p["name"]
+            );
+        }
+    }
+}
