@@ -284,6 +284,15 @@ impl<'m> Evaluator<'m> {
             return (Truth::Unknown, Vec::new());
         }
         let roles = self.model.nodes[node.0].roles();
+        // A road is always there in the world: a frame without an object of a road
+        // role's class lacks a signal, as a frame without ego does.
+        let road_missing = roles.iter().any(|r| {
+            let class = &self.model.classes[self.model.roles[r.0].class.0];
+            !class.lanes.is_empty() && !frame.objects.iter().any(|o| o.class == class.name)
+        });
+        if road_missing {
+            return (Truth::Unknown, Vec::new());
+        }
         let mut verdict = Truth::False;
         let mut sat = Vec::new();
         for b in self.bindings(frame, &roles) {

@@ -220,6 +220,10 @@ pub struct Group {
     /// Whether two roles after ego share a class, so that one object could be picked
     /// for both.
     pub shared_class: bool,
+    /// The classes of its road roles (classes with lanes). A road is always there in the
+    /// world: a frame without an object of such a class lacks a signal, and the group's
+    /// verdicts are unknown, as without ego.
+    pub road_classes: Vec<usize>,
     /// For each atom, the level at which its roles are all bound (`u8::MAX` if never).
     pub atom_level: Vec<u8>,
 }
@@ -364,11 +368,16 @@ pub fn compile(model: &Model) -> Result<Compiled, CompileError> {
                     .collect();
                 let shared_class = (others.iter().enumerate())
                     .any(|(i, a)| others[..i].iter().any(|b| b.1 == a.1));
+                let road_classes = (others.iter())
+                    .map(|&(_, c)| c)
+                    .filter(|&c| !model.classes[c].lanes.is_empty())
+                    .collect();
                 groups.push(Group {
                     order: ctx.order.clone(),
                     contexts: vec![ci],
                     others,
                     shared_class,
+                    road_classes,
                     atom_level: Vec::new(),
                 })
             }

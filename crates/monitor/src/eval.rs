@@ -328,7 +328,8 @@ impl Evaluator {
                 continue;
             }
             Self::reset(g, out);
-            if ego.is_none() {
+            let road_missing = (g.road_classes.iter()).any(|&c| f.by_class[c].is_empty());
+            if ego.is_none() || road_missing {
                 for &ci in &g.contexts {
                     out[ci].truth = Truth::Unknown;
                     out[ci].rob = f64::NAN;

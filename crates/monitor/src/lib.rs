@@ -43,6 +43,12 @@ pub struct Options {
     /// decided at design time: a manoeuvre's onset is the first frame of its first node
     /// not among them. Empty: no node is implied, and the onset is the match's start.
     pub implied: Vec<(usize, NodeId)>,
+    /// The longest step forward in time a frame may take (seconds). A frame further
+    /// ahead is a `bad_frame` and the clock stays, so that one wild time stamp does not
+    /// make every later frame "backwards"; unless the frame after it confirms the jump
+    /// (it follows the refused frame within this gap, not the clock): then the data
+    /// really paused, and monitoring resumes from there. Infinite: any gap is taken.
+    pub max_gap: f64,
 }
 
 impl Default for Options {
@@ -54,6 +60,7 @@ impl Default for Options {
             exact: false,
             timing: false,
             implied: Vec::new(),
+            max_gap: 5.0,
         }
     }
 }
@@ -110,6 +117,8 @@ pub struct Monitor {
     cached: usize,
     frame_no: u64,
     last_t: Option<f64>,
+    /// The time of the last frame refused for jumping ahead (`Options::max_gap`).
+    jumped: Option<f64>,
     coverage: Option<Coverage>,
     /// Where each invariant is written, `file:line:col`, once a source is named.
     invariant_places: Vec<Option<String>>,
@@ -154,6 +163,7 @@ impl Monitor {
             cached: 0,
             frame_no: 0,
             last_t: None,
+            jumped: None,
             coverage: None,
             stats: Stats::default(),
             compiled,
@@ -239,7 +249,26 @@ impl Monitor {
             if f.t == last {
                 return self.bad_frame(Some(f.t), "t", format!("repeated time stamp {}", f.t), out);
             }
+            let gap = self.options.max_gap;
+            if f.t - last > gap {
+                // A jump the previous refused frame announced is a pause in the data.
+                let confirmed = self.jumped.is_some_and(|j| f.t > j && f.t - j <= gap);
+                if !confirmed {
+                    self.jumped = Some(f.t);
+                    return self.bad_frame(
+                        Some(f.t),
+                        "t",
+                        format!(
+                            "time jumped {} s ahead, more than --max-gap {gap} s: {} after {last}",
+                            f.t - last,
+                            f.t
+                        ),
+                        out,
+                    );
+                }
+            }
         }
+        self.jumped = None;
         self.frame_no += 1;
         self.stats.frames += 1;
         let start = self.options.timing.then(Instant::now);

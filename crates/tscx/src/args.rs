@@ -74,6 +74,8 @@ pub struct Common {
     pub horizon: Option<f64>,
     pub debounce: Option<f64>,
     pub hysteresis: Option<f64>,
+    /// `--max-gap`: seconds; infinite for `none`.
+    pub max_gap: Option<f64>,
     pub stats: bool,
     pub scenario: Option<String>,
     pub rate: Option<f64>,

@@ -67,6 +67,7 @@ pub const OPTIONS: &[Opt] = &[
     opt("horizon", Some("S"), "10", "seconds after leaving a context within which its manoeuvre must complete (default 10)"),
     opt("debounce", Some("S"), "0.2", "seconds a context must hold before it is entered"),
     opt("hysteresis", Some("M"), "0.3", "robustness margin a context must lose by before it is left"),
+    opt("max-gap", Some("S|none"), "30", "a frame more than S seconds after the last is a bad frame, unless the next one confirms the pause (default 5; none: any gap is taken)"),
     opt("stats", None, "", "frames, events and time per frame at the end"),
     opt("rate", Some("HZ"), "20", "frames per second (simulator), or frames cut at this rate from ROS 2 data"),
     opt("ros2", None, "", "live ROS 2 topics (needs a build with --features ros2)"),
@@ -99,6 +100,7 @@ const MONITOR_OPTIONS: &[&str] = &[
     "horizon",
     "debounce",
     "hysteresis",
+    "max-gap",
     "stats",
     "rate",
     "ros2",
@@ -122,7 +124,8 @@ pub const COMMANDS: &[Command] = &[
     },
     Command {
         name: "monitor",
-        synopsis: "monitor SPEC --input FILE|- [--map MAPPING.toml] [--input-format jsonl|csv]\n             [--format jsonl|text] [--events FILE] [--every-frame] [--horizon S]\n             [--debounce S] [--hysteresis M] [--stats] [--rate HZ] [--param NAME=VALUE]...\n     monitor SPEC --ros2 --map MAPPING.toml [--domain N] [--discovery localhost|network] [--idle S]",
+        synopsis: "monitor SPEC --input FILE|- [--map MAPPING.toml] [--input-format jsonl|csv]\n             [--format jsonl|text] [--events FILE] [--every-frame] [--horizon S]\n             [--debounce S] [--hysteresis M] [--max-gap S] [--stats] [--rate HZ]
+             [--param NAME=VALUE]...\n     monitor SPEC --ros2 --map MAPPING.toml [--domain N] [--discovery localhost|network] [--idle S]",
         about: "Recognise contexts in a stream of frames; print enter, leave, rebind, uncovered, uncovered_unknown, covered, outcome (expectable, unexpectable, none, with onset and lead time), unknown, invalid_frame and bad_frame events (docs/events.md). JSON Lines frames by default; a .csv input is read through --map, and so is a ROS 2 bag (.mcap or a rosbag2 directory; examples/carla.toml for the CARLA bridge). With --ros2 the frames come from live ROS 2 topics, and every event goes out on /tscx/events (std_msgs/String, the event's JSON).",
         options: MONITOR_OPTIONS,
     },
@@ -142,7 +145,7 @@ pub const COMMANDS: &[Command] = &[
         name: "demo",
         synopsis: "demo [--scenario NAME] [--spec FILE] [--port 8080] [--bind ADDR] [--speed 1.0]\n          [--headless] [--report FILE.html] [--debounce S] [--hysteresis M]\n     demo --input FILE [--map MAPPING.toml] [--spec FILE]",
         about: "Simulate at real time × speed, monitor every frame, and serve a live page with the explanations as they appear (http://127.0.0.1:8080/). --headless runs as fast as possible without a server and prints the event summary. --input replays a recording (JSON Lines, CSV or a ROS 2 bag, through --map) on the page, with a scrubber, and with the map's real lanes when the mapping names one.",
-        options: &["param", "scenario", "spec", "port", "bind", "speed", "headless", "horizon", "debounce", "hysteresis", "report", "seed", "duration", "rate", "ros2", "map", "domain", "discovery", "idle", "input", "input-format"],
+        options: &["param", "scenario", "spec", "port", "bind", "speed", "headless", "horizon", "debounce", "hysteresis", "max-gap", "report", "seed", "duration", "rate", "ros2", "map", "domain", "discovery", "idle", "input", "input-format"],
     },
     Command {
         name: "render",
@@ -160,7 +163,7 @@ pub const COMMANDS: &[Command] = &[
         name: "report",
         synopsis: "report SPEC --input TRACE [--map MAPPING.toml] --out report.html [--plot SIGNALS]",
         about: "A self-contained HTML drive report: the paper's evaluation figure, events, outcomes with lead times, uncovered stretches, statistics and the pictures shown.",
-        options: &["param", "input", "map", "input-format", "out", "plot", "horizon", "debounce", "hysteresis", "rate"],
+        options: &["param", "input", "map", "input-format", "out", "plot", "horizon", "debounce", "hysteresis", "max-gap", "rate"],
     },
     Command {
         name: "help",
@@ -532,6 +535,21 @@ pub fn parse(args: Vec<OsString>) -> Result<Parsed, Error> {
             Long("horizon") => c.horizon = Some(seconds(&mut parser, "--horizon")?),
             Long("debounce") => c.debounce = Some(seconds(&mut parser, "--debounce")?),
             Long("hysteresis") => c.hysteresis = Some(seconds(&mut parser, "--hysteresis")?),
+            Long("max-gap") => {
+                let v = parser.value()?.string()?;
+                c.max_gap = Some(match v.trim() {
+                    "none" => f64::INFINITY,
+                    s => s
+                        .parse::<f64>()
+                        .ok()
+                        .filter(|x| x.is_finite() && *x > 0.0)
+                        .ok_or_else(|| {
+                            format!(
+                                "--max-gap takes a positive number of seconds or `none`, not `{v}`"
+                            )
+                        })?,
+                });
+            }
             Long("scenario") => c.scenario = Some(parser.value()?.string()?),
             Long("rate") => c.rate = Some(seconds(&mut parser, "--rate")?),
             Long("duration") => c.duration = Some(seconds(&mut parser, "--duration")?),

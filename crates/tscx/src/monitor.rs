@@ -66,6 +66,7 @@ pub fn options(c: &Common) -> Options {
         exact: c.every_frame,
         timing: c.stats,
         implied: Vec::new(),
+        max_gap: c.max_gap.unwrap_or(d.max_gap),
     }
 }
 

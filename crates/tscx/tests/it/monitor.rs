@@ -1315,3 +1315,92 @@ fn a_byte_order_mark_is_no_part_of_the_first_line_and_control_characters_never_r
         "v\u{1b}[31m\r\n  9.99  enter FAKE"
     );
 }
+
+#[test]
+fn a_frame_without_the_road_is_unknown_not_a_reason_to_leave() {
+    // Frame 100 (within approaching) lacks the road object.
+    let lines = nominal_with(|i, l| {
+        if i != 100 {
+            return l;
+        }
+        let mut v: Value = serde_json::from_str(&l).expect("a frame");
+        if let Some(objects) = v["objects"].as_array_mut() {
+            objects.retain(|o| o["class"] != "DoubleLane");
+        }
+        v.to_string()
+    });
+    assert!(!lines[100].contains("DoubleLane"));
+    let (code, base, err) = monitor_spec("examples/overtaking.tsc", &nominal_with(|_, l| l), &[]);
+    assert_eq!(code, 0, "{err}");
+    let (code, events, err) = monitor_spec("examples/overtaking.tsc", &lines, &[]);
+    assert_eq!(code, 0, "{err}");
+    // No leave, no uncovered stretch, no re-entry, no spurious outcome: the one frame is
+    // reported unknown and the drive's events are those of the intact drive.
+    let kinds = |ev: &[Value], k: &str| of_kind(ev, k).len();
+    for k in ["enter", "leave", "uncovered", "outcome"] {
+        assert_eq!(kinds(&events, k), kinds(&base, k), "{k}");
+    }
+    assert_eq!(
+        outcome(&events, "approaching")["lead_time"],
+        outcome(&base, "approaching")["lead_time"]
+    );
+    let unknown = of_kind(&events, "unknown");
+    assert!(
+        unknown.iter().any(|e| e["t"] == serde_json::json!(5.0)),
+        "an unknown event at the frame without the road: {unknown:?}"
+    );
+}
+
+#[test]
+fn one_wild_time_stamp_is_one_bad_frame_and_a_real_pause_resumes() {
+    let base = nominal_with(|_, l| l);
+    let (_, want, _) = monitor_spec("examples/overtaking.tsc", &base, &[]);
+    // Frame 50 stamped 1e12: refused, and the clock stays.
+    let wild = nominal_with(|i, l| {
+        if i == 50 {
+            l.replacen("\"t\":2.5,", "\"t\":1000000000000.0,", 1)
+        } else {
+            l
+        }
+    });
+    assert!(wild[50].contains("1000000000000"));
+    let (code, events, err) = monitor_spec("examples/overtaking.tsc", &wild, &[]);
+    assert_eq!(code, 0, "{err}");
+    let bad = of_kind(&events, "bad_frame");
+    assert_eq!(bad.len(), 1, "{bad:?}");
+    assert_eq!(bad[0]["line"], 51);
+    assert!(
+        bad[0]["message"]
+            .as_str()
+            .unwrap_or("")
+            .contains("--max-gap"),
+        "{}",
+        bad[0]
+    );
+    for k in ["enter", "leave", "outcome", "uncovered"] {
+        assert_eq!(of_kind(&events, k).len(), of_kind(&want, k).len(), "{k}");
+    }
+    // The recording paused for a minute after frame 200: the first frame after the
+    // pause is held back, the next confirms it, and the drive goes on from there.
+    let shift = |i: usize, l: String| -> String {
+        if i <= 200 {
+            return l;
+        }
+        let mut v: Value = serde_json::from_str(&l).expect("a frame");
+        v["t"] = serde_json::json!(v["t"].as_f64().unwrap_or(0.0) + 60.0);
+        v.to_string()
+    };
+    let paused = nominal_with(shift);
+    let (_, events, _) = monitor_spec("examples/overtaking.tsc", &paused, &[]);
+    assert_eq!(of_kind(&events, "bad_frame").len(), 1);
+    assert_eq!(
+        of_kind(&events, "enter").len(),
+        of_kind(&want, "enter").len()
+    );
+    // Asked to, the monitor takes any gap.
+    let (_, events, _) = monitor_spec("examples/overtaking.tsc", &paused, &["--max-gap", "none"]);
+    assert!(of_kind(&events, "bad_frame").is_empty());
+    let (code, _, err) = monitor_spec("examples/overtaking.tsc", &paused, &["--max-gap", "-1"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--max-gap takes a positive number"), "{err}");
+}
