@@ -80,6 +80,13 @@ impl<R: BufRead> Input<R> {
 
     /// A CSV stream: its first line is the header, resolved against the mapping.
     pub fn csv(reader: R, mapping: Mapping, layout: &Layout) -> Result<Input<R>, OpenError> {
+        if mapping.objects().next().is_none() {
+            return Err(OpenError::Mapping(MappingError {
+                file: mapping.file().to_string(),
+                at: None,
+                message: "the mapping maps no object: a CSV needs an [objects.ID] table for each object its columns feed (docs/mapping.md)".into(),
+            }));
+        }
         let mut lines = LineReader::new(reader);
         let header = match lines.next_line().map_err(OpenError::Io)? {
             Some(Line::Text(h)) => h.to_string(),

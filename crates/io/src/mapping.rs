@@ -48,11 +48,29 @@ struct ObjectSpec {
     constants: BTreeMap<String, toml::Value>,
 }
 
-#[derive(Debug, Deserialize)]
-#[serde(untagged)]
+/// A signal: a column's name, or a table with the column and how to read it. Read from
+/// the TOML value by hand, so that an unknown key in a table is named with the keys
+/// allowed (an untagged enum would only say that no variant matched).
+#[derive(Debug)]
 enum SignalSpec {
     Column(String),
     Full(FullSignal),
+}
+
+impl<'de> Deserialize<'de> for SignalSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<SignalSpec, D::Error> {
+        use serde::de::Error;
+        match toml::Value::deserialize(d)? {
+            toml::Value::String(c) => Ok(SignalSpec::Column(c)),
+            v @ toml::Value::Table(_) => FullSignal::deserialize(v)
+                .map(SignalSpec::Full)
+                .map_err(|e| D::Error::custom(e.message().trim())),
+            other => Err(D::Error::custom(format!(
+                "a signal is a column name or a table with `column`, not {}",
+                other.type_str()
+            ))),
+        }
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -187,6 +205,53 @@ impl Mapping {
                 }
             },
         };
+        // Every number a mapping gives must be one the data can be read with.
+        let positive = |v: Option<f64>, key: &str, what: &str| -> Result<(), MappingError> {
+            match v {
+                Some(x) if !(x.is_finite() && x > 0.0) => Err(err(
+                    locate(text, key),
+                    format!("{what}`{key} = {x}` must be a positive number of seconds"),
+                )),
+                _ => Ok(()),
+            }
+        };
+        let finite = |v: Option<f64>, key: &str, what: &str| -> Result<(), MappingError> {
+            match v {
+                Some(x) if !x.is_finite() => Err(err(
+                    locate(text, key),
+                    format!("{what}`{key} = {x}` must be a finite number"),
+                )),
+                _ => Ok(()),
+            }
+        };
+        positive(spec.stale_after, "stale_after", "")?;
+        for (id, o) in &spec.objects {
+            positive(o.stale_after, "stale_after", &format!("object `{id}`: "))?;
+            for (key, s) in &o.attributes {
+                if let SignalSpec::Full(f) = s {
+                    let what = format!("object `{id}`, `{key}`: ");
+                    positive(f.stale_after, "stale_after", &what)?;
+                    finite(f.scale, "scale", &what)?;
+                    finite(f.offset, "offset", &what)?;
+                }
+            }
+            for (key, v) in &o.constants {
+                if let toml::Value::Float(x) = v {
+                    finite(Some(*x), key, &format!("object `{id}`: constant "))?;
+                }
+            }
+        }
+        if !spec.objects.is_empty() && !spec.objects.contains_key(&spec.ego) {
+            let names: Vec<&str> = spec.objects.keys().map(String::as_str).collect();
+            return Err(err(
+                locate(text, "ego").or(Some((1, 1))),
+                format!(
+                    "`ego = \"{}\"` names no object of the mapping ({})",
+                    spec.ego,
+                    names.join(", ")
+                ),
+            ));
+        }
         let default_stale = spec.stale_after.unwrap_or(f64::INFINITY);
         let mut objects = Vec::new();
         let mut feeds = Vec::new();
@@ -203,7 +268,7 @@ impl Mapping {
                 )
             })?;
             let cl = &layout.classes[class.0];
-            let slot_of = |key: &str| -> Result<(usize, Type), MappingError> {
+            let slot_of = |key: &str| -> Result<(usize, Type, Option<&str>), MappingError> {
                 let (attr, comp) = match key.split_once('.') {
                     Some((a, c)) => (a, Some(c)),
                     None => (key, None),
@@ -219,17 +284,18 @@ impl Mapping {
                     )
                 })?;
                 let ty = cl.attr_ty[a];
+                let unit = cl.attr_unit[a].as_deref();
                 match (ty, comp) {
-                    (Type::Vec2, Some("x")) => Ok((cl.attr_slot[a], ty)),
-                    (Type::Vec2, Some("y")) => Ok((cl.attr_slot[a] + 1, ty)),
+                    (Type::Vec2, Some("x")) => Ok((cl.attr_slot[a], ty, unit)),
+                    (Type::Vec2, Some("y")) => Ok((cl.attr_slot[a] + 1, ty, unit)),
                     (Type::Vec2, _) => Err(err(locate(text, key), format!("object `{id}`: `{attr}` is a vec2; map `{attr}.x` and `{attr}.y` separately"))),
-                    (_, None) => Ok((cl.attr_slot[a], ty)),
+                    (_, None) => Ok((cl.attr_slot[a], ty, unit)),
                     (_, Some(c)) => Err(err(locate(text, key), format!("object `{id}`: `{attr}` has no component `{c}`"))),
                 }
             };
             let mut constants = Vec::new();
             for (key, v) in &o.constants {
-                let (slot, ty) = slot_of(key)?;
+                let (slot, ty, _) = slot_of(key)?;
                 let value = match v {
                     toml::Value::Float(f) => *f,
                     toml::Value::Integer(i) => *i as f64,
@@ -244,7 +310,7 @@ impl Mapping {
                 constants.push((slot, value));
             }
             for (key, s) in &o.attributes {
-                let (slot, ty) = slot_of(key)?;
+                let (slot, ty, declared) = slot_of(key)?;
                 let (column, unit, scale, offset, stale) = match s {
                     SignalSpec::Column(c) => (c.clone(), None, None, None, None),
                     SignalSpec::Full(f) => (
@@ -257,13 +323,9 @@ impl Mapping {
                 };
                 let unit_factor = match &unit {
                     None => 1.0,
-                    Some(u) => {
-                        units::parse_written(u)
-                            .map_err(|bad| {
-                                err(locate(text, u), format!("object `{id}`, `{key}`: {bad}"))
-                            })?
-                            .0
-                    }
+                    Some(u) => units::data_factor(u, ty, declared).map_err(|why| {
+                        err(locate(text, u), format!("object `{id}`, `{key}`: {why}"))
+                    })?,
                 };
                 feeds.push(Feed {
                     name: format!("{id}.{key}"),
@@ -441,8 +503,21 @@ impl CsvSource {
                 "nan" | "NaN" | "NA" | "null" => Some(f64::NAN),
                 "true" | "True" | "TRUE" => Some(1.0),
                 "false" | "False" | "FALSE" => Some(0.0),
+                // One rule for every input: JSON Lines has no infinities and no numbers
+                // beyond f64, so neither has CSV (`inf`, `1e999`).
                 _ => match text.parse::<f64>() {
-                    Ok(x) => Some(x),
+                    Ok(x) if x.is_finite() => Some(x),
+                    Ok(_) => {
+                        self.fresh = fresh;
+                        return Err(DecodeError {
+                            field: f.column.clone(),
+                            message: format!(
+                                "`{text}` is not a finite number (feeding `{}`)",
+                                f.name
+                            ),
+                            t: Some(t),
+                        });
+                    }
                     Err(_) => {
                         self.fresh = fresh;
                         return Err(DecodeError {
@@ -501,5 +576,120 @@ impl CsvSource {
         self.fresh = fresh;
         out.ego = out.find(&self.mapping.ego);
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn layout() -> Layout {
+        let text = include_str!("../../../examples/overtaking.tsc");
+        let m = tscx_model::load(&tscx_model::SourceFile::new("o.tsc", text)).model;
+        Layout::new(&m.expect("the case study loads"))
+    }
+
+    /// The error of a mapping made of `objects` (TOML after a `time` line).
+    fn refused(body: &str) -> String {
+        let text = format!("time = \"t\"\n{body}");
+        match Mapping::parse("m.toml", &text, &layout()) {
+            Err(e) => e.to_string(),
+            Ok(_) => panic!("accepted:\n{text}"),
+        }
+    }
+
+    const EGO: &str = "[objects.ego]\nclass = \"Car\"\n";
+
+    #[test]
+    fn a_unit_must_measure_what_its_attribute_does() {
+        let e = refused(&format!(
+            "{EGO}[objects.ego.attributes]\nv = {{ column = \"v\", unit = \"m\" }}\n"
+        ));
+        assert!(
+            e.contains("m.toml:5:")
+                && e.contains(
+                    "`m` measures a length, but the attribute is declared in m/s (a speed)"
+                ),
+            "{e}"
+        );
+        let e = refused(&format!("{EGO}[objects.ego.attributes]\nindicators_left = {{ column = \"l\", unit = \"km/h\" }}\n"));
+        assert!(e.contains("a boolean takes no unit"), "{e}");
+        let e = refused(&format!(
+            "{EGO}[objects.ego.attributes]\n\"pos.x\" = {{ column = \"x\", unit = \"deg\" }}\n"
+        ));
+        assert!(
+            e.contains(
+                "`deg` measures a plain number or an angle, but the attribute is declared in m"
+            ),
+            "{e}"
+        );
+        let e = refused(&format!(
+            "{EGO}[objects.ego.attributes]\nv = {{ column = \"v\", unit = \"kmh\" }}\n"
+        ));
+        assert!(
+            e.contains("m.toml:5:28: object `ego`, `v`: unknown unit `kmh` (did you mean `km`?)"),
+            "{e}"
+        );
+        // The right dimension in another unit is converted.
+        let ok = format!("time = \"t\"\n{EGO}[objects.ego.attributes]\nv = {{ column = \"v\", unit = \"km/h\" }}\n");
+        assert!(Mapping::parse("m.toml", &ok, &layout()).is_ok());
+    }
+
+    #[test]
+    fn numbers_that_cannot_read_data_are_refused_at_their_place() {
+        let e = refused(&format!("stale_after = -1.0\n{EGO}"));
+        assert!(
+            e.contains("m.toml:2:1: `stale_after = -1` must be a positive number of seconds"),
+            "{e}"
+        );
+        let e = refused(&format!("{EGO}[objects.ego.constants]\nv = nan\n"));
+        assert!(
+            e.contains("constant `v = NaN` must be a finite number"),
+            "{e}"
+        );
+        let e = refused(&format!("{EGO}[objects.ego.constants]\nv = inf\n"));
+        assert!(e.contains("must be a finite number"), "{e}");
+        let e = refused(&format!(
+            "{EGO}[objects.ego.attributes]\nv = {{ column = \"v\", scale = inf }}\n"
+        ));
+        assert!(e.contains("`scale = inf` must be a finite number"), "{e}");
+    }
+
+    #[test]
+    fn ego_must_name_a_mapped_object() {
+        let e = refused("ego = \"me\"\n[objects.car]\nclass = \"Car\"\n");
+        assert!(
+            e.contains("m.toml:2:1: `ego = \"me\"` names no object of the mapping (car)"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn an_unknown_key_of_a_signal_names_the_keys_allowed() {
+        let e = refused(&format!(
+            "{EGO}[objects.ego.attributes]\nv = {{ colum = \"v\" }}\n"
+        ));
+        assert!(
+            e.contains("unknown field `colum`") && e.contains("column"),
+            "{e}"
+        );
+        assert!(!e.contains("untagged"), "{e}");
+    }
+
+    #[test]
+    fn csv_cells_follow_the_json_rule_no_infinities() {
+        let text = format!("time = \"t\"\n{EGO}[objects.ego.attributes]\nv = \"v\"\n");
+        let l = layout();
+        let m = Mapping::parse("m.toml", &text, &l).expect("a mapping");
+        let mut src = CsvSource::new(m, "t,v", &l).expect("the header fits");
+        let mut out = SlotFrame::default();
+        assert!(src.row(&l, "0.0,27.0", &mut out).is_ok());
+        for bad in ["inf", "1e999", "-inf"] {
+            let e = src
+                .row(&l, &format!("0.05,{bad}"), &mut out)
+                .expect_err(bad);
+            assert_eq!(e.field, "v");
+            assert!(e.message.contains("not a finite number"), "{}", e.message);
+        }
     }
 }

@@ -16,6 +16,8 @@ pub struct ClassLayout {
     pub attr_slot: Vec<usize>,
     pub attr_ty: Vec<Type>,
     pub attr_name: Vec<String>,
+    /// The unit each attribute is declared in, as written in the spec.
+    pub attr_unit: Vec<Option<String>>,
     /// Attribute by global name id.
     by_name: Vec<Option<usize>>,
 }
@@ -89,6 +91,7 @@ impl Layout {
                     attr_slot,
                     attr_ty: c.attrs.iter().map(|a| a.ty).collect(),
                     attr_name: c.attrs.iter().map(|a| a.name.clone()).collect(),
+                    attr_unit: c.attrs.iter().map(|a| a.unit.clone()).collect(),
                     by_name,
                 }
             })

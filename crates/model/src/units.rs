@@ -30,7 +30,7 @@ impl Dim {
 
     pub fn describe(self) -> String {
         match (self.length, self.time) {
-            (0, 0) => "a plain number".into(),
+            (0, 0) => "a plain number or an angle".into(),
             (1, 0) => "a length".into(),
             (0, 1) => "a time".into(),
             (1, -1) => "a speed".into(),
@@ -97,6 +97,30 @@ pub fn parse(num: &str, den: Option<&str>) -> Result<(f64, Dim), UnknownUnit> {
 pub fn parse_written(unit: &str) -> Result<(f64, Dim), UnknownUnit> {
     let mut it = unit.splitn(2, '/');
     parse(it.next().unwrap_or(""), it.next())
+}
+
+/// The factor that turns data given in `unit` into the SI value of an attribute of type
+/// `ty` declared in `declared` (the unit written in the spec, if any). Refused, with why,
+/// when the unit is unknown, when the attribute is a boolean, or when the unit does not
+/// measure what the attribute does (`m` for a speed, `deg` for a position).
+pub fn data_factor(unit: &str, ty: crate::Type, declared: Option<&str>) -> Result<f64, String> {
+    let (factor, dim) = parse_written(unit).map_err(|e| e.to_string())?;
+    if ty == crate::Type::Bool {
+        return Err(format!("a boolean takes no unit, not `{unit}`"));
+    }
+    let want = match declared {
+        Some(d) => parse_written(d).map(|x| x.1).unwrap_or(Dim::NONE),
+        None => Dim::NONE,
+    };
+    if dim != want {
+        let declared = declared.map_or("without a unit".to_string(), |d| format!("in {d}"));
+        return Err(format!(
+            "`{unit}` measures {}, but the attribute is declared {declared} ({})",
+            dim.describe(),
+            want.describe()
+        ));
+    }
+    Ok(factor)
 }
 
 /// Whether a declared attribute unit is the SI unit the data must be in.

@@ -292,11 +292,8 @@ impl RosMapping {
             }
             let factor = match &s.unit {
                 None => 1.0,
-                Some(u) => {
-                    units::parse_written(u)
-                        .map_err(|bad| err(at, format!("`{key}`: {bad}")))?
-                        .0
-                }
+                Some(u) => units::data_factor(u, attr.ty, attr.unit.as_deref())
+                    .map_err(|why| err(at, format!("`{key}`: {why}")))?,
             };
             Ok(Source {
                 attr: key.to_string(),

@@ -373,10 +373,17 @@ impl Parser {
         }
     }
 
-    /// A unit right after a number on the same line: `25 m`, `50 km/h`.
+    /// A unit right after a number on the same line: `25 m`, `50 km/h`. A word there
+    /// that steers the grammar (`and`, `for`, an item's keyword) is none; any other word
+    /// is taken as a unit, so that `50 furlong` is reported as an unknown unit with the
+    /// known ones, not as a stray name (nothing else may follow a number directly).
     fn literal_unit(&mut self) -> Option<Unit> {
         match self.tok() {
-            Tok::Ident(u) if UNIT_WORDS.contains(&u.as_str()) && !self.line_start() => {}
+            Tok::Ident(u)
+                if !self.line_start()
+                    && (UNIT_WORDS.contains(&u.as_str())
+                        || !(RESERVED.contains(&u.as_str())
+                            || ITEM_KEYWORDS.contains(&u.as_str()))) => {}
             _ => return None,
         }
         self.unit_body()

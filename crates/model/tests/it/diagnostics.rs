@@ -585,3 +585,22 @@ fn every_code_the_checker_emits_has_a_test_here() {
         .collect();
     assert!(untested.is_empty(), "codes without a test: {untested:?}");
 }
+
+#[test]
+fn a_misspelt_unit_after_a_number_is_an_unknown_unit() {
+    let src = BASE.replace("param safe_dist = 20 m", "param safe_dist = 20 metre");
+    let ds = diags_of(&format!("{src}{}", situation("ego in lane right")));
+    assert_eq!(ds.len(), 1, "{ds:#?}");
+    assert_eq!(ds[0].0, "unknown-unit");
+    assert_eq!(ds[0].1, "unknown unit `metre`");
+    assert_eq!(ds[0].2, "metre");
+    assert!(ds[0].3.contains("`m`"), "{}", ds[0].3);
+    let (_, ds) = diags(&situation("distance ego -> other > 30 furlong"));
+    let ds: Vec<_> = ds.into_iter().filter(|d| d.0 != "unused").collect();
+    assert_eq!(ds.len(), 1, "{ds:#?}");
+    assert_eq!(ds[0].0, "unknown-unit");
+    assert_eq!(ds[0].2, "furlong");
+    // Words of the grammar after a number are not units.
+    let (_, ds) = diags(&situation("ego.v > 20 m/s and other.v > 1 m/s"));
+    assert!(ds.iter().all(|d| d.0 == "unused"), "{ds:#?}");
+}
