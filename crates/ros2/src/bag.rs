@@ -126,6 +126,8 @@ pub struct BagReader {
     pub names: BTreeMap<String, String>,
     /// Bytes read so far from the current file, for error positions.
     offset: u64,
+    /// The byte range of the last read: the record the reader was given.
+    last_read: (u64, u64),
 }
 
 impl BagReader {
@@ -139,6 +141,7 @@ impl BagReader {
             schemas: HashMap::new(),
             names: BTreeMap::new(),
             offset: 0,
+            last_read: (0, 0),
         };
         r.next_file()?;
         Ok(r)
@@ -158,8 +161,15 @@ impl BagReader {
         self.channels.clear();
         self.schemas.clear();
         self.offset = 0;
-        // A damaged length field must not make the reader allocate without bound.
-        let options = LinearReaderOptions::default().with_record_length_limit(MAX_RECORD);
+        self.last_read = (0, 0);
+        // A damaged length field must not make the reader allocate without bound; a damaged
+        // chunk is refused before any of its messages is read, so that every message given
+        // comes from an intact chunk (CRCs of 0 mean the writer did not compute them).
+        let options = LinearReaderOptions::default()
+            .with_record_length_limit(MAX_RECORD)
+            .with_prevalidate_chunk_crcs(true)
+            .with_validate_data_section_crc(true)
+            .with_validate_summary_section_crc(true);
         self.current = Some((name, f, LinearReader::new_with_options(options)));
         Ok(true)
     }
@@ -170,9 +180,10 @@ impl BagReader {
             let Some((name, file, reader)) = &mut self.current else {
                 return Ok(None);
             };
-            let err = |m: String, at: u64| BagError {
+            let (from, to) = self.last_read;
+            let err = |m: String, _at: u64| BagError {
                 file: name.clone(),
-                message: format!("{m} (near byte {at})"),
+                message: format!("{m} (in bytes {from}..{to})"),
             };
             let Some(event) = reader.next_event() else {
                 if !self.next_file()? {
@@ -187,6 +198,9 @@ impl BagReader {
                         .read(buf)
                         .map_err(|e| err(format!("read error: {e}"), self.offset))?;
                     reader.notify_read(n);
+                    // The reader asks for a whole record at a time: the bytes of the last
+                    // request are where an error it then finds lies.
+                    self.last_read = (self.offset, self.offset + n as u64);
                     self.offset += n as u64;
                 }
                 LinearReadEvent::Record { opcode, data } => {

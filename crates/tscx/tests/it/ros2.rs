@@ -375,3 +375,56 @@ fn a_simulated_drive_on_a_map_is_a_map_frame_bag() {
         && e["explanation"] == "overtaking"
         && e["kind"] == "expectable"));
 }
+
+#[test]
+fn a_flipped_byte_in_a_chunk_is_an_error_after_the_events_of_the_intact_chunks() {
+    // The sim's bag (zstd chunks with CRCs), one byte flipped in the middle of the file,
+    // inside a chunk's compressed messages. Without checking the CRC the chunk would still
+    // decompress and feed wrong values to the monitor.
+    let bag = temp("flip-source.mcap");
+    let (code, _, err) = tscx(&["simulate", "--scenario", "overtaking", "--out", &bag]);
+    assert_eq!(code, 0, "{err}");
+    let intact = std::fs::read(&bag).expect("bag");
+    let (_, whole, _) = tscx(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        &bag,
+        "--map",
+        "examples/carla.toml",
+        "--format",
+        "jsonl",
+    ]);
+    let all = events(&whole);
+    let mut refused = 0;
+    for k in 1..=5 {
+        let mut bytes = intact.clone();
+        let at = bytes.len() * k / 10;
+        bytes[at] ^= 0x20;
+        let flipped = temp(&format!("flipped-{k}.mcap"));
+        std::fs::write(&flipped, &bytes).expect("write");
+        let (code, out, err) = tscx(&[
+            "monitor",
+            "examples/overtaking.tsc",
+            "--input",
+            &flipped,
+            "--map",
+            "examples/carla.toml",
+            "--format",
+            "jsonl",
+        ]);
+        assert_eq!(code, 2, "byte {at}: a damaged bag is an error\n{err}");
+        assert!(
+            err.contains(&format!("flipped-{k}.mcap")) && err.contains("bytes "),
+            "{err}"
+        );
+        // What was printed is a prefix of the intact bag's events: nothing wrong came out.
+        let got = events(&out);
+        assert!(got.len() <= all.len());
+        for (g, w) in got.iter().zip(&all) {
+            assert_eq!(g, w, "byte {at}");
+        }
+        refused += 1;
+    }
+    assert_eq!(refused, 5);
+}
