@@ -6,12 +6,22 @@
 //! [`Hub`] that never blocks: each client has a bounded queue; a frame that does not fit
 //! is dropped for that client, and a client too slow to take an event is disconnected
 //! (its browser reconnects and reloads the history).
+//!
+//! Nothing a client does can lock the others out. A request's head must arrive whole
+//! within [`HEAD_DEADLINE`]; at most [`MAX_THREADS`] connections hold a thread, and a new
+//! one beyond that closes the oldest connection still sending its head (a slow client, or
+//! slowloris); a new event stream beyond [`MAX_CLIENTS`] closes the oldest stream (an idle
+//! client whose kernel buffers absorb the stream looks alive for ever otherwise). The
+//! `Host` header must name this server by address or `localhost` (or a name it is told),
+//! so that a web page under another name cannot read it through DNS rebinding.
 
-use std::io::{BufRead, BufReader, Read, Write};
-use std::net::{TcpListener, TcpStream};
+use std::collections::VecDeque;
+use std::io::{Read, Write};
+use std::net::{Shutdown, TcpListener, TcpStream};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{sync_channel, Receiver, RecvTimeoutError, SyncSender, TrySendError};
 use std::sync::{Arc, Mutex};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 pub const INDEX_HTML: &str = include_str!("../assets/index.html");
 pub const APP_JS: &str = include_str!("../assets/app.js");
@@ -21,8 +31,14 @@ pub const STYLE_CSS: &str = include_str!("../assets/style.css");
 const QUEUE: usize = 256;
 /// Events kept for clients that join late.
 const HISTORY: usize = 20_000;
-/// At most this many clients at once; more are refused with 503.
-const MAX_CLIENTS: usize = 64;
+/// At most this many event streams at once; a new one closes the oldest.
+pub const MAX_CLIENTS: usize = 64;
+/// At most this many connections hold a thread at once.
+pub const MAX_THREADS: usize = 160;
+/// The whole request head (request line and headers) must arrive within this.
+pub const HEAD_DEADLINE: Duration = Duration::from_secs(5);
+/// The longest request head read.
+const HEAD_LIMIT: usize = 16 * 1024;
 
 struct Client {
     tx: SyncSender<Arc<str>>,
@@ -119,7 +135,9 @@ impl Hub {
     fn subscribe(&self) -> Option<Receiver<Arc<str>>> {
         let mut s = self.state.lock().ok()?;
         if s.clients.len() >= MAX_CLIENTS {
-            return None;
+            // The oldest stream gives way: its sender dropped, its thread ends and closes
+            // it; a live page reconnects and reloads the history.
+            s.clients.remove(0);
         }
         let (tx, rx) = sync_channel(QUEUE);
         s.clients.push(Client { tx });
@@ -149,49 +167,191 @@ impl Hub {
     }
 }
 
-/// Serve on `listener` until the process ends: one thread per connection.
-pub fn serve(listener: TcpListener, hub: Hub) {
+/// Which `Host` headers the server answers: its own address and `localhost` always,
+/// and the names given (the `--bind` name, when it is one).
+#[derive(Clone, Debug, Default)]
+pub struct Hosts {
+    pub names: Vec<String>,
+}
+
+impl Hosts {
+    /// Whether a `Host` header value (with or without port) names this server.
+    pub fn allows(&self, host: &str) -> bool {
+        let host = host.trim();
+        let name = if let Some(rest) = host.strip_prefix('[') {
+            // [::1]:8080
+            rest.split(']').next().unwrap_or("")
+        } else if host.matches(':').count() == 1 {
+            host.split(':').next().unwrap_or("")
+        } else {
+            host
+        };
+        name.eq_ignore_ascii_case("localhost")
+            || name.parse::<std::net::IpAddr>().is_ok()
+            || self.names.iter().any(|n| n.eq_ignore_ascii_case(name))
+    }
+}
+
+/// Connections still sending their head, oldest first, so that the oldest can be closed.
+#[derive(Default)]
+struct Pending {
+    next: AtomicU64,
+    list: Mutex<VecDeque<(u64, TcpStream)>>,
+}
+
+impl Pending {
+    fn add(&self, s: &TcpStream) -> Option<u64> {
+        let id = self.next.fetch_add(1, Ordering::Relaxed);
+        let clone = s.try_clone().ok()?;
+        self.list.lock().ok()?.push_back((id, clone));
+        Some(id)
+    }
+
+    fn remove(&self, id: Option<u64>) {
+        if let (Some(id), Ok(mut l)) = (id, self.list.lock()) {
+            l.retain(|(i, _)| *i != id);
+        }
+    }
+
+    /// Close the oldest connection still sending its head; false if there is none.
+    fn close_oldest(&self) -> bool {
+        let oldest = self.list.lock().ok().and_then(|mut l| l.pop_front());
+        match oldest {
+            Some((_, s)) => {
+                let _ = s.shutdown(Shutdown::Both);
+                true
+            }
+            None => false,
+        }
+    }
+}
+
+/// Counts a connection's thread while it lives.
+struct Slot(Arc<AtomicUsize>);
+
+impl Drop for Slot {
+    fn drop(&mut self) {
+        self.0.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
+/// Serve on `listener` until the process ends: a thread per connection, at most
+/// [`MAX_THREADS`] of them.
+pub fn serve(listener: TcpListener, hub: Hub, hosts: Hosts) {
+    let active = Arc::new(AtomicUsize::new(0));
+    let pending = Arc::new(Pending::default());
     for stream in listener.incoming() {
-        let Ok(stream) = stream else { continue };
-        let hub = hub.clone();
+        let Ok(mut stream) = stream else { continue };
+        if active.load(Ordering::SeqCst) >= MAX_THREADS && !pending.close_oldest() {
+            // Every thread serves a page or a stream: this one is told to come back.
+            let _ = stream.set_write_timeout(Some(Duration::from_millis(200)));
+            let _ = respond(
+                &mut stream,
+                "503 Service Unavailable",
+                "text/plain",
+                b"busy\n",
+                true,
+            );
+            continue;
+        }
+        active.fetch_add(1, Ordering::SeqCst);
+        let slot = Slot(active.clone());
+        let (hub, hosts, pending) = (hub.clone(), hosts.clone(), pending.clone());
         std::thread::spawn(move || {
-            let _ = handle(stream, &hub);
+            let _slot = slot;
+            let id = pending.add(&stream);
+            let head = read_head(&mut stream);
+            pending.remove(id);
+            if let Ok(head) = head {
+                let _ = handle(stream, &head, &hub, &hosts);
+            }
         });
     }
 }
 
-fn respond(stream: &mut TcpStream, status: &str, ctype: &str, body: &[u8]) -> std::io::Result<()> {
+/// The request head, whole within [`HEAD_DEADLINE`] and at most [`HEAD_LIMIT`] bytes.
+fn read_head(stream: &mut TcpStream) -> std::io::Result<String> {
+    let deadline = Instant::now() + HEAD_DEADLINE;
+    let mut head = Vec::new();
+    let mut buf = [0u8; 2048];
+    loop {
+        let left = deadline.saturating_duration_since(Instant::now());
+        if left.is_zero() {
+            return Err(std::io::ErrorKind::TimedOut.into());
+        }
+        stream.set_read_timeout(Some(left))?;
+        let n = stream.read(&mut buf)?;
+        if n == 0 {
+            return Err(std::io::ErrorKind::UnexpectedEof.into());
+        }
+        head.extend_from_slice(&buf[..n]);
+        if let Some(end) = find_end(&head) {
+            head.truncate(end);
+            return Ok(String::from_utf8_lossy(&head).into_owned());
+        }
+        if head.len() > HEAD_LIMIT {
+            return Err(std::io::ErrorKind::InvalidData.into());
+        }
+    }
+}
+
+fn find_end(head: &[u8]) -> Option<usize> {
+    head.windows(4)
+        .position(|w| w == b"\r\n\r\n")
+        .or_else(|| head.windows(2).position(|w| w == b"\n\n"))
+}
+
+/// A whole response; `body` is left out when `with_body` is false (a `HEAD`).
+fn respond(
+    stream: &mut TcpStream,
+    status: &str,
+    ctype: &str,
+    body: &[u8],
+    with_body: bool,
+) -> std::io::Result<()> {
     let head = format!(
         "HTTP/1.1 {status}\r\nContent-Type: {ctype}\r\nContent-Length: {}\r\nCache-Control: no-cache\r\nX-Content-Type-Options: nosniff\r\nConnection: close\r\n\r\n",
         body.len()
     );
     stream.write_all(head.as_bytes())?;
-    stream.write_all(body)?;
+    if with_body {
+        stream.write_all(body)?;
+    }
     stream.flush()
 }
 
-fn handle(mut stream: TcpStream, hub: &Hub) -> std::io::Result<()> {
-    stream.set_read_timeout(Some(Duration::from_secs(10)))?;
-    let mut reader = BufReader::new(stream.try_clone()?.take(16 * 1024));
-    let mut request = String::new();
-    reader.read_line(&mut request)?;
-    // Skip the headers; nothing in them matters here.
-    loop {
-        let mut line = String::new();
-        if reader.read_line(&mut line)? == 0 || line == "\r\n" || line == "\n" {
-            break;
-        }
-    }
+fn handle(mut stream: TcpStream, head: &str, hub: &Hub, hosts: &Hosts) -> std::io::Result<()> {
+    stream.set_write_timeout(Some(Duration::from_secs(5)))?;
+    let mut lines = head.lines();
+    let request = lines.next().unwrap_or("");
+    let host = lines
+        .filter_map(|l| l.split_once(':'))
+        .find(|(k, _)| k.trim().eq_ignore_ascii_case("host"))
+        .map(|(_, v)| v.trim().to_string());
     let mut parts = request.split_whitespace();
     let (method, path) = (parts.next().unwrap_or(""), parts.next().unwrap_or(""));
-    if method != "GET" {
+    let body = method != "HEAD";
+    if method != "GET" && method != "HEAD" {
         return respond(
             &mut stream,
             "405 Method Not Allowed",
             "text/plain",
-            b"only GET\n",
+            b"only GET and HEAD\n",
+            true,
         );
     }
+    if !host.as_deref().is_some_and(|h| hosts.allows(h)) {
+        return respond(
+            &mut stream,
+            "421 Misdirected Request",
+            "text/plain",
+            b"this server answers to its address, localhost, or the name it was started with\n",
+            body,
+        );
+    }
+    let respond = |stream: &mut TcpStream, status: &str, ctype: &str, data: &[u8]| {
+        respond(stream, status, ctype, data, body)
+    };
     let (path, query) = path.split_once('?').unwrap_or((path, ""));
     match path {
         "/api/seek" => {
@@ -244,7 +404,8 @@ fn handle(mut stream: TcpStream, hub: &Hub) -> std::io::Result<()> {
             "application/json",
             hub.history_json().as_bytes(),
         ),
-        "/events" => stream_events(stream, hub),
+        "/events" if body => stream_events(stream, hub),
+        "/events" => respond(&mut stream, "200 OK", "text/event-stream", b""),
         _ => respond(&mut stream, "404 Not Found", "text/plain", b"not found\n"),
     }
 }
@@ -255,7 +416,8 @@ fn stream_events(mut stream: TcpStream, hub: &Hub) -> std::io::Result<()> {
             &mut stream,
             "503 Service Unavailable",
             "text/plain",
-            b"too many clients\n",
+            b"the server is stopping\n",
+            true,
         );
     };
     stream.write_all(b"HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nCache-Control: no-cache\r\nConnection: keep-alive\r\n\r\nretry: 1000\n\n")?;

@@ -91,7 +91,14 @@ fn serve_page(c: &Common, spec: serde_json::Value) -> Result<(Hub, String), Erro
     let local = listener.local_addr().map_err(|e| e.to_string())?;
     let hub = Hub::new(spec.to_string());
     let server = hub.clone();
-    std::thread::spawn(move || tscx_dashboard::serve(listener, server));
+    // A name given to --bind is one more the page may be asked for by.
+    let hosts = tscx_dashboard::Hosts {
+        names: (addr.parse::<std::net::IpAddr>().is_err())
+            .then(|| addr.to_string())
+            .into_iter()
+            .collect(),
+    };
+    std::thread::spawn(move || tscx_dashboard::serve(listener, server, hosts));
     let host = if local.ip().is_unspecified() {
         "127.0.0.1".to_string()
     } else {

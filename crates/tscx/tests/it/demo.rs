@@ -151,7 +151,7 @@ fn a_slow_client_never_stalls_the_drive() {
     let (_demo, port, mut out) = start("40");
     // Open the stream and never read it.
     let mut idle = TcpStream::connect(("127.0.0.1", port)).unwrap();
-    write!(idle, "GET /events HTTP/1.1\r\n\r\n").unwrap();
+    write!(idle, "GET /events HTTP/1.1\r\nHost: localhost\r\n\r\n").unwrap();
     // The drive still runs to the outcomes at 40× (34 s in under a second or so).
     let deadline = Instant::now() + Duration::from_secs(20);
     let mut outcomes = 0;
