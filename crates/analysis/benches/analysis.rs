@@ -1,8 +1,8 @@
-//! The analysis on the case study, and overlap checking of 200 contexts pairwise
-//! (19,900 pairs). Figures in the README.
+//! The analysis on the case study, overlap checking of 200 contexts pairwise (19,900
+//! pairs), and of contexts that all overlap (findings streamed). Figures in the README.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use tscx_analysis::{analyse, Kind, Options};
+use tscx_analysis::{analyse, analyse_each, Kind, Options};
 use tscx_model::{Model, SourceFile};
 
 fn load(name: &str, text: &str) -> Model {
@@ -66,7 +66,37 @@ fn bench(c: &mut Criterion) {
             a
         })
     });
+    // Every pair overlaps: the findings grow with the square of the contexts, and are
+    // handed on as found, none kept (the memory of `tscx check` stays flat).
+    for n in [50, 100] {
+        let all = load("all.tsc", &mutually_overlapping(n));
+        g.bench_function(
+            format!("{n} mutually overlapping contexts, findings streamed"),
+            |b| {
+                b.iter(|| {
+                    let mut count = 0usize;
+                    analyse_each(&all, &overlap_only, &mut |_| count += 1);
+                    assert_eq!(count, n * (n - 1) / 2);
+                    count
+                })
+            },
+        );
+    }
     g.finish();
+}
+
+/// `n` contexts that all hold when the other car is 20 m to 30 m ahead in ego's lane.
+pub fn mutually_overlapping(n: usize) -> String {
+    let mut s = many_contexts(0);
+    for k in 0..n {
+        s.push_str(&format!(
+            "situation A{k} {{ ego in lane right  other in lane right  distance ego -> other >= {} m  distance ego -> other <= {} m }}\n\
+             explanation a{k} {{ context A{k}  expectable keep  unexpectable leave }}\n",
+            k % 10,
+            30 + k % 10
+        ));
+    }
+    s
 }
 
 criterion_group!(benches, bench);

@@ -18,9 +18,22 @@ mod start;
 
 pub use start::implied;
 
-/// Run every check on a model.
+/// Run every check on a model; the findings come sorted (by kind, place, and the places
+/// of their clauses).
 pub fn analyse(model: &Model, options: &Options) -> Analysis {
-    let mut cx = Cx::new(model, options);
+    let mut findings = Vec::new();
+    let mut analysis = analyse_each(model, options, &mut |f| findings.push(f));
+    analysis.findings = findings;
+    analysis
+}
+
+/// Run every check, handing each finding to `emit` as soon as its place in the sorted
+/// order is known, and keep none: overlaps (first in the order, and the one check whose
+/// findings grow with the square of the spec: 1,000 contexts that all overlap give
+/// 499,500) go out as the solver finds them; the other checks' findings, linear in the
+/// spec, are sorted and handed on at the end. `Analysis::findings` is left empty.
+pub fn analyse_each(model: &Model, options: &Options, emit: &mut dyn FnMut(Finding)) -> Analysis {
+    let mut cx = Cx::new(model, options, emit);
     let on = |k: Kind| options.checks.contains(&k);
     // Vacuous nodes are left out of the other checks, so they are always looked for.
     let vacuous = cx.vacuous(on(Kind::Vacuous));
@@ -42,10 +55,13 @@ pub fn analyse(model: &Model, options: &Options) -> Analysis {
     if on(Kind::LaneOrder) {
         cx.lane_order();
     }
-    let mut findings = cx.findings;
-    findings.sort_by_key(|f| (f.kind, f.span.start, f.subjects.clone()));
+    let mut findings = std::mem::take(&mut cx.findings);
+    findings.sort_by_key(sort_key);
+    for f in findings {
+        (cx.emit)(f);
+    }
     Analysis {
-        findings,
+        findings: Vec::new(),
         query_count: cx.log.count,
         queries: cx.log.queries,
         undecided: cx.log.unknown,
@@ -53,8 +69,16 @@ pub fn analyse(model: &Model, options: &Options) -> Analysis {
     }
 }
 
+/// The order of findings: by kind, then place, then the places of their clauses.
+fn sort_key(f: &Finding) -> (Kind, u32, Vec<u32>) {
+    let clauses = f.clauses.iter().map(|c| c.span.start).collect();
+    (f.kind, f.span.start, clauses)
+}
+
 struct Cx<'m> {
     model: &'m Model,
+    /// Where findings that need no sorting go at once (overlaps).
+    emit: &'m mut dyn FnMut(Finding),
     options: &'m Options,
     exact: Encoder<'m>,
     closure: Encoder<'m>,
@@ -116,9 +140,10 @@ struct Tracked {
 }
 
 impl<'m> Cx<'m> {
-    fn new(model: &'m Model, options: &'m Options) -> Cx<'m> {
+    fn new(model: &'m Model, options: &'m Options, emit: &'m mut dyn FnMut(Finding)) -> Cx<'m> {
         Cx {
             model,
+            emit,
             options,
             exact: Encoder::new(model),
             closure: Encoder::closure(model),
@@ -328,7 +353,10 @@ impl<'m> Cx<'m> {
 
     fn overlaps(&mut self, vacuous: &HashSet<NodeId>) {
         let model = self.model;
-        let ctxs = contexts(model);
+        // By place, so that the pairs come in the findings' sorted order and can be handed
+        // on as they are found.
+        let mut ctxs = contexts(model);
+        ctxs.sort_by_key(|(s, _)| model.situations[s.0].span.start);
         // Pairs that mention the same roles share a universe and a solver.
         let mut families: HashMap<Vec<RoleId>, Family> = HashMap::new();
         for i in 0..ctxs.len() {
@@ -375,7 +403,7 @@ impl<'m> Cx<'m> {
                         let confirmed = self.reference.situation(&w, si.node).0 == Truth::True
                             && self.reference.situation(&w, sj.node).0 == Truth::True;
                         let strict = self.options.strict || model.wellformed;
-                        self.findings.push(Finding {
+                        (self.emit)(Finding {
                             kind: Kind::Overlap,
                             severity: if strict { Severity::Error } else { Severity::Warning },
                             subjects: vec![si.name.clone(), sj.name.clone()],

@@ -33,7 +33,7 @@ pub mod solve;
 use tscx_model::frame::Frame;
 use tscx_model::{Diagnostic, Severity, SourceFile, Span};
 
-pub use checks::{analyse, implied};
+pub use checks::{analyse, analyse_each, implied};
 pub use solve::Query;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]

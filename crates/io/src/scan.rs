@@ -55,6 +55,9 @@ pub(crate) struct Scan<'a> {
     marks: Vec<Mark>,
     /// Two scalars of the line went to one slot: the line's shape is not learnt.
     repeated: bool,
+    /// The first mark of the object being read: slots are the object's own, so a repeat
+    /// can only be among the marks since (checking all would be quadratic in objects).
+    object_marks: usize,
 }
 
 /// Powers of ten exactly representable as f64.
@@ -89,6 +92,7 @@ impl<'a> Scan<'a> {
             record: false,
             marks: Vec::new(),
             repeated: false,
+            object_marks: 0,
         }
     }
 
@@ -165,7 +169,9 @@ impl<'a> Scan<'a> {
         if mark == NO_MARK {
             return;
         }
-        if to != To::Skip && to != To::Null && self.marks.iter().any(|m| m.to == to) {
+        let from = if to == To::Time { 0 } else { self.object_marks };
+        let earlier = self.marks.get(from..).unwrap_or(&[]);
+        if to != To::Skip && to != To::Null && earlier.iter().any(|m| m.to == to) {
             self.repeated = true;
         }
         if let Some(m) = self.marks.get_mut(mark) {
@@ -535,6 +541,7 @@ fn objects(s: &mut Scan, layout: &Layout, out: &mut SlotFrame, sc: &mut Scratch)
 
 fn object(s: &mut Scan, layout: &Layout, out: &mut SlotFrame, sc: &mut Scratch) -> R<()> {
     s.eat(b'{')?;
+    s.object_marks = s.marks.len();
     let (mut id, mut class) = (None, None);
     sc.attrs.clear();
     if s.peek() != Some(b'}') {

@@ -152,6 +152,20 @@ pub struct SlotFrame {
     ids: String,
     /// Objects of each class, by class id.
     pub by_class: Vec<Vec<u32>>,
+    /// Objects by a hash of their id, once a frame has more than [`INDEXED`] of them:
+    /// looking an id up (and refusing a duplicate) stays constant in time on frames of
+    /// thousands of objects. Cleared, not freed, from frame to frame.
+    index: std::collections::HashMap<u64, u32>,
+}
+
+/// Frames with at most this many objects find ids by a scan, which is faster there.
+const INDEXED: usize = 32;
+
+fn id_hash(id: &str) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    id.hash(&mut h);
+    h.finish()
 }
 
 /// Why a frame cannot be laid out.
@@ -197,6 +211,7 @@ impl SlotFrame {
         self.objects.clear();
         self.slots.clear();
         self.ids.clear();
+        self.index.clear();
         self.by_class.resize_with(layout.classes.len(), Vec::new);
         for v in &mut self.by_class {
             v.clear();
@@ -212,6 +227,7 @@ impl SlotFrame {
         self.slots.clone_from(&other.slots);
         self.ids.clone_from(&other.ids);
         self.by_class.clone_from(&other.by_class);
+        self.index.clone_from(&other.index);
     }
 
     /// Whether both frames have the same objects (ids, classes, slots) and ego; only
@@ -230,6 +246,14 @@ impl SlotFrame {
     }
 
     pub fn find(&self, id: &str) -> Option<usize> {
+        if self.objects.len() > INDEXED {
+            // Two ids with one hash (never seen in practice) fall back to the scan.
+            match self.index.get(&id_hash(id)) {
+                Some(&i) if self.id(i as usize) == id => return Some(i as usize),
+                None => return None,
+                Some(_) => {}
+            }
+        }
         (0..self.objects.len()).find(|&i| self.id(i) == id)
     }
 
@@ -256,6 +280,15 @@ impl SlotFrame {
         });
         let i = self.objects.len() - 1;
         self.by_class[class.0].push(i as u32);
+        if self.objects.len() == INDEXED + 1 {
+            for j in 0..self.objects.len() {
+                let h = id_hash(self.id(j));
+                self.index.entry(h).or_insert(j as u32);
+            }
+        } else if self.objects.len() > INDEXED + 1 {
+            let h = id_hash(id);
+            self.index.entry(h).or_insert(i as u32);
+        }
         Ok(i)
     }
 

@@ -111,5 +111,53 @@ fn end_to_end(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, paper_model, scaled, end_to_end);
+/// One frame of `n` cars besides ego and the road, as JSON Lines: decoding it (ids checked
+/// for duplicates) and monitoring it must grow linearly with `n`.
+fn crowd(n: usize) -> String {
+    let mut objects = vec![
+        r#"{"id":"ego","class":"Car","pos":{"x":0.0,"y":-1.75},"v":27.0,"indicators_left":false,"indicators_right":false}"#.to_string(),
+        r#"{"id":"road","class":"DoubleLane","yR":-3.5,"yM":0.0,"yL":3.5}"#.to_string(),
+    ];
+    for i in 0..n {
+        let y = if i % 2 == 0 { -1.75 } else { 1.75 };
+        objects.push(format!(
+            r#"{{"id":"c{i}","class":"Car","pos":{{"x":{}.0,"y":{y}}},"v":20.0}}"#,
+            10 + i
+        ));
+    }
+    format!(
+        r#"{{"t":0.0,"ego":"ego","objects":[{}]}}"#,
+        objects.join(",")
+    )
+}
+
+fn many_objects(c: &mut Criterion) {
+    let m = model(data::OVERTAKING);
+    let mut g = c.benchmark_group("frame_of_many_objects");
+    g.sample_size(10);
+    for n in [1000, 8000] {
+        let line = crowd(n);
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(format!("decode_and_monitor_{n}"), |b| {
+            b.iter_batched_ref(
+                || {
+                    (
+                        Monitor::new(&m, Options::default()).unwrap(),
+                        Vec::new(),
+                        SlotFrame::default(),
+                        Decoder::default(),
+                    )
+                },
+                |(mon, out, f, d)| {
+                    d.decode(mon.layout(), &line, f).unwrap();
+                    mon.step(f, out);
+                },
+                BatchSize::SmallInput,
+            )
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, paper_model, scaled, end_to_end, many_objects);
 criterion_main!(benches);

@@ -1,10 +1,10 @@
 //! `tscx check`: the checker's diagnostics, then the SMT analysis's findings, as text
 //! reports or as JSON lines.
 
-use std::io::Write;
+use std::io::{IsTerminal, Write};
 use std::time::Instant;
 
-use tscx_analysis::{Analysis, Kind, Options};
+use tscx_analysis::{Analysis, Finding, Kind, Options};
 use tscx_model::{Model, SourceFile};
 
 use crate::args::{spec_path, Common, Error, EXIT_OK, EXIT_SPEC};
@@ -25,10 +25,38 @@ fn options(c: &Common) -> Options {
     o
 }
 
-/// Run the analysis and write the queries when asked.
-fn analyse(c: &Common, model: &Model) -> Result<(Analysis, f64), Error> {
+/// What a streamed analysis leaves: the run's record, and how many findings of each kind
+/// went out.
+struct Run {
+    analysis: Analysis,
+    secs: f64,
+    counts: Vec<(Kind, usize)>,
+    errors: bool,
+}
+
+/// Run the analysis, handing each finding to `each` as it comes (none is kept), and
+/// write the queries when asked.
+fn analyse(
+    c: &Common,
+    model: &Model,
+    each: &mut dyn FnMut(&Finding) -> std::io::Result<()>,
+) -> Result<Run, Error> {
     let started = Instant::now();
-    let analysis = tscx_analysis::analyse(model, &options(c));
+    let mut counts: Vec<(Kind, usize)> = Kind::ALL.iter().map(|k| (*k, 0)).collect();
+    let mut errors = false;
+    let mut failed: Option<std::io::Error> = None;
+    let analysis = tscx_analysis::analyse_each(model, &options(c), &mut |f| {
+        if let Some(n) = counts.iter_mut().find(|(k, _)| *k == f.kind) {
+            n.1 += 1;
+        }
+        errors |= f.severity == tscx_reporting::Severity::Error;
+        if failed.is_none() {
+            failed = each(&f).err();
+        }
+    });
+    if let Some(e) = failed {
+        return Err(e.into());
+    }
     let secs = started.elapsed().as_secs_f64();
     if let Some(dir) = &c.emit_smt2 {
         std::fs::create_dir_all(dir)
@@ -39,7 +67,12 @@ fn analyse(c: &Common, model: &Model) -> Result<(Analysis, f64), Error> {
                 .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
         }
     }
-    Ok((analysis, secs))
+    Ok(Run {
+        analysis,
+        secs,
+        counts,
+        errors,
+    })
 }
 
 pub fn check(c: &Common, json: bool) -> Result<u8, Error> {
@@ -65,9 +98,12 @@ pub fn check(c: &Common, json: bool) -> Result<u8, Error> {
         println!("{line}");
         return Ok(EXIT_OK);
     }
-    let (analysis, secs) = analyse(c, &model)?;
-    let diagnostics: Vec<_> = analysis.findings.iter().map(|f| f.diagnostic()).collect();
-    spec::print_diagnostics(&file, &diagnostics);
+    let color = std::io::stderr().is_terminal();
+    let run = analyse(c, &model, &mut |f| {
+        let mut err = std::io::stderr().lock();
+        err.write_all(f.diagnostic().render(&file, color).as_bytes())
+    })?;
+    let analysis = &run.analysis;
     for s in &analysis.skipped {
         eprintln!("note: not analysed: {s}");
     }
@@ -75,25 +111,19 @@ pub fn check(c: &Common, json: bool) -> Result<u8, Error> {
         eprintln!("note: the solver could not decide {q} ({why}); a finding may be missing there");
     }
     println!("{line}");
-    println!("{}", summary(&analysis, secs));
+    println!("{}", summary(&run));
     if let Some(dir) = &c.emit_smt2 {
         println!("{} queries written to {dir}", analysis.queries.len());
     }
-    Ok(if analysis.has_errors() {
-        EXIT_SPEC
-    } else {
-        EXIT_OK
-    })
+    Ok(if run.errors { EXIT_SPEC } else { EXIT_OK })
 }
 
 /// `analysis: no findings (47 queries, 0.08 s)` or the count of each kind.
-fn summary(a: &Analysis, secs: f64) -> String {
-    let parts: Vec<String> = Kind::ALL
-        .iter()
-        .filter_map(|k| {
-            let n = a.findings.iter().filter(|f| f.kind == *k).count();
-            (n > 0).then(|| format!("{n} {}", k.name()))
-        })
+fn summary(run: &Run) -> String {
+    let (a, secs) = (&run.analysis, run.secs);
+    let parts: Vec<String> = (run.counts.iter())
+        .filter(|(_, n)| *n > 0)
+        .map(|(k, n)| format!("{n} {}", k.name()))
         .collect();
     let what = if parts.is_empty() {
         "no findings".to_string()
@@ -129,15 +159,8 @@ fn check_json(c: &Common, path: &str) -> Result<u8, Error> {
     if c.no_analysis {
         return Ok(EXIT_OK);
     }
-    let (analysis, _) = analyse(c, &model)?;
-    for f in &analysis.findings {
-        writeln!(out, "{}", f.to_json(&file))?;
-    }
-    Ok(if analysis.has_errors() {
-        EXIT_SPEC
-    } else {
-        EXIT_OK
-    })
+    let run = analyse(c, &model, &mut |f| writeln!(out, "{}", f.to_json(&file)))?;
+    Ok(if run.errors { EXIT_SPEC } else { EXIT_OK })
 }
 
 fn diagnostic_json(file: &SourceFile, d: &tscx_model::Diagnostic) -> serde_json::Value {

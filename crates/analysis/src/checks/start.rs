@@ -14,7 +14,9 @@ use crate::{Clause, Finding, Kind, Options};
 /// satisfies the node too. A manoeuvre's onset is the first frame of its first node
 /// not among them. A query the solver cannot decide counts as not implied.
 pub fn implied(model: &Model, options: &Options) -> Vec<(usize, NodeId)> {
-    let mut cx = Cx::new(model, options);
+    // No finding comes of this: only queries.
+    let mut none = |_: Finding| {};
+    let mut cx = Cx::new(model, options, &mut none);
     let mut out = Vec::new();
     for (ei, e) in model.explanations.iter().enumerate() {
         let context = model.situations[e.context.0].node;

@@ -221,15 +221,17 @@ impl<'a> Checker<'a> {
     }
 
     pub(super) fn params(&mut self, file: &ast::SpecFile) {
+        // By name, so that a spec of many thousand parameters is checked in linear time.
+        let mut seen: std::collections::HashMap<&str, Span> = std::collections::HashMap::new();
         for item in &file.items {
             let ast::Item::Param { name, value, .. } = item else {
                 continue;
             };
-            if let Some(prev) = self.model.params.iter().find(|p| p.name == name.name) {
-                let first = prev.span;
+            if let Some(&first) = seen.get(name.name.as_str()) {
                 self.duplicate("parameter", name, first);
                 continue;
             }
+            seen.insert(&name.name, name.span);
             if self.model.role(&name.name).is_some() {
                 self.err(Diagnostic::error(
                     "duplicate",
