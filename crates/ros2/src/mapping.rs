@@ -202,6 +202,43 @@ impl RosMapping {
             let at = e.span().map(|s| position(text, s.start));
             err(at, e.message().to_string())
         })?;
+        // Every number must be one data can be read with.
+        let bad = |key: &str, x: f64, must: &str| {
+            Err(err(locate(text, "", key), format!("`{key} = {x}` must be {must}")))
+        };
+        let positive = "a positive number of seconds";
+        if let Some(x) = spec.stale_after.filter(|x| !(x.is_finite() && *x > 0.0)) {
+            return bad("stale_after", x, positive);
+        }
+        for t in spec.topics.values() {
+            if let Some(x) = t.stale_after.filter(|x| !(x.is_finite() && *x > 0.0)) {
+                return bad("stale_after", x, positive);
+            }
+        }
+        let t = spec.transform;
+        for (key, x) in [("x", t.x), ("y", t.y), ("yaw", t.yaw)] {
+            if !x.is_finite() {
+                return bad(key, x, "a finite number");
+            }
+        }
+        let sources = (spec.objects.values().flat_map(|o| o.attributes.values()))
+            .chain(spec.arrays.values().flat_map(|a| a.attributes.values()));
+        for src in sources {
+            for (key, x) in [("scale", src.scale), ("offset", src.offset)] {
+                if let Some(x) = x.filter(|x| !x.is_finite()) {
+                    return bad(key, x, "a finite number");
+                }
+            }
+        }
+        for o in spec.objects.values() {
+            for (key, v) in &o.constants {
+                if let toml::Value::Float(x) = v {
+                    if !x.is_finite() {
+                        return bad(key, *x, "a finite number");
+                    }
+                }
+            }
+        }
         let clock = match (&spec.rate, &spec.trigger) {
             (Some(_), Some(_)) => {
                 return Err(err(

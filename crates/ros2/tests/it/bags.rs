@@ -303,6 +303,25 @@ fn mapping_errors_name_the_place_and_what_exists() {
             base.replace("stale_after = 0.5 ", "stale_after = \"soon\" "),
             "invalid type",
         ),
+        (
+            base.replace("stale_after = 0.5 ", "stale_after = -1.0 "),
+            "`stale_after = -1` must be a positive number of seconds",
+        ),
+        (
+            base.replace("stale_after = 1.0 ", "stale_after = 0.0 "),
+            "`stale_after = 0` must be a positive number of seconds",
+        ),
+        (
+            base.replace("yaw = 0.0 ", "yaw = nan "),
+            "`yaw = NaN` must be a finite number",
+        ),
+        (
+            base.replace(
+                "v = { topic = \"/carla/ego_vehicle/odometry\", field = \"twist.twist.linear.x\" }",
+                "v = { topic = \"/carla/ego_vehicle/odometry\", field = \"twist.twist.linear.x\", unit = \"m\" }",
+            ),
+            "`m` measures a length, but the attribute is declared in m/s",
+        ),
     ];
     for (text, want) in cases {
         let e = RosMapping::parse("carla.toml", &text, &m).expect_err(want);
