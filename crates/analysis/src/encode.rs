@@ -16,12 +16,14 @@ use z3::ast::{Bool, Int, Real};
 pub struct Object {
     /// The id it has in a witness frame: the role's name, or `Car_1` for an extra object.
     pub id: String,
+    /// The object's class.
     pub class: ClassId,
 }
 
 /// The objects a query speaks of; object 0 is ego.
 #[derive(Clone, Debug)]
 pub struct Universe {
+    /// Every object of the query; index 0 is ego.
     pub objects: Vec<Object>,
     /// The object each role of the model is bound to in the identity binding.
     pub role_object: Vec<Option<usize>>,
@@ -95,8 +97,11 @@ impl Universe {
 /// A solver variable of one attribute component.
 #[derive(Clone, Debug)]
 pub enum Slot {
+    /// A real-valued attribute (or component).
     Real(Real),
+    /// An integer attribute.
     Int(Int),
+    /// A boolean attribute.
     Bool(Bool),
 }
 
@@ -143,6 +148,7 @@ impl Vars {
         }
     }
 
+    /// The solver variable of object `obj`'s field, if the universe gives it one.
     pub fn slot(&self, obj: usize, f: &Field) -> Option<&Slot> {
         let comps = self.slots.get(obj)?.get(f.attr.0)?;
         comps.get(if f.comp == Comp::Y { 1 } else { 0 })
@@ -190,6 +196,7 @@ fn real_int(n: i64) -> Real {
 
 /// Encodes formulas of one model over one universe.
 pub struct Encoder<'m> {
+    /// The model whose formulas are encoded.
     pub model: &'m Model,
     params: Vec<f64>,
     /// Encode the topological closure instead of the formula: strict comparisons become
@@ -202,6 +209,7 @@ pub struct Encoder<'m> {
 pub struct EncodeError(pub String);
 
 impl<'m> Encoder<'m> {
+    /// An encoder of the model's formulas as they are (not their closure).
     pub fn new(model: &'m Model) -> Encoder<'m> {
         Encoder {
             model,

@@ -36,18 +36,27 @@ use tscx_model::{Diagnostic, Severity, SourceFile, Span};
 pub use checks::{analyse, analyse_each, implied};
 pub use solve::Query;
 
+/// What a finding is about; also the order findings are reported in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Kind {
+    /// Two contexts hold in one situation.
     Overlap,
+    /// A node (or a context) that no situation satisfies.
     Vacuous,
+    /// A sequence whose next node cannot follow its last without a jump.
     Jump,
+    /// One trace that performs two manoeuvres of an explanation.
     Ambiguous,
+    /// A situation of the domain that no context covers.
     Uncovered,
+    /// A manoeuvre that no continuous evolution from its context can begin.
     CannotStart,
+    /// Lane lines whose order the spec does not fix.
     LaneOrder,
 }
 
 impl Kind {
+    /// Every kind, in report order.
     pub const ALL: [Kind; 7] = [
         Kind::Overlap,
         Kind::Vacuous,
@@ -58,6 +67,7 @@ impl Kind {
         Kind::LaneOrder,
     ];
 
+    /// The kind's name in reports and JSON: `overlap`, `cannot-start`, …
     pub fn name(self) -> &'static str {
         match self {
             Kind::Overlap => "overlap",
@@ -71,6 +81,7 @@ impl Kind {
     }
 }
 
+/// What the analysis runs, and how far its bounded checks look.
 #[derive(Clone, Debug)]
 pub struct Options {
     /// Overlaps are errors (they are anyway when the spec says `wellformed`).
@@ -108,6 +119,7 @@ impl Default for Options {
 /// A clause a finding rests on: where it is, and what it says.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Clause {
+    /// Where the clause is written.
     pub span: Span,
     /// The context, manoeuvre or class the clause belongs to.
     pub subject: String,
@@ -115,15 +127,20 @@ pub struct Clause {
     pub text: String,
 }
 
+/// One defect of the spec found by the solver, with its witness or its clauses.
 #[derive(Clone, Debug)]
 pub struct Finding {
+    /// What the finding is about.
     pub kind: Kind,
+    /// Warning, or error (overlaps with `--strict` or `wellformed`, vacuous contexts).
     pub severity: Severity,
     /// The explanations, contexts or manoeuvres involved.
     pub subjects: Vec<String>,
+    /// What is wrong, in one sentence.
     pub message: String,
     /// The main place: the first subject's declaration.
     pub span: Span,
+    /// The clauses involved (an unsat core for vacuity and jumps).
     pub clauses: Vec<Clause>,
     /// One frame (overlap, vacuous never, uncovered) or a trace (ambiguous).
     pub witness: Vec<Frame>,
@@ -203,6 +220,7 @@ impl Finding {
 /// The result of one analysis run.
 #[derive(Debug, Default)]
 pub struct Analysis {
+    /// Every finding of `analyse`, sorted; empty after `analyse_each`, which hands them on.
     pub findings: Vec<Finding>,
     /// Every query, when `Options::emit_smt2` is set.
     pub queries: Vec<Query>,
@@ -215,6 +233,7 @@ pub struct Analysis {
 }
 
 impl Analysis {
+    /// Whether a finding is an error (exit code 1).
     pub fn has_errors(&self) -> bool {
         self.findings.iter().any(|f| f.severity == Severity::Error)
     }

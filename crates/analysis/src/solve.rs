@@ -13,6 +13,7 @@ use crate::encode::{Slot, Universe, Vars};
 pub struct Query {
     /// A file name: `overlap-S1-C3`, `vacuous-S1`, …
     pub name: String,
+    /// The query as SMT-LIB 2.
     pub smt2: String,
     /// What z3 answered: `sat`, `unsat` or `unknown`.
     pub answer: &'static str,
@@ -21,7 +22,9 @@ pub struct Query {
 /// The queries of one analysis run.
 #[derive(Default)]
 pub struct Log {
+    /// Keep every query's SMT-LIB 2 text (`--emit-smt2`).
     pub emit: bool,
+    /// The queries kept.
     pub queries: Vec<Query>,
     /// How many queries were solved, emitted or not.
     pub count: usize,

@@ -23,8 +23,11 @@ use std::sync::mpsc::{sync_channel, Receiver, RecvTimeoutError, SyncSender, TryS
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+/// The page.
 pub const INDEX_HTML: &str = include_str!("../assets/index.html");
+/// The page's script: the bird's-eye view, the explanation, the timeline.
 pub const APP_JS: &str = include_str!("../assets/app.js");
+/// The page's style sheet.
 pub const STYLE_CSS: &str = include_str!("../assets/style.css");
 
 /// Messages queued per client before frames are dropped for it.
@@ -62,6 +65,7 @@ pub struct Hub {
 }
 
 impl Hub {
+    /// A hub whose `/api/spec` answers `spec_json`.
     pub fn new(spec_json: String) -> Hub {
         let hub = Hub::default();
         if let Ok(mut s) = hub.state.lock() {
@@ -128,6 +132,7 @@ impl Hub {
         }
     }
 
+    /// How many event streams are open.
     pub fn clients(&self) -> usize {
         self.state.lock().map_or(0, |s| s.clients.len())
     }
@@ -171,6 +176,7 @@ impl Hub {
 /// and the names given (the `--bind` name, when it is one).
 #[derive(Clone, Debug, Default)]
 pub struct Hosts {
+    /// Names besides addresses and `localhost` that a request's `Host` may give.
     pub names: Vec<String>,
 }
 

@@ -14,7 +14,9 @@ pub const MAX_LINE: usize = 1 << 20;
 /// A frame that does not fit the contract, naming the field at fault.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DecodeError {
+    /// The field at fault, as a path (`objects[1].pos.x`); empty for the whole line.
     pub field: String,
+    /// Why the line is not a frame.
     pub message: String,
     /// The time stamp, when it was read before the error.
     pub t: Option<f64>,
@@ -505,8 +507,11 @@ impl<'de> Visitor<'de> for ObjectSeed<'_> {
 
 /// One line of input: its number, and its text or why it cannot be read.
 pub enum Line<'a> {
+    /// A line of text, without its line ending.
     Text(&'a str),
+    /// A line longer than the limit, skipped; its length in bytes.
     TooLong(usize),
+    /// A line that is not UTF-8.
     NotUtf8,
 }
 
@@ -514,12 +519,14 @@ pub enum Line<'a> {
 pub struct LineReader<R> {
     inner: R,
     buf: Vec<u8>,
+    /// The number of the last line read, from 1.
     pub line_no: u64,
     /// The last line had no final newline (a truncated write).
     pub unterminated: bool,
 }
 
 impl<R: BufRead> LineReader<R> {
+    /// A reader of `inner`'s lines.
     pub fn new(inner: R) -> LineReader<R> {
         LineReader {
             inner,

@@ -17,9 +17,12 @@ use tscx_model::layout::{Layout, SlotFrame};
 pub use jsonl::{DecodeError, Decoder, Line, LineReader, MAX_LINE};
 pub use mapping::{CsvSource, Mapping, MappingError};
 
+/// A line-based input format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
+    /// JSON Lines in the frame contract.
     Jsonl,
+    /// Wide CSV through a mapping file.
     Csv,
 }
 
@@ -30,11 +33,16 @@ pub enum Next {
     Frame,
     /// A line that is not a frame; monitoring goes on.
     Bad {
+        /// The line's number, from 1.
         line: u64,
+        /// The line's time stamp, when it was read before the error.
         t: Option<f64>,
+        /// The field at fault; empty for the whole line.
         field: String,
+        /// Why the line is not a frame.
         message: String,
     },
+    /// The input has ended.
     End,
 }
 
@@ -52,7 +60,9 @@ pub struct Input<R> {
 /// Why an input cannot be opened.
 #[derive(Debug)]
 pub enum OpenError {
+    /// The input cannot be read.
     Io(std::io::Error),
+    /// The mapping does not fit the spec or the data.
     Mapping(MappingError),
     /// CSV without a mapping, or a mapping that says nothing.
     Usage(String),
@@ -71,6 +81,7 @@ impl std::fmt::Display for OpenError {
 impl std::error::Error for OpenError {}
 
 impl<R: BufRead> Input<R> {
+    /// JSON Lines frames from `reader`.
     pub fn jsonl(reader: R) -> Input<R> {
         Input {
             lines: LineReader::new(reader),

@@ -90,9 +90,11 @@ struct FullSignal {
 /// A mapping that does not fit the spec or the data.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MappingError {
+    /// The mapping file.
     pub file: String,
     /// 1-based line and column in the mapping file, when the problem has a place there.
     pub at: Option<(usize, usize)>,
+    /// What does not fit.
     pub message: String,
 }
 
@@ -178,6 +180,7 @@ impl Mapping {
         self.objects.iter().map(|o| (o.id.as_str(), o.class))
     }
 
+    /// The mapping file's name, for messages.
     pub fn file(&self) -> &str {
         &self.file
     }

@@ -153,6 +153,7 @@ impl RoadStage {
         })
     }
 
+    /// The road network the stage locates positions on.
     pub fn network(&self) -> &Network {
         &self.net
     }

@@ -5,6 +5,7 @@ use std::io::Write;
 
 use tscx_model::frame::{Frame, Value};
 
+/// Write one frame as a line of JSON Lines.
 pub fn write_jsonl(w: &mut impl Write, frame: &Frame) -> std::io::Result<()> {
     writeln!(w, "{}", frame.to_json())
 }
@@ -15,6 +16,7 @@ pub struct CsvWriter {
 }
 
 impl CsvWriter {
+    /// A writer whose columns are those of `first`'s objects and attributes; writes the header.
     pub fn new(first: &Frame, w: &mut impl Write) -> std::io::Result<CsvWriter> {
         let mut columns = Vec::new();
         for o in &first.objects {
@@ -41,6 +43,7 @@ impl CsvWriter {
         Ok(CsvWriter { columns })
     }
 
+    /// Write one frame as a row; objects and attributes the header lacks are left out.
     pub fn write(&self, w: &mut impl Write, frame: &Frame) -> std::io::Result<()> {
         let mut line = format!("{}", frame.t);
         for (id, k, c) in &self.columns {

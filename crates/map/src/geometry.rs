@@ -6,29 +6,44 @@
 pub struct Geometry {
     /// s of the piece's start along the road's reference line.
     pub s: f64,
+    /// Start of the piece in the map frame, metres.
     pub x: f64,
+    /// Start of the piece in the map frame, metres.
     pub y: f64,
+    /// Heading at the start, radians, counter-clockwise from x.
     pub hdg: f64,
+    /// Arc length of the piece, metres.
     pub length: f64,
+    /// The curve's shape.
     pub kind: Kind,
 }
 
+/// The shapes a reference line is made of.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Kind {
+    /// A straight line.
     Line,
+    /// An arc of constant curvature.
     Arc {
+        /// 1 / radius, positive to the left.
         curvature: f64,
     },
     /// A clothoid: curvature linear in s from `start` to `end`.
     Spiral {
+        /// Curvature at the start.
         start: f64,
+        /// Curvature at the end.
         end: f64,
     },
     /// `v = a + b·u + c·u² + d·u³` in the piece's local frame (u along `hdg`).
     Poly3 {
+        /// Coefficient of u⁰.
         a: f64,
+        /// Coefficient of u¹.
         b: f64,
+        /// Coefficient of u².
         c: f64,
+        /// Coefficient of u³.
         d: f64,
         /// Arc length at `samples` equally spaced u, for s → u.
         table: Vec<(f64, f64)>,
@@ -36,7 +51,9 @@ pub enum Kind {
     /// `u(p)`, `v(p)` cubics; p runs over [0, length] (`arcLength`) or [0, 1]
     /// (`normalized`). s is the arc length, so p at s is read from a table.
     ParamPoly3 {
+        /// Coefficients of u(p), from p⁰ to p³.
         u: [f64; 4],
+        /// Coefficients of v(p), from p⁰ to p³.
         v: [f64; 4],
         /// Arc length against p.
         table: Vec<(f64, f64)>,
@@ -46,8 +63,11 @@ pub enum Kind {
 /// A point of a reference line: position and heading (radians, counter-clockwise from x).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pose {
+    /// Map x, metres.
     pub x: f64,
+    /// Map y, metres.
     pub y: f64,
+    /// Heading, radians, counter-clockwise from x.
     pub hdg: f64,
 }
 

@@ -61,7 +61,9 @@ struct Sample {
 /// Where a road lies in its chain: chain s = `offset` + `dir`·(s − start of travel).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Chain {
+    /// The chain's number.
     pub id: u32,
+    /// Chain s at the road's start of travel.
     pub offset: f64,
     /// +1 when the chain runs with the road's s, −1 against it.
     pub dir: f64,
@@ -80,6 +82,7 @@ pub struct RoadPos {
     pub road: usize,
     /// s along the road's own reference line, and t to its left.
     pub s: f64,
+    /// t to the left of the reference line.
     pub t: f64,
     /// The lane the point is in (OpenDRIVE id: negative right of the reference line).
     pub lane: i32,
@@ -88,7 +91,9 @@ pub struct RoadPos {
     /// s and t in the road's chain: s continues across linked roads, t to the left in
     /// the chain's direction.
     pub chain_s: f64,
+    /// t to the left in the chain's direction.
     pub chain_t: f64,
+    /// The chain's number.
     pub chain: u32,
 }
 
@@ -96,6 +101,7 @@ pub struct RoadPos {
 pub struct Network {
     roads: Vec<RoadData>,
     grid: Grid,
+    /// The map file, for messages.
     pub file: String,
     /// Total length of all reference lines, metres.
     pub length: f64,
@@ -128,6 +134,7 @@ fn wrap(a: f64) -> f64 {
 }
 
 impl Network {
+    /// Sample, chain and index a map's roads.
     pub fn new(map: Map) -> Network {
         let mut roads: Vec<RoadData> = map
             .roads
@@ -181,14 +188,17 @@ impl Network {
         }
     }
 
+    /// How many roads the network has.
     pub fn road_count(&self) -> usize {
         self.roads.len()
     }
 
+    /// Road `i`.
     pub fn road(&self, i: usize) -> &Road {
         &self.roads[i].road
     }
 
+    /// Where road `i` lies in its chain.
     pub fn chain(&self, i: usize) -> Chain {
         self.roads[i].chain
     }

@@ -10,11 +10,15 @@ use crate::geometry::{Geometry, Kind};
 /// Why a map cannot be read: the file, the line and column, the element, and why.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MapError {
+    /// The map file.
     pub file: String,
+    /// The line of the element at fault, from 1.
     pub line: u32,
+    /// Its column, from 1.
     pub column: u32,
     /// The element at fault, e.g. `<geometry>` of road `12`.
     pub element: String,
+    /// What is wrong.
     pub message: String,
 }
 
@@ -33,14 +37,20 @@ impl std::error::Error for MapError {}
 /// A cubic `a + b·ds + c·ds² + d·ds³` starting at `s` (a lane offset, a lane width).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Poly {
+    /// Where the cubic starts.
     pub s: f64,
+    /// Coefficient of ds⁰.
     pub a: f64,
+    /// Coefficient of ds¹.
     pub b: f64,
+    /// Coefficient of ds².
     pub c: f64,
+    /// Coefficient of ds³.
     pub d: f64,
 }
 
 impl Poly {
+    /// The cubic's value at `s`.
     pub fn at(&self, s: f64) -> f64 {
         let ds = s - self.s;
         self.a + ds * (self.b + ds * (self.c + ds * self.d))
@@ -53,8 +63,10 @@ pub fn piece(polys: &[Poly], s: f64) -> Option<&Poly> {
     polys.get(i.saturating_sub(1)).filter(|_| !polys.is_empty())
 }
 
+/// A lane of a lane section.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Lane {
+    /// OpenDRIVE id: positive left of the reference line, negative right.
     pub id: i32,
     /// `driving`, `shoulder`, `border`, `sidewalk`, …
     pub kind: String,
@@ -62,8 +74,10 @@ pub struct Lane {
     pub widths: Vec<Poly>,
 }
 
+/// A stretch of a road with one set of lanes.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LaneSection {
+    /// Where it starts along the road.
     pub s: f64,
     /// Left lanes by id 1, 2, … (outwards).
     pub left: Vec<Lane>,
@@ -71,53 +85,87 @@ pub struct LaneSection {
     pub right: Vec<Lane>,
 }
 
+/// An end of a road.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Contact {
+    /// Where its s is 0.
     Start,
+    /// Where its s is its length.
     End,
 }
 
+/// What a road continues into at one of its ends.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Link {
-    Road { id: String, contact: Contact },
-    Junction { id: String },
+    /// To a road, at its start or end.
+    Road {
+        /// The road's id.
+        id: String,
+        /// Which end of it.
+        contact: Contact,
+    },
+    /// To a junction, whose connecting roads continue it.
+    Junction {
+        /// The junction's id.
+        id: String,
+    },
 }
 
+/// A road of the map, as written.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Road {
+    /// Its id.
     pub id: String,
+    /// Its name (may be empty).
     pub name: String,
+    /// Its reference line's length, metres.
     pub length: f64,
     /// The junction a connecting road belongs to.
     pub junction: Option<String>,
+    /// What its start links to.
     pub predecessor: Option<Link>,
+    /// What its end links to.
     pub successor: Option<Link>,
+    /// The pieces of its reference line, in order.
     pub geometries: Vec<Geometry>,
+    /// The lateral offset of the lanes from the reference line, piecewise.
     pub lane_offsets: Vec<Poly>,
+    /// Its lane sections, in order of s.
     pub sections: Vec<LaneSection>,
     /// Where the road is written, for messages.
     pub line: u32,
 }
 
+/// How an incoming road continues into a connecting road of a junction.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Connection {
+    /// The incoming road's id.
     pub incoming: String,
+    /// The connecting road's id.
     pub connecting: String,
+    /// The end of the connecting road the incoming road meets.
     pub contact: Contact,
 }
 
+/// A junction of the map.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Junction {
+    /// Its id.
     pub id: String,
+    /// Its connections.
     pub connections: Vec<Connection>,
 }
 
 /// The records of one map file.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Map {
+    /// The map file.
     pub file: String,
+    /// The OpenDRIVE version, (1, 6).
     pub version: (u32, u32),
+    /// Every road.
     pub roads: Vec<Road>,
+    /// Every junction.
     pub junctions: Vec<Junction>,
 }
 

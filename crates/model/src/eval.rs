@@ -13,12 +13,16 @@ use crate::{Chart, ClassId, Model, NodeId, RoleId, EGO};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 #[repr(u8)]
 pub enum Truth {
+    /// Known not to hold.
     False,
+    /// Cannot be decided: a signal is missing.
     Unknown,
+    /// Known to hold.
     True,
 }
 
 impl Truth {
+    /// True or false.
     #[inline]
     pub fn from_bool(b: bool) -> Truth {
         if b {
@@ -28,16 +32,19 @@ impl Truth {
         }
     }
 
+    /// Kleene's ∧: the minimum.
     #[inline]
     pub fn and(self, o: Truth) -> Truth {
         self.min(o)
     }
 
+    /// Kleene's ∨: the maximum.
     #[inline]
     pub fn or(self, o: Truth) -> Truth {
         self.max(o)
     }
 
+    /// Kleene's ¬: true and false swap, unknown stays.
     #[allow(clippy::should_implement_trait)]
     #[inline]
     pub fn not(self) -> Truth {
@@ -52,12 +59,15 @@ impl Truth {
 /// Which frame object each role is bound to (indexed by role; `None` when unbound).
 pub type Binding = Vec<Option<usize>>;
 
+/// The reference semantics, evaluated by walking the model's formulas.
 pub struct Evaluator<'m> {
+    /// The model evaluated.
     pub model: &'m Model,
     params: Vec<f64>,
 }
 
 impl<'m> Evaluator<'m> {
+    /// An evaluator of `model`.
     pub fn new(model: &'m Model) -> Evaluator<'m> {
         Evaluator {
             model,
@@ -103,6 +113,7 @@ impl<'m> Evaluator<'m> {
         self.field_value(frame, o, c, &f)
     }
 
+    /// A term's value under a binding (`this` for class-level terms); `None` when a signal is missing.
     pub fn term(&self, frame: &Frame, b: &Binding, this: Option<usize>, t: &Term) -> Option<f64> {
         Some(match t {
             Term::Num(n) => *n,
@@ -116,6 +127,7 @@ impl<'m> Evaluator<'m> {
         })
     }
 
+    /// A formula's truth under a binding.
     pub fn formula(&self, frame: &Frame, b: &Binding, f: &Formula) -> Truth {
         self.formula_at(frame, b, None, f)
     }
@@ -232,6 +244,7 @@ impl<'m> Evaluator<'m> {
         }
     }
 
+    /// A node's truth under a binding: the conjunction of its elements' clauses.
     pub fn node(&self, frame: &Frame, b: &Binding, node: NodeId) -> Truth {
         self.model.nodes[node.0]
             .elements
@@ -390,6 +403,7 @@ impl<'m> Evaluator<'m> {
     }
 }
 
+/// `l op r` on numbers.
 #[inline]
 pub fn compare(l: f64, op: CmpOp, r: f64) -> bool {
     match op {

@@ -8,14 +8,20 @@ use crate::{AttrId, ClassId, Model, ParamId, RoleId};
 /// A scalar component of an attribute: `v`, or `pos.x`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct Field {
+    /// The attribute.
     pub attr: AttrId,
+    /// Which component of it.
     pub comp: Comp,
 }
 
+/// Which component of an attribute a field is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Comp {
+    /// A scalar attribute as a whole.
     Whole,
+    /// A `vec2` attribute's x.
     X,
+    /// A `vec2` attribute's y.
     Y,
 }
 
@@ -23,6 +29,7 @@ pub enum Comp {
 /// invariants and region filters) of the object the formula is about.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Var {
+    /// A field of the object a role binds.
     Role(RoleId, Field),
     /// The object of this class that a class invariant speaks of.
     This(ClassId, Field),
@@ -33,11 +40,17 @@ pub enum Var {
 /// A numeric term, kept in the shape the user wrote so that it prints as written.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Term {
+    /// A number, SI units.
     Num(f64),
+    /// A parameter of the spec.
     Param(ParamId),
+    /// A variable.
     Var(Var),
+    /// `−t`.
     Neg(Box<Term>),
+    /// `a + b`.
     Add(Box<Term>, Box<Term>),
+    /// `a − b`.
     Sub(Box<Term>, Box<Term>),
     /// At least one side is constant (checked).
     Mul(Box<Term>, Box<Term>),
@@ -48,11 +61,14 @@ pub enum Term {
 /// `Σ coeff·var + constant`, the normal form the monitors and the analysis use.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct LinExpr {
+    /// `(coefficient, variable)` pairs, each variable once.
     pub terms: Vec<(f64, Var)>,
+    /// The constant part.
     pub constant: f64,
 }
 
 impl LinExpr {
+    /// A constant.
     pub fn constant(c: f64) -> LinExpr {
         LinExpr {
             terms: Vec::new(),
@@ -89,6 +105,7 @@ impl LinExpr {
         self
     }
 
+    /// Whether it has no variable.
     pub fn is_constant(&self) -> bool {
         self.terms.is_empty()
     }
@@ -134,6 +151,7 @@ impl Term {
         }
     }
 
+    /// Every variable of the term, appended to `out`.
     pub fn vars(&self, out: &mut Vec<Var>) {
         match self {
             Term::Num(_) | Term::Param(_) => {}
@@ -151,7 +169,9 @@ impl Term {
 /// along x of a centre object: the region of a nowhere-box or of a counting function.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Region {
+    /// The class of the objects counted.
     pub class: ClassId,
+    /// The road whose line anchors bound the band.
     pub road: RoleId,
     /// Line anchor on the band's right (smaller y).
     pub lo: Field,
@@ -169,21 +189,29 @@ pub struct Region {
     pub via: Option<(String, String)>,
 }
 
+/// A clause of a node: linear arithmetic, booleans, counts of objects in a region, and their connectives.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Formula {
+    /// `true` or `false`.
     Const(bool),
     /// A boolean attribute.
     Bool(Var),
+    /// A comparison of two terms.
     Cmp(Term, CmpOp, Term),
     /// `#{objects in region} op n`; a nowhere-box is `= 0`.
     Count(Box<Region>, CmpOp, u32),
+    /// ¬.
     Not(Box<Formula>),
+    /// ∧ of the parts.
     And(Vec<Formula>),
+    /// ∨ of the parts.
     Or(Vec<Formula>),
+    /// →.
     Implies(Box<Formula>, Box<Formula>),
 }
 
 impl Formula {
+    /// The conjunction of `parts`, flattened; `true` when empty, the part itself when one.
     pub fn and(parts: Vec<Formula>) -> Formula {
         if parts.len() == 1 {
             parts.into_iter().next().unwrap_or(Formula::Const(true))
@@ -207,6 +235,7 @@ impl Formula {
         });
     }
 
+    /// Every variable of the formula, appended to `out`.
     pub fn visit_vars(&self, out: &mut Vec<Var>) {
         match self {
             Formula::Const(_) => {}
@@ -229,6 +258,7 @@ impl Formula {
         }
     }
 
+    /// Call `f` on every region the formula counts in.
     pub fn visit_regions(&self, f: &mut dyn FnMut(&Region)) {
         match self {
             Formula::Count(r, _, _) => f(r),
@@ -246,6 +276,7 @@ impl Formula {
 // ---- printing in the paper's notation ----
 
 impl Model {
+    /// A variable as written: `ego.pos.x`.
     pub fn var_name(&self, v: &Var) -> String {
         let (prefix, class, field) = match v {
             Var::Role(r, f) => (
@@ -269,6 +300,7 @@ impl Model {
         format!("{prefix}{attr}{comp}")
     }
 
+    /// A term as written, parameters by name.
     pub fn term_to_string(&self, t: &Term) -> String {
         self.term_prec(t, 0)
     }
@@ -303,6 +335,7 @@ impl Model {
         }
     }
 
+    /// A formula in the paper's notation (∧, ∨, ¬, ∅).
     pub fn formula_to_string(&self, f: &Formula) -> String {
         self.formula_prec(f, 0)
     }

@@ -3,32 +3,43 @@
 
 use std::fmt;
 
+/// An attribute's value in a frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Value {
+    /// A real or integer attribute, SI units.
     Num(f64),
+    /// A boolean attribute.
     Bool(bool),
+    /// A `vec2` attribute: x and y in the road frame.
     Vec2(f64, f64),
 }
 
+/// One object of a frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Object {
+    /// Its id, unique in the frame; events and bindings name it.
     pub id: String,
+    /// Its class, one of the spec's.
     pub class: String,
     /// Attribute values by name; an absent attribute is a missing signal.
     pub attrs: Vec<(String, Value)>,
 }
 
 impl Object {
+    /// The value of attribute `name`, if the frame gives it.
     pub fn get(&self, name: &str) -> Option<Value> {
         self.attrs.iter().find(|(n, _)| n == name).map(|(_, v)| *v)
     }
 }
 
+/// One traffic situation: a time stamp and the value of every object's attributes.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Frame {
+    /// Time stamp, seconds.
     pub t: f64,
     /// The id of the object bound to `ego`.
     pub ego: String,
+    /// The frame's objects.
     pub objects: Vec<Object>,
 }
 
@@ -37,6 +48,7 @@ pub struct Frame {
 pub struct FrameError {
     /// A path into the frame, e.g. `objects[1].pos.x`; empty for the whole line.
     pub field: String,
+    /// Why the frame does not fit.
     pub message: String,
 }
 
@@ -60,6 +72,7 @@ fn ferr(field: impl Into<String>, message: impl Into<String>) -> FrameError {
 }
 
 impl Frame {
+    /// The index of the object with this id.
     pub fn object(&self, id: &str) -> Option<usize> {
         self.objects.iter().position(|o| o.id == id)
     }

@@ -7,14 +7,18 @@ use crate::formula::{Comp, Field};
 use crate::frame::{Frame, Value};
 use crate::{ClassId, Model, Type};
 
+/// Where the attributes of one class lie in an object's slots.
 #[derive(Clone, Debug)]
 pub struct ClassLayout {
+    /// The class's name.
     pub name: String,
     /// Number of f64 slots an object of this class occupies.
     pub width: usize,
     /// First slot of each attribute (by `AttrId`); a `vec2` takes two (x, y).
     pub attr_slot: Vec<usize>,
+    /// Each attribute's type (by `AttrId`).
     pub attr_ty: Vec<Type>,
+    /// Each attribute's name (by `AttrId`).
     pub attr_name: Vec<String>,
     /// The unit each attribute is declared in, as written in the spec.
     pub attr_unit: Vec<Option<String>>,
@@ -23,6 +27,7 @@ pub struct ClassLayout {
 }
 
 impl ClassLayout {
+    /// The slot of a field, relative to the object's first.
     pub fn slot(&self, f: &Field) -> usize {
         self.attr_slot[f.attr.0] + usize::from(f.comp == Comp::Y)
     }
@@ -49,8 +54,10 @@ impl ClassLayout {
     }
 }
 
+/// Every class's slots: how a frame is laid out for a model.
 #[derive(Clone, Debug)]
 pub struct Layout {
+    /// By `ClassId`.
     pub classes: Vec<ClassLayout>,
     /// Every attribute name of every class, to a small id.
     pub names: HashMap<String, u16>,
@@ -63,6 +70,7 @@ pub struct Layout {
 }
 
 impl Layout {
+    /// The layout of a model's classes.
     pub fn new(model: &Model) -> Layout {
         let mut names: HashMap<String, u16> = HashMap::new();
         for c in &model.classes {
@@ -123,6 +131,7 @@ impl Layout {
             .map(|i| i as u16)
     }
 
+    /// The class of this name.
     pub fn class(&self, name: &str) -> Option<ClassId> {
         self.classes
             .iter()
@@ -134,7 +143,9 @@ impl Layout {
 /// One object of a frame: its class and where its slots begin.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ObjRow {
+    /// Its class.
     pub class: ClassId,
+    /// Its first slot in `SlotFrame::slots`.
     pub base: u32,
     id_start: u32,
     id_end: u32,
@@ -144,10 +155,13 @@ pub struct ObjRow {
 /// nothing once the buffers have grown to the largest frame. Missing signals are NaN.
 #[derive(Clone, Debug, Default)]
 pub struct SlotFrame {
+    /// Time stamp, seconds.
     pub t: f64,
     /// The object bound to ego, if the frame has it.
     pub ego: Option<usize>,
+    /// The frame's objects, in the order they came.
     pub objects: Vec<ObjRow>,
+    /// Every object's slots, one after another; NaN is a missing signal.
     pub slots: Vec<f64>,
     ids: String,
     /// Objects of each class, by class id.
@@ -171,14 +185,22 @@ fn id_hash(id: &str) -> u64 {
 /// Why a frame cannot be laid out.
 #[derive(Clone, Debug, PartialEq)]
 pub enum LayoutError {
+    /// An object of a class the spec does not declare.
     UnknownClass {
+        /// Its id.
         object: String,
+        /// The class it gives.
         class: String,
     },
+    /// Two objects of one frame with the same id.
     DuplicateId(String),
+    /// An attribute of the wrong type.
     WrongType {
+        /// The object's id.
         object: String,
+        /// The attribute.
         attr: String,
+        /// The type the spec declares.
         expected: Type,
     },
 }
@@ -205,6 +227,7 @@ impl std::fmt::Display for LayoutError {
 }
 
 impl SlotFrame {
+    /// Empty the frame for a new one, keeping its buffers.
     pub fn clear(&mut self, layout: &Layout) {
         self.t = f64::NAN;
         self.ego = None;
@@ -240,11 +263,13 @@ impl SlotFrame {
             && self.by_class == other.by_class
     }
 
+    /// Object `obj`'s id.
     pub fn id(&self, obj: usize) -> &str {
         let o = &self.objects[obj];
         &self.ids[o.id_start as usize..o.id_end as usize]
     }
 
+    /// The index of the object with this id.
     pub fn find(&self, id: &str) -> Option<usize> {
         if self.objects.len() > INDEXED {
             // Two ids with one hash (never seen in practice) fall back to the scan.
@@ -330,10 +355,12 @@ impl SlotFrame {
         }
     }
 
+    /// Slot `slot` of object `obj`.
     pub fn slot(&self, obj: usize, slot: usize) -> f64 {
         self.slots[self.objects[obj].base as usize + slot]
     }
 
+    /// Set slot `slot` of object `obj`.
     pub fn set(&mut self, obj: usize, slot: usize, v: f64) {
         let b = self.objects[obj].base as usize;
         self.slots[b + slot] = v;

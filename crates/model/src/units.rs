@@ -5,15 +5,21 @@
 /// Exponents of length and time; angles are dimensionless (radians).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Dim {
+    /// Power of metres.
     pub length: i8,
+    /// Power of seconds.
     pub time: i8,
 }
 
 impl Dim {
+    /// A plain number (or an angle, in radians).
     pub const NONE: Dim = Dim { length: 0, time: 0 };
+    /// Metres.
     pub const LENGTH: Dim = Dim { length: 1, time: 0 };
+    /// Seconds.
     pub const TIME: Dim = Dim { length: 0, time: 1 };
 
+    /// The dimension of a product.
     pub fn times(self, o: Dim) -> Dim {
         Dim {
             length: self.length + o.length,
@@ -21,6 +27,7 @@ impl Dim {
         }
     }
 
+    /// The dimension of a quotient.
     pub fn per(self, o: Dim) -> Dim {
         Dim {
             length: self.length - o.length,
@@ -28,6 +35,7 @@ impl Dim {
         }
     }
 
+    /// The dimension in words: `a length`, `a speed`, …
     pub fn describe(self) -> String {
         match (self.length, self.time) {
             (0, 0) => "a plain number or an angle".into(),
@@ -54,6 +62,7 @@ const UNITS: &[(&str, f64, Dim)] = &[
     ("deg", std::f64::consts::PI / 180.0, Dim::NONE),
 ];
 
+/// The names of the units a spec or mapping may use.
 pub fn unit_names() -> impl Iterator<Item = &'static str> + Clone {
     UNITS.iter().map(|u| u.0)
 }

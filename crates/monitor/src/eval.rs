@@ -12,6 +12,7 @@ use crate::value::{compare, count, distance, get};
 pub use crate::value::{Binding, ContextVerdict, Val, UNBOUND};
 use tscx_model::layout::SlotFrame;
 
+/// The evaluator of the compiled contexts: it chooses, per frame and group, a tape or the pruning enumeration of bindings, and keeps their buffers from frame to frame.
 pub struct Evaluator {
     /// Per atom: the binding generation its memoised value belongs to.
     memo_gen: Vec<u32>,
@@ -73,6 +74,7 @@ impl Evaluator {
         self.level_gen[level] = self.gen;
     }
 
+    /// An atom's value under a binding.
     #[inline]
     pub fn atom(&mut self, c: &Compiled, i: u32, f: &SlotFrame, b: &Binding) -> Val {
         match &c.atoms[i as usize] {
@@ -115,6 +117,7 @@ impl Evaluator {
         v
     }
 
+    /// A program's value under a binding.
     pub fn program(&mut self, c: &Compiled, p: &Program, f: &SlotFrame, b: &Binding) -> Val {
         self.program_in(c, p, f, b, None)
     }

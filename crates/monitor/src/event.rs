@@ -3,13 +3,20 @@
 
 use serde_json::json;
 
+/// What an event says.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Kind {
+    /// An explanation is entered: its context holds (after the debounce).
     Enter,
+    /// An entered explanation is left: its context no longer holds (past the hysteresis).
     Leave,
+    /// No context holds: the drive is outside every explanation (⊥).
     Uncovered,
+    /// A context holds again after an uncovered stretch.
     Covered,
+    /// What the vehicle did under an explanation: expectable, unexpectable or none.
     Outcome,
+    /// A line or message that is not a frame.
     BadFrame,
     /// A context's verdict became unknown: a signal it needs is missing, NaN or stale.
     Unknown,
@@ -22,6 +29,7 @@ pub enum Kind {
 }
 
 impl Kind {
+    /// Every kind, in the order of the statistics.
     pub const ALL: [Kind; 10] = [
         Kind::Enter,
         Kind::Leave,
@@ -35,6 +43,7 @@ impl Kind {
         Kind::InvalidFrame,
     ];
 
+    /// The kind's name in events: `enter`, `bad_frame`, …
     pub fn name(self) -> &'static str {
         match self {
             Kind::Enter => "enter",
@@ -51,14 +60,19 @@ impl Kind {
     }
 }
 
+/// How an explanation ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum OutcomeKind {
+    /// A manoeuvre of F_E was performed.
     Expectable,
+    /// A manoeuvre of F_V was performed.
     Unexpectable,
+    /// Neither, within the horizon.
     None,
 }
 
 impl OutcomeKind {
+    /// The outcome's name in events.
     pub fn name(self) -> &'static str {
         match self {
             OutcomeKind::Expectable => "expectable",
@@ -68,20 +82,26 @@ impl OutcomeKind {
     }
 }
 
+/// One event of the monitor; fields that do not apply to its kind are `None` or empty.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Event {
+    /// What the event says.
     pub kind: Kind,
     /// Time stamp of the frame; `None` for a bad frame without a readable time.
     pub t: Option<f64>,
     /// 1-based number of the frame (or input line) in the stream.
     pub frame: u64,
+    /// The explanation it is about.
     pub explanation: Option<String>,
+    /// The explanation's context.
     pub context: Option<String>,
     /// Role → object id, ego excluded.
     pub binding: Vec<(String, String)>,
     /// How many other bindings also satisfied the context.
     pub others: u32,
+    /// For an outcome: the manoeuvre performed.
     pub manoeuvre: Option<String>,
+    /// For an outcome: its kind.
     pub outcome: Option<OutcomeKind>,
     /// Onset-based: from the explanation's entry to the manoeuvre's onset, the first
     /// frame of its first node the context does not imply; `None` without an onset.
@@ -94,16 +114,20 @@ pub struct Event {
     pub old_binding: Vec<(String, String)>,
     /// For `invalid_frame`: the object, the invariant it breaks and where the spec says it.
     pub object: Option<String>,
+    /// The invariant, as written.
     pub invariant: Option<String>,
+    /// Where the spec states it: `file:line:col`.
     pub at: Option<String>,
     /// For bad frames: the field at fault, and why.
     pub field: Option<String>,
+    /// Why the frame was refused.
     pub message: Option<String>,
     /// For unknown verdicts: the signals that are missing, NaN or stale.
     pub missing: Vec<String>,
 }
 
 impl Event {
+    /// An event of `kind` at a frame, every other field empty.
     pub fn new(kind: Kind, t: Option<f64>, frame: u64) -> Event {
         Event {
             kind,
@@ -128,6 +152,7 @@ impl Event {
         }
     }
 
+    /// The event in the event contract (docs/events.md), one JSON object.
     pub fn to_json(&self) -> serde_json::Value {
         let map = |b: &[(String, String)]| -> serde_json::Map<String, serde_json::Value> {
             b.iter()

@@ -27,6 +27,7 @@ pub use stats::Stats;
 use track::Tracker;
 pub use tscx_model::layout::{Layout, SlotFrame};
 
+/// How the monitor turns verdicts into events.
 #[derive(Clone, Debug)]
 pub struct Options {
     /// Seconds after an explanation is left within which its outcome may still complete.
@@ -100,9 +101,12 @@ struct Instance {
     trackers: Vec<Tracker>,
 }
 
+/// The runtime monitor of a model: frames in, events out.
 pub struct Monitor {
+    /// The model compiled into slot programs.
     pub compiled: Compiled,
     eval: Evaluator,
+    /// The options it runs with.
     pub options: Options,
     explanation_names: Vec<String>,
     context_names: Vec<String>,
@@ -126,10 +130,12 @@ pub struct Monitor {
     implied: Vec<Vec<bool>>,
     /// The (invariant, object) pairs a frame breaks (a reused buffer).
     broken: Vec<(u32, u32)>,
+    /// Frames, events and timings so far.
     pub stats: Stats,
 }
 
 impl Monitor {
+    /// A monitor of `model`; refused when the model cannot be compiled (too many roles or signals).
     pub fn new(model: &Model, options: Options) -> Result<Monitor, CompileError> {
         let compiled = compile(model)?;
         let mut eval = Evaluator::new(&compiled)?;
@@ -183,6 +189,7 @@ impl Monitor {
         self.coverage
     }
 
+    /// The slot layout frames must come in.
     pub fn layout(&self) -> &Layout {
         &self.compiled.layout
     }
@@ -192,6 +199,7 @@ impl Monitor {
         &self.verdicts
     }
 
+    /// The explanations' names, by index.
     pub fn explanation_names(&self) -> &[String] {
         &self.explanation_names
     }

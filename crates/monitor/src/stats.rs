@@ -6,17 +6,25 @@ use crate::event::Kind;
 const SUB: f64 = 8.0;
 const BUCKETS: usize = 8 * 48;
 
+/// What a monitor saw: frames, events by kind, evaluation times.
 #[derive(Clone, Debug)]
 pub struct Stats {
+    /// Frames evaluated.
     pub frames: u64,
+    /// Lines or messages that were not frames.
     pub bad_frames: u64,
+    /// Events by kind (`Kind::ALL`'s order).
     pub events: [u64; Kind::ALL.len()],
     hist: Vec<u64>,
+    /// The longest evaluation of one frame, nanoseconds.
     pub max_ns: u64,
+    /// Frames timed.
     pub timed: u64,
     /// Seconds of stream time in which no explanation was active.
     pub uncovered_time: f64,
+    /// The first frame's time stamp.
     pub first_t: Option<f64>,
+    /// The last frame's time stamp.
     pub last_t: Option<f64>,
 }
 
@@ -37,6 +45,7 @@ impl Default for Stats {
 }
 
 impl Stats {
+    /// Add one frame's evaluation time.
     pub fn record_time(&mut self, ns: u64) {
         let b = if ns <= 1 {
             0
@@ -48,6 +57,7 @@ impl Stats {
         self.timed += 1;
     }
 
+    /// Count one event.
     pub fn count(&mut self, k: Kind) {
         let i = Kind::ALL.iter().position(|x| *x == k).unwrap_or(0);
         self.events[i] += 1;
@@ -70,6 +80,7 @@ impl Stats {
         self.max_ns
     }
 
+    /// Seconds from the first frame to the last.
     pub fn duration(&self) -> f64 {
         match (self.first_t, self.last_t) {
             (Some(a), Some(b)) if b > a => b - a,
@@ -77,6 +88,7 @@ impl Stats {
         }
     }
 
+    /// The share of the drive's time no context held (⊥).
     pub fn uncovered_share(&self) -> f64 {
         let d = self.duration();
         if d > 0.0 {
@@ -105,6 +117,7 @@ impl Stats {
         })
     }
 
+    /// The statistics in words, for `--stats` on a terminal.
     pub fn to_text(&self, wall_seconds: f64) -> String {
         let fps = if wall_seconds > 0.0 {
             self.frames as f64 / wall_seconds

@@ -42,7 +42,9 @@ pub const VARS: usize = 1 << 16;
 /// under its own index (tracking evaluates them under one binding).
 #[derive(Debug, Default)]
 pub struct Tapes {
+    /// One tape per group of contexts (`Compiled::groups`).
     pub groups: Vec<Tape>,
+    /// One tape per explanation: every node its manoeuvres use.
     pub manoeuvres: Vec<Tape>,
 }
 
@@ -479,6 +481,7 @@ impl Tape {
         self.atoms() + self.steps.len()
     }
 
+    /// Whether the tape has no register.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }

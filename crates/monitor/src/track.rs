@@ -22,8 +22,11 @@ pub const WINDOW: usize = 256;
 /// (`None` when the context implies every node of the match).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Start {
+    /// The frame the match starts at.
     pub frame: u64,
+    /// Its time.
     pub t: f64,
+    /// The time of the first frame of the first node the context does not imply, if the match has reached it.
     pub onset: Option<f64>,
 }
 

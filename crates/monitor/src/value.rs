@@ -9,27 +9,33 @@ use tscx_model::layout::SlotFrame;
 
 use crate::compile::{Compiled, CountAtom, MAX_ROLES};
 
+/// The object of a role no binding has given one.
 pub const UNBOUND: u32 = u32::MAX;
 
 /// A binding: the frame object of each role, `UNBOUND` for roles not bound.
 pub type Binding = [u32; MAX_ROLES];
 
+/// A three-valued truth with its robustness: how far the frame is from flipping it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Val {
+    /// The truth.
     pub truth: Truth,
     /// NaN when unknown.
     pub rob: f64,
 }
 
 impl Val {
+    /// True, by an infinite margin.
     pub const TRUE: Val = Val {
         truth: Truth::True,
         rob: f64::INFINITY,
     };
+    /// False, by an infinite margin.
     pub const FALSE: Val = Val {
         truth: Truth::False,
         rob: f64::NEG_INFINITY,
     };
+    /// Unknown: no margin (NaN).
     pub const UNKNOWN: Val = Val {
         truth: Truth::Unknown,
         rob: f64::NAN,
@@ -91,6 +97,7 @@ impl Val {
 /// The verdict of one context monitor on one frame.
 #[derive(Clone, Debug)]
 pub struct ContextVerdict {
+    /// The context's truth over every binding.
     pub truth: Truth,
     /// Max over bindings (∃). Exact in exact mode; otherwise only its sign is
     /// meaningful (an upper bound from pruned enumeration, ±∞ from a truth-only tape).

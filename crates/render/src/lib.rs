@@ -28,13 +28,17 @@ pub use raster::{png, RasterError, Rasterizer};
 pub use style::palette::{BLUE, GREEN, RED};
 pub use svg::{colour, escape};
 
+/// The fonts of every picture, in the order a renderer tries them.
 pub const FONT: &str = "DejaVu Sans, Verdana, Arial, sans-serif";
 
 /// An SVG picture with its size.
 #[derive(Clone, Debug)]
 pub struct Picture {
+    /// The picture's content, without the document around it.
     pub svg: String,
+    /// Width in pixels.
     pub width: f64,
+    /// Height in pixels.
     pub height: f64,
 }
 

@@ -20,7 +20,12 @@ pub enum RasterError {
     /// The document is not SVG resvg can read.
     Svg(String),
     /// Width or height times the scale is more than a pixmap can hold.
-    TooLarge { width: u32, height: u32 },
+    TooLarge {
+        /// Pixels across.
+        width: u32,
+        /// Pixels down.
+        height: u32,
+    },
     /// PNG encoding failed.
     Encode(String),
 }
@@ -40,6 +45,7 @@ impl std::fmt::Display for RasterError {
 impl std::error::Error for RasterError {}
 
 impl Rasterizer {
+    /// Rasterise one SVG document at `scale` pixels per unit.
     pub fn png(&self, document: &str, scale: f32) -> Result<Vec<u8>, RasterError> {
         rasterise(&self.opt, document, scale)
     }

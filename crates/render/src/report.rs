@@ -17,17 +17,25 @@ use crate::{explanation, FONT};
 /// One plotted signal over time.
 #[derive(Clone, Debug)]
 pub struct Series {
+    /// The legend's name of the series.
     pub name: String,
     /// Which panel: signals with the same unit share one.
     pub panel: usize,
+    /// (time, value) per frame; NaN where the signal is missing.
     pub points: Vec<(f64, f64)>,
 }
 
+/// A recorded drive, for its report.
 pub struct Drive<'a> {
+    /// The report's heading.
     pub title: String,
+    /// The figure's series.
     pub series: Vec<Series>,
+    /// The title of each panel of the figure, by `Series::panel`.
     pub panels: Vec<String>,
+    /// Every event of the drive.
     pub events: &'a [Event],
+    /// The monitor's statistics.
     pub stats: &'a Stats,
     /// The drive on its map (an SVG), when the positions came through one.
     pub plan: Option<String>,
@@ -527,6 +535,7 @@ impl Recorder {
         f.slot(o, slot)
     }
 
+    /// Record the plotted values of one frame.
     pub fn record(&mut self, frame: &SlotFrame) {
         let mut pos = Vec::new();
         for (i, o) in frame.objects.iter().enumerate() {

@@ -11,6 +11,7 @@ pub mod palette {
     pub const SLATE: &str = "#5d6778";
     /// Names of nodes and line anchors, guide lines.
     pub const MUTED: &str = "#8c959f";
+    /// The background of pictures.
     pub const WHITE: &str = "#ffffff";
     /// The road surface.
     pub const ROAD: &str = "#eceef2";
@@ -36,18 +37,23 @@ pub mod palette {
 /// solid).
 #[derive(Clone, Copy, Debug)]
 pub struct Stroke<'a> {
+    /// The colour.
     pub colour: &'a str,
+    /// Width in pixels.
     pub width: f64,
+    /// The SVG dash pattern; empty for a solid line.
     pub dash: &'a str,
 }
 
 impl<'a> Stroke<'a> {
+    /// No outline.
     pub const NONE: Stroke<'static> = Stroke {
         colour: "none",
         width: 0.0,
         dash: "",
     };
 
+    /// A solid stroke.
     pub const fn new(colour: &'a str, width: f64) -> Stroke<'a> {
         Stroke {
             colour,
@@ -56,6 +62,7 @@ impl<'a> Stroke<'a> {
         }
     }
 
+    /// The same stroke, dashed.
     pub const fn dash(self, dash: &'a str) -> Stroke<'a> {
         Stroke { dash, ..self }
     }
@@ -64,9 +71,13 @@ impl<'a> Stroke<'a> {
 /// How a rectangle is filled and outlined.
 #[derive(Clone, Copy, Debug)]
 pub struct Paint<'a> {
+    /// The fill colour, or `none`.
     pub fill: &'a str,
+    /// The fill's opacity, 0 to 1.
     pub opacity: f64,
+    /// The outline.
     pub stroke: Stroke<'a>,
+    /// The corners' radius in pixels.
     pub radius: f64,
 }
 
@@ -74,6 +85,7 @@ impl<'a> Paint<'a> {
     /// Neither filled nor outlined; add a stroke.
     pub const NONE: Paint<'static> = Paint::fill("none");
 
+    /// Filled with a colour, no outline, square corners.
     pub const fn fill(fill: &'a str) -> Paint<'a> {
         Paint {
             fill,
@@ -83,14 +95,17 @@ impl<'a> Paint<'a> {
         }
     }
 
+    /// With this outline.
     pub const fn stroke(self, stroke: Stroke<'a>) -> Paint<'a> {
         Paint { stroke, ..self }
     }
 
+    /// With round corners.
     pub const fn radius(self, radius: f64) -> Paint<'a> {
         Paint { radius, ..self }
     }
 
+    /// With this fill opacity.
     pub const fn opacity(self, opacity: f64) -> Paint<'a> {
         Paint { opacity, ..self }
     }
@@ -99,12 +114,16 @@ impl<'a> Paint<'a> {
 /// Where a text's position is on it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Anchor {
+    /// At its left end.
     Start,
+    /// At its middle.
     Middle,
+    /// At its right end.
     End,
 }
 
 impl Anchor {
+    /// The SVG `text-anchor` value.
     pub fn svg(self) -> &'static str {
         match self {
             Anchor::Start => "start",
@@ -117,8 +136,11 @@ impl Anchor {
 /// A text's size, colour and anchor.
 #[derive(Clone, Copy, Debug)]
 pub struct Text<'a> {
+    /// Font size in pixels.
     pub size: f64,
+    /// The colour.
     pub fill: &'a str,
+    /// Where its position is on it.
     pub anchor: Anchor,
 }
 
@@ -132,6 +154,7 @@ impl<'a> Text<'a> {
         }
     }
 
+    /// Anchored at its right end.
     pub const fn end(self) -> Text<'a> {
         Text {
             anchor: Anchor::End,
@@ -139,6 +162,7 @@ impl<'a> Text<'a> {
         }
     }
 
+    /// Centred on its position.
     pub const fn middle(self) -> Text<'a> {
         Text {
             anchor: Anchor::Middle,
@@ -150,13 +174,18 @@ impl<'a> Text<'a> {
 /// An axis-aligned rectangle: top-left corner and size.
 #[derive(Clone, Copy, Debug)]
 pub struct Rect {
+    /// Left edge.
     pub x: f64,
+    /// Top edge.
     pub y: f64,
+    /// Width.
     pub w: f64,
+    /// Height.
     pub h: f64,
 }
 
 impl Rect {
+    /// A rectangle from its top-left corner and size.
     pub const fn new(x: f64, y: f64, w: f64, h: f64) -> Rect {
         Rect { x, y, w, h }
     }

@@ -10,11 +10,14 @@ use std::fmt;
 /// A half-open byte range `[start, end)` into one source file.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct Span {
+    /// First byte.
     pub start: u32,
+    /// One past the last byte.
     pub end: u32,
 }
 
 impl Span {
+    /// The bytes `start..end`.
     pub fn new(start: usize, end: usize) -> Span {
         Span {
             start: start as u32,
@@ -30,6 +33,7 @@ impl Span {
         }
     }
 
+    /// The span as a byte range.
     pub fn range(self) -> std::ops::Range<usize> {
         self.start as usize..self.end as usize
     }
@@ -46,11 +50,14 @@ pub struct SourceFile {
 /// A 1-based line and column (column counted in characters).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct LineCol {
+    /// From 1.
     pub line: usize,
+    /// From 1, in characters.
     pub col: usize,
 }
 
 impl SourceFile {
+    /// A file of text, named for messages.
     pub fn new(name: impl Into<String>, text: impl Into<String>) -> SourceFile {
         let text = text.into();
         let mut line_starts = vec![0];
@@ -83,10 +90,12 @@ impl SourceFile {
         }
     }
 
+    /// The file's name, as given.
     pub fn name(&self) -> &str {
         &self.name
     }
 
+    /// The file's text.
     pub fn text(&self) -> &str {
         &self.text
     }
@@ -118,9 +127,13 @@ impl SourceFile {
 /// A spec file whose bytes are not UTF-8 text.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct NotUtf8 {
+    /// The file.
     pub file: String,
+    /// The line of the first byte that is not UTF-8.
     pub line: usize,
+    /// Its column.
     pub col: usize,
+    /// Its byte offset.
     pub byte: usize,
 }
 
@@ -136,9 +149,12 @@ impl fmt::Display for NotUtf8 {
 
 impl std::error::Error for NotUtf8 {}
 
+/// How bad a diagnostic is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Severity {
+    /// The spec can be used; something is likely wrong.
     Warning,
+    /// The spec cannot be used.
     Error,
 }
 
@@ -154,25 +170,33 @@ impl fmt::Display for Severity {
 /// A secondary place a diagnostic points to ("first defined here").
 #[derive(Clone, Debug, PartialEq)]
 pub struct Label {
+    /// Where.
     pub span: Span,
+    /// What the label says.
     pub message: String,
 }
 
 /// One problem found in a spec, at one place, with what would fix it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Diagnostic {
+    /// Warning or error.
     pub severity: Severity,
     /// A stable identifier of the diagnostic class, e.g. `unknown-attribute`.
     pub code: &'static str,
+    /// The headline.
     pub message: String,
+    /// The main place.
     pub span: Span,
     /// What the caret under the span says; defaults to the message.
     pub label: Option<String>,
+    /// Further places, each with its own label.
     pub secondary: Vec<Label>,
+    /// What to do about it.
     pub help: Option<String>,
 }
 
 impl Diagnostic {
+    /// An error with a stable code (`unknown-attribute`).
     pub fn error(code: &'static str, span: Span, message: impl Into<String>) -> Diagnostic {
         Diagnostic {
             severity: Severity::Error,
@@ -185,6 +209,7 @@ impl Diagnostic {
         }
     }
 
+    /// A warning with a stable code.
     pub fn warning(code: &'static str, span: Span, message: impl Into<String>) -> Diagnostic {
         Diagnostic {
             severity: Severity::Warning,
@@ -192,6 +217,7 @@ impl Diagnostic {
         }
     }
 
+    /// Sets what the caret under the span says.
     pub fn with_label(mut self, label: impl Into<String>) -> Diagnostic {
         self.label = Some(label.into());
         self
@@ -213,11 +239,13 @@ impl Diagnostic {
         self
     }
 
+    /// Sets the help.
     pub fn with_help(mut self, help: impl Into<String>) -> Diagnostic {
         self.help = Some(help.into());
         self
     }
 
+    /// Adds a further place.
     pub fn with_secondary(mut self, span: Span, message: impl Into<String>) -> Diagnostic {
         self.secondary.push(Label {
             span,
@@ -226,6 +254,7 @@ impl Diagnostic {
         self
     }
 
+    /// Whether it is an error.
     pub fn is_error(&self) -> bool {
         self.severity == Severity::Error
     }

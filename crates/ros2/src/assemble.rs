@@ -17,11 +17,15 @@ use crate::schema::{get, number, Value};
 /// What the source gives next.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Item {
+    /// A frame, cut at the clock's instant.
     Frame(Frame),
     /// A message that could not be decoded: reported, and reading goes on.
     Bad {
+        /// The message's time, when it has one.
         t: Option<f64>,
+        /// The topic (and field) at fault.
         field: String,
+        /// Why the message cannot be read.
         message: String,
     },
     /// Something the user should know that stops nothing: a mapped topic the bag never
@@ -70,6 +74,7 @@ pub struct Assembler {
 }
 
 impl Assembler {
+    /// An assembler of frames through `map`.
     pub fn new(map: RosMapping) -> Assembler {
         let period = match map.clock {
             Clock::Rate(r) => (1e9 / r).round() as u64,
@@ -90,6 +95,7 @@ impl Assembler {
         }
     }
 
+    /// The mapping it assembles through.
     pub fn mapping(&self) -> &RosMapping {
         &self.map
     }
@@ -191,6 +197,7 @@ impl Assembler {
         }
     }
 
+    /// A log time (nanoseconds) as the frame time the mapping's `time` gives.
     pub fn time(&self, ns: u64) -> f64 {
         match self.map.time {
             TimeBase::Absolute => ns as f64 / 1e9,
@@ -392,7 +399,9 @@ impl BagSource {
 /// Why a bag cannot be monitored.
 #[derive(Debug)]
 pub enum SourceError {
+    /// The bag cannot be read.
     Bag(BagError),
+    /// The mapping does not fit the bag's schemas.
     Mapping(MappingError),
 }
 
@@ -428,6 +437,7 @@ pub struct BagSource {
 }
 
 impl BagSource {
+    /// Open a bag (a file or a rosbag2 directory) to be read through `mapping`.
     pub fn open(path: &Path, mapping: RosMapping) -> Result<BagSource, SourceError> {
         let reader = BagReader::open(path)?;
         Ok(BagSource {

@@ -19,7 +19,9 @@ pub const MAX_RECORD: usize = 256 << 20;
 /// A bag that cannot be read, naming the file and where.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BagError {
+    /// The file at fault.
     pub file: String,
+    /// What is wrong, and where in the file.
     pub message: String,
 }
 
@@ -34,6 +36,7 @@ impl std::error::Error for BagError {}
 /// A channel's topic and how its messages are to be read.
 #[derive(Debug, Clone)]
 pub struct Channel {
+    /// The channel's topic.
     pub topic: String,
     /// The schema's type name, e.g. `nav_msgs/msg/Odometry`.
     pub type_name: String,
@@ -44,9 +47,11 @@ pub struct Channel {
 /// One message as stored.
 #[derive(Debug, Clone)]
 pub struct Message {
+    /// The channel it was recorded on.
     pub channel: u16,
     /// Nanoseconds (the bag's receive time).
     pub log_time: u64,
+    /// The CDR payload.
     pub data: Vec<u8>,
 }
 
@@ -120,6 +125,7 @@ pub fn files(path: &Path) -> Result<Vec<PathBuf>, BagError> {
 pub struct BagReader {
     files: Vec<PathBuf>,
     current: Option<(String, File, LinearReader)>,
+    /// The channels seen so far in the current file, by id.
     pub channels: HashMap<u16, Channel>,
     schemas: HashMap<u16, (String, Result<Arc<Schema>, String>)>,
     /// `tscx.names` metadata: array element id → object id.
@@ -131,6 +137,7 @@ pub struct BagReader {
 }
 
 impl BagReader {
+    /// Open a bag: a `.mcap` file, or a rosbag2 directory of them.
     pub fn open(path: &Path) -> Result<BagReader, BagError> {
         let mut files = files(path)?;
         files.reverse();
@@ -274,6 +281,7 @@ pub struct BagWriter {
 }
 
 impl BagWriter {
+    /// Create a bag file at `path`.
     pub fn create(path: &Path) -> Result<BagWriter, BagError> {
         let err = |m: String| BagError {
             file: path.display().to_string(),
@@ -334,6 +342,7 @@ impl BagWriter {
         r.map_err(|e| self.err(e))
     }
 
+    /// Write one message (`v` in its topic's schema) at a log time in nanoseconds.
     pub fn write(&mut self, topic: &str, log_time: u64, v: &Value) -> Result<(), BagError> {
         let Some((cid, schema)) = self.channels.get(topic) else {
             return Err(self.err(format!("topic `{topic}` was not added")));
@@ -354,6 +363,7 @@ impl BagWriter {
         r.map_err(|e| self.err(e))
     }
 
+    /// Write the summary and close the file.
     pub fn finish(mut self) -> Result<(), BagError> {
         let r = self.inner.finish().map(|_| ());
         r.map_err(|e| self.err(e))

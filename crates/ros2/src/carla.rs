@@ -8,8 +8,11 @@ use tscx_model::frame::{Frame, Value as FrameValue};
 
 use crate::schema::{set, Schema, Value};
 
+/// The ego vehicle's odometry (nav_msgs/Odometry).
 pub const ODOMETRY: &str = "/carla/ego_vehicle/odometry";
+/// The other actors (derived_object_msgs/ObjectArray).
 pub const OBJECTS: &str = "/carla/ego_vehicle/objects";
+/// The ego vehicle's status (carla_msgs/CarlaEgoVehicleStatus).
 pub const STATUS: &str = "/carla/ego_vehicle/vehicle_status";
 /// Not a bridge topic: the bridge publishes no light state (see docs/ros2.md). tscx
 /// writes the ego vehicle's `carla.VehicleLightState` bits here, as a user would.
@@ -17,6 +20,7 @@ pub const LIGHTS: &str = "/carla/ego_vehicle/light_state";
 
 /// `carla.VehicleLightState.RightBlinker` and `LeftBlinker`.
 pub const RIGHT_BLINKER: u32 = 0x10;
+/// See [`RIGHT_BLINKER`].
 pub const LEFT_BLINKER: u32 = 0x20;
 
 /// Message definitions by type name: the field lines of each, comments left out.
@@ -191,9 +195,13 @@ impl ActorIds {
 /// The bridge's messages for one frame: ego's odometry, status and light state, and the
 /// other cars as an object array (element ids from `ids`, one per non-ego car).
 pub struct FrameMessages {
+    /// On [`ODOMETRY`].
     pub odometry: Value,
+    /// On [`OBJECTS`].
     pub objects: Value,
+    /// On [`STATUS`].
     pub status: Value,
+    /// On [`LIGHTS`].
     pub lights: Value,
 }
 

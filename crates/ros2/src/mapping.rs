@@ -106,36 +106,57 @@ struct SourceSpec {
 /// How one attribute is read from a message.
 #[derive(Debug, Clone)]
 pub struct Source {
+    /// The attribute (`pos`, `v`).
     pub attr: String,
+    /// Its type.
     pub ty: Type,
+    /// The field path in the message (`pose.pose.position`).
     pub field: String,
+    /// Factor after the unit conversion.
     pub scale: f64,
+    /// Added last, SI units.
     pub offset: f64,
+    /// A boolean from these bits of an integer field.
     pub mask: Option<u64>,
+    /// The length of a vector field's (x, y).
     pub norm: bool,
+    /// A position in the map frame, turned into the road frame.
     pub transform: bool,
     /// Where the attribute is in the mapping file, for messages.
     pub at: Option<(usize, usize)>,
 }
 
+/// An object fed by topics.
 #[derive(Debug, Clone)]
 pub struct Object {
+    /// Its id in frames and events.
     pub id: String,
+    /// Its class.
     pub class: String,
     /// (topic, source) per mapped attribute.
     pub sources: Vec<(String, Source)>,
+    /// Attributes the data lacks, the same in every frame.
     pub constants: Vec<(String, tscx_model::frame::Value)>,
 }
 
+/// Objects from the elements of an array field (the bridge's ObjectArray).
 #[derive(Debug, Clone)]
 pub struct Array {
+    /// The array's name in the mapping.
     pub name: String,
+    /// The topic.
     pub topic: String,
+    /// The field path of the array.
     pub elements: String,
+    /// The field of an element that identifies it.
     pub id: String,
+    /// Put before an element's id to make its object id.
     pub id_prefix: String,
+    /// The class of its objects.
     pub class: String,
+    /// Object ids by element id, for cars the user has named.
     pub names: BTreeMap<String, String>,
+    /// How each attribute is read from an element.
     pub sources: Vec<Source>,
 }
 
@@ -163,17 +184,25 @@ pub enum TimeBase {
 /// A resolved ROS 2 mapping.
 #[derive(Debug, Clone)]
 pub struct RosMapping {
+    /// The mapping file.
     pub file: String,
+    /// The id of the object bound to ego.
     pub ego: String,
+    /// How frames are cut.
     pub clock: Clock,
     /// Where the mapping names its trigger topic, for errors about it.
     pub trigger_at: Option<(usize, usize)>,
+    /// Where a frame's time comes from.
     pub time: TimeBase,
     /// Map frame → road frame: (x0, y0, cos, sin).
     pub transform: (f64, f64, f64, f64),
+    /// Objects fed by topics.
     pub objects: Vec<Object>,
+    /// Objects from arrays.
     pub arrays: Vec<Array>,
+    /// Staleness limits by topic, seconds.
     pub stale: BTreeMap<String, f64>,
+    /// The limit of the other topics.
     pub default_stale: f64,
     /// Declared message types of topics: (type, schema file).
     pub types: BTreeMap<String, (String, Option<String>)>,
@@ -204,7 +233,10 @@ impl RosMapping {
         })?;
         // Every number must be one data can be read with.
         let bad = |key: &str, x: f64, must: &str| {
-            Err(err(locate(text, "", key), format!("`{key} = {x}` must be {must}")))
+            Err(err(
+                locate(text, "", key),
+                format!("`{key} = {x}` must be {must}"),
+            ))
         };
         let positive = "a positive number of seconds";
         if let Some(x) = spec.stale_after.filter(|x| !(x.is_finite() && *x > 0.0)) {
@@ -470,6 +502,7 @@ impl RosMapping {
         t
     }
 
+    /// The staleness limit of a topic, seconds.
     pub fn stale_after(&self, topic: &str) -> f64 {
         self.stale.get(topic).copied().unwrap_or(self.default_stale)
     }

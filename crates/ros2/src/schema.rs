@@ -21,6 +21,7 @@ fn normalise(name: &str) -> String {
 /// A parsed schema with every type it depends on.
 #[derive(Debug, Clone)]
 pub struct Schema {
+    /// The message type's name, `nav_msgs/msg/Odometry`.
     pub name: String,
     main: MessageSpecification,
     types: HashMap<String, MessageSpecification>,
@@ -29,8 +30,11 @@ pub struct Schema {
 /// What a field path leads to.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Leaf {
+    /// A number of any width.
     Number,
+    /// A boolean.
     Bool,
+    /// A string.
     Text,
     /// A message (a point, a vector): its `x` and `y` are read.
     Message(String),
@@ -77,6 +81,7 @@ impl std::fmt::Display for SchemaError {
 impl std::error::Error for SchemaError {}
 
 impl Schema {
+    /// A schema from its `ros2msg` text, dependencies after `MSG:` lines.
     pub fn parse(name: &str, text: &str) -> Result<Schema, SchemaError> {
         Schema::parse_text(name, text).map_err(SchemaError::Parse)
     }

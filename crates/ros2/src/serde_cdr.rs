@@ -199,7 +199,9 @@ impl Visitor<'_> for Scalar {
 
 /// A message with its schema, for publishing: serialized field by field.
 pub struct Encoded {
+    /// The message's type.
     pub schema: Arc<Schema>,
+    /// The message.
     pub value: Value,
 }
 

@@ -12,13 +12,19 @@
 use serde::Deserialize;
 use tscx_model::frame::{Frame, Object, Value};
 
+/// The width of each of the road's two lanes, metres.
 pub const LANE_WIDTH: f64 = 3.5;
+/// The road's line anchors: right edge, centre line, left edge.
 pub const Y_RIGHT: f64 = -LANE_WIDTH;
+/// See [`Y_RIGHT`].
 pub const Y_MID: f64 = 0.0;
+/// See [`Y_RIGHT`].
 pub const Y_LEFT: f64 = LANE_WIDTH;
 /// Lateral positions of the lane centres, and of the hard shoulder right of the road.
 pub const RIGHT_LANE: f64 = -LANE_WIDTH / 2.0;
+/// See [`RIGHT_LANE`].
 pub const LEFT_LANE: f64 = LANE_WIDTH / 2.0;
+/// See [`RIGHT_LANE`].
 pub const SHOULDER: f64 = -LANE_WIDTH - 1.1;
 const CAR_LENGTH: f64 = 4.5;
 /// Internal integration step; frames are sampled from it at the scenario's rate.
@@ -48,23 +54,33 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ),
 ];
 
+/// A scenario: the AV's start and policy, the other vehicles, the noise, the road.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
+    /// Its name (`overtaking`).
     pub name: String,
+    /// What happens in it, in words.
     #[serde(default)]
     pub description: String,
+    /// Seconds simulated.
     #[serde(default = "default_duration")]
     pub duration: f64,
+    /// Frames per second.
     #[serde(default = "default_rate")]
     pub rate: f64,
+    /// The seed of the noise.
     #[serde(default)]
     pub seed: u64,
+    /// Noise on the frames.
     #[serde(default)]
     pub noise: Noise,
+    /// Where and how fast the AV starts.
     pub ego: Start,
+    /// How the AV drives.
     #[serde(default)]
     pub policy: Policy,
+    /// The other vehicles.
     #[serde(default)]
     pub vehicles: Vec<VehicleSpec>,
     /// Drive on a road of an OpenDRIVE map: frames then carry map-frame positions.
@@ -98,6 +114,7 @@ fn default_rate() -> f64 {
     20.0
 }
 
+/// Sensor noise and dropped frames.
 #[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Noise {
@@ -109,10 +126,13 @@ pub struct Noise {
     pub drop: f64,
 }
 
+/// A lane of the two-lane road.
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 pub enum Lane {
+    /// The right lane.
     Right,
+    /// The left lane.
     Left,
 }
 
@@ -125,13 +145,17 @@ impl Lane {
     }
 }
 
+/// Where and how fast a vehicle starts.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Start {
+    /// Position along the road, metres.
     #[serde(default)]
     pub x: f64,
+    /// Its lane.
     #[serde(default = "right")]
     pub lane: Lane,
+    /// Speed, m/s.
     pub v: f64,
 }
 
@@ -149,11 +173,13 @@ pub struct Policy {
     pub time_headway: f64,
     /// IDM maximum acceleration and comfortable deceleration, m/s².
     pub acceleration: f64,
+    /// See `acceleration`.
     pub deceleration: f64,
     /// Start indicating when the car ahead is this close (centre to centre), m.
     pub overtake_gap: f64,
     /// How far behind and ahead in the target lane must be free, m.
     pub free_behind: f64,
+    /// See `free_behind`.
     pub free_ahead: f64,
     /// Indicate this long before steering, s.
     pub indicate_before: f64,
@@ -169,10 +195,13 @@ pub struct Policy {
     pub abort_slowdown: f64,
 }
 
+/// Which side the AV passes on.
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 pub enum Side {
+    /// On the left, as it should.
     Left,
+    /// On the right (the hard shoulder): unexpectable.
     Right,
 }
 
@@ -196,19 +225,25 @@ impl Default for Policy {
     }
 }
 
+/// Another vehicle of the scenario.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct VehicleSpec {
+    /// Its id in frames.
     pub id: String,
+    /// Start position along the road, metres.
     pub x: f64,
+    /// Its start lane.
     #[serde(default = "right")]
     pub lane: Lane,
+    /// Start speed, m/s.
     pub v: f64,
     /// IDM desired speed; defaults to the start speed.
     pub desired_speed: Option<f64>,
     /// Keep pace beside the AV (at `pace_offset` metres along x) until this time, then
     /// drive on with IDM: a car that blocks the left lane for a while.
     pub pace_ego_until: Option<f64>,
+    /// See `pace_ego_until`.
     #[serde(default)]
     pub pace_offset: f64,
     /// A lane change of this vehicle: a car cutting in ahead of the AV, or leaving.
@@ -221,6 +256,7 @@ pub struct VehicleSpec {
 pub struct CutIn {
     /// When it begins to steer, s.
     pub at: f64,
+    /// The lane it moves to.
     pub to: Lane,
     /// How long the move takes, s.
     #[serde(default = "three")]
@@ -342,6 +378,7 @@ impl Scenario {
         Ok(s)
     }
 
+    /// A scenario built into tscx, by name.
     pub fn builtin(name: &str) -> Option<Scenario> {
         BUILTIN
             .iter()
@@ -442,6 +479,7 @@ pub struct Simulation {
 }
 
 impl Simulation {
+    /// A simulation of `scenario`; `seed` overrides the scenario's.
     pub fn new(scenario: Scenario, seed: Option<u64>) -> Simulation {
         let p = &scenario.policy;
         let mut vehicles = vec![Vehicle {
@@ -490,6 +528,7 @@ impl Simulation {
         }
     }
 
+    /// The scenario it runs.
     pub fn scenario(&self) -> &Scenario {
         &self.scenario
     }

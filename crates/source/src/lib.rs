@@ -55,7 +55,12 @@ pub enum SourceError {
     /// Options that are missing or do not go together.
     Usage(String),
     /// A file that cannot be read.
-    Read { path: String, error: std::io::Error },
+    Read {
+        /// The file.
+        path: String,
+        /// Why it cannot be read.
+        error: std::io::Error,
+    },
     /// A mapping file (CSV, JSON Lines or ROS 2), or its `[map]` table, with an error
     /// that names its line and column.
     Mapping(tscx_io::MappingError),
@@ -63,7 +68,9 @@ pub enum SourceError {
     Map(tscx_map::MapError),
     /// A CSV input whose header does not match its mapping.
     Open {
+        /// The input file.
         input: String,
+        /// What does not fit.
         error: tscx_io::OpenError,
     },
     /// A bag that cannot be read on.
@@ -116,13 +123,20 @@ pub enum Read {
     /// A frame, laid out in the slot frame given. `line` is its line for line-based
     /// input (a frame the evaluator refuses is named by it); ROS 2 frames are counted by
     /// whoever reads them.
-    Frame { line: Option<u64> },
+    Frame {
+        /// The frame's line, for line-based input.
+        line: Option<u64>,
+    },
     /// A line or message that is no frame: its line or message number where it has one,
     /// its time where known, the field at fault (empty when none), and why.
     Bad {
+        /// Its line or message number.
         number: Option<u64>,
+        /// Its time stamp, when known.
         t: Option<f64>,
+        /// The field at fault; empty for the whole line or message.
         field: String,
+        /// Why it is no frame.
         message: String,
     },
     /// Something the user should know that is not about one frame (a mapped topic that

@@ -3,43 +3,78 @@
 
 use tscx_reporting::Span;
 
+/// A token of the language.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Tok {
+    /// A name or keyword.
     Ident(String),
+    /// A number.
     Number(f64),
+    /// A string in double quotes.
     Str(String),
     /// A string literal missing its closing quote.
     UnterminatedStr,
+    /// `{`
     LBrace,
+    /// `}`
     RBrace,
+    /// `(`
     LParen,
+    /// `)`
     RParen,
+    /// `[`
     LBracket,
+    /// `]`
     RBracket,
+    /// `,`
     Comma,
+    /// `;` (sequence of nodes)
     Semi,
+    /// `:`
     Colon,
+    /// `.`
     Dot,
+    /// `..` (a lane between two line anchors)
     DotDot,
+    /// `=` in declarations
     Assign,
+    /// `==` or `=` in comparisons
     Eq,
+    /// `!=`, `≠`
     Ne,
+    /// `<`
     Lt,
+    /// `<=`, `≤`
     Le,
+    /// `>`
     Gt,
+    /// `>=`, `≥`
     Ge,
+    /// `+`
     Plus,
+    /// `-`
     Minus,
+    /// `*`
     Star,
+    /// `/`
     Slash,
+    /// `->` (a distance line)
     Arrow,
+    /// `&&`, `∧`
     And,
+    /// `||`, `∨`
     Or,
+    /// `!`, `¬`
     Not,
+    /// `∅` (no object in a region)
     Empty,
+    /// `|`
     Bar,
+    /// `&`
     Amp,
+    /// A character the language does not use.
     Unknown(char),
+    /// The end of the file.
     Eof,
 }
 
@@ -93,14 +128,18 @@ impl Tok {
     }
 }
 
+/// A token and where it is.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Token {
+    /// The token.
     pub tok: Tok,
+    /// Where it is written.
     pub span: Span,
     /// The first token on its line: elements and items may start here.
     pub line_start: bool,
 }
 
+/// The tokens of a file, ending with `Eof`; comments and white space left out.
 pub fn lex(src: &str) -> Vec<Token> {
     let mut out = Vec::new();
     let bytes = src.as_bytes();

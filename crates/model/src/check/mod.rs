@@ -17,6 +17,7 @@ mod declarations;
 mod expressions;
 mod nodes;
 
+/// Check a syntax tree: the model (complete only without errors) and every diagnostic.
 pub fn check(file: &ast::SpecFile) -> (Model, Vec<Diagnostic>) {
     let mut c = Checker {
         diags: Vec::new(),
