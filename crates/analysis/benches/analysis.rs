@@ -1,5 +1,7 @@
 //! The analysis on the case study, overlap checking of 200 contexts pairwise (19,900
 //! pairs), and of contexts that all overlap (findings streamed). Figures in the README.
+// criterion_group! and criterion_main! define public functions without docs.
+#![allow(missing_docs)]
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use tscx_analysis::{analyse, analyse_each, Kind, Options};

@@ -1,5 +1,7 @@
 //! Projection on a network of more than 20 km with junctions: 24 roads of 1 km (arcs and
 //! clothoids, three lanes each way) linked through junctions by 30 m connecting roads.
+// criterion_group! and criterion_main! define public functions without docs.
+#![allow(missing_docs)]
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use tscx_map::{parse, Network};

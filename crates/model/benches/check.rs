@@ -1,5 +1,7 @@
 //! Checking a spec scales linearly with its size: the case study with 10,000 and with
 //! 40,000 more parameters (names are looked up by hash, not by a scan per parameter).
+// criterion_group! and criterion_main! define public functions without docs.
+#![allow(missing_docs)]
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use tscx_model::{load, SourceFile};

@@ -21,6 +21,7 @@ use tscx_syntax::ast::{OrderRel, SpeedRel};
 
 macro_rules! id {
     ($($name:ident),*) => {$(
+        /// An index into one of the model's tables (classes, attributes, roles, …).
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
         pub struct $name(pub usize);
     )*};
@@ -39,15 +40,21 @@ id!(
 /// The role every spec has: the automated vehicle.
 pub const EGO: RoleId = RoleId(0);
 
+/// The type of an attribute.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Type {
+    /// A real number, SI units.
     Real,
+    /// A whole number.
     Int,
+    /// A boolean.
     Bool,
+    /// A point or vector: x and y.
     Vec2,
 }
 
 impl Type {
+    /// The type as written: `real`, `int`, `bool`, `vec2`.
     pub fn name(self) -> &'static str {
         match self {
             Type::Real => "real",
@@ -58,22 +65,29 @@ impl Type {
     }
 }
 
+/// An attribute of a class.
 #[derive(Clone, Debug)]
 pub struct Attribute {
+    /// Its name.
     pub name: String,
+    /// Its type.
     pub ty: Type,
+    /// The unit it is declared in, as written.
     pub unit: Option<String>,
+    /// Where it is declared.
     pub span: Span,
 }
 
 /// A lane of a road class: the band between two line anchors.
 #[derive(Clone, Debug)]
 pub struct Lane {
+    /// Its name (`right`).
     pub name: String,
     /// The line anchor on the lane's right (smaller y).
     pub lo: AttrId,
     /// The line anchor on the lane's left (larger y).
     pub hi: AttrId,
+    /// Where it is declared.
     pub span: Span,
 }
 
@@ -81,59 +95,85 @@ pub struct Lane {
 /// are in a lane (chosen by the argument) within a range of this object.
 #[derive(Clone, Debug)]
 pub struct Function {
+    /// Its name.
     pub name: String,
+    /// Its parameters' names.
     pub params: Vec<String>,
+    /// The class of the objects it counts.
     pub counted: ClassId,
+    /// The road whose lanes it looks in.
     pub road: RoleId,
     /// The lane, or the parameter that chooses it.
     pub from: String,
+    /// The last lane of the band, when it spans several.
     pub to: Option<String>,
+    /// The range along x, from this object.
     pub within: Option<Term>,
+    /// Where it is declared.
     pub span: Span,
 }
 
+/// A class of the object model.
 #[derive(Clone, Debug)]
 pub struct Class {
+    /// Its name.
     pub name: String,
+    /// Its attributes, by `AttrId`.
     pub attrs: Vec<Attribute>,
+    /// Its lanes, for road classes.
     pub lanes: Vec<Lane>,
+    /// Its counting functions.
     pub functions: Vec<Function>,
     /// Hold in every situation, for every object of the class.
     pub invariants: Vec<(Formula, Span)>,
+    /// Where it is declared.
     pub span: Span,
 }
 
 impl Class {
+    /// The attribute of this name.
     pub fn attr(&self, name: &str) -> Option<AttrId> {
         self.attrs.iter().position(|a| a.name == name).map(AttrId)
     }
 
+    /// The lane of this name.
     pub fn lane(&self, name: &str) -> Option<&Lane> {
         self.lanes.iter().find(|l| l.name == name)
     }
 }
 
+/// A role of the spec: an object of a class that charts speak of.
 #[derive(Clone, Debug)]
 pub struct Role {
+    /// Its name (`other`).
     pub name: String,
+    /// Its class.
     pub class: ClassId,
+    /// Where it is declared.
     pub span: Span,
 }
 
+/// A parameter of the spec.
 #[derive(Clone, Debug)]
 pub struct Param {
+    /// Its name.
     pub name: String,
     /// In SI units.
     pub value: f64,
+    /// Its value as the spec writes it, SI units.
     pub default: f64,
+    /// Its unit, as written.
     pub unit: Option<String>,
+    /// Where it is declared.
     pub span: Span,
 }
 
 /// How a class is drawn: everything a picture needs, from the spec alone.
 #[derive(Clone, Debug, Default)]
 pub struct Symbol {
+    /// The shape (`car`, `truck`, `road`).
     pub shape: String,
+    /// The colour, a name or `#rrggbb`.
     pub colour: String,
     /// Point anchors: name and the `vec2` attribute they are bound to.
     pub anchors: Vec<(String, AttrId)>,
@@ -143,6 +183,7 @@ pub struct Symbol {
     pub blobs: Vec<(AttrId, String, String)>,
 }
 
+/// How every class and role is drawn.
 #[derive(Clone, Debug, Default)]
 pub struct SymbolDictionary {
     /// Indexed by class.
@@ -151,31 +192,49 @@ pub struct SymbolDictionary {
     pub role_colours: Vec<Option<String>>,
 }
 
+/// What an element of a spatial view is, for pictures and messages.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ElementKind {
     /// Somewhere-box: the object anywhere laterally between the lanes' line anchors.
     In {
+        /// The object.
         object: RoleId,
+        /// The road.
         road: RoleId,
+        /// The first lane.
         from: String,
+        /// The last lane.
         to: String,
     },
+    /// `a behind b`, `a ahead of b`.
     Order {
+        /// The first object.
         a: RoleId,
+        /// The relation.
         rel: OrderRel,
+        /// The second object.
         b: RoleId,
     },
     /// Distance line along x from `a` to `b`.
     Distance {
+        /// From.
         a: RoleId,
+        /// To.
         b: RoleId,
+        /// How the distance compares with the bound.
         op: formula::CmpOp,
+        /// The bound, as written.
         bound: Term,
     },
+    /// Nowhere-box: no object of a class in the region.
     Nowhere(Region),
+    /// `a faster than b` and its kin.
     Speed {
+        /// The first object.
         a: RoleId,
+        /// The relation.
         rel: SpeedRel,
+        /// The second object.
         b: RoleId,
     },
     /// A constraint on attributes that a picture shows (indicator blobs) or lists.
@@ -185,6 +244,7 @@ pub enum ElementKind {
 }
 
 impl ElementKind {
+    /// The element's kind in words, for messages and JSON.
     pub fn name(&self) -> &'static str {
         match self {
             ElementKind::In { .. } => "somewhere-box",
@@ -201,8 +261,11 @@ impl ElementKind {
 /// One element of a spatial view and the clause of the node formula it derives.
 #[derive(Clone, Debug)]
 pub struct Element {
+    /// What it is.
     pub kind: ElementKind,
+    /// The clause it derives.
     pub clause: Formula,
+    /// Where it is written.
     pub span: Span,
 }
 
@@ -210,18 +273,25 @@ pub struct Element {
 /// clauses, holding over a block of frames of at least `min_duration` seconds.
 #[derive(Clone, Debug)]
 pub struct Node {
+    /// Its name, for named nodes.
     pub name: Option<String>,
+    /// What it means, in words.
     pub description: Option<String>,
+    /// Its elements.
     pub elements: Vec<Element>,
+    /// How long it must hold in a sequence, seconds.
     pub min_duration: f64,
+    /// Where it is written.
     pub span: Span,
 }
 
 impl Node {
+    /// The node formula: the conjunction of its elements' clauses.
     pub fn formula(&self) -> Formula {
         Formula::and(self.elements.iter().map(|e| e.clause.clone()).collect())
     }
 
+    /// The roles it speaks of, ego first.
     pub fn roles(&self) -> Vec<RoleId> {
         let mut out = Vec::new();
         for e in &self.elements {
@@ -233,16 +303,23 @@ impl Node {
     }
 }
 
+/// A chart: nodes in sequence, alternatives, parallels, negation.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Chart {
+    /// One node.
     Node(NodeId),
+    /// The parts one after another (`;`).
     Seq(Vec<Chart>),
+    /// One of the parts (`alt`).
     Alt(Vec<Chart>),
+    /// Every part over the same frames (`par`).
     Par(Vec<Chart>),
+    /// Not the part (`not`).
     Not(Box<Chart>),
 }
 
 impl Chart {
+    /// The chart's nodes, in order of appearance, appended to `out`.
     pub fn nodes(&self, out: &mut Vec<NodeId>) {
         match self {
             Chart::Node(n) => out.push(*n),
@@ -257,41 +334,64 @@ impl Chart {
 /// An abstract traffic situation S_i: a one-node chart used as an explanation context.
 #[derive(Clone, Debug)]
 pub struct Situation {
+    /// Its name (`S1`).
     pub name: String,
+    /// What it means, in words.
     pub description: Option<String>,
+    /// Its node.
     pub node: NodeId,
+    /// Where it is declared.
     pub span: Span,
 }
 
+/// A manoeuvre: a chart of what the vehicle does.
 #[derive(Clone, Debug)]
 pub struct Manoeuvre {
+    /// Its name.
     pub name: String,
+    /// What it means, in words.
     pub description: Option<String>,
+    /// Its chart.
     pub chart: Chart,
+    /// Where it is declared.
     pub span: Span,
 }
 
 /// E = (S, F_E, F_V).
 #[derive(Clone, Debug)]
 pub struct Explanation {
+    /// Its name.
     pub name: String,
+    /// What it explains, in words.
     pub description: Option<String>,
+    /// Its context S.
     pub context: SituationId,
+    /// F_E: what the vehicle may be expected to do.
     pub expectable: Vec<ManoeuvreId>,
+    /// F_V: what it should not do.
     pub unexpectable: Vec<ManoeuvreId>,
+    /// Where it is declared.
     pub span: Span,
 }
 
+/// A checked spec: the typed object model, nodes, situations, manoeuvres and explanations.
 #[derive(Clone, Debug)]
 pub struct Model {
+    /// The classes, by `ClassId`.
     pub classes: Vec<Class>,
     /// `roles[0]` is ego.
     pub roles: Vec<Role>,
+    /// The parameters, by `ParamId`.
     pub params: Vec<Param>,
+    /// How classes and roles are drawn.
     pub symbols: SymbolDictionary,
+    /// Every node, by `NodeId`.
     pub nodes: Vec<Node>,
+    /// The situations (contexts), by `SituationId`.
     pub situations: Vec<Situation>,
+    /// The manoeuvres, by `ManoeuvreId`.
     pub manoeuvres: Vec<Manoeuvre>,
+    /// The explanations.
     pub explanations: Vec<Explanation>,
     /// The operational design domain, if declared.
     pub domain: Option<NodeId>,
@@ -302,7 +402,9 @@ pub struct Model {
 /// The result of loading a spec: the model when there was no error, and every diagnostic.
 #[derive(Debug)]
 pub struct Checked {
+    /// The model, when the spec has no error.
     pub model: Option<Model>,
+    /// Every error and warning.
     pub diagnostics: Vec<Diagnostic>,
 }
 
@@ -322,8 +424,20 @@ pub fn load(file: &SourceFile) -> Checked {
 /// A parameter override that does not fit the spec.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ParamError {
-    Unknown { name: String, help: String },
-    NotANumber { name: String, value: String },
+    /// No parameter has this name.
+    Unknown {
+        /// The name given.
+        name: String,
+        /// The nearest name, or those there are.
+        help: String,
+    },
+    /// The value is not a finite number.
+    NotANumber {
+        /// The parameter.
+        name: String,
+        /// The value given.
+        value: String,
+    },
 }
 
 impl std::fmt::Display for ParamError {
@@ -340,10 +454,12 @@ impl std::fmt::Display for ParamError {
 impl std::error::Error for ParamError {}
 
 impl Model {
+    /// The role of this name.
     pub fn role(&self, name: &str) -> Option<RoleId> {
         self.roles.iter().position(|r| r.name == name).map(RoleId)
     }
 
+    /// The class of this name.
     pub fn class(&self, name: &str) -> Option<ClassId> {
         self.classes
             .iter()
@@ -351,6 +467,7 @@ impl Model {
             .map(ClassId)
     }
 
+    /// The situation of this name.
     pub fn situation(&self, name: &str) -> Option<SituationId> {
         self.situations
             .iter()
@@ -358,6 +475,7 @@ impl Model {
             .map(SituationId)
     }
 
+    /// The manoeuvre of this name.
     pub fn manoeuvre(&self, name: &str) -> Option<ManoeuvreId> {
         self.manoeuvres
             .iter()
@@ -365,6 +483,7 @@ impl Model {
             .map(ManoeuvreId)
     }
 
+    /// Every parameter's value, by `ParamId`.
     pub fn param_values(&self) -> Vec<f64> {
         self.params.iter().map(|p| p.value).collect()
     }
@@ -424,6 +543,7 @@ impl Model {
             .or_else(|| c.attr("pos").filter(|a| c.attrs[a.0].ty == Type::Vec2))
     }
 
+    /// How many nodes the model has.
     pub fn node_count(&self) -> usize {
         self.nodes.len()
     }

@@ -1,6 +1,8 @@
 //! Monitor benchmarks on data generated here: the paper's model on a synthetic nominal
 //! overtaking, a scaled model (1,000 explanations, 50 objects per frame), and the whole
 //! path from JSON Lines text to events.
+// criterion_group! and criterion_main! define public functions without docs.
+#![allow(missing_docs)]
 
 use criterion::{black_box, criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use tscx_io::Decoder;

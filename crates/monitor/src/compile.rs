@@ -20,36 +20,58 @@ pub type RoleMask = u64;
 /// The most roles a spec may have: bindings are fixed-size arrays, copied often.
 pub const MAX_ROLES: usize = 16;
 
+/// A comparison or test that the monitors evaluate once per binding and share across contexts.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Atom {
     /// `Σ c·x + k op 0`.
     Linear {
+        /// `(c, role, slot)`: coefficient and variable.
         terms: Vec<(f64, u16, u16)>,
+        /// The constant.
         k: f64,
+        /// The comparison with 0.
         op: CmpOp,
     },
     /// A boolean attribute: true when its slot holds 1.
-    Bool { role: u16, slot: u16 },
+    Bool {
+        /// The role whose object it tests.
+        role: u16,
+        /// The slot.
+        slot: u16,
+    },
     /// `#{c ∈ class, c ≠ centre, lo < c.y < hi, |c.x − centre.x| ≤ range} op n`.
     Count(CountAtom),
 }
 
+/// A count of objects in a lateral band of a road, near a centre object.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CountAtom {
+    /// The class counted.
     pub class: ClassId,
+    /// The role of the road.
     pub road: u16,
+    /// The road's slot of the band's right line.
     pub lo: u16,
+    /// The road's slot of the band's left line.
     pub hi: u16,
+    /// The counted class's x slot.
     pub x: u16,
+    /// The counted class's y slot.
     pub y: u16,
+    /// The role the range is measured from; it never counts itself.
     pub centre: u16,
+    /// The centre's x slot.
     pub centre_x: u16,
+    /// The longitudinal range, metres; `None`: the whole road.
     pub range: Option<f64>,
+    /// How the count compares with `n`.
     pub op: CmpOp,
+    /// The number compared with.
     pub n: u32,
 }
 
 impl Atom {
+    /// The roles the atom reads, as a bit mask.
     pub fn roles(&self) -> RoleMask {
         match self {
             Atom::Linear { terms, .. } => terms.iter().fold(0, |m, t| m | (1 << t.1)),
@@ -62,38 +84,53 @@ impl Atom {
 /// A flattened boolean program; the last op is the root.
 #[derive(Clone, Debug, Default)]
 pub struct Program {
+    /// The ops, children before parents.
     pub ops: Vec<Op>,
+    /// The children of `And` and `Or` ops, by index into `ops`.
     pub children: Vec<u32>,
 }
 
+/// One op of a program.
 #[derive(Clone, Copy, Debug)]
 pub enum Op {
+    /// A constant.
     Const(bool),
+    /// The atom of this index.
     Atom(u32),
+    /// ¬ of the op of this index.
     Not(u32),
     /// Children `children[start..start + len]`.
     And(u32, u32),
+    /// ∨ of children `children[start..start + len]`.
     Or(u32, u32),
 }
 
+/// One clause of a node, with the roles it needs.
 #[derive(Clone, Debug)]
 pub struct Conjunct {
+    /// The clause as a program.
     pub program: Program,
+    /// The roles it reads.
     pub roles: RoleMask,
 }
 
 /// A node compiled: the conjunction of its conjuncts.
 #[derive(Clone, Debug)]
 pub struct CompiledNode {
+    /// Its conjuncts.
     pub conjuncts: Vec<Conjunct>,
+    /// Every role it reads.
     pub roles: RoleMask,
+    /// How long it must hold in a sequence, seconds.
     pub min_duration: f64,
 }
 
 /// A context monitor M_S: the context's node, evaluated over every binding of its roles.
 #[derive(Clone, Debug)]
 pub struct CompiledContext {
+    /// The explanation (index) whose context it is.
     pub explanation: usize,
+    /// The context's compiled node.
     pub node: usize,
     /// The roles to bind, in enumeration order: ego first, then roads, then the rest.
     pub order: Vec<RoleId>,
@@ -107,10 +144,15 @@ pub struct CompiledContext {
 /// A manoeuvre chart over compiled node indices.
 #[derive(Clone, Debug, PartialEq)]
 pub enum CChart {
+    /// One node.
     Node(usize),
+    /// The parts one after another.
     Seq(Vec<CChart>),
+    /// One of the parts.
     Alt(Vec<CChart>),
+    /// Every part over the same frames.
     Par(Vec<CChart>),
+    /// Not the part.
     Not(Box<CChart>),
 }
 
@@ -134,12 +176,18 @@ impl CChart {
 /// Why a model cannot be monitored.
 #[derive(Clone, Debug, PartialEq)]
 pub enum CompileError {
+    /// More roles than [`MAX_ROLES`].
     TooManyRoles(usize),
+    /// A manoeuvre uses a role its context does not bind.
     UnboundRole {
+        /// The explanation.
         explanation: String,
+        /// The manoeuvre.
         manoeuvre: String,
+        /// The role.
         role: String,
     },
+    /// Something else the monitor cannot run, and why.
     Unsupported(String),
 }
 
@@ -161,12 +209,14 @@ impl std::error::Error for CompileError {}
 /// A class invariant compiled over one object: role 0 of each program is that object.
 #[derive(Clone, Debug)]
 pub struct CompiledInvariant {
+    /// The class whose objects it holds for.
     pub class: ClassId,
     /// The conjuncts that are no single short comparison (those are in
     /// [`Compiled::invariant_checks`]): the invariant is broken when one is false.
     pub programs: Vec<Program>,
     /// The invariant in the paper's notation, for the events that name it.
     pub text: String,
+    /// Where the spec states it.
     pub span: Span,
 }
 
@@ -175,11 +225,17 @@ pub struct CompiledInvariant {
 /// most invariants are, and every frame tests every object's invariants.
 #[derive(Clone, Copy, Debug)]
 pub struct InvariantCheck {
+    /// The class (index) whose objects it tests.
     pub class: u32,
+    /// The invariant (index into `Compiled::invariants`).
     pub invariant: u32,
+    /// `(c, slot)` pairs; unused ones have c = 0.
     pub terms: [(f64, u16); CHECK_TERMS],
+    /// The constant.
     pub k: f64,
+    /// The comparison with 0.
     pub op: CmpOp,
+    /// Whether the invariant holds when the comparison is false.
     pub negated: bool,
 }
 
@@ -187,11 +243,16 @@ pub struct InvariantCheck {
 /// read the first term's slot.
 pub const CHECK_TERMS: usize = 3;
 
+/// A model compiled for the monitor: slot programs over (role, slot) variables.
 #[derive(Clone, Debug)]
 pub struct Compiled {
+    /// How frames are laid out.
     pub layout: Layout,
+    /// Every atom, each once.
     pub atoms: Vec<Atom>,
+    /// Every node of every context and manoeuvre.
     pub nodes: Vec<CompiledNode>,
+    /// One per explanation.
     pub contexts: Vec<CompiledContext>,
     /// Per explanation: (manoeuvre index, expectable?, chart).
     pub manoeuvres: Vec<Vec<(usize, bool, CChart)>>,
@@ -210,9 +271,12 @@ pub struct Compiled {
     pub invariant_checks: Vec<InvariantCheck>,
 }
 
+/// Contexts that bind the same roles in the same order.
 #[derive(Clone, Debug)]
 pub struct Group {
+    /// The roles, ego first.
     pub order: Vec<RoleId>,
+    /// The contexts (indices into `Compiled::contexts`).
     pub contexts: Vec<usize>,
     /// The roles after ego, each with its class id: what a frame's candidates are
     /// looked up by.
@@ -239,6 +303,7 @@ struct Builder<'m> {
     node_origin: Vec<NodeId>,
 }
 
+/// Compile a model; refused when it has too many roles or a manoeuvre uses a role its context does not bind.
 pub fn compile(model: &Model) -> Result<Compiled, CompileError> {
     if model.roles.len() > MAX_ROLES {
         return Err(CompileError::TooManyRoles(model.roles.len()));

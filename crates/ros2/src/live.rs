@@ -32,6 +32,7 @@ use crate::serde_cdr::{Encoded, MessageSeed};
 /// the message names the domain or topic at fault.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LiveError {
+    /// What failed, naming the domain or topic.
     pub message: String,
 }
 
@@ -211,6 +212,7 @@ pub struct LiveSource {
 }
 
 impl LiveSource {
+    /// Join the ROS 2 graph and subscribe to every topic the mapping reads.
     pub fn open(mapping: RosMapping, options: LiveOptions) -> Result<LiveSource, LiveError> {
         let ctx = context(&options)?;
         let mut node = node(&ctx, "tscx_monitor")?;
@@ -261,6 +263,7 @@ impl LiveSource {
             .map_err(LiveError::from)
     }
 
+    /// Publish a string (an event's JSON) on a topic added with `string_topic`.
     pub fn publish_string(&self, topic: &str, text: &str) -> Result<(), LiveError> {
         self.strings.publish(topic, text).map_err(LiveError::from)
     }
@@ -401,6 +404,7 @@ pub struct LivePublisher {
 }
 
 impl LivePublisher {
+    /// A node named `name` in the domain the options give.
     pub fn new(options: &LiveOptions, name: &str) -> Result<LivePublisher, LiveError> {
         let ctx = context(options)?;
         let node = node(&ctx, name)?;
@@ -412,6 +416,7 @@ impl LivePublisher {
         })
     }
 
+    /// Offer a topic of this type, its messages written through `schema`.
     pub fn topic(&mut self, topic: &str, ty: &str, schema: Schema) -> Result<(), LiveError> {
         let t = self
             .node
@@ -432,6 +437,7 @@ impl LivePublisher {
             .map_err(LiveError::from)
     }
 
+    /// Publish a message on a topic added with `topic`.
     pub fn publish(&self, topic: &str, value: &Value) -> Result<(), LiveError> {
         let (schema, p) = self
             .pubs
@@ -445,6 +451,7 @@ impl LivePublisher {
         .map_err(LiveError::from)
     }
 
+    /// Publish a string on a topic added with `string_topic`.
     pub fn publish_string(&self, topic: &str, text: &str) -> Result<(), LiveError> {
         self.strings.publish(topic, text).map_err(LiveError::from)
     }
@@ -475,12 +482,14 @@ impl LivePublisher {
 
 /// The simulator as the CARLA bridge: each frame published on the bridge's topics.
 pub struct CarlaPublisher {
+    /// The publisher of the bridge's topics.
     pub publisher: LivePublisher,
     schemas: [Schema; 4],
     ids: carla::ActorIds,
 }
 
 impl CarlaPublisher {
+    /// A publisher of the CARLA bridge's topics.
     pub fn new(options: &LiveOptions) -> Result<CarlaPublisher, LiveError> {
         let mut publisher = LivePublisher::new(options, "tscx_simulator")?;
         let schemas = carla::TOPICS.map(|(_, ty)| carla::schema(ty));

@@ -3,17 +3,23 @@
 
 use tscx_reporting::Span;
 
+/// A name as written, with its place.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Ident {
+    /// The name.
     pub name: String,
+    /// Where it is written.
     pub span: Span,
 }
 
 /// A unit as written: `m`, `m/s`, `km/h`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Unit {
+    /// The unit, or the numerator (`m` of `m/s`).
     pub num: String,
+    /// The denominator (`s` of `m/s`).
     pub den: Option<String>,
+    /// Where it is written.
     pub span: Span,
 }
 
@@ -29,36 +35,52 @@ impl std::fmt::Display for Unit {
 /// A number with an optional unit: `25 m`, `0.5 s`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Quantity {
+    /// The number as written.
     pub value: f64,
+    /// Its unit, if any.
     pub unit: Option<Unit>,
+    /// Where it is written.
     pub span: Span,
 }
 
+/// A whole `.tsc` file.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct SpecFile {
+    /// Its items, in order.
     pub items: Vec<Item>,
 }
 
+/// A top-level item.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Item {
+    /// `class Car { … }`
     Class(ClassDecl),
     /// `ego: Car`
     Ego {
+        /// The ego vehicle's class.
         class: Ident,
+        /// Where the item is written.
         span: Span,
     },
     /// `role other: Car`
     Role {
+        /// The role's name.
         name: Ident,
+        /// Its class.
         class: Ident,
+        /// Where the item is written.
         span: Span,
     },
     /// `param safe_dist = 25 m`
     Param {
+        /// The parameter's name.
         name: Ident,
+        /// Its value.
         value: Quantity,
+        /// Where the item is written.
         span: Span,
     },
+    /// `symbols { … }`: the symbol dictionary.
     Symbols(Vec<SymbolEntry>),
     /// `situation S2 "…" { … }`: a one-node chart used as an explanation context.
     Situation(NamedNode),
@@ -66,6 +88,7 @@ pub enum Item {
     Node(NamedNode),
     /// `manoeuvre F "…" = chart`
     Manoeuvre(ManoeuvreDecl),
+    /// `explanation E "…" { context S expectable … unexpectable … }`
     Explanation(ExplanationDecl),
     /// `domain { … }`: the operational design domain.
     Domain(NodeBody),
@@ -73,30 +96,50 @@ pub enum Item {
     WellFormed(Span),
 }
 
+/// A class declaration.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ClassDecl {
+    /// Its name.
     pub name: Ident,
+    /// Its members, in order.
     pub members: Vec<ClassMember>,
+    /// Where it is written.
     pub span: Span,
 }
 
+/// A member of a class.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ClassMember {
     /// `yR, yM, yL: real [m]`
     Attr {
+        /// The attributes declared together.
         names: Vec<Ident>,
+        /// Their type.
         ty: Ident,
+        /// Their unit.
         unit: Option<Unit>,
     },
     /// `invariant v >= 0`
     Invariant(Expr),
     /// `lane right = yR .. yM`
-    Lane { name: Ident, lo: Ident, hi: Ident },
+    /// The lane's name and its right and left line anchors.
+    Lane {
+        /// The lane's name.
+        name: Ident,
+        /// Its right line anchor.
+        lo: Ident,
+        /// Its left line anchor.
+        hi: Ident,
+    },
     /// `function inRange(side) = Car in lane side within lca_range`
     Function {
+        /// The function's name.
         name: Ident,
+        /// Its parameters.
         params: Vec<Ident>,
+        /// The region it counts in.
         region: Box<Region>,
+        /// Where it is written.
         span: Span,
     },
 }
@@ -105,129 +148,214 @@ pub enum ClassMember {
 /// optionally limited along x to a range around an object.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Region {
+    /// The class of the objects in it.
     pub class: Ident,
+    /// The road.
     pub road: Ident,
+    /// The first lane.
     pub from: Ident,
+    /// The last lane, when it spans several.
     pub to: Option<Ident>,
+    /// The range along x, and the object it is measured from.
     pub within: Option<(Expr, Option<Ident>)>,
+    /// Where it is written.
     pub span: Span,
 }
 
+/// An entry of the symbol dictionary.
 #[derive(Clone, Debug, PartialEq)]
 pub enum SymbolEntry {
     /// `Car { shape car; colour grey; anchor centre at pos; blob indicators_left at front-left yellow }`
     Class {
+        /// The class.
         class: Ident,
+        /// How it is drawn.
         features: Vec<SymbolFeature>,
     },
     /// `ego blue`
-    RoleColour { role: Ident, colour: Ident },
+    /// The role and its colour.
+    RoleColour {
+        /// The role.
+        role: Ident,
+        /// Its colour.
+        colour: Ident,
+    },
 }
 
+/// One feature of a class's symbol.
 #[derive(Clone, Debug, PartialEq)]
 pub enum SymbolFeature {
+    /// `shape car`
     Shape(Ident),
+    /// `colour grey`
     Colour(Ident),
     /// A point anchor bound to a `vec2` attribute.
     Anchor {
+        /// The anchor's name.
         name: Ident,
+        /// The attribute.
         attr: Ident,
     },
     /// A line anchor bound to a real attribute, drawn solid or dashed.
     Line {
+        /// The attribute.
         attr: Ident,
+        /// `solid` or `dashed`.
         style: Ident,
     },
     /// A visual feature bound to a boolean attribute.
     Blob {
+        /// The attribute.
         attr: Ident,
+        /// Where on the symbol (`front-left`).
         at: Ident,
+        /// Its colour.
         colour: Option<Ident>,
     },
 }
 
+/// A situation or a named node.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NamedNode {
+    /// Its name.
     pub name: Ident,
+    /// What it means, in words.
     pub description: Option<String>,
+    /// Its elements.
     pub body: NodeBody,
+    /// Where it is written.
     pub span: Span,
 }
 
+/// The body of a node: its elements and minimum duration.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NodeBody {
+    /// `for at least 2 s`
     pub min_duration: Option<Quantity>,
+    /// The elements, in order.
     pub elements: Vec<Element>,
+    /// Where it is written.
     pub span: Span,
 }
 
+/// How one object's x relates to another's.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum OrderRel {
+    /// `behind`: smaller x.
     Behind,
+    /// `ahead of`: larger x.
     Ahead,
+    /// `not behind`.
     NotBehind,
+    /// `not ahead of`.
     NotAhead,
 }
 
+/// How one object's speed relates to another's.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SpeedRel {
+    /// `faster than`.
     Faster,
+    /// `slower than`.
     Slower,
+    /// `not faster than`.
     NotFaster,
+    /// `not slower than`.
     NotSlower,
 }
 
+/// One element of a node.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Element {
+    /// What it is.
     pub kind: ElementKind,
+    /// Where it is written.
     pub span: Span,
 }
 
+/// The elements of the visual syntax, and raw clauses.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ElementKind {
     /// Somewhere-box: `ego in lane right` or `ego in lane right..left`.
     In {
+        /// The object.
         object: Ident,
+        /// The road.
         road: Ident,
+        /// The first lane.
         from: Ident,
+        /// The last lane, when it spans several.
         to: Option<Ident>,
     },
     /// `ego behind other`, `ego ahead of other`, `ego not behind other`.
-    Order { a: Ident, rel: OrderRel, b: Ident },
+    /// The two objects and how the first relates to the second.
+    Order {
+        /// The first object.
+        a: Ident,
+        /// The relation.
+        rel: OrderRel,
+        /// The second object.
+        b: Ident,
+    },
     /// Distance line: `distance ego -> other <= 25 m` (along x, from a to b).
     Distance {
+        /// From.
         a: Ident,
+        /// To.
         b: Ident,
+        /// How the distance compares with the bound.
         op: CmpOp,
+        /// The bound.
         bound: Expr,
     },
     /// Nowhere-box: `nowhere Car in lane left within lca_range of ego`.
     Nowhere(Region),
     /// `ego faster than other`.
-    Speed { a: Ident, rel: SpeedRel, b: Ident },
+    /// The two objects and how the first's speed relates to the second's.
+    Speed {
+        /// The first object.
+        a: Ident,
+        /// The relation.
+        rel: SpeedRel,
+        /// The second object.
+        b: Ident,
+    },
     /// Attribute constraint or raw clause: any boolean formula.
     Clause(Expr),
 }
 
+/// A manoeuvre declaration.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ManoeuvreDecl {
+    /// Its name.
     pub name: Ident,
+    /// What it means, in words.
     pub description: Option<String>,
+    /// Its chart.
     pub chart: Chart,
+    /// Where it is written.
     pub span: Span,
 }
 
+/// A chart as written.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Chart {
+    /// A node written in place.
     Node(NodeBody),
+    /// A named node or manoeuvre, by name.
     Ref(Ident),
+    /// `a ; b`
     Seq(Vec<Chart>, Span),
+    /// `alt { a | b }`
     Alt(Vec<Chart>, Span),
+    /// `par { a & b }`
     Par(Vec<Chart>, Span),
+    /// `not { a }`
     Not(Box<Chart>, Span),
 }
 
 impl Chart {
+    /// Where the chart is written.
     pub fn span(&self) -> Span {
         match self {
             Chart::Node(b) => b.span,
@@ -237,23 +365,37 @@ impl Chart {
     }
 }
 
+/// An explanation declaration.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ExplanationDecl {
+    /// Its name.
     pub name: Ident,
+    /// What it explains, in words.
     pub description: Option<String>,
+    /// Its context (a situation).
     pub context: Option<Ident>,
+    /// F_E: the expectable manoeuvres.
     pub expectable: Vec<Ident>,
+    /// F_V: the unexpectable manoeuvres.
     pub unexpectable: Vec<Ident>,
+    /// Where it is written.
     pub span: Span,
 }
 
+/// A comparison.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum CmpOp {
+    /// `<`
     Lt,
+    /// `<=`, `≤`
     Le,
+    /// `=`, `==`
     Eq,
+    /// `!=`, `≠`
     Ne,
+    /// `>=`, `≥`
     Ge,
+    /// `>`
     Gt,
 }
 
@@ -294,26 +436,40 @@ impl CmpOp {
     }
 }
 
+/// A binary operator.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BinOp {
+    /// `+`
     Add,
+    /// `-`
     Sub,
+    /// `*`
     Mul,
+    /// `/`
     Div,
+    /// `and`, `∧`
     And,
+    /// `or`, `∨`
     Or,
+    /// `implies`, `→`
     Implies,
 }
 
+/// An expression with its place.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Expr {
+    /// What it is.
     pub kind: ExprKind,
+    /// Where it is written.
     pub span: Span,
 }
 
+/// An expression of a clause.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ExprKind {
+    /// A number, with its unit.
     Number(Quantity),
+    /// `true` or `false`.
     Bool(bool),
     /// `∅`: the empty set, compared with a counting function.
     Empty,
@@ -321,12 +477,18 @@ pub enum ExprKind {
     Path(Vec<Ident>),
     /// `ego.inRange(left)`.
     Call {
+        /// The object it is called on.
         target: Vec<Ident>,
+        /// The function.
         func: Ident,
+        /// Its arguments.
         args: Vec<Ident>,
     },
+    /// `not e`, `¬e`
     Not(Box<Expr>),
+    /// `-e`
     Neg(Box<Expr>),
+    /// `a op b`
     Binary(BinOp, Box<Expr>, Box<Expr>),
     /// `a < b`, or a chain `yR < yM < yL` meaning `yR < yM ∧ yM < yL`.
     Compare(Box<Expr>, Vec<(CmpOp, Expr)>),
