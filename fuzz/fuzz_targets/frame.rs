@@ -21,20 +21,6 @@ fn layout() -> &'static Layout {
     })
 }
 
-fn same(a: &SlotFrame, b: &SlotFrame) -> bool {
-    a.t.to_bits() == b.t.to_bits()
-        && a.ego == b.ego
-        && a.by_class == b.by_class
-        && a.objects.len() == b.objects.len()
-        && (0..a.objects.len())
-            .all(|i| a.id(i) == b.id(i) && a.objects[i].class == b.objects[i].class)
-        && a.slots.len() == b.slots.len()
-        && a.slots
-            .iter()
-            .zip(&b.slots)
-            .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
-}
-
 fuzz_target!(|data: &[u8]| {
     let Ok(line) = std::str::from_utf8(data) else {
         return;
@@ -52,7 +38,7 @@ fuzz_target!(|data: &[u8]| {
     let want = Decoder::default().decode_full(l, line, &mut full);
     assert_eq!(got.is_ok(), want.is_ok(), "{line}: {got:?} vs {want:?}");
     if got.is_ok() {
-        assert!(same(&frame, &full), "{line}");
+        assert!(frame.same_frame(&full), "{line}");
     } else if let (Err(a), Err(b)) = (&got, &want) {
         assert_eq!(a.field, b.field, "{line}");
     }

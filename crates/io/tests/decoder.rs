@@ -20,17 +20,7 @@ fn layout() -> Layout {
 const SEED: &str = r#"{"t":1.5,"ego":"ego","objects":[{"id":"ego","class":"Car","pos":{"x":1.0,"y":-1.75},"v":27.0,"indicators_left":true,"indicators_right":false},{"class":"Car","pos":{"y":2.0,"x":3.0},"id":"van\"1","v":null},{"id":"road","class":"DoubleLane","yR":-3.5,"yM":0,"yL":3.5}],"note":"ignored"}"#;
 
 fn same(a: &SlotFrame, b: &SlotFrame) -> bool {
-    a.t == b.t
-        && a.ego == b.ego
-        && a.by_class == b.by_class
-        && a.objects.len() == b.objects.len()
-        && (0..a.objects.len())
-            .all(|i| a.id(i) == b.id(i) && a.objects[i].class == b.objects[i].class)
-        && a.slots.len() == b.slots.len()
-        && a.slots
-            .iter()
-            .zip(&b.slots)
-            .all(|(x, y)| x == y || (x.is_nan() && y.is_nan()))
+    a.same_frame(b)
 }
 
 #[test]

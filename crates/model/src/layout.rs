@@ -263,6 +263,22 @@ impl SlotFrame {
             && self.by_class == other.by_class
     }
 
+    /// Whether both frames hold the same frame: time, ego, objects (ids, classes) and
+    /// every slot's value, a missing signal (NaN) equal to a missing one. What the
+    /// decoders' paths are tested and fuzzed against each other with.
+    pub fn same_frame(&self, other: &SlotFrame) -> bool {
+        (self.t == other.t || (self.t.is_nan() && other.t.is_nan()))
+            && self.ego == other.ego
+            && self.by_class == other.by_class
+            && self.objects.len() == other.objects.len()
+            && (0..self.objects.len()).all(|i| {
+                self.id(i) == other.id(i) && self.objects[i].class == other.objects[i].class
+            })
+            && self.slots.len() == other.slots.len()
+            && (self.slots.iter().zip(&other.slots))
+                .all(|(x, y)| x == y || (x.is_nan() && y.is_nan()))
+    }
+
     /// Object `obj`'s id.
     pub fn id(&self, obj: usize) -> &str {
         let o = &self.objects[obj];
