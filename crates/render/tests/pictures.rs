@@ -216,3 +216,20 @@ fn the_report_of_the_nominal_drive_has_the_four_bands_in_order() {
     // Every explanation shown is pictured.
     assert_eq!(html.matches("class=\"explanation\"").count(), 4);
 }
+
+#[test]
+fn every_library_models_explanations_match_their_snapshots() {
+    for lib in tscx_library::MODELS
+        .iter()
+        .filter(|m| m.name != "overtaking")
+    {
+        let checked = tscx_model::load(&SourceFile::new(lib.path, lib.spec));
+        let m = checked.model.expect("the library's spec checks");
+        for e in &m.explanations {
+            let doc = tscx_render::explanation(&m, e).document();
+            // Every symbol the spec names is drawn, in the explanation's frame colours.
+            assert!(doc.contains("class=\"frame expectable\""), "{}", lib.name);
+            insta::assert_snapshot!(format!("library-{}-{}", lib.name, e.name), doc);
+        }
+    }
+}

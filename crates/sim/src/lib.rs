@@ -37,6 +37,14 @@ pub const BUILTIN: &[(&str, &str)] = &[
         include_str!("../../../examples/scenarios/overtaking.toml"),
     ),
     (
+        "cut-in",
+        include_str!("../../../examples/scenarios/cut-in.toml"),
+    ),
+    (
+        "cut-in-swerve",
+        include_str!("../../../examples/scenarios/cut-in-swerve.toml"),
+    ),
+    (
         "overtake-right",
         include_str!("../../../examples/scenarios/overtake-right.toml"),
     ),

@@ -75,7 +75,7 @@ pub const OPTIONS: &[Opt] = &[
     opt("discovery", Some("localhost|network"), "localhost", "where DDS discovery reaches (default localhost)"),
     opt("idle", Some("S"), "3", "end after S seconds without a message, once one has come"),
     opt("wait", Some("S"), "10", "seconds to wait for subscribers before publishing"),
-    opt("scenario", Some("NAME|FILE.toml"), "overtaking", "a built-in scenario (overtaking, overtake-right, abort, blocked, noisy) or a scenario file"),
+    opt("scenario", Some("NAME|FILE.toml"), "overtaking", "a built-in scenario (overtaking, overtake-right, abort, blocked, noisy, cut-in, cut-in-swerve; `tscx library` says which model each is for) or a scenario file"),
     opt("duration", Some("S"), "5", "seconds to simulate"),
     opt("seed", Some("N"), "7", "seed of the simulator's noise"),
     short(opt("out", Some("FILE|DIR"), "out", "where to write"), 'o'),
@@ -166,6 +166,12 @@ pub const COMMANDS: &[Command] = &[
         options: &["param", "input", "map", "input-format", "out", "plot", "horizon", "debounce", "hysteresis", "max-gap", "rate"],
     },
     Command {
+        name: "library",
+        synopsis: "library [--format text|json]",
+        about: "The worked explanation models built into tscx (docs/library.md): each one's spec (usable as builtin:NAME), its simulator scenarios, and the outcomes each scenario must give.",
+        options: &["format"],
+    },
+    Command {
         name: "help",
         synopsis: "help [COMMAND]",
         about: "This text, or one command's usage and options.",
@@ -187,8 +193,7 @@ pub const COMMANDS: &[Command] = &[
 
 const HEAD: &str =
     "tscx — context-aware, ante-hoc explanations of driving behaviour from Traffic Sequence Charts";
-const FOOT: &str =
-    "SPEC is a .tsc file; `builtin:overtaking` is the paper's case study built into tscx.";
+const FOOT: &str = "SPEC is a .tsc file, or builtin:NAME for a model of the library (`tscx library`; builtin:overtaking is the paper's case study).";
 
 pub fn command(name: &str) -> Option<&'static Command> {
     COMMANDS.iter().find(|c| c.name == name)
@@ -648,6 +653,7 @@ pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
         "render" => crate::pictures::render(&c),
         "explain" => crate::pictures::explain(&c),
         "report" => crate::pictures::report(&c),
+        "library" => crate::library::run(&c),
         "help" => {
             let text = match c.rest.first() {
                 None => usage(),

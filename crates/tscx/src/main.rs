@@ -50,6 +50,7 @@ mod args;
 mod cli;
 mod demo;
 mod formulas;
+mod library;
 mod live;
 mod monitor;
 mod pictures;

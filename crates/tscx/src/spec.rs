@@ -5,9 +5,6 @@ use std::io::IsTerminal;
 
 use tscx_model::{Diagnostic, Model, SourceFile};
 
-/// The built-in case study, so that `tscx demo` needs no file.
-pub const OVERTAKING: &str = include_str!("../../../examples/overtaking.tsc");
-
 pub enum Loaded {
     Model(Box<Model>, SourceFile, Vec<Diagnostic>),
     /// The spec has errors; they were printed. Exit code 1.
@@ -15,8 +12,18 @@ pub enum Loaded {
 }
 
 pub fn read(path: &str) -> Result<SourceFile, String> {
-    if path == "builtin:overtaking" {
-        return Ok(SourceFile::new("examples/overtaking.tsc", OVERTAKING));
+    // The library's models need no file: `builtin:overtaking`, `builtin:cut-in`, …
+    if let Some(name) = path.strip_prefix("builtin:") {
+        return match tscx_library::model(name) {
+            Some(m) => Ok(SourceFile::new(m.path, m.spec)),
+            None => {
+                let names: Vec<&str> = tscx_library::MODELS.iter().map(|m| m.name).collect();
+                let help = tscx_reporting::suggestion("model", name, names.iter().copied());
+                Err(format!(
+                    "no built-in spec `{name}`: {help} (`tscx library` lists them)"
+                ))
+            }
+        };
     }
     let bytes = std::fs::read(path).map_err(|e| format!("cannot read `{path}`: {e}"))?;
     SourceFile::from_bytes(path, bytes).map_err(|e| e.to_string())

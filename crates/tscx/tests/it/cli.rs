@@ -343,3 +343,45 @@ fn output_that_cannot_be_written_is_an_error_or_a_quiet_end_never_a_panic() {
     assert_eq!(String::from_utf8_lossy(&out.stdout).lines().count(), 21);
     assert!(!crate::common::root().join("-").exists());
 }
+
+#[test]
+fn the_library_lists_its_models_and_each_is_a_builtin_spec() {
+    let (code, out, err) = tscx(&["library", "--format", "json"]);
+    assert_eq!(code, 0, "{err}");
+    let models: Vec<serde_json::Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("a JSON line"))
+        .collect();
+    assert!(models.len() >= 2, "{out}");
+    for m in &models {
+        let builtin = m["builtin"].as_str().expect("builtin");
+        assert!(
+            root().join(m["spec"].as_str().expect("spec")).exists(),
+            "{m}"
+        );
+        let (code, out, err) = tscx(&["check", builtin, "--strict"]);
+        assert_eq!(code, 0, "{builtin}: {err}");
+        assert!(out.contains("analysis: no findings"), "{builtin}: {out}");
+        let scenarios = m["scenarios"].as_array().expect("scenarios");
+        assert!(!scenarios.is_empty());
+        for s in scenarios {
+            assert!(
+                !s["outcomes"].as_array().expect("outcomes").is_empty(),
+                "{s}"
+            );
+        }
+    }
+    let (code, out, _) = tscx(&["library"]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("cut-in: a car changes into the AV's lane"),
+        "{out}"
+    );
+    assert!(
+        out.contains("scenario cut-in-swerve: cut_in unexpectable (swerve)"),
+        "{out}"
+    );
+    let (code, _, err) = tscx(&["check", "builtin:cutin"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("did you mean `cut-in`?"), "{err}");
+}

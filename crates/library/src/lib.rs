@@ -1,0 +1,119 @@
+//! The explanation library: worked TSC models a user can learn from and start their own
+//! with. Each model is a spec, the simulator scenarios that exercise it, and for each
+//! scenario the outcomes the monitor must give (which explanation, expectable or not, by
+//! which manoeuvre), checked by this crate's tests. Specs are usable as `builtin:NAME`;
+//! scenarios are the simulator's built-ins of the same names.
+//!
+//! Data only: the binary lists it (`tscx library`), reads specs from it, and the tests run
+//! every scenario through the simulator and the monitor.
+
+/// A worked explanation model.
+#[derive(Debug, Clone, Copy)]
+pub struct Model {
+    /// Its name: `builtin:NAME` is its spec.
+    pub name: &'static str,
+    /// What it explains, in one line.
+    pub description: &'static str,
+    /// The spec's path in the repository.
+    pub path: &'static str,
+    /// The spec's text.
+    pub spec: &'static str,
+    /// Its scenarios, each with the outcomes it must give.
+    pub cases: &'static [Case],
+}
+
+/// A scenario of a model and what the monitor must report for it.
+#[derive(Debug, Clone, Copy)]
+pub struct Case {
+    /// The simulator's built-in scenario of this name.
+    pub scenario: &'static str,
+    /// The monitor's debounce for this scenario, seconds (noisy data needs one).
+    pub debounce: f64,
+    /// The monitor's hysteresis for this scenario.
+    pub hysteresis: f64,
+    /// The outcome events, in order: (explanation, `expectable` | `unexpectable` |
+    /// `none`, manoeuvre or `""`).
+    pub outcomes: &'static [(&'static str, &'static str, &'static str)],
+}
+
+const fn case(
+    scenario: &'static str,
+    outcomes: &'static [(&'static str, &'static str, &'static str)],
+) -> Case {
+    Case {
+        scenario,
+        debounce: 0.0,
+        hysteresis: 0.0,
+        outcomes,
+    }
+}
+
+/// Every model of the library.
+pub const MODELS: &[Model] = &[
+    Model {
+        name: "overtaking",
+        description: "the paper's case study: approaching, closing the gap, changing lanes and overtaking a slower car on a two-lane road",
+        path: "examples/overtaking.tsc",
+        spec: include_str!("../../../examples/overtaking.tsc"),
+        cases: &[
+            case(
+                "overtaking",
+                &[
+                    ("approaching", "expectable", "approach_overtake"),
+                    ("closing_gap", "expectable", "close_overtake"),
+                    ("lane_change", "expectable", "change_complete"),
+                    ("overtaking", "expectable", "overtake_return"),
+                ],
+            ),
+            case(
+                "overtake-right",
+                &[
+                    ("approaching", "unexpectable", "approach_pass_right"),
+                    ("closing_gap", "unexpectable", "close_pass_right"),
+                ],
+            ),
+            case(
+                "abort",
+                &[
+                    ("lane_change", "unexpectable", "change_abort"),
+                    ("approaching", "expectable", "approach_stay_behind"),
+                    ("closing_gap", "none", ""),
+                    ("closing_gap", "none", ""),
+                ],
+            ),
+            case(
+                "blocked",
+                &[
+                    ("lane_change", "expectable", "change_complete"),
+                    ("overtaking", "expectable", "overtake_return"),
+                ],
+            ),
+            Case {
+                scenario: "noisy",
+                debounce: 0.3,
+                hysteresis: 0.5,
+                outcomes: &[
+                    ("approaching", "expectable", "approach_overtake"),
+                    ("closing_gap", "expectable", "close_overtake"),
+                    ("lane_change", "expectable", "change_complete"),
+                    ("overtaking", "expectable", "overtake_return"),
+                ],
+            },
+        ],
+    },
+    Model {
+        name: "cut-in",
+        description: "a car changes into the AV's lane just ahead: open the gap and keep the lane, never swerve or close up",
+        path: "examples/library/cut-in.tsc",
+        spec: include_str!("../../../examples/library/cut-in.tsc"),
+        cases: &[
+            case("cut-in", &[("cut_in", "expectable", "open_gap")]),
+            case("cut-in-swerve", &[("cut_in", "unexpectable", "swerve")]),
+        ],
+    },
+];
+
+/// The model of this name.
+pub fn model(name: &str) -> Option<&'static Model> {
+    MODELS.iter().find(|m| m.name == name)
+}
