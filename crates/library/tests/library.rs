@@ -53,9 +53,8 @@ fn every_scenario_gives_the_outcomes_its_model_declares() {
             let mut all = Vec::new();
             while let Some(f) = sim.next_frame() {
                 sf.fill(monitor.layout(), &f).expect("a frame of the model");
-                events.clear();
                 monitor.step(&sf, &mut events);
-                all.extend(events.drain(..));
+                all.append(&mut events);
             }
             monitor.finish(&mut all);
             let got: Vec<(String, String, String)> = all
