@@ -111,6 +111,25 @@ pub const MODELS: &[Model] = &[
             case("cut-in-swerve", &[("cut_in", "unexpectable", "swerve")]),
         ],
     },
+    Model {
+        name: "rural-overtaking",
+        description: "a slower vehicle ahead on a road with one lane per direction: overtaking is expectable only with the oncoming lane free within sight",
+        path: "examples/library/rural-overtaking.tsc",
+        spec: include_str!("../../../examples/library/rural-overtaking.tsc"),
+        cases: &[
+            case(
+                "rural-wait",
+                &[
+                    ("oncoming_traffic", "expectable", "keep_behind"),
+                    ("free_to_pass", "expectable", "pass"),
+                ],
+            ),
+            case(
+                "rural-pull-out",
+                &[("oncoming_traffic", "unexpectable", "pull_out")],
+            ),
+        ],
+    },
 ];
 
 /// The model of this name.

@@ -5,7 +5,7 @@ use tscx_model::{Explanation, Model};
 
 use crate::layout::PAD;
 use crate::style::palette::*;
-use crate::style::{Paint, Rect, Stroke, Text};
+use crate::style::{text_width, Paint, Rect, Stroke, Text};
 use crate::svg::Svg;
 use crate::{chart, node, Picture};
 
@@ -27,26 +27,26 @@ pub fn explanation(model: &Model, e: &Explanation) -> Picture {
     let mut s = Svg::default();
     s.open_group("explanation", &[("data-explanation", &e.name)]);
     let mut y = 30.0;
-    s.text(
-        (PAD, y),
-        &format!("{} — {}", e.name, e.description.as_deref().unwrap_or("")),
-        Text::new(19.0, INK),
-        "explanation-title",
-    );
+    let title = format!("{} — {}", e.name, e.description.as_deref().unwrap_or(""));
+    s.text((PAD, y), &title, Text::new(19.0, INK), "explanation-title");
     y += 26.0;
+    let context_title = format!(
+        "Context {}: {}",
+        ctx.name,
+        ctx.description.as_deref().unwrap_or("")
+    );
     s.text(
         (PAD, y),
-        &format!(
-            "Context {}: {}",
-            ctx.name,
-            ctx.description.as_deref().unwrap_or("")
-        ),
+        &context_title,
         Text::new(14.0, SLATE),
         "context-title",
     );
     y += 10.0;
     s.embed(PAD, y, &context.svg);
-    let mut width = context.width + 2.0 * PAD;
+    // Wide enough for the titles too: a long description is not cut off.
+    let mut width = (context.width + 2.0 * PAD)
+        .max(text_width(&title, 19.0) + 2.0 * PAD)
+        .max(text_width(&context_title, 14.0) + 2.0 * PAD);
     y += context.height + 24.0;
     for (kind, set, stroke, title) in [
         (
@@ -68,16 +68,13 @@ pub fn explanation(model: &Model, e: &Explanation) -> Picture {
         let mut iw: f64 = 300.0;
         for m in set {
             let man = &model.manoeuvres[m.0];
-            inner.text(
-                (PAD, iy),
-                &format!(
-                    "{} — {}",
-                    man.name,
-                    man.description.as_deref().unwrap_or("")
-                ),
-                Text::new(14.0, INK),
-                "manoeuvre-title",
+            let title = format!(
+                "{} — {}",
+                man.name,
+                man.description.as_deref().unwrap_or("")
             );
+            iw = iw.max(text_width(&title, 14.0) + 2.0 * PAD);
+            inner.text((PAD, iy), &title, Text::new(14.0, INK), "manoeuvre-title");
             iy += 10.0;
             let p = chart(model, &man.chart);
             inner.embed(PAD, iy, &p.svg);

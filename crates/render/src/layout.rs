@@ -21,6 +21,8 @@ pub(crate) const LINE_TEXT: f64 = 17.0;
 
 /// A node's picture laid out: the road, each object's place, the canvas size.
 pub(crate) struct NodeLayout {
+    /// The y of the road's leftmost line anchor: [`TOP`], lower when distance lines stack.
+    pub top: f64,
     pub road: Option<RoadLayout>,
     pub placed: Vec<Placed>,
     pub n_lines: i64,
@@ -99,7 +101,19 @@ impl NodeLayout {
         let width =
             (x0 + order.len().max(1) as f64 * SLOT + if has_nowhere { SLOT } else { 0.0 } + PAD)
                 .max(380.0);
-        let line_y = |k: i64| TOP + (n_lines - 1 - k) as f64 * LANE_H;
+        // Distance lines stack above the road, 16 px apart: the road moves down for each
+        // one beyond the first, so that none is cut off at the top.
+        let above = (n.elements.iter())
+            .filter(|e| match &e.kind {
+                ElementKind::Distance { .. } => true,
+                ElementKind::Raw | ElementKind::Attribute => {
+                    raw_distance(model, &e.clause).is_some()
+                }
+                _ => false,
+            })
+            .count();
+        let top = TOP + 16.0 * above.saturating_sub(1) as f64;
+        let line_y = |k: i64| top + (n_lines - 1 - k) as f64 * LANE_H;
         for p in &mut placed {
             let i = order.iter().position(|r| *r == p.role).unwrap_or(0);
             p.x = x0 + i as f64 * SLOT + SLOT / 2.0;
@@ -109,6 +123,7 @@ impl NodeLayout {
         let list: Vec<String> = n.elements.iter().filter_map(|e| listed(model, e)).collect();
         let height = road_bottom + 22.0 + list.len() as f64 * LINE_TEXT + PAD;
         NodeLayout {
+            top,
             road,
             placed,
             n_lines,
@@ -122,7 +137,7 @@ impl NodeLayout {
 
     /// The y of line anchor `k` (0 is the rightmost, drawn lowest).
     pub fn line_y(&self, k: i64) -> f64 {
-        TOP + (self.n_lines - 1 - k) as f64 * LANE_H
+        self.top + (self.n_lines - 1 - k) as f64 * LANE_H
     }
 }
 

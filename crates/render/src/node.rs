@@ -219,7 +219,7 @@ fn distance_lines(s: &mut Svg, model: &Model, n: &Node, l: &NodeLayout) {
         ) else {
             continue;
         };
-        let y = TOP - 14.0 - stacked;
+        let y = l.top - 14.0 - stacked;
         stacked += 16.0;
         let (x1, x2) = (pa.x, pb.x);
         s.line((x1, y), (x2, y), DISTANCE, "distance-line");

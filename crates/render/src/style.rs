@@ -190,3 +190,9 @@ impl Rect {
         Rect { x, y, w, h }
     }
 }
+
+/// The width a text takes, estimated: the pictures' fonts average about 0.56 em a
+/// character. Enough to size a canvas so that titles are not cut off.
+pub fn text_width(text: &str, size: f64) -> f64 {
+    text.chars().count() as f64 * size * 0.56
+}

@@ -164,9 +164,16 @@ impl Svg {
             w * 0.72
         );
         if !label.is_empty() {
+            // A long role name is set smaller so that it stays on its symbol.
+            let chars = label.chars().count() as f64;
+            let size = if chars > 6.0 {
+                (11.0 * 6.0 / chars * 10.0).round() / 10.0
+            } else {
+                11.0
+            };
             let _ = write!(
                 self.out,
-                "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"11\" fill=\"{WHITE}\" text-anchor=\"middle\" font-weight=\"bold\">{}</text>",
+                "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"{size}\" fill=\"{WHITE}\" text-anchor=\"middle\" font-weight=\"bold\">{}</text>",
                 cx - l * 0.1,
                 cy + 4.0,
                 escape(label)

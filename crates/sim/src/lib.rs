@@ -45,6 +45,14 @@ pub const BUILTIN: &[(&str, &str)] = &[
         include_str!("../../../examples/scenarios/cut-in-swerve.toml"),
     ),
     (
+        "rural-wait",
+        include_str!("../../../examples/scenarios/rural-wait.toml"),
+    ),
+    (
+        "rural-pull-out",
+        include_str!("../../../examples/scenarios/rural-pull-out.toml"),
+    ),
+    (
         "overtake-right",
         include_str!("../../../examples/scenarios/overtake-right.toml"),
     ),
@@ -256,6 +264,10 @@ pub struct VehicleSpec {
     pub pace_offset: f64,
     /// A lane change of this vehicle: a car cutting in ahead of the AV, or leaving.
     pub lane_change: Option<CutIn>,
+    /// Oncoming traffic: the vehicle drives the other way (x decreasing), as on a road
+    /// with one lane per direction; it follows only oncoming vehicles.
+    #[serde(default)]
+    pub oncoming: bool,
 }
 
 /// A lane change another vehicle makes at a set time, indicating first.
@@ -459,6 +471,8 @@ struct Vehicle {
     pace_until: Option<f64>,
     pace_offset: f64,
     cut_in: Option<CutIn>,
+    /// +1 along the road, −1 for oncoming traffic.
+    dir: f64,
 }
 
 /// Where the AV is in its overtaking.
@@ -505,6 +519,7 @@ impl Simulation {
             pace_until: None,
             pace_offset: 0.0,
             cut_in: None,
+            dir: 1.0,
         }];
         for v in &scenario.vehicles {
             vehicles.push(Vehicle {
@@ -522,6 +537,7 @@ impl Simulation {
                 pace_until: v.pace_ego_until,
                 pace_offset: v.pace_offset,
                 cut_in: v.lane_change.clone(),
+                dir: if v.oncoming { -1.0 } else { 1.0 },
             });
         }
         let seed = seed.unwrap_or(scenario.seed);
@@ -645,14 +661,16 @@ impl Simulation {
         let me = &self.vehicles[i];
         let mut best: Option<usize> = None;
         for (j, o) in self.vehicles.iter().enumerate() {
-            if j == i || o.x <= me.x {
+            // Only traffic in the same direction, ahead in it, leads.
+            if j == i || o.dir != me.dir || (o.x - me.x) * me.dir <= 0.0 {
                 continue;
             }
             let overlaps = match lane_y {
                 Some(y) => (o.y - y).abs() < 1.9,
                 None => (o.y - me.y).abs() < 2.0,
             };
-            if overlaps && best.is_none_or(|b| o.x < self.vehicles[b].x) {
+            let nearer = |b: usize| (o.x - self.vehicles[b].x) * me.dir < 0.0;
+            if overlaps && best.is_none_or(nearer) {
                 best = Some(j);
             }
         }
@@ -665,7 +683,7 @@ impl Simulation {
         let interaction = match leader {
             Some(j) => {
                 let o = &self.vehicles[j];
-                let gap = (o.x - me.x - CAR_LENGTH).max(0.1);
+                let gap = ((o.x - me.x) * me.dir - CAR_LENGTH).max(0.1);
                 let s_star = 2.0
                     + (me.v * me.headway
                         + me.v * (me.v - o.v) / (2.0 * (me.accel * me.decel).sqrt()))
@@ -703,7 +721,7 @@ impl Simulation {
                 continue; // placed beside ego below
             }
             v.v = (v.v + acc[i] * dt).max(0.0);
-            v.x += v.v * dt;
+            v.x += v.dir * v.v * dt;
         }
         let (ex, ev) = (self.vehicles[0].x, self.vehicles[0].v);
         for v in self.vehicles.iter_mut().skip(1) {
