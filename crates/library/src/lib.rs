@@ -130,6 +130,22 @@ pub const MODELS: &[Model] = &[
             ),
         ],
     },
+    Model {
+        name: "crossing",
+        description: "a pedestrian on or about to step onto a crossing ahead: slow and yield, never drive onto it while they are on the road",
+        path: "examples/library/crossing.tsc",
+        spec: include_str!("../../../examples/library/crossing.tsc"),
+        cases: &[
+            case(
+                "crossing-yield",
+                &[("pedestrian_crossing", "expectable", "yield")],
+            ),
+            case(
+                "crossing-drive",
+                &[("pedestrian_crossing", "unexpectable", "drive_through")],
+            ),
+        ],
+    },
 ];
 
 /// The model of this name.

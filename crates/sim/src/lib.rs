@@ -53,6 +53,14 @@ pub const BUILTIN: &[(&str, &str)] = &[
         include_str!("../../../examples/scenarios/rural-pull-out.toml"),
     ),
     (
+        "crossing-yield",
+        include_str!("../../../examples/scenarios/crossing-yield.toml"),
+    ),
+    (
+        "crossing-drive",
+        include_str!("../../../examples/scenarios/crossing-drive.toml"),
+    ),
+    (
         "overtake-right",
         include_str!("../../../examples/scenarios/overtake-right.toml"),
     ),
@@ -102,9 +110,42 @@ pub struct Scenario {
     /// Drive on a road of an OpenDRIVE map: frames then carry map-frame positions.
     #[serde(default)]
     pub map: Option<MapPlacement>,
+    /// A pedestrian crossing across the road (frames then carry a `Crossing` object).
+    #[serde(default)]
+    pub crossing: Option<CrossingSpec>,
+    /// Pedestrians, each walking across the road (frames carry `Pedestrian` objects).
+    #[serde(default)]
+    pub pedestrians: Vec<PedestrianSpec>,
     /// The map, once read ([`Scenario::parse_in`]).
     #[serde(skip)]
     pub network: Option<std::sync::Arc<tscx_map::Network>>,
+}
+
+/// A pedestrian crossing: the stretch of road from `x0` to `x1` where pedestrians cross.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CrossingSpec {
+    /// Where the crossing begins along the road, metres.
+    pub x0: f64,
+    /// Where it ends.
+    pub x1: f64,
+}
+
+/// A pedestrian who starts walking across the road at a set time.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PedestrianSpec {
+    /// Its id in frames.
+    pub id: String,
+    /// Where along the road it crosses, metres.
+    pub x: f64,
+    /// Where it starts, laterally (right of the road is below `Y_RIGHT`), metres.
+    pub y: f64,
+    /// Walking speed, m/s; positive walks to the left.
+    pub v: f64,
+    /// When it starts walking, s.
+    #[serde(default)]
+    pub start: f64,
 }
 
 /// Where the scenario's straight two-lane road lies on a map: its x = 0 at `s` along
@@ -209,6 +250,11 @@ pub struct Policy {
     pub abort_at: Option<f64>,
     /// Speed below the other car's to brake to when aborting, m/s.
     pub abort_slowdown: f64,
+    /// Stop before a crossing while a pedestrian is on the road or within `kerb` of it;
+    /// `false` drives on regardless (unexpectable).
+    pub yield_to_pedestrians: bool,
+    /// How near the road's edge a pedestrian counts as entering the crossing, m.
+    pub kerb: f64,
 }
 
 /// Which side the AV passes on.
@@ -237,6 +283,8 @@ impl Default for Policy {
             pass_side: Side::Left,
             abort_at: None,
             abort_slowdown: 4.0,
+            yield_to_pedestrians: true,
+            kerb: 2.0,
         }
     }
 }
@@ -395,6 +443,29 @@ impl Scenario {
             }
             ids.push(&v.id);
         }
+        for w in &s.pedestrians {
+            if ids.contains(&w.id.as_str()) || matches!(w.id.as_str(), "road" | "crossing") {
+                return bad(format!(
+                    "pedestrian id `{}` is used twice (or is reserved)",
+                    w.id
+                ));
+            }
+            if !(w.x.is_finite() && w.y.is_finite() && w.v.is_finite() && w.start >= 0.0) {
+                return bad(format!(
+                    "pedestrian `{}`: x, y, v and start must be numbers, start ≥ 0",
+                    w.id
+                ));
+            }
+            ids.push(&w.id);
+        }
+        if let Some(c) = &s.crossing {
+            if !(c.x0.is_finite() && c.x1.is_finite() && c.x0 < c.x1) {
+                return bad(format!(
+                    "crossing: x0 {} must be less than x1 {}",
+                    c.x0, c.x1
+                ));
+            }
+        }
         Ok(s)
     }
 
@@ -492,6 +563,8 @@ enum Phase {
 pub struct Simulation {
     scenario: Scenario,
     vehicles: Vec<Vehicle>,
+    /// Each pedestrian's (x, y).
+    walkers: Vec<(f64, f64)>,
     phase: Phase,
     /// The car being overtaken.
     target: Option<usize>,
@@ -541,9 +614,11 @@ impl Simulation {
             });
         }
         let seed = seed.unwrap_or(scenario.seed);
+        let walkers = scenario.pedestrians.iter().map(|p| (p.x, p.y)).collect();
         Simulation {
             scenario,
             vehicles,
+            walkers,
             phase: Phase::Follow,
             target: None,
             t: 0.0,
@@ -614,6 +689,31 @@ impl Simulation {
                 ("yL".into(), Value::Num(Y_LEFT)),
             ],
         });
+        for (w, spec) in self.walkers.iter().zip(&self.scenario.pedestrians) {
+            let r3 = |x: f64| (x * 1000.0).round() / 1000.0;
+            let walking = t >= spec.start;
+            objects.push(Object {
+                id: spec.id.clone(),
+                class: "Pedestrian".into(),
+                attrs: vec![
+                    ("pos".into(), Value::Vec2(r3(w.0), r3(w.1))),
+                    (
+                        "v".into(),
+                        Value::Num(if walking { spec.v.abs() } else { 0.0 }),
+                    ),
+                ],
+            });
+        }
+        if let Some(c) = &self.scenario.crossing {
+            objects.push(Object {
+                id: "crossing".into(),
+                class: "Crossing".into(),
+                attrs: vec![
+                    ("x0".into(), Value::Num(c.x0)),
+                    ("x1".into(), Value::Num(c.x1)),
+                ],
+            });
+        }
         Frame {
             t: (t * 1e6).round() / 1e6,
             ego: "ego".into(),
@@ -679,20 +779,39 @@ impl Simulation {
 
     fn idm(&self, i: usize, leader: Option<usize>) -> f64 {
         let me = &self.vehicles[i];
+        let lead = leader.map(|j| {
+            let o = &self.vehicles[j];
+            (((o.x - me.x) * me.dir - CAR_LENGTH).max(0.1), o.v)
+        });
+        self.idm_to(i, lead)
+    }
+
+    /// IDM towards whatever is ahead at `(gap, speed)`: a vehicle, or a crossing to stop at.
+    fn idm_to(&self, i: usize, lead: Option<(f64, f64)>) -> f64 {
+        let me = &self.vehicles[i];
         let free = 1.0 - (me.v / me.v0).powi(4);
-        let interaction = match leader {
-            Some(j) => {
-                let o = &self.vehicles[j];
-                let gap = ((o.x - me.x) * me.dir - CAR_LENGTH).max(0.1);
+        let interaction = match lead {
+            Some((gap, v)) => {
                 let s_star = 2.0
                     + (me.v * me.headway
-                        + me.v * (me.v - o.v) / (2.0 * (me.accel * me.decel).sqrt()))
+                        + me.v * (me.v - v) / (2.0 * (me.accel * me.decel).sqrt()))
                     .max(0.0);
-                (s_star / gap).powi(2)
+                (s_star / gap.max(0.1)).powi(2)
             }
             None => 0.0,
         };
         (me.accel * (free - interaction)).max(-9.0)
+    }
+
+    /// The gap to a crossing ego must stop at: one ahead of it, with a pedestrian on the
+    /// road or within the kerb distance of it there.
+    fn crossing_ahead(&self, p: &Policy) -> Option<f64> {
+        let c = self.scenario.crossing.as_ref()?;
+        let front = self.vehicles[0].x + CAR_LENGTH / 2.0;
+        let occupied = self.walkers.iter().any(|&(x, y)| {
+            x >= c.x0 - 1.0 && x <= c.x1 + 1.0 && y > Y_RIGHT - p.kerb && y < Y_LEFT + p.kerb
+        });
+        (p.yield_to_pedestrians && occupied && front < c.x0).then_some(c.x0 - front)
     }
 
     fn lane_free(&self, y: f64, behind: f64, ahead: f64) -> bool {
@@ -732,6 +851,11 @@ impl Simulation {
         }
         self.t += dt;
         let t = self.t;
+        for (w, spec) in self.walkers.iter_mut().zip(&self.scenario.pedestrians) {
+            if t >= spec.start {
+                w.1 += spec.v * dt;
+            }
+        }
         for v in self.vehicles.iter_mut().skip(1) {
             let Some(c) = v.cut_in.clone() else { continue };
             let y1 = c.to.y();
@@ -782,7 +906,11 @@ impl Simulation {
             }
             _ => {
                 let leader = self.leader(0, None);
-                self.idm(0, leader)
+                let follow = self.idm(0, leader);
+                match self.crossing_ahead(p) {
+                    Some(gap) => follow.min(self.idm_to(0, Some((gap, 0.0)))),
+                    None => follow,
+                }
             }
         }
     }
