@@ -306,7 +306,9 @@ fn replay(
                 }
                 hub.event(&e.to_json().to_string());
             }
-            if i + 1 >= from {
+            // From the time asked for on: a frame before it would show the page a
+            // moment earlier than the scrubber says.
+            if i >= from {
                 hub.frame(&replay_frame_json(&layout, raw, f, road.as_deref()));
             }
             i += 1;
