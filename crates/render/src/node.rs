@@ -245,7 +245,11 @@ fn symbols(s: &mut Svg, model: &Model, n: &Node, l: &NodeLayout) {
         let name = &model.roles[p.role.0].name;
         let fill = role_colour(model, p.role);
         let class = format!("symbol {}", sym.shape);
-        s.car((p.x, p.y), (CAR_L, CAR_W), &fill, name, &class, name);
+        if sym.shape == "person" {
+            s.person((p.x, p.y), CAR_W, &fill, name, &class, name);
+        } else {
+            s.car((p.x, p.y), (CAR_L, CAR_W), &fill, name, &class, name);
+        }
         for (r, attr) in &blobs {
             if *r != p.role {
                 continue;

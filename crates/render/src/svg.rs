@@ -143,6 +143,36 @@ impl Svg {
         );
     }
 
+    /// A person seen from above (shoulders and head), its role name beside it.
+    pub fn person(
+        &mut self,
+        (cx, cy): (f64, f64),
+        w: f64,
+        fill: &str,
+        label: &str,
+        class: &str,
+        role: &str,
+    ) {
+        let _ = write!(
+            self.out,
+            "<g class=\"{class}\" data-role=\"{}\" data-x=\"{cx:.1}\" data-y=\"{cy:.1}\"><ellipse cx=\"{cx:.1}\" cy=\"{cy:.1}\" rx=\"{:.1}\" ry=\"{:.1}\" fill=\"{fill}\" stroke=\"{INK}\" stroke-width=\"1\"/><circle cx=\"{cx:.1}\" cy=\"{cy:.1}\" r=\"{:.1}\" fill=\"{fill}\" stroke=\"{INK}\" stroke-width=\"1\"/>",
+            escape(role),
+            w * 0.28,
+            w * 0.5,
+            w * 0.22
+        );
+        if !label.is_empty() {
+            let _ = write!(
+                self.out,
+                "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"11\" fill=\"{INK}\" text-anchor=\"start\" font-weight=\"bold\">{}</text>",
+                cx + w * 0.45,
+                cy + 4.0,
+                escape(label)
+            );
+        }
+        self.out.push_str("</g>\n");
+    }
+
     /// A car seen from above, driving to the right, with its role name on it.
     pub fn car(
         &mut self,

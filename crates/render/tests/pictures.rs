@@ -229,6 +229,14 @@ fn every_library_models_explanations_match_their_snapshots() {
             let doc = tscx_render::explanation(&m, e).document();
             // Every symbol the spec names is drawn, in the explanation's frame colours.
             assert!(doc.contains("class=\"frame expectable\""), "{}", lib.name);
+            // A class drawn as a person is a person, not a car.
+            if m.symbols.classes.iter().any(|s| s.shape == "person") {
+                assert!(
+                    doc.contains("class=\"symbol person\"") && doc.contains("<ellipse"),
+                    "{}",
+                    lib.name
+                );
+            }
             insta::assert_snapshot!(format!("library-{}-{}", lib.name, e.name), doc);
         }
     }
