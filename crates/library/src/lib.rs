@@ -146,6 +146,16 @@ pub const MODELS: &[Model] = &[
             ),
         ],
     },
+    Model {
+        name: "merge",
+        description: "a car from a lane that ends (an on-ramp) signals to merge ahead of the AV: let it in, never speed up to block it or stop in the lane",
+        path: "examples/library/merge.tsc",
+        spec: include_str!("../../../examples/library/merge.tsc"),
+        cases: &[
+            case("merge-let-in", &[("merging", "expectable", "let_in")]),
+            case("merge-block", &[("merging", "unexpectable", "block")]),
+        ],
+    },
 ];
 
 /// The model of this name.

@@ -61,6 +61,14 @@ pub const BUILTIN: &[(&str, &str)] = &[
         include_str!("../../../examples/scenarios/crossing-drive.toml"),
     ),
     (
+        "merge-let-in",
+        include_str!("../../../examples/scenarios/merge-let-in.toml"),
+    ),
+    (
+        "merge-block",
+        include_str!("../../../examples/scenarios/merge-block.toml"),
+    ),
+    (
         "overtake-right",
         include_str!("../../../examples/scenarios/overtake-right.toml"),
     ),
@@ -116,6 +124,10 @@ pub struct Scenario {
     /// Pedestrians, each walking across the road (frames carry `Pedestrian` objects).
     #[serde(default)]
     pub pedestrians: Vec<PedestrianSpec>,
+    /// The right lane ends here (an on-ramp's acceleration lane): frames then carry a
+    /// `LaneEnd` object with `x_end`, metres along the road.
+    #[serde(default)]
+    pub lane_end: Option<f64>,
     /// The map, once read ([`Scenario::parse_in`]).
     #[serde(skip)]
     pub network: Option<std::sync::Arc<tscx_map::Network>>,
@@ -702,6 +714,13 @@ impl Simulation {
                         Value::Num(if walking { spec.v.abs() } else { 0.0 }),
                     ),
                 ],
+            });
+        }
+        if let Some(x_end) = self.scenario.lane_end {
+            objects.push(Object {
+                id: "lane_end".into(),
+                class: "LaneEnd".into(),
+                attrs: vec![("x_end".into(), Value::Num(x_end))],
             });
         }
         if let Some(c) = &self.scenario.crossing {
