@@ -99,14 +99,17 @@ fn a_new_page_is_served_while_idle_streams_and_slow_connections_are_open() {
         .flat_map(|t| t.join().expect("an opener"))
         .collect();
     assert_eq!(slow.len(), 3000);
-    // The server (in this process) holds at most MAX_THREADS connection threads.
+    // The server (in this process) holds about MAX_THREADS connection threads, not one
+    // per connection (3,000 and more). The slack is for this binary's other tests, which
+    // run alongside with servers of their own, and for closed connections whose threads
+    // are still ending.
     if let Ok(status) = std::fs::read_to_string("/proc/self/status") {
         let threads: usize = status
             .lines()
             .find_map(|l| l.strip_prefix("Threads:"))
             .and_then(|n| n.trim().parse().ok())
             .unwrap_or(0);
-        assert!(threads < MAX_THREADS + 32, "{threads} threads");
+        assert!(threads < MAX_THREADS + 96, "{threads} threads");
     }
     // A new page loads, within a few tries (each closes the oldest slow connection).
     let mut page = String::new();
