@@ -145,6 +145,29 @@ pub struct Mapping {
     pub map: Option<crate::road::MapSpec>,
 }
 
+/// What a number in a mapping file must be, so that data can be read with it. The CSV and
+/// the ROS 2 mappings check their numbers with it, and so word their refusals alike.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Must {
+    /// A staleness limit: a positive, finite number of seconds.
+    PositiveSeconds,
+    /// A constant, scale or offset: any finite number.
+    Finite,
+}
+
+impl Must {
+    /// `Ok` when `x` is such a number; else what it must be, for the message.
+    pub fn check(self, x: f64) -> Result<(), &'static str> {
+        match self {
+            Must::PositiveSeconds if !(x.is_finite() && x > 0.0) => {
+                Err("a positive number of seconds")
+            }
+            Must::Finite if !x.is_finite() => Err("a finite number"),
+            _ => Ok(()),
+        }
+    }
+}
+
 /// 1-based line and column of a byte offset in a mapping file's text.
 pub fn position(text: &str, offset: usize) -> (usize, usize) {
     // A span that does not fall on a character boundary counts from the start.
@@ -209,24 +232,17 @@ impl Mapping {
             },
         };
         // Every number a mapping gives must be one the data can be read with.
-        let positive = |v: Option<f64>, key: &str, what: &str| -> Result<(), MappingError> {
-            match v {
-                Some(x) if !(x.is_finite() && x > 0.0) => Err(err(
+        let check = |v: Option<f64>, must: Must, key: &str, what: &str| match v {
+            Some(x) => must.check(x).map_err(|m| {
+                err(
                     locate(text, key),
-                    format!("{what}`{key} = {x}` must be a positive number of seconds"),
-                )),
-                _ => Ok(()),
-            }
+                    format!("{what}`{key} = {x}` must be {m}"),
+                )
+            }),
+            None => Ok(()),
         };
-        let finite = |v: Option<f64>, key: &str, what: &str| -> Result<(), MappingError> {
-            match v {
-                Some(x) if !x.is_finite() => Err(err(
-                    locate(text, key),
-                    format!("{what}`{key} = {x}` must be a finite number"),
-                )),
-                _ => Ok(()),
-            }
-        };
+        let positive = |v, key: &str, what: &str| check(v, Must::PositiveSeconds, key, what);
+        let finite = |v, key: &str, what: &str| check(v, Must::Finite, key, what);
         positive(spec.stale_after, "stale_after", "")?;
         for (id, o) in &spec.objects {
             positive(o.stale_after, "stale_after", &format!("object `{id}`: "))?;

@@ -48,10 +48,9 @@ fn every_scenario_gives_the_outcomes_its_model_declares() {
                 ..Options::default()
             };
             let mut monitor = Monitor::new(&model, options).expect("compiles");
-            let mut sim = tscx_sim::Simulation::new(scenario, None);
             let (mut sf, mut events): (SlotFrame, Vec<Event>) = Default::default();
             let mut all = Vec::new();
-            while let Some(f) = sim.next_frame() {
+            for f in tscx_sim::run(&scenario, None) {
                 sf.fill(monitor.layout(), &f).expect("a frame of the model");
                 monitor.step(&sf, &mut events);
                 all.append(&mut events);

@@ -6,7 +6,7 @@
 use std::collections::BTreeMap;
 
 use serde::Deserialize;
-use tscx_io::mapping::position;
+use tscx_io::mapping::{position, Must};
 use tscx_io::MappingError;
 use tscx_model::{units, ClassId, Model, Type};
 
@@ -231,43 +231,31 @@ impl RosMapping {
             let at = e.span().map(|s| position(text, s.start));
             err(at, e.message().to_string())
         })?;
-        // Every number must be one data can be read with.
-        let bad = |key: &str, x: f64, must: &str| {
-            Err(err(
-                locate(text, "", key),
-                format!("`{key} = {x}` must be {must}"),
-            ))
+        // Every number must be one data can be read with (worded as the CSV mapping does).
+        let check = |key: &str, x: Option<f64>, must: Must| match x {
+            Some(x) => must
+                .check(x)
+                .map_err(|m| err(locate(text, "", key), format!("`{key} = {x}` must be {m}"))),
+            None => Ok(()),
         };
-        let positive = "a positive number of seconds";
-        if let Some(x) = spec.stale_after.filter(|x| !(x.is_finite() && *x > 0.0)) {
-            return bad("stale_after", x, positive);
-        }
+        check("stale_after", spec.stale_after, Must::PositiveSeconds)?;
         for t in spec.topics.values() {
-            if let Some(x) = t.stale_after.filter(|x| !(x.is_finite() && *x > 0.0)) {
-                return bad("stale_after", x, positive);
-            }
+            check("stale_after", t.stale_after, Must::PositiveSeconds)?;
         }
         let t = spec.transform;
         for (key, x) in [("x", t.x), ("y", t.y), ("yaw", t.yaw)] {
-            if !x.is_finite() {
-                return bad(key, x, "a finite number");
-            }
+            check(key, Some(x), Must::Finite)?;
         }
         let sources = (spec.objects.values().flat_map(|o| o.attributes.values()))
             .chain(spec.arrays.values().flat_map(|a| a.attributes.values()));
         for src in sources {
-            for (key, x) in [("scale", src.scale), ("offset", src.offset)] {
-                if let Some(x) = x.filter(|x| !x.is_finite()) {
-                    return bad(key, x, "a finite number");
-                }
-            }
+            check("scale", src.scale, Must::Finite)?;
+            check("offset", src.offset, Must::Finite)?;
         }
         for o in spec.objects.values() {
             for (key, v) in &o.constants {
                 if let toml::Value::Float(x) = v {
-                    if !x.is_finite() {
-                        return bad(key, *x, "a finite number");
-                    }
+                    check(key, Some(*x), Must::Finite)?;
                 }
             }
         }

@@ -420,10 +420,11 @@ pub fn road_stage(
 }
 
 /// The ROS 2 mapping of `options.map`, with `options.rate` as its clock when given.
+/// With the mapping, its text, for the places of errors in its `[map]` table.
 pub fn ros2_mapping(
     options: &Options,
     model: &Model,
-) -> Result<tscx_ros2::RosMapping, SourceError> {
+) -> Result<(tscx_ros2::RosMapping, String), SourceError> {
     let map_path = options.map.as_deref().ok_or_else(|| {
         usage("ROS 2 data needs --map MAPPING.toml: it says which topic and field feed which attribute (examples/carla.toml is one for the CARLA bridge)")
     })?;
@@ -436,19 +437,18 @@ pub fn ros2_mapping(
         }
         mapping.clock = tscx_ros2::Clock::Rate(r);
     }
-    Ok(mapping)
+    Ok((mapping, text))
 }
 
-/// The road stage of a ROS 2 mapping's `[map]` table.
+/// The road stage of a ROS 2 mapping's `[map]` table; `text` is the mapping's.
 pub fn ros2_road(
     mapping: &tscx_ros2::RosMapping,
+    text: &str,
     model: &Model,
 ) -> Result<Option<Box<RoadStage>>, SourceError> {
     let Some(spec) = &mapping.map else {
         return Ok(None);
     };
-    // The mapping's text again, for the places of errors in its [map] table.
-    let text = read_file(&mapping.file)?;
     let layout = Layout::new(model);
     let roads: Vec<String> = (mapping.objects.iter())
         .filter(|o| {
@@ -458,12 +458,12 @@ pub fn ros2_road(
         })
         .map(|o| o.id.clone())
         .collect();
-    road_stage(spec, model, &layout, &mapping.file, &text, roads).map(Some)
+    road_stage(spec, model, &layout, &mapping.file, text, roads).map(Some)
 }
 
 fn open_bag(options: &Options, model: &Model, input: &str) -> Result<Source, SourceError> {
-    let mapping = ros2_mapping(options, model)?;
-    let road = ros2_road(&mapping, model)?;
+    let (mapping, text) = ros2_mapping(options, model)?;
+    let road = ros2_road(&mapping, &text, model)?;
     let source = tscx_ros2::BagSource::open(Path::new(input), mapping).map_err(SourceError::Bag)?;
     Ok(Source {
         kind: Kind::Bag {
@@ -477,8 +477,8 @@ fn open_bag(options: &Options, model: &Model, input: &str) -> Result<Source, Sou
 
 #[cfg(feature = "live")]
 fn open_live(options: &Options, model: &Model) -> Result<Source, SourceError> {
-    let mapping = ros2_mapping(options, model)?;
-    let road = ros2_road(&mapping, model)?;
+    let (mapping, text) = ros2_mapping(options, model)?;
+    let road = ros2_road(&mapping, &text, model)?;
     let settings = options.live.clone().unwrap_or_default();
     let mut source = LiveSource::open(mapping, settings).map_err(SourceError::Live)?;
     source
