@@ -10,6 +10,11 @@ the page must draw the map's lanes, and the scrubber must jump back in the recor
 (the timeline rebuilt up to the time chosen); a second screenshot is saved beside the
 first.
 
+Last, a model of the explanation library on the simulator's three-lane road
+(`--spec builtin:rescue-lane --scenario rescue-lane`): the page must draw the road's four
+lane lines, show the rescue-lane explanation while the ambulance comes up, and draw it
+with its siren; a third screenshot.
+
 usage: dashboard.py TSCX_BINARY SCREENSHOT.png
 Needs only Python's standard library, chromium and chromium-driver (Debian packages).
 """
@@ -39,6 +44,7 @@ def main():
     simulated(tscx, shot)
     root, ext = os.path.splitext(shot)
     replayed(tscx, f"{root}-replay{ext}")
+    three_lanes(tscx, f"{root}-rescue-lane{ext}")
 
 
 def session_for(demo_port, driver_port, profile):
@@ -114,6 +120,60 @@ def replayed(tscx, shot):
         if session:
             try:
                 call(f"http://127.0.0.1:{driver_port}", "DELETE", f"/session/{session}")
+            except OSError:
+                pass
+        driver.kill()
+        demo.kill()
+        shutil.rmtree(profile, ignore_errors=True)
+
+
+def three_lanes(tscx, shot):
+    demo_port, driver_port = free_port(), free_port()
+    profile = tempfile.mkdtemp(prefix="tscx-chromium-")
+    demo = subprocess.Popen([tscx, "demo", "--speed", "4", "--port", str(demo_port),
+                             "--spec", "builtin:rescue-lane", "--scenario", "rescue-lane"],
+                            stdout=subprocess.PIPE, text=True)
+    driver = subprocess.Popen(["chromedriver", f"--port={driver_port}"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    session = None
+    base = f"http://127.0.0.1:{driver_port}"
+    try:
+        first = demo.stdout.readline()
+        assert f"http://127.0.0.1:{demo_port}/" in first, first
+        base, session = session_for(demo_port, driver_port, profile)
+        s = f"/session/{session}"
+        # Once the ambulance is close behind ego (within the 25 m the view shows behind
+        # it), with the explanation shown, pause and look.
+        probe = ("const st = window.tscx.state, f = st.frame;"
+                 "if (!f) return null;"
+                 "const ego = f.objects.find((o) => o.id === 'ego'),"
+                 " amb = f.objects.find((o) => o.id === 'ambulance');"
+                 "const seen = [f.t, window.tscx.roadLines(f), document.getElementById('now').dataset.explanation,"
+                 " amb ? ego.x - amb.x : null, amb ? amb.siren : null];"
+                 "if (seen[2] === 'rescue_lane_middle' && seen[3] !== null && seen[3] < 20) window.tscx.pause();"
+                 "return seen;")
+        deadline = time.time() + 60
+        seen = None
+        while time.time() < deadline:
+            seen = call(base, "POST", s + "/execute/sync", {"script": probe, "args": []})["value"]
+            if seen and seen[2] == "rescue_lane_middle" and seen[3] is not None and seen[3] < 20:
+                break
+            time.sleep(0.1)
+        assert seen and seen[2] == "rescue_lane_middle", f"the rescue lane is never explained: {seen}"
+        assert seen[1] == [-3.5, 0, 3.5, 7], f"not the three-lane road's lines: {seen}"
+        assert seen[3] is not None and seen[3] < 20 and seen[4] is True, f"no ambulance with its siren near: {seen}"
+        png = base64.b64decode(call(base, "GET", s + "/screenshot")["value"])
+        with open(shot, "wb") as f:
+            f.write(png)
+        logs = call(base, "POST", s + "/se/log", {"type": "browser"})["value"]
+        errors = [l for l in logs if l.get("level") == "SEVERE"]
+        assert not errors, f"console errors: {errors}"
+        print(f"dashboard, three lanes: four lane lines, rescue_lane_middle shown with the "
+              f"ambulance {seen[3]:.1f} m behind; screenshot {shot} ({len(png)} bytes); no console errors")
+    finally:
+        if session:
+            try:
+                call(base, "DELETE", f"/session/{session}")
             except OSError:
                 pass
         driver.kill()

@@ -37,7 +37,7 @@ function setPaused(p) {
   if (b) b.textContent = p ? "resume" : "pause";
   if (!p) location.reload();
 }
-window.tscx = { pause: () => setPaused(true), resume: () => setPaused(false), state };
+window.tscx = { pause: () => setPaused(true), resume: () => setPaused(false), state, roadLines: (f) => roadLines(f) };
 
 function colour(name, fallback) {
   if (!name) return fallback;
@@ -212,6 +212,19 @@ function drawMap(ctx, W, H, f, ego) {
   return (o) => (o.mx === undefined ? null : P(o.mx, o.my));
 }
 
+// The lane lines of the frame's road, from right to left: the spec names each road
+// class's lines; without a road, the simulator's two lanes.
+function roadLines(f) {
+  const roads = (state.spec && state.spec.roads) || {};
+  for (const o of f.fixed || []) {
+    const names = roads[o.class];
+    if (!names) continue;
+    const ys = names.map((n) => o.values[n]).filter((y) => typeof y === "number");
+    if (ys.length >= 2) return ys.sort((a, b) => a - b);
+  }
+  return [-3.5, 0, 3.5];
+}
+
 function drawRoad() {
   const canvas = document.getElementById("road");
   const ctx = canvas.getContext("2d");
@@ -231,26 +244,30 @@ function drawRoad() {
   if (!ego) return;
   const x0 = ego.x - 25, x1 = ego.x + 55;
   const sx = W / (x1 - x0);
-  const sy = H / 12;  // 12 m across, centred on the road
+  const lines = roadLines(f);
+  const right = lines[0], left = lines[lines.length - 1];
+  // The road and its hard shoulder fill the height, with a margin for the verges.
+  const sy = H / Math.max(12, left - right + 5.5);
   const X = (x) => (x - x0) * sx;
-  const Y = (y) => H / 2 - y * sy;
-  const r = f.road || { yR: -3.5, yM: 0, yL: 3.5 };
+  const Y = (y) => H / 2 - (y - (left + right - 1.4) / 2) * sy;
   // Hard shoulder and carriageway.
   ctx.fillStyle = "#b9bcc1";
-  ctx.fillRect(0, Y(r.yR), W, 1.4 * sy);
+  ctx.fillRect(0, Y(right), W, 1.4 * sy);
   ctx.fillStyle = "#4a4f57";
-  ctx.fillRect(0, Y(r.yL), W, (r.yL - r.yR) * sy);
+  ctx.fillRect(0, Y(left), W, (left - right) * sy);
   ctx.strokeStyle = "#ffffff";
   ctx.lineWidth = 3;
-  for (const y of [r.yR, r.yL]) {
+  for (const y of [right, left]) {
     ctx.beginPath(); ctx.moveTo(0, Y(y)); ctx.lineTo(W, Y(y)); ctx.stroke();
   }
-  // The dashed centre line moves with the road.
+  // The dashed lines between lanes move with the road.
   ctx.lineWidth = 2.5;
   const dash = 6, gap = 6;
   const start = Math.floor(x0 / (dash + gap)) * (dash + gap);
-  for (let x = start; x < x1; x += dash + gap) {
-    ctx.beginPath(); ctx.moveTo(X(x), Y(r.yM)); ctx.lineTo(X(x + dash), Y(r.yM)); ctx.stroke();
+  for (const y of lines.slice(1, -1)) {
+    for (let x = start; x < x1; x += dash + gap) {
+      ctx.beginPath(); ctx.moveTo(X(x), Y(y)); ctx.lineTo(X(x + dash), Y(y)); ctx.stroke();
+    }
   }
   drawCars(ctx, f, sx, sy, (c) => [X(c.x), Y(c.y)]);
 }
@@ -260,7 +277,12 @@ function drawRoad() {
 function drawCars(ctx, f, sx, sy, at) {
   const ego = f.objects.find((o) => o.id === "ego") || f.objects[0];
   const name = state.active[state.active.length - 1];
-  const other = name && state.bindings[name] && state.bindings[name].other;
+  const binding = (name && state.bindings[name]) || {};
+  // The object the explanation is about: its `other`, else the first role bound to a
+  // vehicle of the frame.
+  const role = "other" in binding ? "other"
+    : Object.keys(binding).find((r) => f.objects.some((c) => c.id === binding[r] && c.id !== ego.id));
+  const other = role && binding[role];
   const o = other && f.objects.find((c) => c.id === other);
   const pe = at(ego), po = o && at(o);
   if (o && pe && po) {
@@ -269,7 +291,7 @@ function drawCars(ctx, f, sx, sy, at) {
     ctx.setLineDash([]);
     ctx.fillStyle = "#ffffff"; ctx.font = "bold 16px system-ui, sans-serif";
     // Along the road: the road frame's x, whatever the curve.
-    ctx.fillText(`${(o.x - ego.x).toFixed(1)} m`, (pe[0] + po[0]) / 2 - 20, (pe[1] + po[1]) / 2 - 8);
+    ctx.fillText(`${Math.abs(o.x - ego.x).toFixed(1)} m`, (pe[0] + po[0]) / 2 - 20, (pe[1] + po[1]) / 2 - 8);
   }
   const blink = Math.floor(f.t * 3) % 2 === 0;
   const roles = state.spec ? state.spec.colours : {};
@@ -277,7 +299,7 @@ function drawCars(ctx, f, sx, sy, at) {
     const p = at(c);
     if (!p) continue;
     const isEgo = c.id === "ego";
-    const fill = isEgo ? colour(roles.ego, COLOURS.blue) : c.id === other ? colour(roles.other, COLOURS.red) : COLOURS.grey;
+    const fill = isEgo ? colour(roles.ego, COLOURS.blue) : c.id === other ? colour(roles[role], COLOURS.red) : COLOURS.grey;
     const L = 4.5 * sx, Wd = 1.9 * sy;
     const [cx, cy] = p;
     ctx.fillStyle = "rgba(0,0,0,.25)";
@@ -292,6 +314,11 @@ function drawCars(ctx, f, sx, sy, at) {
         ctx.fillStyle = COLOURS.yellow;
         ctx.beginPath(); ctx.arc(cx + L / 2 - 4, cy + side * (Wd / 2 - 2), 6, 0, 2 * Math.PI); ctx.fill();
       }
+    }
+    // A siren: a blue light on the roof, flashing.
+    if (c.siren && blink) {
+      ctx.fillStyle = "#2f6fdf";
+      ctx.beginPath(); ctx.arc(cx - L * 0.1, cy, Math.min(8, Wd / 3), 0, 2 * Math.PI); ctx.fill();
     }
     ctx.fillStyle = "#ffffff"; ctx.font = "bold 15px system-ui, sans-serif";
     ctx.fillText(`${c.id}  ${(c.v * 3.6).toFixed(0)} km/h`, cx - L / 2, cy + Wd / 2 + 18);

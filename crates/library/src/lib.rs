@@ -147,6 +147,30 @@ pub const MODELS: &[Model] = &[
         ],
     },
     Model {
+        name: "rescue-lane",
+        description: "an emergency vehicle from behind on a three-lane motorway: move aside to form a rescue lane, never stay in the middle of the lane or drive into it",
+        path: "examples/library/rescue-lane.tsc",
+        spec: include_str!("../../../examples/library/rescue-lane.tsc"),
+        cases: &[
+            case(
+                "rescue-lane",
+                &[("rescue_lane_middle", "expectable", "aside_right")],
+            ),
+            case(
+                "rescue-lane-left",
+                &[("rescue_lane_left", "expectable", "aside_left")],
+            ),
+            case(
+                "rescue-lane-stay",
+                &[("rescue_lane_middle", "unexpectable", "stay_middle")],
+            ),
+            case(
+                "rescue-lane-into",
+                &[("rescue_lane_middle", "unexpectable", "into_rescue_lane")],
+            ),
+        ],
+    },
+    Model {
         name: "merge",
         description: "a car from a lane that ends (an on-ramp) signals to merge ahead of the AV: let it in, never speed up to block it or stop in the lane",
         path: "examples/library/merge.tsc",

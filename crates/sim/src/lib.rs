@@ -26,6 +26,13 @@ pub const RIGHT_LANE: f64 = -LANE_WIDTH / 2.0;
 pub const LEFT_LANE: f64 = LANE_WIDTH / 2.0;
 /// See [`RIGHT_LANE`].
 pub const SHOULDER: f64 = -LANE_WIDTH - 1.1;
+/// On a three-lane road (`lanes = 3`) the left lane lies beyond `Y_LEFT`, up to this line;
+/// the middle lane is the two-lane road's left one.
+pub const Y_LEFT_3: f64 = 2.0 * LANE_WIDTH;
+/// The left lane's centre on a three-lane road.
+pub const LEFT_LANE_3: f64 = 1.5 * LANE_WIDTH;
+/// How far a car moves aside from its lane's centre to open a rescue lane, m.
+pub const ASIDE: f64 = 1.0;
 const CAR_LENGTH: f64 = 4.5;
 /// Internal integration step; frames are sampled from it at the scenario's rate.
 const DT: f64 = 0.005;
@@ -67,6 +74,22 @@ pub const BUILTIN: &[(&str, &str)] = &[
     (
         "merge-block",
         include_str!("../../../examples/scenarios/merge-block.toml"),
+    ),
+    (
+        "rescue-lane",
+        include_str!("../../../examples/scenarios/rescue-lane.toml"),
+    ),
+    (
+        "rescue-lane-stay",
+        include_str!("../../../examples/scenarios/rescue-lane-stay.toml"),
+    ),
+    (
+        "rescue-lane-into",
+        include_str!("../../../examples/scenarios/rescue-lane-into.toml"),
+    ),
+    (
+        "rescue-lane-left",
+        include_str!("../../../examples/scenarios/rescue-lane-left.toml"),
     ),
     (
         "overtake-right",
@@ -124,6 +147,10 @@ pub struct Scenario {
     /// Pedestrians, each walking across the road (frames carry `Pedestrian` objects).
     #[serde(default)]
     pub pedestrians: Vec<PedestrianSpec>,
+    /// Two lanes (`DoubleLane` road, yR, yM, yL) or three (`TripleLane`, y0 … y3, the
+    /// third lane left of the two-lane road).
+    #[serde(default = "two")]
+    pub lanes: u8,
     /// The right lane ends here (an on-ramp's acceleration lane): frames then carry a
     /// `LaneEnd` object with `x_end`, metres along the road.
     #[serde(default)]
@@ -175,6 +202,10 @@ pub struct MapPlacement {
     pub s: f64,
 }
 
+fn two() -> u8 {
+    2
+}
+
 fn default_duration() -> f64 {
     40.0
 }
@@ -195,21 +226,25 @@ pub struct Noise {
     pub drop: f64,
 }
 
-/// A lane of the two-lane road.
+/// A lane of the road.
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 pub enum Lane {
     /// The right lane.
     Right,
+    /// The middle lane of a three-lane road.
+    Middle,
     /// The left lane.
     Left,
 }
 
 impl Lane {
-    fn y(self) -> f64 {
-        match self {
-            Lane::Right => RIGHT_LANE,
-            Lane::Left => LEFT_LANE,
+    /// The lane's centre on a road of `lanes` lanes.
+    fn y(self, lanes: u8) -> f64 {
+        match (self, lanes) {
+            (Lane::Right, _) => RIGHT_LANE,
+            (Lane::Middle, _) | (Lane::Left, 2) => LEFT_LANE,
+            (Lane::Left, _) => LEFT_LANE_3,
         }
     }
 }
@@ -267,6 +302,24 @@ pub struct Policy {
     pub yield_to_pedestrians: bool,
     /// How near the road's edge a pedestrian counts as entering the crossing, m.
     pub kerb: f64,
+    /// What the AV does for an emergency vehicle coming from behind with its siren on:
+    /// move aside (`aside`, to the right, or to the left in the left lane), `stay` in the
+    /// middle of its lane, or move `into` the rescue lane (both unexpectable).
+    pub rescue_lane: RescueLane,
+    /// How far behind an emergency vehicle with its siren on is heard, m.
+    pub rescue_distance: f64,
+}
+
+/// The AV's answer to an emergency vehicle from behind.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum RescueLane {
+    /// Move aside and let it through: the rescue lane ("Rettungsgasse").
+    Aside,
+    /// Stay in the middle of the lane.
+    Stay,
+    /// Move into the rescue lane itself.
+    Into,
 }
 
 /// Which side the AV passes on.
@@ -297,6 +350,8 @@ impl Default for Policy {
             abort_slowdown: 4.0,
             yield_to_pedestrians: true,
             kerb: 2.0,
+            rescue_lane: RescueLane::Aside,
+            rescue_distance: 150.0,
         }
     }
 }
@@ -328,6 +383,14 @@ pub struct VehicleSpec {
     /// with one lane per direction; it follows only oncoming vehicles.
     #[serde(default)]
     pub oncoming: bool,
+    /// An emergency vehicle (class `EmergencyVehicle`, with a `siren`): it drives on the
+    /// line between the left lane and the one right of it, where the others leave it a
+    /// rescue lane, and brakes for whoever does not.
+    #[serde(default)]
+    pub emergency: bool,
+    /// When its siren goes on, s (an emergency vehicle only).
+    #[serde(default)]
+    pub siren_from: f64,
 }
 
 /// A lane change another vehicle makes at a set time, indicating first.
@@ -445,6 +508,22 @@ impl Scenario {
                 return bad(format!("policy.{what} must be positive"));
             }
         }
+        if !(s.lanes == 2 || s.lanes == 3) {
+            return bad(format!("lanes = {} must be 2 or 3", s.lanes));
+        }
+        let lanes_used = std::iter::once(s.ego.lane)
+            .chain(s.vehicles.iter().map(|v| v.lane))
+            .chain(
+                s.vehicles
+                    .iter()
+                    .filter_map(|v| v.lane_change.as_ref().map(|c| c.to)),
+            );
+        if s.lanes == 2 && lanes_used.into_iter().any(|l| l == Lane::Middle) {
+            return bad("lane \"middle\" needs a three-lane road (lanes = 3)".into());
+        }
+        if !(p.rescue_distance.is_finite() && p.rescue_distance > 0.0) {
+            return bad("policy.rescue_distance must be positive".into());
+        }
         let mut ids = vec!["ego"];
         for v in &s.vehicles {
             if ids.contains(&v.id.as_str()) || v.id == "road" {
@@ -556,6 +635,17 @@ struct Vehicle {
     cut_in: Option<CutIn>,
     /// +1 along the road, −1 for oncoming traffic.
     dir: f64,
+    /// An emergency vehicle, and when its siren goes on.
+    siren_from: Option<f64>,
+    /// Making way for an emergency vehicle: not yet, aside, back in the lane's centre.
+    rescue: Rescue,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Rescue {
+    None,
+    Aside,
+    Back,
 }
 
 /// Where the AV is in its overtaking.
@@ -592,7 +682,7 @@ impl Simulation {
         let mut vehicles = vec![Vehicle {
             id: "ego".into(),
             x: scenario.ego.x,
-            y: scenario.ego.lane.y(),
+            y: scenario.ego.lane.y(scenario.lanes),
             v: scenario.ego.v,
             v0: p.desired_speed,
             headway: p.time_headway,
@@ -605,12 +695,18 @@ impl Simulation {
             pace_offset: 0.0,
             cut_in: None,
             dir: 1.0,
+            siren_from: None,
+            rescue: Rescue::None,
         }];
         for v in &scenario.vehicles {
             vehicles.push(Vehicle {
                 id: v.id.clone(),
                 x: v.x,
-                y: v.lane.y(),
+                y: if v.emergency {
+                    Y_LEFT
+                } else {
+                    v.lane.y(scenario.lanes)
+                },
                 v: v.v,
                 v0: v.desired_speed.unwrap_or(v.v),
                 headway: 1.5,
@@ -623,6 +719,8 @@ impl Simulation {
                 pace_offset: v.pace_offset,
                 cut_in: v.lane_change.clone(),
                 dir: if v.oncoming { -1.0 } else { 1.0 },
+                siren_from: v.emergency.then_some(v.siren_from),
+                rescue: Rescue::None,
             });
         }
         let seed = seed.unwrap_or(scenario.seed);
@@ -681,25 +779,44 @@ impl Simulation {
             let v = &self.vehicles[k];
             let r3 = |x: f64| (x * 1000.0).round() / 1000.0;
             let (px, py) = self.place(v.x + nx, v.y + ny);
-            objects.push(Object {
-                id: v.id.clone(),
-                class: "Car".into(),
-                attrs: vec![
-                    ("pos".into(), Value::Vec2(r3(px), r3(py))),
-                    ("v".into(), Value::Num(r3(v.v))),
-                    ("indicators_left".into(), Value::Bool(v.ind_l)),
-                    ("indicators_right".into(), Value::Bool(v.ind_r)),
-                ],
+            let pos = ("pos".into(), Value::Vec2(r3(px), r3(py)));
+            let speed = ("v".into(), Value::Num(r3(v.v)));
+            objects.push(match v.siren_from {
+                Some(from) => Object {
+                    id: v.id.clone(),
+                    class: "EmergencyVehicle".into(),
+                    attrs: vec![pos, speed, ("siren".into(), Value::Bool(t >= from))],
+                },
+                None => Object {
+                    id: v.id.clone(),
+                    class: "Car".into(),
+                    attrs: vec![
+                        pos,
+                        speed,
+                        ("indicators_left".into(), Value::Bool(v.ind_l)),
+                        ("indicators_right".into(), Value::Bool(v.ind_r)),
+                    ],
+                },
             });
         }
-        objects.push(Object {
-            id: "road".into(),
-            class: "DoubleLane".into(),
-            attrs: vec![
-                ("yR".into(), Value::Num(Y_RIGHT)),
-                ("yM".into(), Value::Num(Y_MID)),
-                ("yL".into(), Value::Num(Y_LEFT)),
-            ],
+        let num = |n: &str, y: f64| (n.to_string(), Value::Num(y));
+        objects.push(if self.scenario.lanes == 3 {
+            Object {
+                id: "road".into(),
+                class: "TripleLane".into(),
+                attrs: vec![
+                    num("y0", Y_RIGHT),
+                    num("y1", Y_MID),
+                    num("y2", Y_LEFT),
+                    num("y3", Y_LEFT_3),
+                ],
+            }
+        } else {
+            Object {
+                id: "road".into(),
+                class: "DoubleLane".into(),
+                attrs: vec![num("yR", Y_RIGHT), num("yM", Y_MID), num("yL", Y_LEFT)],
+            }
         });
         for (w, spec) in self.walkers.iter().zip(&self.scenario.pedestrians) {
             let r3 = |x: f64| (x * 1000.0).round() / 1000.0;
@@ -875,9 +992,10 @@ impl Simulation {
                 w.1 += spec.v * dt;
             }
         }
+        let lanes = self.scenario.lanes;
         for v in self.vehicles.iter_mut().skip(1) {
             let Some(c) = v.cut_in.clone() else { continue };
-            let y1 = c.to.y();
+            let y1 = c.to.y(lanes);
             let left = y1 > v.y || v.change.as_ref().is_some_and(|ch| ch.y1 > ch.y0);
             let indicating = t + 1e-9 >= c.at - c.indicate && t < c.at + c.duration;
             v.ind_l = indicating && left;
@@ -896,12 +1014,80 @@ impl Simulation {
                 v.ind_r = false;
             }
         }
+        self.make_way(&p);
         for v in self.vehicles.iter_mut() {
             if let Some(c) = &v.change {
                 v.y = c.y(t);
             }
         }
         self.policy(&p);
+    }
+
+    /// Every car with an emergency vehicle behind it, its siren on and within hearing,
+    /// moves aside by [`ASIDE`] (to the right; to the left in the left lane of three) and
+    /// returns to its lane's centre once every such vehicle has passed it by 20 m. The
+    /// AV's policy may instead stay put or move into the rescue lane.
+    fn make_way(&mut self, p: &Policy) {
+        let t = self.t;
+        let sirens: Vec<(f64, f64)> = (self.vehicles.iter())
+            .filter(|v| v.siren_from.is_some_and(|from| t >= from))
+            .map(|v| (v.x, v.dir))
+            .collect();
+        if sirens.is_empty() {
+            return;
+        }
+        let lanes = self.scenario.lanes;
+        for (i, v) in self.vehicles.iter_mut().enumerate() {
+            if v.siren_from.is_some() || v.change.is_some() {
+                continue;
+            }
+            let hearing = if i == 0 { p.rescue_distance } else { 150.0 };
+            let behind = sirens
+                .iter()
+                .any(|&(x, d)| d == v.dir && (v.x - x) * d > 0.0 && (v.x - x) * d <= hearing);
+            let passed = sirens
+                .iter()
+                .all(|&(x, d)| d != v.dir || (x - v.x) * d >= 20.0);
+            let left_of_rescue_lane = lanes == 3 && v.y > Y_LEFT;
+            let centre = if left_of_rescue_lane {
+                LEFT_LANE_3
+            } else if v.y > Y_MID {
+                LEFT_LANE
+            } else {
+                RIGHT_LANE
+            };
+            let to = match (v.rescue, i == 0, p.rescue_lane) {
+                (Rescue::None, true, RescueLane::Stay) => None,
+                (Rescue::None, true, RescueLane::Into) if behind => Some(Y_LEFT),
+                (Rescue::None, _, _) if behind => Some(if left_of_rescue_lane {
+                    centre + ASIDE
+                } else {
+                    centre - ASIDE
+                }),
+                (Rescue::Aside, _, _) if passed => Some(centre),
+                _ => None,
+            };
+            if let Some(y1) = to {
+                v.change = Some(LaneChange {
+                    y0: v.y,
+                    y1,
+                    t0: t,
+                    duration: 2.0,
+                });
+                v.rescue = if v.rescue == Rescue::None {
+                    Rescue::Aside
+                } else {
+                    Rescue::Back
+                };
+            }
+        }
+        for v in self.vehicles.iter_mut() {
+            if v.rescue != Rescue::None && v.change.as_ref().is_some_and(|c| c.done(t)) {
+                if let Some(c) = v.change.take() {
+                    v.y = c.y1;
+                }
+            }
+        }
     }
 
     fn ego_accel(&self, p: &Policy) -> f64 {

@@ -301,3 +301,58 @@ fn a_scenario_on_a_curved_map_writes_map_frame_positions_and_a_car_cuts_in_smoot
     // The car that cut in is the one closed in on; the van is passed after it.
     assert!(all.iter().any(|e| e.kind == Kind::Rebind));
 }
+
+#[test]
+fn a_rescue_lane_opens_for_the_ambulance_unless_the_av_blocks_it() {
+    let pos = |f: &tscx_model::frame::Frame, id: &str| match f.objects[f.object(id).unwrap()]
+        .get("pos")
+    {
+        Some(tscx_model::frame::Value::Vec2(x, y)) => (x, y),
+        other => panic!("{other:?}"),
+    };
+    // Nominal: every car moves aside by 1 m (right of the rescue lane to the right, the
+    // left lane to the left), the ambulance passes all of them, and they return.
+    let frames = run(&Scenario::builtin("rescue-lane").unwrap(), None);
+    let at = |t: f64| frames.iter().find(|f| (f.t - t).abs() < 1e-6).unwrap();
+    let mid = at(12.0);
+    for (id, y) in [
+        ("ego", 0.75),
+        ("ahead", 0.75),
+        ("right", -2.75),
+        ("left", 6.25),
+    ] {
+        assert!(
+            (pos(mid, id).1 - y).abs() < 1e-3,
+            "{id} at {:?}",
+            pos(mid, id)
+        );
+    }
+    assert!((pos(mid, "ambulance").1 - tscx_sim::Y_LEFT).abs() < 1e-9);
+    let end = frames.last().unwrap();
+    for id in ["ego", "ahead", "right", "left"] {
+        assert!(pos(end, "ambulance").0 > pos(end, id).0 + 20.0, "{id}");
+        assert!(
+            (pos(end, id).1 - pos(at(0.0), id).1).abs() < 1e-3,
+            "{id} is back"
+        );
+    }
+    assert!(
+        (pos(end, "ego").1 - 1.75).abs() < 1e-3,
+        "ego back in its lane"
+    );
+    assert_eq!(
+        end.objects[end.object("road").unwrap()].class,
+        "TripleLane",
+        "a three-lane road"
+    );
+    // Deviant: the AV stays in its lane's middle, and the ambulance cannot pass it.
+    let frames = run(&Scenario::builtin("rescue-lane-stay").unwrap(), None);
+    for f in &frames {
+        assert!(pos(f, "ambulance").0 < pos(f, "ego").0, "passed at {}", f.t);
+        assert!((pos(f, "ego").1 - 1.75).abs() < 1e-3);
+    }
+    // A middle lane needs three lanes.
+    let e =
+        Scenario::parse("s.toml", "name = \"x\"\n[ego]\nv = 20\nlane = \"middle\"\n").unwrap_err();
+    assert!(e.0.contains("three-lane"), "{e}");
+}

@@ -75,7 +75,7 @@ pub const OPTIONS: &[Opt] = &[
     opt("discovery", Some("localhost|network"), "localhost", "where DDS discovery reaches (default localhost)"),
     opt("idle", Some("S"), "3", "end after S seconds without a message, once one has come"),
     opt("wait", Some("S"), "10", "seconds to wait for subscribers before publishing"),
-    opt("scenario", Some("NAME|FILE.toml"), "overtaking", "a built-in scenario (overtaking, overtake-right, abort, blocked, noisy, cut-in, cut-in-swerve, rural-wait, rural-pull-out, crossing-yield, crossing-drive, merge-let-in, merge-block; `tscx library` says which model each is for) or a scenario file"),
+    opt("scenario", Some("NAME|FILE.toml"), "overtaking", "a built-in scenario (`tscx library` lists each with its model; the default is overtaking) or a scenario file"),
     opt("duration", Some("S"), "5", "seconds to simulate"),
     opt("seed", Some("N"), "7", "seed of the simulator's noise"),
     short(opt("out", Some("FILE|DIR"), "out", "where to write"), 'o'),

@@ -54,17 +54,36 @@ pub fn spec_json(model: &Model, scenario: &Scenario) -> serde_json::Value {
         .zip(&model.symbols.role_colours)
         .filter_map(|(r, c)| c.as_ref().map(|c| (r.name.clone(), c.clone().into())))
         .collect();
+    // Each road class's lane lines, from right to left: the page draws the road from them.
+    let roads: serde_json::Map<String, serde_json::Value> = (model.classes.iter())
+        .filter(|c| !c.lanes.is_empty())
+        .map(|c| {
+            let mut lines: Vec<&str> = Vec::new();
+            for l in &c.lanes {
+                for a in [l.lo, l.hi] {
+                    let name = c.attrs[a.0].name.as_str();
+                    if !lines.contains(&name) {
+                        lines.push(name);
+                    }
+                }
+            }
+            (c.name.clone(), json!(lines))
+        })
+        .collect();
     json!({
         "scenario": {"name": scenario.name, "description": scenario.description, "duration": scenario.duration},
         "colours": colours,
+        "roads": roads,
         "explanations": explanations,
     })
 }
 
-/// A frame for the bird's-eye view: vehicles (objects with a position) and the road.
+/// A frame for the bird's-eye view: vehicles (objects with a position) and the objects
+/// without one (the road, with its lane lines by name: the page knows each road class's
+/// lines from the spec).
 pub fn frame_json(f: &Frame) -> String {
     let mut objects = Vec::new();
-    let mut road = serde_json::Value::Null;
+    let mut fixed = Vec::new();
     for o in &f.objects {
         let num = |k: &str| match o.get(k) {
             Some(Value::Num(n)) => Some(n),
@@ -72,12 +91,18 @@ pub fn frame_json(f: &Frame) -> String {
         };
         let on = |k: &str| o.get(k) == Some(Value::Bool(true));
         if let Some(Value::Vec2(x, y)) = o.get("pos") {
-            objects.push(json!({"id": o.id, "x": x, "y": y, "v": num("v").unwrap_or(0.0), "l": on("indicators_left"), "r": on("indicators_right")}));
-        } else if let (Some(r), Some(m), Some(l)) = (num("yR"), num("yM"), num("yL")) {
-            road = json!({"yR": r, "yM": m, "yL": l});
+            objects.push(json!({"id": o.id, "class": o.class, "x": x, "y": y, "v": num("v").unwrap_or(0.0), "l": on("indicators_left"), "r": on("indicators_right"), "siren": on("siren")}));
+        } else {
+            let values: serde_json::Map<String, serde_json::Value> = (o.attrs.iter())
+                .filter_map(|(k, v)| match v {
+                    Value::Num(n) => Some((k.clone(), json!(n))),
+                    _ => None,
+                })
+                .collect();
+            fixed.push(json!({"id": o.id, "class": o.class, "values": values}));
         }
     }
-    json!({"t": f.t, "objects": objects, "road": road}).to_string()
+    json!({"t": f.t, "objects": objects, "fixed": fixed}).to_string()
 }
 
 /// The page's server on `--bind`:`--port`, in a thread of its own: the hub to publish

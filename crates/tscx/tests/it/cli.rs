@@ -365,11 +365,74 @@ fn the_library_lists_its_models_and_each_is_a_builtin_spec() {
         let scenarios = m["scenarios"].as_array().expect("scenarios");
         assert!(!scenarios.is_empty());
         for s in scenarios {
-            assert!(
-                !s["outcomes"].as_array().expect("outcomes").is_empty(),
-                "{s}"
-            );
+            let outcomes = s["outcomes"].as_array().expect("outcomes");
+            assert!(!outcomes.is_empty(), "{s}");
+            // The demo, headless, gives every outcome the library declares.
+            let name = s["name"].as_str().expect("name");
+            let (debounce, hysteresis) = (s["debounce"].to_string(), s["hysteresis"].to_string());
+            let (code, out, err) = tscx(&[
+                "demo",
+                "--headless",
+                "--spec",
+                builtin,
+                "--scenario",
+                name,
+                "--debounce",
+                &debounce,
+                "--hysteresis",
+                &hysteresis,
+            ]);
+            assert_eq!(code, 0, "{builtin} / {name}: {err}");
+            for o in outcomes {
+                let (kind, by) = (o["kind"].as_str().unwrap(), o["manoeuvre"].as_str());
+                if let Some(by) = by.filter(|_| kind != "none") {
+                    let line = format!("{kind}: {by}");
+                    assert!(
+                        out.contains(&line),
+                        "{builtin} / {name}: no `{line}` in {out}"
+                    );
+                }
+            }
         }
+        // Its pictures, and the report of its first scenario's drive.
+        let dir = crate::common::temp(&format!("library-{}", m["name"].as_str().unwrap()));
+        let pictures = dir.join("pictures");
+        let (code, _, err) = tscx(&["render", builtin, "--out", pictures.to_str().unwrap()]);
+        assert_eq!(code, 0, "{builtin}: {err}");
+        let explanations = std::fs::read_dir(&pictures)
+            .unwrap()
+            .filter(|e| {
+                let n = e.as_ref().unwrap().file_name();
+                n.to_string_lossy().starts_with("explanation-")
+            })
+            .count();
+        assert!(explanations >= 1, "{builtin}: no explanation pictures");
+        let first = scenarios[0]["name"].as_str().unwrap();
+        let drive = dir.join("drive.jsonl");
+        let report = dir.join("report.html");
+        let (code, _, err) = tscx(&[
+            "simulate",
+            "--scenario",
+            first,
+            "--out",
+            drive.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{first}: {err}");
+        let (code, _, err) = tscx(&[
+            "report",
+            builtin,
+            "--input",
+            drive.to_str().unwrap(),
+            "--out",
+            report.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{builtin} / {first}: {err}");
+        let html = std::fs::read_to_string(&report).unwrap();
+        let shown = scenarios[0]["outcomes"][0]["explanation"].as_str().unwrap();
+        assert!(
+            html.contains(shown),
+            "{builtin}: the report lacks `{shown}`"
+        );
     }
     let (code, out, _) = tscx(&["library"]);
     assert_eq!(code, 0);
