@@ -8,6 +8,7 @@ pub mod mapping;
 pub mod road;
 pub mod scan;
 pub mod shape;
+pub mod ship;
 pub mod write;
 
 use std::io::BufRead;

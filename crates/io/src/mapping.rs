@@ -26,6 +26,8 @@ struct FileSpec {
     objects: BTreeMap<String, ObjectSpec>,
     #[serde(default)]
     map: Option<crate::road::MapSpec>,
+    #[serde(default)]
+    own_ship: Option<crate::ship::OwnShipSpec>,
 }
 
 fn default_time() -> String {
@@ -143,6 +145,8 @@ pub struct Mapping {
     default_stale: f64,
     /// The `[map]` table, if the positions are in an OpenDRIVE map's frame.
     pub map: Option<crate::road::MapSpec>,
+    /// The `[own_ship]` table, if the positions are latitudes and longitudes.
+    pub own_ship: Option<crate::ship::OwnShipSpec>,
 }
 
 /// What a number in a mapping file must be, so that data can be read with it. The CSV and
@@ -260,6 +264,12 @@ impl Mapping {
                 }
             }
         }
+        if spec.map.is_some() && spec.own_ship.is_some() {
+            return Err(err(
+                locate(text, "own_ship"),
+                "a mapping has either a [map] table (positions on an OpenDRIVE map) or an [own_ship] table (latitudes and longitudes at sea), not both".into(),
+            ));
+        }
         if !spec.objects.is_empty() && !spec.objects.contains_key(&spec.ego) {
             let names: Vec<&str> = spec.objects.keys().map(String::as_str).collect();
             return Err(err(
@@ -373,6 +383,7 @@ impl Mapping {
             feeds,
             default_stale,
             map: spec.map,
+            own_ship: spec.own_ship,
         })
     }
 }

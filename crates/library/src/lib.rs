@@ -171,6 +171,35 @@ pub const MODELS: &[Model] = &[
         ],
     },
     Model {
+        name: "colreg",
+        description: "two vessels meeting at sea (COLREG): head-on, crossing from starboard, being overtaken; alter to starboard or give way, never to port, never stand on when required to give way",
+        path: "examples/library/colreg.tsc",
+        spec: include_str!("../../../examples/library/colreg.tsc"),
+        cases: &[
+            case(
+                "colreg-head-on",
+                &[("head_on", "expectable", "starboard_turn")],
+            ),
+            case(
+                "colreg-head-on-stand-on",
+                &[("head_on", "unexpectable", "stand_on_head_on")],
+            ),
+            case("colreg-crossing", &[("crossing", "expectable", "give_way")]),
+            case(
+                "colreg-crossing-stand-on",
+                &[("crossing", "unexpectable", "stand_on_crossing")],
+            ),
+            case(
+                "colreg-overtaken",
+                &[("being_overtaken", "expectable", "keep_course")],
+            ),
+            case(
+                "colreg-overtaken-alter",
+                &[("being_overtaken", "unexpectable", "alter_while_overtaken")],
+            ),
+        ],
+    },
+    Model {
         name: "merge",
         description: "a car from a lane that ends (an on-ramp) signals to merge ahead of the AV: let it in, never speed up to block it or stop in the lane",
         path: "examples/library/merge.tsc",

@@ -42,6 +42,7 @@ impl Dim {
             (1, 0) => "a length".into(),
             (0, 1) => "a time".into(),
             (1, -1) => "a speed".into(),
+            (0, -1) => "a rate (per second, as rad/s)".into(),
             (1, -2) => "an acceleration".into(),
             (l, t) => format!("m^{l}·s^{t}"),
         }
@@ -60,6 +61,16 @@ const UNITS: &[(&str, f64, Dim)] = &[
     ("h", 3600.0, Dim::TIME),
     ("rad", 1.0, Dim::NONE),
     ("deg", std::f64::consts::PI / 180.0, Dim::NONE),
+    // At sea: the nautical mile and the knot (a nautical mile an hour).
+    ("nmi", 1852.0, Dim::LENGTH),
+    (
+        "kn",
+        1852.0 / 3600.0,
+        Dim {
+            length: 1,
+            time: -1,
+        },
+    ),
 ];
 
 /// The names of the units a spec or mapping may use.
@@ -136,7 +147,7 @@ pub fn data_factor(unit: &str, ty: crate::Type, declared: Option<&str>) -> Resul
 pub fn is_si(num: &str, den: Option<&str>) -> bool {
     matches!(
         (num, den),
-        ("m", None) | ("s", None) | ("rad", None) | ("m", Some("s"))
+        ("m", None) | ("s", None) | ("rad", None) | ("m", Some("s")) | ("rad", Some("s"))
     )
 }
 

@@ -12,6 +12,9 @@
 use serde::Deserialize;
 use tscx_model::frame::{Frame, Object, Value};
 
+pub mod sea;
+pub use sea::{Colreg, VesselSpec};
+
 /// The width of each of the road's two lanes, metres.
 pub const LANE_WIDTH: f64 = 3.5;
 /// The road's line anchors: right edge, centre line, left edge.
@@ -92,6 +95,30 @@ pub const BUILTIN: &[(&str, &str)] = &[
         include_str!("../../../examples/scenarios/rescue-lane-left.toml"),
     ),
     (
+        "colreg-head-on",
+        include_str!("../../../examples/scenarios/colreg-head-on.toml"),
+    ),
+    (
+        "colreg-head-on-stand-on",
+        include_str!("../../../examples/scenarios/colreg-head-on-stand-on.toml"),
+    ),
+    (
+        "colreg-crossing",
+        include_str!("../../../examples/scenarios/colreg-crossing.toml"),
+    ),
+    (
+        "colreg-crossing-stand-on",
+        include_str!("../../../examples/scenarios/colreg-crossing-stand-on.toml"),
+    ),
+    (
+        "colreg-overtaken",
+        include_str!("../../../examples/scenarios/colreg-overtaken.toml"),
+    ),
+    (
+        "colreg-overtaken-alter",
+        include_str!("../../../examples/scenarios/colreg-overtaken-alter.toml"),
+    ),
+    (
         "overtake-right",
         include_str!("../../../examples/scenarios/overtake-right.toml"),
     ),
@@ -138,6 +165,10 @@ pub struct Scenario {
     /// The other vehicles.
     #[serde(default)]
     pub vehicles: Vec<VehicleSpec>,
+    /// At sea instead of on a road: the other vessels (ego is then the own ship, and
+    /// frames are in its frame: [`sea`]).
+    #[serde(default)]
+    pub vessels: Vec<VesselSpec>,
     /// Drive on a road of an OpenDRIVE map: frames then carry map-frame positions.
     #[serde(default)]
     pub map: Option<MapPlacement>,
@@ -261,6 +292,9 @@ pub struct Start {
     pub lane: Lane,
     /// Speed, m/s.
     pub v: f64,
+    /// At sea: the own ship's course, degrees clockwise from north.
+    #[serde(default)]
+    pub course: f64,
 }
 
 fn right() -> Lane {
@@ -308,6 +342,14 @@ pub struct Policy {
     pub rescue_lane: RescueLane,
     /// How far behind an emergency vehicle with its siren on is heard, m.
     pub rescue_distance: f64,
+    /// At sea: what the own ship does in an encounter (`comply`, `port`, `stand-on`).
+    pub colreg: Colreg,
+    /// At sea: the range within which the own ship acts on an encounter, m.
+    pub act_range: f64,
+    /// At sea: how far it alters course, degrees.
+    pub alteration: f64,
+    /// At sea: how fast it turns, degrees per second.
+    pub turn_rate: f64,
 }
 
 /// The AV's answer to an emergency vehicle from behind.
@@ -352,6 +394,10 @@ impl Default for Policy {
             kerb: 2.0,
             rescue_lane: RescueLane::Aside,
             rescue_distance: 150.0,
+            colreg: Colreg::Comply,
+            act_range: 2000.0,
+            alteration: 60.0,
+            turn_rate: 1.5,
         }
     }
 }
@@ -524,6 +570,39 @@ impl Scenario {
         if !(p.rescue_distance.is_finite() && p.rescue_distance > 0.0) {
             return bad("policy.rescue_distance must be positive".into());
         }
+        if !s.vessels.is_empty() {
+            if !s.vehicles.is_empty() || !s.pedestrians.is_empty() || s.map.is_some() {
+                return bad(
+                    "a scenario at sea (vessels) has no vehicles, pedestrians or map".into(),
+                );
+            }
+            for (what, v) in [
+                ("act_range", p.act_range),
+                ("alteration", p.alteration),
+                ("turn_rate", p.turn_rate),
+            ] {
+                if !(v.is_finite() && v > 0.0) {
+                    return bad(format!("policy.{what} must be positive"));
+                }
+            }
+            let mut seen = vec!["ego"];
+            for v in &s.vessels {
+                if seen.contains(&v.id.as_str()) {
+                    return bad(format!(
+                        "vessel id `{}` is used twice (or is reserved)",
+                        v.id
+                    ));
+                }
+                let numbers = [v.x, v.y, v.v, v.course];
+                if !(numbers.iter().all(|n| n.is_finite()) && v.v >= 0.0) {
+                    return bad(format!(
+                        "vessel `{}`: x, y, v and course must be numbers, v ≥ 0",
+                        v.id
+                    ));
+                }
+                seen.push(&v.id);
+            }
+        }
         let mut ids = vec!["ego"];
         for v in &s.vehicles {
             if ids.contains(&v.id.as_str()) || v.id == "road" {
@@ -664,6 +743,8 @@ enum Phase {
 /// A running simulation: call [`Simulation::next_frame`] until it returns `None`.
 pub struct Simulation {
     scenario: Scenario,
+    /// At sea: the vessels, in place of the road's vehicles.
+    sea: Option<sea::Sea>,
     vehicles: Vec<Vehicle>,
     /// Each pedestrian's (x, y).
     walkers: Vec<(f64, f64)>,
@@ -725,7 +806,21 @@ impl Simulation {
         }
         let seed = seed.unwrap_or(scenario.seed);
         let walkers = scenario.pedestrians.iter().map(|p| (p.x, p.y)).collect();
+        let sea = (!scenario.vessels.is_empty()).then(|| {
+            sea::Sea::new(
+                sea::OwnShip {
+                    v: scenario.ego.v,
+                    course: scenario.ego.course,
+                    colreg: p.colreg,
+                    act_range: p.act_range,
+                    alteration: p.alteration,
+                    turn_rate: p.turn_rate,
+                },
+                &scenario.vessels,
+            )
+        });
         Simulation {
+            sea,
             scenario,
             vehicles,
             walkers,
@@ -768,6 +863,11 @@ impl Simulation {
     }
 
     fn frame(&mut self, t: f64) -> Frame {
+        if let Some(sea) = &self.sea {
+            let mut f = sea.frame(t);
+            f.t = (t * 1e6).round() / 1e6;
+            return f;
+        }
         let sigma = self.scenario.noise.position;
         let mut objects = Vec::with_capacity(self.vehicles.len() + 1);
         for k in 0..self.vehicles.len() {
@@ -959,6 +1059,11 @@ impl Simulation {
     }
 
     fn step(&mut self, dt: f64) {
+        if let Some(sea) = &mut self.sea {
+            sea.step(dt);
+            self.t += dt;
+            return;
+        }
         let t = self.t;
         let p = self.scenario.policy.clone();
         // Accelerations first, from the state at t.

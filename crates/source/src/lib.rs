@@ -12,6 +12,7 @@ use std::io::BufRead;
 use std::path::Path;
 
 use tscx_io::road::{MapSpec, RoadStage};
+use tscx_io::ship::ShipStage;
 use tscx_io::{Format, Input, Mapping, Next};
 use tscx_model::frame::Frame;
 use tscx_model::layout::{Layout, SlotFrame};
@@ -163,10 +164,12 @@ enum Kind {
     },
 }
 
-/// An open source of frames, with the road stage of its mapping's map if it has one.
+/// An open source of frames, with the road stage of its mapping's map if it has one, or
+/// the own-ship stage of a mapping of latitudes and longitudes.
 pub struct Source {
     kind: Kind,
     road: Option<Box<RoadStage>>,
+    ship: Option<Box<ShipStage>>,
 }
 
 impl Source {
@@ -239,12 +242,21 @@ impl Source {
                     }
                     None => None,
                 };
+                let ship = match &mapping.own_ship {
+                    Some(spec) => Some(Box::new(
+                        ShipStage::new(spec, model, layout, map_path, &text)
+                            .map_err(SourceError::Mapping)?,
+                    )),
+                    None => None,
+                };
                 let input =
                     Input::csv(reader, mapping, layout).map_err(|error| SourceError::Open {
                         input: input.to_string(),
                         error,
                     })?;
-                Ok(Source::lines(input, road))
+                let mut source = Source::lines(input, road);
+                source.ship = ship;
+                Ok(source)
             }
         }
     }
@@ -253,6 +265,7 @@ impl Source {
         Source {
             kind: Kind::Lines(Box::new(input)),
             road,
+            ship: None,
         }
     }
 
@@ -270,8 +283,13 @@ impl Source {
     /// The next frame with the road stage applied.
     pub fn next(&mut self, layout: &Layout, frame: &mut SlotFrame) -> Result<Read, SourceError> {
         let read = self.next_raw(layout, frame)?;
-        if let (Read::Frame { .. }, Some(road)) = (&read, &self.road) {
-            road.apply(frame);
+        if let Read::Frame { .. } = &read {
+            if let Some(road) = &self.road {
+                road.apply(frame);
+            }
+            if let Some(ship) = &self.ship {
+                ship.apply(frame);
+            }
         }
         Ok(read)
     }
@@ -472,6 +490,7 @@ fn open_bag(options: &Options, model: &Model, input: &str) -> Result<Source, Sou
             last: None,
         },
         road,
+        ship: None,
     })
 }
 
@@ -491,6 +510,7 @@ fn open_live(options: &Options, model: &Model) -> Result<Source, SourceError> {
             last: None,
         },
         road,
+        ship: None,
     })
 }
 
