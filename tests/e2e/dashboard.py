@@ -13,7 +13,9 @@ first.
 Last, a model of the explanation library on the simulator's three-lane road
 (`--spec builtin:rescue-lane --scenario rescue-lane`): the page must draw the road's four
 lane lines, show the rescue-lane explanation while the ambulance comes up, and draw it
-with its siren; a third screenshot.
+with its siren; a third screenshot. And the COLREG model at sea
+(`--spec builtin:colreg --scenario colreg-head-on`): the page must draw the plot round
+the own ship and show the head-on explanation; a fourth screenshot.
 
 usage: dashboard.py TSCX_BINARY SCREENSHOT.png
 Needs only Python's standard library, chromium and chromium-driver (Debian packages).
@@ -45,6 +47,7 @@ def main():
     root, ext = os.path.splitext(shot)
     replayed(tscx, f"{root}-replay{ext}")
     three_lanes(tscx, f"{root}-rescue-lane{ext}")
+    at_sea(tscx, f"{root}-colreg{ext}")
 
 
 def session_for(demo_port, driver_port, profile):
@@ -170,6 +173,58 @@ def three_lanes(tscx, shot):
         assert not errors, f"console errors: {errors}"
         print(f"dashboard, three lanes: four lane lines, rescue_lane_middle shown with the "
               f"ambulance {seen[3]:.1f} m behind; screenshot {shot} ({len(png)} bytes); no console errors")
+    finally:
+        if session:
+            try:
+                call(base, "DELETE", f"/session/{session}")
+            except OSError:
+                pass
+        driver.kill()
+        demo.kill()
+        shutil.rmtree(profile, ignore_errors=True)
+
+
+def at_sea(tscx, shot):
+    demo_port, driver_port = free_port(), free_port()
+    profile = tempfile.mkdtemp(prefix="tscx-chromium-")
+    demo = subprocess.Popen([tscx, "demo", "--speed", "20", "--port", str(demo_port),
+                             "--spec", "builtin:colreg", "--scenario", "colreg-head-on"],
+                            stdout=subprocess.PIPE, text=True)
+    driver = subprocess.Popen(["chromedriver", f"--port={driver_port}"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    session = None
+    base = f"http://127.0.0.1:{driver_port}"
+    try:
+        first = demo.stdout.readline()
+        assert f"http://127.0.0.1:{demo_port}/" in first, first
+        base, session = session_for(demo_port, driver_port, profile)
+        s = f"/session/{session}"
+        probe = ("const st = window.tscx.state, f = st.frame;"
+                 "if (!f || !st.spec) return null;"
+                 "const t = f.objects.find((o) => o.id === 'tanker');"
+                 "const seen = [f.t, st.spec.sea, document.getElementById('now').dataset.explanation,"
+                 " t ? t.course : null, t ? t.x : null];"
+                 "if (seen[2] === 'head_on') window.tscx.pause();"
+                 "return seen;")
+        deadline = time.time() + 60
+        seen = None
+        while time.time() < deadline:
+            seen = call(base, "POST", s + "/execute/sync", {"script": probe, "args": []})["value"]
+            if seen and seen[2] == "head_on":
+                break
+            time.sleep(0.1)
+        assert seen and seen[2] == "head_on", f"the head-on meeting is never explained: {seen}"
+        assert seen[1] is True, f"the page does not know it is at sea: {seen}"
+        assert seen[3] is not None and abs(seen[3] - 3.14159) < 0.11, f"not a reciprocal course: {seen}"
+        assert seen[4] is not None and 1500 < seen[4] <= 3000, f"the tanker is not ahead within range: {seen}"
+        png = base64.b64decode(call(base, "GET", s + "/screenshot")["value"])
+        with open(shot, "wb") as f:
+            f.write(png)
+        logs = call(base, "POST", s + "/se/log", {"type": "browser"})["value"]
+        errors = [l for l in logs if l.get("level") == "SEVERE"]
+        assert not errors, f"console errors: {errors}"
+        print(f"dashboard, at sea: head_on shown with the tanker {seen[4]:.0f} m ahead on a "
+              f"reciprocal course; screenshot {shot} ({len(png)} bytes); no console errors")
     finally:
         if session:
             try:

@@ -242,6 +242,10 @@ function drawRoad() {
   }
   const ego = f.objects.find((o) => o.id === "ego") || f.objects[0];
   if (!ego) return;
+  if (state.spec && state.spec.sea) {
+    drawSea(ctx, W, H, f, ego);
+    return;
+  }
   const x0 = ego.x - 25, x1 = ego.x + 55;
   const sx = W / (x1 - x0);
   const lines = roadLines(f);
@@ -270,6 +274,46 @@ function drawRoad() {
     }
   }
   drawCars(ctx, f, sx, sy, (c) => [X(c.x), Y(c.y)]);
+}
+
+// At sea: a plot round the own ship, its heading to the right and port up, with range
+// rings every kilometre; each vessel as a hull on its course (relative to ours) with a
+// course vector, its name and speed in knots.
+function drawSea(ctx, W, H, f, ego) {
+  ctx.fillStyle = "#dbeaf6";
+  ctx.fillRect(0, 0, W, H);
+  const cx = W * 0.35, cy = H / 2;
+  const s = (H / 2 - 12) / 2000;  // 2 km to the top and bottom edges
+  const name = state.active[state.active.length - 1];
+  const other = name && state.bindings[name] && state.bindings[name].other;
+  ctx.strokeStyle = "#a9c6e2"; ctx.lineWidth = 1; ctx.fillStyle = "#5b7a99";
+  ctx.font = "12px system-ui, sans-serif";
+  for (let km = 1; km <= 5; km++) {
+    ctx.beginPath(); ctx.arc(cx, cy, km * 1000 * s, 0, 2 * Math.PI); ctx.stroke();
+    ctx.fillText(`${km} km`, cx + km * 1000 * s + 3, cy - 4);
+  }
+  ctx.setLineDash([6, 5]);
+  ctx.beginPath(); ctx.moveTo(0, cy); ctx.lineTo(W, cy); ctx.stroke();
+  ctx.setLineDash([]);
+  const roles = state.spec ? state.spec.colours : {};
+  for (const c of f.objects) {
+    const isEgo = c.id === ego.id;
+    const x = cx + (c.x - ego.x) * s, y = cy - (c.y - ego.y) * s;
+    const heading = isEgo ? 0 : (typeof c.course === "number" ? c.course : 0);
+    const fill = isEgo ? colour(roles.ego, COLOURS.blue) : c.id === other ? colour(roles.other, COLOURS.red) : COLOURS.grey;
+    ctx.save();
+    ctx.translate(x, y); ctx.rotate(heading);
+    ctx.strokeStyle = "#1d2330"; ctx.lineWidth = 1.5;
+    ctx.beginPath(); ctx.moveTo(14, 0); ctx.lineTo(14 + 4 * c.v, 0); ctx.stroke();
+    ctx.fillStyle = fill;
+    ctx.beginPath();
+    ctx.moveTo(-14, -6); ctx.lineTo(4, -6); ctx.quadraticCurveTo(12, -6, 14, 0);
+    ctx.quadraticCurveTo(12, 6, 4, 6); ctx.lineTo(-14, 6); ctx.closePath();
+    ctx.fill(); ctx.stroke();
+    ctx.restore();
+    ctx.fillStyle = "#1d2330"; ctx.font = "bold 13px system-ui, sans-serif";
+    ctx.fillText(`${c.id}  ${(c.v / 0.514444).toFixed(1)} kn`, x - 14, y + 22);
+  }
 }
 
 // The cars, the distance to the car the explanation is about, and the indicators; `at`
@@ -377,7 +421,9 @@ function drawTimeline() {
     }
   }
   const axisY = top + rows.length * rowH + 14;
-  for (let s = 0; s <= T; s += T > 60 ? 10 : 5) {
+  // About a dozen ticks, on round numbers of seconds.
+  const tick = [5, 10, 20, 30, 60, 120, 300, 600].find((d) => T / d <= 14) || 1200;
+  for (let s = 0; s <= T; s += tick) {
     parts.push(`<text x="${X(s) - 6}" y="${axisY}" font-size="12" fill="#5d6778">${s}</text>`);
   }
   parts.push(`<line x1="${X(state.now)}" x2="${X(state.now)}" y1="${top}" y2="${top + rows.length * rowH}" stroke="#d1242f" stroke-width="2"/>`);
@@ -398,6 +444,10 @@ async function start() {
   const spec = await (await fetch("/api/spec")).json();
   state.spec = spec;
   state.duration = spec.scenario ? spec.scenario.duration : 30;
+  // At sea the automated vehicle is a ship.
+  if (spec.sea) {
+    for (const el of document.querySelectorAll(".label, h2")) el.textContent = el.textContent.replace("the car", "our ship").replace("The car", "Our ship");
+  }
   for (const e of spec.explanations) state.byName[e.name] = e;
   document.getElementById("scenario").textContent = spec.scenario ? `${spec.replay ? "replay" : "scenario"}: ${spec.scenario.name}` : "";
   // A recording can be scrubbed: the replay starts over at the time chosen.

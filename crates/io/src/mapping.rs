@@ -187,18 +187,25 @@ pub fn locate_key(text: &str, key: &str) -> Option<(usize, usize)> {
 }
 
 fn locate(text: &str, key: &str) -> Option<(usize, usize)> {
+    // Not in a comment: a `#` earlier on the line (mapping values hold no `#`).
+    let code = |i: usize| {
+        let line = text[..i].rfind('\n').map_or(0, |n| n + 1);
+        !text[line..i].contains('#')
+    };
     let quoted = format!("\"{key}\"");
-    text.find(&quoted)
-        .or_else(|| {
-            text.match_indices(key).find_map(|(i, _)| {
-                let before = text[..i].chars().next_back();
-                let after = text[i + key.len()..].chars().next();
-                let boundary =
-                    |c: Option<char>| c.is_none_or(|c| !(c.is_alphanumeric() || c == '_'));
-                (boundary(before) && boundary(after)).then_some(i)
-            })
+    (text
+        .match_indices(&quoted)
+        .map(|(i, _)| i)
+        .find(|&i| code(i)))
+    .or_else(|| {
+        text.match_indices(key).find_map(|(i, _)| {
+            let before = text[..i].chars().next_back();
+            let after = text[i + key.len()..].chars().next();
+            let boundary = |c: Option<char>| c.is_none_or(|c| !(c.is_alphanumeric() || c == '_'));
+            (boundary(before) && boundary(after) && code(i)).then_some(i)
         })
-        .map(|i| position(text, i))
+    })
+    .map(|i| position(text, i))
 }
 
 impl Mapping {

@@ -171,6 +171,14 @@ mod tests {
             Err(UnknownUnit("furlong".to_string()))
         );
         assert_eq!(parse_written("km/h"), parse("km", Some("h")));
+        // At sea: a knot is a nautical mile (1852 m) an hour; AIS rates of turn are in
+        // degrees a minute, a rate like rad/s.
+        let (f, d) = parse("kn", None).unwrap();
+        assert!((f - 0.514_444).abs() < 1e-6 && d == Dim::LENGTH.per(Dim::TIME));
+        let (f, d) = parse_written("deg/min").unwrap();
+        assert!((f - std::f64::consts::PI / 10_800.0).abs() < 1e-15);
+        assert_eq!(d, Dim::NONE.per(Dim::TIME));
+        assert!(is_si("rad", Some("s")));
         assert!(is_si("m", Some("s")) && !is_si("km", Some("h")));
     }
 }

@@ -33,6 +33,8 @@ pub(crate) struct NodeLayout {
     pub road_bottom: f64,
     /// The clauses no symbol shows, in words.
     pub list: Vec<String>,
+    /// Open water, not a road: the objects are ships placed round ego by bearing.
+    pub sea: bool,
 }
 
 impl NodeLayout {
@@ -71,6 +73,7 @@ impl NodeLayout {
                 y: 0.0,
                 band,
                 boxed,
+                heading: 0.0,
             });
         }
 
@@ -121,6 +124,10 @@ impl NodeLayout {
         }
         let road_bottom = line_y(0) + if shoulder { LANE_H * 0.9 } else { 0.0 };
         let list: Vec<String> = n.elements.iter().filter_map(|e| listed(model, e)).collect();
+        let ship = |r: RoleId| model.symbols.classes[model.roles[r.0].class.0].shape == "ship";
+        if road.is_none() && !placed.is_empty() && placed.iter().all(|p| ship(p.role)) {
+            return sea_layout(model, n, placed, width, top, list);
+        }
         let height = road_bottom + 22.0 + list.len() as f64 * LINE_TEXT + PAD;
         NodeLayout {
             top,
@@ -132,12 +139,173 @@ impl NodeLayout {
             height,
             road_bottom,
             list,
+            sea: false,
         }
     }
 
     /// The y of line anchor `k` (0 is the rightmost, drawn lowest).
     pub fn line_y(&self, k: i64) -> f64 {
         self.top + (self.n_lines - 1 - k) as f64 * LANE_H
+    }
+}
+
+/// The radius, on the canvas, at which ships stand round ego.
+pub(crate) const SEA_R: f64 = 92.0;
+
+/// Ships on open water: ego in the middle heading right (its course is 0), every other
+/// ship at the bearing, and heading on the relative course, that the node's clauses on
+/// its position and course allow: the first of a search over bearings (5° steps from the
+/// bow), ranges and courses (15° steps) that satisfies the most of those clauses. A
+/// picture, not a proof: the clauses are listed under it as well.
+fn sea_layout(
+    model: &Model,
+    n: &Node,
+    mut placed: Vec<Placed>,
+    width: f64,
+    top: f64,
+    list: Vec<String>,
+) -> NodeLayout {
+    let params = model.param_values();
+    let ego = RoleId(0); // roles[0] is ego
+    let (cx, cy) = (width / 2.0, top + SEA_R + 18.0);
+    let mut atoms = Vec::new();
+    for e in &n.elements {
+        flatten(&e.clause, &mut atoms);
+    }
+    for p in &mut placed {
+        if p.role == ego {
+            (p.x, p.y) = (cx - SEA_R * 0.15, cy);
+            continue;
+        }
+        // Scores of every (bearing, range, course), 5° and 15° steps.
+        const RANGES: [f64; 5] = [50.0, 200.0, 500.0, 1000.0, 2000.0];
+        let mut score = vec![[[0usize; 24]; RANGES.len()]; 72];
+        for (i, row) in score.iter_mut().enumerate() {
+            let b = (i as f64 * 5.0).to_radians();
+            for (j, range) in RANGES.iter().enumerate() {
+                for (k, cell) in row[j].iter_mut().enumerate() {
+                    let c = (k as f64 * 15.0).to_radians();
+                    let value = |v: &Var| match v {
+                        Var::Role(r, f) if *r == p.role || *r == ego => {
+                            let class = &model.classes[model.roles[r.0].class.0];
+                            let own = *r == ego;
+                            match (class.attrs[f.attr.0].name.as_str(), f.comp) {
+                                (_, Comp::X) => Some(if own { 0.0 } else { range * b.cos() }),
+                                (_, Comp::Y) => Some(if own { 0.0 } else { -range * b.sin() }),
+                                ("course", _) => Some(if own { 0.0 } else { c }),
+                                _ => None,
+                            }
+                        }
+                        _ => None,
+                    };
+                    *cell = (atoms.iter())
+                        .filter(|a| holds(a, &params, &value) == Some(true))
+                        .count();
+                }
+            }
+        }
+        let top_score = score.iter().flatten().flatten().copied().max().unwrap_or(0);
+        // The bearing deepest inside those that reach the top score, then its first range
+        // that does, then the course deepest inside the best ones there: a typical
+        // picture, not one on the edge of a sector.
+        let good_b: Vec<bool> = (score.iter())
+            .map(|row| row.iter().flatten().any(|&x| x == top_score))
+            .collect();
+        let i = deepest(&good_b);
+        let j = (0..RANGES.len())
+            .find(|&j| score[i][j].contains(&top_score))
+            .unwrap_or(0);
+        let good_c: Vec<bool> = score[i][j].iter().map(|&x| x == top_score).collect();
+        let k = deepest(&good_c);
+        // A course no clause speaks of is not drawn: the ship gets no heading.
+        let course = if good_c.iter().all(|&g| g) {
+            f64::NAN
+        } else {
+            (k as f64 * 15.0).to_radians()
+        };
+        let best = (top_score, (i as f64 * 5.0).to_radians(), course);
+        let (_, b, c) = best;
+        (p.x, p.y) = (cx + SEA_R * b.cos(), cy + SEA_R * b.sin());
+        p.heading = c;
+    }
+    let road_bottom = cy + SEA_R + 22.0;
+    let height = road_bottom + 22.0 + list.len() as f64 * LINE_TEXT + PAD;
+    NodeLayout {
+        top,
+        road: None,
+        placed,
+        n_lines: 0,
+        shoulder: false,
+        width,
+        height,
+        road_bottom,
+        list,
+        sea: true,
+    }
+}
+
+/// The index deepest inside a circular run of `true`s: farthest from the nearest
+/// `false` (the first index when all are `true` or none is).
+fn deepest(good: &[bool]) -> usize {
+    let n = good.len();
+    if good.iter().all(|&g| g) || !good.iter().any(|&g| g) {
+        return 0;
+    }
+    let depth = |i: usize| {
+        (0..n)
+            .find(|&d| !good[(i + d) % n] || !good[(i + n - d % n) % n])
+            .unwrap_or(n)
+    };
+    (0..n)
+        .filter(|&i| good[i])
+        .max_by_key(|&i| (depth(i), n - i))
+        .unwrap_or(0)
+}
+
+/// The conjuncts of a clause.
+fn flatten<'f>(f: &'f Formula, out: &mut Vec<&'f Formula>) {
+    match f {
+        Formula::And(fs) => fs.iter().for_each(|g| flatten(g, out)),
+        _ => out.push(f),
+    }
+}
+
+/// Whether a clause holds where `value` gives every variable it needs; `None` when it
+/// needs another.
+fn holds(f: &Formula, params: &[f64], value: &dyn Fn(&Var) -> Option<f64>) -> Option<bool> {
+    match f {
+        Formula::Cmp(a, op, b) => {
+            let (la, lb) = (a.linearize(params), b.linearize(params));
+            let side = |l: &tscx_model::formula::LinExpr| -> Option<f64> {
+                l.terms
+                    .iter()
+                    .try_fold(l.constant, |acc, (k, v)| Some(acc + k * value(v)?))
+            };
+            let (x, y) = (side(&la)?, side(&lb)?);
+            Some(match op {
+                CmpOp::Lt => x < y,
+                CmpOp::Le => x <= y,
+                CmpOp::Gt => x > y,
+                CmpOp::Ge => x >= y,
+                CmpOp::Eq => x == y,
+                CmpOp::Ne => x != y,
+            })
+        }
+        Formula::And(fs) => fs
+            .iter()
+            .try_fold(true, |acc, g| Some(acc && holds(g, params, value)?)),
+        Formula::Or(fs) => {
+            let parts: Vec<Option<bool>> = fs.iter().map(|g| holds(g, params, value)).collect();
+            if parts.contains(&Some(true)) {
+                Some(true)
+            } else if parts.iter().all(|p| *p == Some(false)) {
+                Some(false)
+            } else {
+                None
+            }
+        }
+        Formula::Not(g) => holds(g, params, value).map(|b| !b),
+        _ => None,
     }
 }
 
@@ -322,6 +490,9 @@ pub(crate) struct Placed {
     pub y: f64,
     pub band: (i64, i64),
     pub boxed: bool,
+    /// The way it heads on the canvas, radians clockwise from "right" (ego's course);
+    /// NaN when the node says nothing of it.
+    pub heading: f64,
 }
 
 /// The roles of a node that are drawn as symbols (they have a position).

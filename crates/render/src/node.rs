@@ -36,6 +36,7 @@ pub fn node(model: &Model, id: NodeId) -> Picture {
     s.open_group("node", &[("data-node", n.name.as_deref().unwrap_or(""))]);
     frame(&mut s, n, &l);
     road(&mut s, &l);
+    sea(&mut s, &l);
     nowhere_boxes(&mut s, model, n, &l);
     somewhere_boxes(&mut s, &l);
     velocities(&mut s, n, &l);
@@ -103,6 +104,42 @@ fn road(s: &mut Svg, l: &NodeLayout) {
             Text::new(10.0, MUTED),
             "anchor-name",
         );
+    }
+}
+
+/// Open water round ego, with a range ring at the radius the other ships stand on and
+/// ego's heading line (ahead is right, port is up).
+fn sea(s: &mut Svg, l: &NodeLayout) {
+    if !l.sea {
+        return;
+    }
+    let w = l.width - 2.0 * PAD;
+    let (top, bottom) = (l.top, l.road_bottom - 8.0);
+    s.rect(
+        Rect::new(PAD, top, w, bottom - top),
+        Paint::fill(SEA),
+        "sea",
+    );
+    let cy = (top + bottom) / 2.0 + 2.0;
+    let cx = l.width / 2.0;
+    s.circle((cx, cy), SEA_R, "none", SEA_RING, "range-ring");
+    s.line(
+        (PAD, cy),
+        (l.width - PAD, cy),
+        Stroke::new(SEA_RING, 1.0).dash("6,5"),
+        "heading-line",
+    );
+    for (at, label) in [
+        ((l.width - PAD - 4.0, cy - 5.0), "ahead"),
+        ((cx + 4.0, top + 13.0), "port"),
+        ((cx + 4.0, bottom - 5.0), "starboard"),
+    ] {
+        let t = if label == "ahead" {
+            Text::new(10.0, MUTED).end()
+        } else {
+            Text::new(10.0, MUTED)
+        };
+        s.text(at, label, t, "bearing-name");
     }
 }
 
@@ -247,6 +284,16 @@ fn symbols(s: &mut Svg, model: &Model, n: &Node, l: &NodeLayout) {
         let class = format!("symbol {}", sym.shape);
         if sym.shape == "person" {
             s.person((p.x, p.y), CAR_W, &fill, name, &class, name);
+        } else if sym.shape == "ship" {
+            s.ship(
+                (p.x, p.y),
+                (CAR_L, CAR_W * 0.8),
+                p.heading,
+                &fill,
+                name,
+                &class,
+                name,
+            );
         } else {
             s.car((p.x, p.y), (CAR_L, CAR_W), &fill, name, &class, name);
         }

@@ -17,6 +17,10 @@ pub mod palette {
     pub const ROAD: &str = "#eceef2";
     /// The shoulder beyond the last line anchor.
     pub const SHOULDER: &str = "#d9dce1";
+    /// Open water, where ships are drawn.
+    pub const SEA: &str = "#e3eff9";
+    /// Range rings round the own ship.
+    pub const SEA_RING: &str = "#b9d3ea";
     /// Grid lines of the report's figure.
     pub const GRID: &str = "#e6e9ee";
     /// The inside of a nowhere-box.

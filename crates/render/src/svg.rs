@@ -173,6 +173,81 @@ impl Svg {
         self.out.push_str("</g>\n");
     }
 
+    /// A ship seen from above, its bow to the right turned clockwise by `heading`
+    /// (radians), with its course vector ahead of the bow and its role name beside it.
+    #[allow(clippy::too_many_arguments)]
+    pub fn ship(
+        &mut self,
+        (cx, cy): (f64, f64),
+        (l, w): (f64, f64),
+        heading: f64,
+        fill: &str,
+        label: &str,
+        class: &str,
+        role: &str,
+    ) {
+        let (h, r) = (l / 2.0, w / 2.0);
+        if heading.is_nan() {
+            // No course known: a target as a radar shows one, without a vector.
+            let _ = write!(
+                self.out,
+                "<g class=\"{class}\" data-role=\"{}\" data-x=\"{cx:.1}\" data-y=\"{cy:.1}\"><circle cx=\"{cx:.1}\" cy=\"{cy:.1}\" r=\"{:.1}\" fill=\"{fill}\" stroke=\"{INK}\" stroke-width=\"1\"/>",
+                escape(role),
+                r + 3.0
+            );
+        } else {
+            self.ship_hull((cx, cy), (h, r), heading, fill, class, role);
+        }
+        if !label.is_empty() {
+            let _ = write!(
+                self.out,
+                "<text x=\"{cx:.1}\" y=\"{:.1}\" font-size=\"11\" fill=\"{INK}\" text-anchor=\"middle\" font-weight=\"bold\">{}</text>",
+                cy + r + 24.0,
+                escape(label)
+            );
+        }
+        self.out.push_str("</g>\n");
+    }
+
+    fn ship_hull(
+        &mut self,
+        (cx, cy): (f64, f64),
+        (h, r): (f64, f64),
+        heading: f64,
+        fill: &str,
+        class: &str,
+        role: &str,
+    ) {
+        let deg = heading.to_degrees();
+        let _ = write!(
+            self.out,
+            "<g class=\"{class}\" data-role=\"{}\" data-x=\"{cx:.1}\" data-y=\"{cy:.1}\" data-heading=\"{deg:.1}\"><g transform=\"rotate({deg:.1} {cx:.1} {cy:.1})\"><line x1=\"{:.1}\" y1=\"{cy:.1}\" x2=\"{:.1}\" y2=\"{cy:.1}\" stroke=\"{INK}\" stroke-width=\"1.5\"/><path d=\"M{:.1},{:.1} L{:.1},{:.1} L{:.1},{:.1} Z\" fill=\"{INK}\"/><path d=\"M{:.1},{:.1} L{:.1},{:.1} Q{:.1},{:.1} {:.1},{:.1} Q{:.1},{:.1} {:.1},{:.1} L{:.1},{:.1} Z\" fill=\"{fill}\" stroke=\"{INK}\" stroke-width=\"1\"/></g>",
+            escape(role),
+            cx + h,
+            cx + h + 30.0,
+            cx + h + 36.0,
+            cy,
+            cx + h + 28.0,
+            cy - 4.0,
+            cx + h + 28.0,
+            cy + 4.0,
+            cx - h,
+            cy - r,
+            cx + h * 0.3,
+            cy - r,
+            cx + h * 0.85,
+            cy - r,
+            cx + h,
+            cy,
+            cx + h * 0.85,
+            cy + r,
+            cx + h * 0.3,
+            cy + r,
+            cx - h,
+            cy + r,
+        );
+    }
+
     /// A car seen from above, driving to the right, with its role name on it.
     pub fn car(
         &mut self,

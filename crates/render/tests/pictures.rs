@@ -241,3 +241,60 @@ fn every_library_models_explanations_match_their_snapshots() {
         }
     }
 }
+
+#[test]
+fn ships_stand_round_ego_at_the_bearing_and_on_the_course_their_clauses_allow() {
+    let lib = tscx_library::model("colreg").expect("the COLREG model");
+    let m = load(&SourceFile::new(lib.path, lib.spec))
+        .model
+        .expect("the library's spec checks");
+    // data-x, data-y and data-heading of each role's symbol in a context's picture.
+    let placed = |situation: &str| {
+        let s = m.situations.iter().find(|s| s.name == situation).unwrap();
+        let svg = tscx_render::node(&m, s.node).svg;
+        assert!(
+            svg.contains("class=\"sea\""),
+            "{situation}: no open water drawn"
+        );
+        let attr = |g: &str, a: &str| -> f64 {
+            let at = g.find(&format!("{a}=\"")).map(|i| i + a.len() + 2);
+            at.and_then(|i| g[i..].split('"').next()?.parse().ok())
+                .unwrap_or(f64::NAN)
+        };
+        let of = |role: &str| {
+            let i = svg
+                .find(&format!("class=\"symbol ship\" data-role=\"{role}\""))
+                .unwrap_or_else(|| panic!("{situation}: no ship for {role}"));
+            let g = &svg[i..svg[i..].find('>').map_or(svg.len(), |j| i + j)];
+            (
+                attr(g, "data-x"),
+                attr(g, "data-y"),
+                attr(g, "data-heading"),
+            )
+        };
+        (of("ego"), of("other"))
+    };
+    // Head-on: the other ship ahead of ego on the heading line, coming towards it.
+    let (ego, other) = placed("head_on_sector");
+    assert_eq!(ego.2, 0.0, "ego heads right");
+    assert!(
+        other.0 > ego.0 && (other.1 - ego.1).abs() < 10.0,
+        "{other:?}"
+    );
+    assert!(
+        (other.2 - 180.0).abs() <= 6.0,
+        "reciprocal course: {other:?}"
+    );
+    // Crossing from starboard: below ego's heading line (starboard is drawn below),
+    // heading up the picture (to port).
+    let (ego, other) = placed("starboard_crossing");
+    assert!(other.1 > ego.1 + 20.0, "{other:?}");
+    assert!(
+        other.2 > 186.0 && other.2 < 340.0,
+        "crossing to port: {other:?}"
+    );
+    // Being overtaken: astern, on a course near ours.
+    let (ego, other) = placed("overtaken");
+    assert!(other.0 < ego.0, "{other:?}");
+    assert!(other.2 < 22.5 || other.2 > 337.5, "{other:?}");
+}

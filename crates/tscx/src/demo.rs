@@ -70,10 +70,13 @@ pub fn spec_json(model: &Model, scenario: &Scenario) -> serde_json::Value {
             (c.name.clone(), json!(lines))
         })
         .collect();
+    // At sea the page draws a plot round the own ship instead of a road.
+    let sea = model.symbols.classes[model.roles[0].class.0].shape == "ship";
     json!({
         "scenario": {"name": scenario.name, "description": scenario.description, "duration": scenario.duration},
         "colours": colours,
         "roads": roads,
+        "sea": sea,
         "explanations": explanations,
     })
 }
@@ -91,7 +94,7 @@ pub fn frame_json(f: &Frame) -> String {
         };
         let on = |k: &str| o.get(k) == Some(Value::Bool(true));
         if let Some(Value::Vec2(x, y)) = o.get("pos") {
-            objects.push(json!({"id": o.id, "class": o.class, "x": x, "y": y, "v": num("v").unwrap_or(0.0), "l": on("indicators_left"), "r": on("indicators_right"), "siren": on("siren")}));
+            objects.push(json!({"id": o.id, "class": o.class, "x": x, "y": y, "v": num("v").unwrap_or(0.0), "l": on("indicators_left"), "r": on("indicators_right"), "siren": on("siren"), "course": num("course")}));
         } else {
             let values: serde_json::Map<String, serde_json::Value> = (o.attrs.iter())
                 .filter_map(|(k, v)| match v {

@@ -52,6 +52,10 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         .ok_or_else(|| "simulate needs --out FILE (.jsonl, .csv or .mcap)".to_string())?;
     if out.ends_with(".mcap") {
         // A ROS 2 bag of the CARLA bridge's topics; read it back with examples/carla.toml.
+        // The bridge speaks of cars on roads: vessels have no topic there.
+        if !s.vessels.is_empty() {
+            return Err(format!("scenario `{}` is at sea: a ROS 2 bag is written with the CARLA bridge's topics, which have no vessels; write JSON Lines or CSV instead", s.name).into());
+        }
         let mut sim = tscx_sim::Simulation::new(s, c.seed);
         let name = sim.scenario().name.clone();
         let frames = std::iter::from_fn(|| sim.next_frame());

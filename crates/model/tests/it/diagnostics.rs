@@ -324,6 +324,13 @@ fn units_are_checked_and_converted() {
         "unknown-unit",
         "unknown unit `knot`",
         "knot",
+        "did you mean `kn`?",
+    );
+    one(
+        "class Boat { speed: real [parsec] }\n",
+        "unknown-unit",
+        "unknown unit `parsec`",
+        "parsec",
         "known unit names",
     );
     one(

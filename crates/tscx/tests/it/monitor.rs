@@ -199,6 +199,91 @@ fn the_highway_env_csv_goes_in_through_its_mapping() {
     );
 }
 
+/// `tscx monitor SPEC ARGS…` on a file.
+fn monitor_file(spec: &str, args: &[&str]) -> (i32, Vec<Value>, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_tscx"))
+        .args(["monitor", spec, "--format", "jsonl"])
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("tscx runs");
+    let events = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("not JSON ({e}): {l}")))
+        .collect();
+    (
+        out.status.code().unwrap_or(-1),
+        events,
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn an_ais_trace_goes_in_through_the_own_ship_frame_of_its_mapping() {
+    // Latitudes and longitudes, courses in degrees, speeds in knots, rates of turn in
+    // degrees a minute: the head-on meeting and the own ship's turn to starboard.
+    let (code, events, err) = monitor_file(
+        "builtin:colreg",
+        &[
+            "--input",
+            &fixture("ais/head-on.csv"),
+            "--map",
+            "examples/ais.toml",
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(entered(&events), ["head_on"]);
+    let enter = &of_kind(&events, "enter")[0];
+    assert_eq!(enter["binding"]["other"], "tanker");
+    // 4,000 m apart closing at 16 m/s: within 3,000 m after 62.5 s; reports every 2 s.
+    assert_eq!(enter["t"], 64.0);
+    let o = outcome(&events, "head_on");
+    assert_eq!(
+        (&o["kind"], &o["manoeuvre"]),
+        (&"expectable".into(), &"starboard_turn".into())
+    );
+    // The report at 80 s has a latitude off the globe: its positions are missing, the
+    // verdicts unknown, and monitoring goes on.
+    let unknown = of_kind(&events, "unknown");
+    assert!(!unknown.is_empty(), "{events:#?}");
+    assert_eq!(unknown[0]["t"], 80.0);
+    let missing: Vec<&str> = unknown[0]["missing"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m.as_str().unwrap())
+        .collect();
+    assert!(missing.contains(&"tanker.pos.y"), "{missing:?}");
+    // A mapping with both a map and an own-ship frame, or a course the spec lacks, is
+    // refused with its place.
+    let text = std::fs::read_to_string(root().join("examples/ais.toml")).unwrap();
+    let both = temp(
+        "both.toml",
+        format!("{text}\n[map]\nfile = \"x.xodr\"\n").as_bytes(),
+    );
+    let (code, _, err) = monitor_file(
+        "builtin:colreg",
+        &["--input", &fixture("ais/head-on.csv"), "--map", &both],
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("either a [map] table"), "{err}");
+    let heading = temp(
+        "heading.toml",
+        text.replace("course = \"course\"  ", "course = \"heading\" ")
+            .as_bytes(),
+    );
+    let (code, _, err) = monitor_file(
+        "builtin:colreg",
+        &["--input", &fixture("ais/head-on.csv"), "--map", &heading],
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("heading.toml:13:1")
+            && err.contains("no class of the spec has a real attribute `heading`"),
+        "{err}"
+    );
+}
+
 fn temp(name: &str, content: &[u8]) -> String {
     let dir = std::env::temp_dir().join(format!("tscx-monitor-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
