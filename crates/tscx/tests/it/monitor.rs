@@ -219,6 +219,62 @@ fn monitor_file(spec: &str, args: &[&str]) -> (i32, Vec<Value>, String) {
 }
 
 #[test]
+fn sumo_drives_of_the_library_road_models_give_their_contexts_and_outcomes() {
+    // Traces tscx did not write: SUMO's own vehicles (its car following, lane changes
+    // and bluelight device), steered through TraCI where the situation needs it
+    // (tests/fixtures/sumo/make_library.py), read through a mapping each.
+    for (model, trace, explanation, kind, manoeuvre, binding) in [
+        (
+            "cut-in",
+            "cut-in",
+            "cut_in",
+            "expectable",
+            "open_gap",
+            ("other", "cutter"),
+        ),
+        (
+            "merge",
+            "merge",
+            "merging",
+            "expectable",
+            "let_in",
+            ("other", "merger"),
+        ),
+        (
+            "rescue-lane",
+            "rescue-lane",
+            "rescue_lane_middle",
+            "expectable",
+            "aside_right",
+            ("ev", "ambulance"),
+        ),
+    ] {
+        let (code, events, err) = monitor_file(
+            &format!("builtin:{model}"),
+            &[
+                "--input",
+                &fixture(&format!("sumo/sumo-{trace}.csv")),
+                "--map",
+                &fixture(&format!("sumo/sumo-{trace}.toml")),
+            ],
+        );
+        assert_eq!(code, 0, "{model}: {err}");
+        assert_eq!(entered(&events), [explanation], "{model}: {events:#?}");
+        assert_eq!(
+            of_kind(&events, "enter")[0]["binding"][binding.0],
+            binding.1
+        );
+        let o = outcome(&events, explanation);
+        assert_eq!(o["kind"], kind, "{model}: {o}");
+        assert_eq!(o["manoeuvre"], manoeuvre, "{model}: {o}");
+        assert!(
+            o["lead_time"].as_f64().is_some_and(|l| l > 0.0),
+            "{model}: {o}"
+        );
+    }
+}
+
+#[test]
 fn an_ais_trace_goes_in_through_the_own_ship_frame_of_its_mapping() {
     // Latitudes and longitudes, courses in degrees, speeds in knots, rates of turn in
     // degrees a minute: the head-on meeting and the own ship's turn to starboard.
