@@ -220,35 +220,56 @@ fn monitor_file(spec: &str, args: &[&str]) -> (i32, Vec<Value>, String) {
 
 #[test]
 fn sumo_drives_of_the_library_road_models_give_their_contexts_and_outcomes() {
-    // Traces tscx did not write: SUMO's own vehicles (its car following, lane changes
-    // and bluelight device), steered through TraCI where the situation needs it
-    // (tests/fixtures/sumo/make_library.py), read through a mapping each.
-    for (model, trace, explanation, kind, manoeuvre, binding) in [
+    // Traces tscx did not write: SUMO's own vehicles (its car following, lane changes,
+    // opposite-direction overtaking, bluelight device and zebra crossings), steered
+    // through TraCI where the situation needs it (tests/fixtures/sumo/make_library.py),
+    // each read through its own mapping. Every outcome, in order, with the binding of
+    // the first explanation entered.
+    type Outcome = (&'static str, &'static str, &'static str);
+    let cases: [(&str, &str, (&str, &str), &[Outcome]); 6] = [
         (
             "cut-in",
             "cut-in",
-            "cut_in",
-            "expectable",
-            "open_gap",
             ("other", "cutter"),
+            &[("cut_in", "expectable", "open_gap")],
         ),
         (
             "merge",
             "merge",
-            "merging",
-            "expectable",
-            "let_in",
             ("other", "merger"),
+            &[("merging", "expectable", "let_in")],
         ),
         (
             "rescue-lane",
             "rescue-lane",
-            "rescue_lane_middle",
-            "expectable",
-            "aside_right",
             ("ev", "ambulance"),
+            &[("rescue_lane_middle", "expectable", "aside_right")],
         ),
-    ] {
+        (
+            "crossing",
+            "crossing",
+            ("walker", "walker"),
+            &[("pedestrian_crossing", "expectable", "yield")],
+        ),
+        // SUMO lets the AV through once the pedestrian has left its lane, while it is
+        // still on the road: what the model calls driving through.
+        (
+            "crossing",
+            "crossing-drive",
+            ("walker", "walker"),
+            &[("pedestrian_crossing", "unexpectable", "drive_through")],
+        ),
+        (
+            "rural-overtaking",
+            "rural",
+            ("oncoming", "truck"),
+            &[
+                ("oncoming_traffic", "expectable", "keep_behind"),
+                ("free_to_pass", "expectable", "pass"),
+            ],
+        ),
+    ];
+    for (model, trace, binding, want) in cases {
         let (code, events, err) = monitor_file(
             &format!("builtin:{model}"),
             &[
@@ -258,19 +279,30 @@ fn sumo_drives_of_the_library_road_models_give_their_contexts_and_outcomes() {
                 &fixture(&format!("sumo/sumo-{trace}.toml")),
             ],
         );
-        assert_eq!(code, 0, "{model}: {err}");
-        assert_eq!(entered(&events), [explanation], "{model}: {events:#?}");
+        assert_eq!(code, 0, "{trace}: {err}");
         assert_eq!(
             of_kind(&events, "enter")[0]["binding"][binding.0],
-            binding.1
+            binding.1,
+            "{trace}"
         );
-        let o = outcome(&events, explanation);
-        assert_eq!(o["kind"], kind, "{model}: {o}");
-        assert_eq!(o["manoeuvre"], manoeuvre, "{model}: {o}");
-        assert!(
-            o["lead_time"].as_f64().is_some_and(|l| l > 0.0),
-            "{model}: {o}"
-        );
+        let got: Vec<(String, String, String)> = of_kind(&events, "outcome")
+            .iter()
+            .map(|o| {
+                let s = |k: &str| o[k].as_str().unwrap_or("").to_string();
+                (s("explanation"), s("kind"), s("manoeuvre"))
+            })
+            .collect();
+        let want: Vec<(String, String, String)> = want
+            .iter()
+            .map(|(e, k, m)| (e.to_string(), k.to_string(), m.to_string()))
+            .collect();
+        assert_eq!(got, want, "{trace}");
+        for o in of_kind(&events, "outcome") {
+            assert!(
+                o["lead_time"].as_f64().is_some_and(|l| l > 0.0),
+                "{trace}: {o}"
+            );
+        }
     }
 }
 
