@@ -226,7 +226,14 @@ fn sumo_drives_of_the_library_road_models_give_their_contexts_and_outcomes() {
     // each read through its own mapping. Every outcome, in order, with the binding of
     // the first explanation entered.
     type Outcome = (&'static str, &'static str, &'static str);
-    let cases: [(&str, &str, (&str, &str), &[Outcome]); 6] = [
+    /// Model, trace, (role, object) of the first binding, the outcomes.
+    type Case = (
+        &'static str,
+        &'static str,
+        (&'static str, &'static str),
+        &'static [Outcome],
+    );
+    let cases: [Case; 6] = [
         (
             "cut-in",
             "cut-in",
