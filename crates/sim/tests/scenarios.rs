@@ -356,3 +356,57 @@ fn a_rescue_lane_opens_for_the_ambulance_unless_the_av_blocks_it() {
         Scenario::parse("s.toml", "name = \"x\"\n[ego]\nv = 20\nlane = \"middle\"\n").unwrap_err();
     assert!(e.0.contains("three-lane"), "{e}");
 }
+
+#[test]
+fn at_sea_frames_are_in_the_own_ships_frame_and_vessels_change_course() {
+    let num = |f: &tscx_model::frame::Frame, id: &str, a: &str| match f.objects
+        [f.object(id).unwrap()]
+    .get(a)
+    {
+        Some(tscx_model::frame::Value::Num(n)) => n,
+        other => panic!("{other:?}"),
+    };
+    let at = |frames: &[tscx_model::frame::Frame], t: f64| {
+        frames
+            .iter()
+            .find(|f| (f.t - t).abs() < 1e-6)
+            .cloned()
+            .unwrap()
+    };
+    // A vessel 1 km east of us, heading north as we do, turns west at 10 s.
+    let text = "name = \"x\"\nduration = 90.0\nrate = 2\n[ego]\nv = 5.0\n[policy]\ncolreg = \"stand-on\"\n[[vessels]]\nid = \"ship\"\nx = 1000.0\ny = 0.0\nv = 5.0\ncourse = 0.0\n[[vessels.turns]]\nat = 10.0\nto = 270.0\n";
+    let s = Scenario::parse("s.toml", text).expect("parses");
+    let frames = run(&s, None);
+    let pos = |f: &tscx_model::frame::Frame, id: &str| match f.objects[f.object(id).unwrap()]
+        .get("pos")
+    {
+        Some(tscx_model::frame::Value::Vec2(x, y)) => (x, y),
+        other => panic!("{other:?}"),
+    };
+    let f0 = at(&frames, 5.0);
+    // Abeam to starboard (y < 0), on our course; ego at the origin.
+    assert_eq!(pos(&f0, "ego"), (0.0, 0.0));
+    assert!((pos(&f0, "ship").0).abs() < 1e-6 && (pos(&f0, "ship").1 + 1000.0).abs() < 1e-6);
+    assert!(num(&f0, "ship", "course").abs() < 1e-9);
+    // It turns to port (a negative rate of turn) at 1.5°/s, the default turn rate, and
+    // after 60 s heads west: 270° relative to our course.
+    let f1 = at(&frames, 15.0);
+    assert!((num(&f1, "ship", "turn") + 1.5f64.to_radians()).abs() < 1e-6);
+    let f2 = at(&frames, 80.0);
+    assert!((num(&f2, "ship", "course") - 270f64.to_radians()).abs() < 1e-6);
+    assert_eq!(num(&f2, "ego", "turn"), 0.0, "we stand on");
+    // The course is always in [0, 2π).
+    for f in &frames {
+        for o in &f.objects {
+            let c = num(f, &o.id, "course");
+            assert!((0.0..std::f64::consts::TAU).contains(&c), "{c} at {}", f.t);
+        }
+    }
+    // A scenario at sea with road vehicles is refused.
+    let e = Scenario::parse(
+        "s.toml",
+        &format!("{text}[[vehicles]]\nid = \"car\"\nx = 1.0\nv = 1.0\n"),
+    )
+    .unwrap_err();
+    assert!(e.0.contains("at sea"), "{e}");
+}
