@@ -187,6 +187,27 @@ pub struct Region {
     pub anchor: AttrId,
     /// Set when the region is a declared function, e.g. `inRange(left)`: printed so.
     pub via: Option<(String, String)>,
+    /// Edges moved by measurement errors; set only by the monitor's uncertainty
+    /// transform, `None` in a spec.
+    pub err: Option<RegionErr>,
+}
+
+/// How a region's edges move under an error model: out by each object's error bounds
+/// (`sign` +1: every object that may be inside counts) or in (−1: only objects that
+/// are certainly inside count). The attributes hold the bounds (the error stage fills
+/// them each frame); `None`: that edge has no error.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RegionErr {
+    /// +1 widens the region, −1 shrinks it.
+    pub sign: f64,
+    /// The counted class's bounds of its position anchor (a `vec2`).
+    pub anchor: Option<AttrId>,
+    /// The road class's bounds of its right and left line anchors.
+    pub lo: Option<Field>,
+    /// See `lo`.
+    pub hi: Option<Field>,
+    /// The centre's class's bounds of its position anchor (a `vec2`).
+    pub centre: Option<AttrId>,
 }
 
 /// A clause of a node: linear arithmetic, booleans, counts of objects in a region, and their connectives.

@@ -68,7 +68,30 @@ pub struct CountAtom {
     pub op: CmpOp,
     /// The number compared with.
     pub n: u32,
+    /// Under an error model: how the region's edges move, by bounds in these slots.
+    pub err: Option<CountErr>,
 }
+
+/// A count region's edges under an error model ([`tscx_model::formula::RegionErr`]):
+/// the slots of the bounds, [`NO_SLOT`] for an edge without one.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CountErr {
+    /// +1 widens the region, −1 shrinks it.
+    pub sign: f64,
+    /// The counted class's bounds of x and y.
+    pub ex: u16,
+    /// See `ex`.
+    pub ey: u16,
+    /// The road's bounds of the band's right and left lines.
+    pub elo: u16,
+    /// See `elo`.
+    pub ehi: u16,
+    /// The centre's bound of x.
+    pub ecx: u16,
+}
+
+/// A slot that does not exist: its bound is 0.
+pub const NO_SLOT: u16 = u16::MAX;
 
 impl Atom {
     /// The roles the atom reads, as a bit mask.
@@ -667,6 +690,21 @@ impl Builder<'_> {
                         .map(|t| t.linearize(&self.params).constant),
                     op: *op,
                     n: *n,
+                    err: region.err.as_ref().map(|e| {
+                        let vec2 = |cl: &tscx_model::layout::ClassLayout,
+                                    a: Option<tscx_model::AttrId>,
+                                    k: usize| {
+                            a.map_or(NO_SLOT, |a| (cl.attr_slot[a.0] + k) as u16)
+                        };
+                        CountErr {
+                            sign: e.sign,
+                            ex: vec2(cl, e.anchor, 0),
+                            ey: vec2(cl, e.anchor, 1),
+                            elo: e.lo.as_ref().map_or(NO_SLOT, |f| rl.slot(f) as u16),
+                            ehi: e.hi.as_ref().map_or(NO_SLOT, |f| rl.slot(f) as u16),
+                            ecx: vec2(ccl, e.centre, 0),
+                        }
+                    }),
                 };
                 *roles |= (1 << c.road) | (1 << c.centre);
                 let a = self.atom(Atom::Count(c));

@@ -26,11 +26,14 @@ pub enum Kind {
     Rebind,
     /// A frame breaks a class invariant: its verdicts are unknown.
     InvalidFrame,
+    /// Under an error model: a context possibly holds (for some ground truth in the
+    /// measurement box), but not certainly, so its explanation is not entered.
+    Possible,
 }
 
 impl Kind {
     /// Every kind, in the order of the statistics.
-    pub const ALL: [Kind; 10] = [
+    pub const ALL: [Kind; 11] = [
         Kind::Enter,
         Kind::Leave,
         Kind::Uncovered,
@@ -41,6 +44,7 @@ impl Kind {
         Kind::UncoveredUnknown,
         Kind::Rebind,
         Kind::InvalidFrame,
+        Kind::Possible,
     ];
 
     /// The kind's name in events: `enter`, `bad_frame`, …
@@ -56,6 +60,7 @@ impl Kind {
             Kind::UncoveredUnknown => "uncovered_unknown",
             Kind::Rebind => "rebind",
             Kind::InvalidFrame => "invalid_frame",
+            Kind::Possible => "possible",
         }
     }
 }
@@ -124,6 +129,8 @@ pub struct Event {
     pub message: Option<String>,
     /// For unknown verdicts: the signals that are missing, NaN or stale.
     pub missing: Vec<String>,
+    /// Under an error model, for outcomes: whether they rest on certain node verdicts.
+    pub certain: Option<bool>,
 }
 
 impl Event {
@@ -149,6 +156,7 @@ impl Event {
             field: None,
             message: None,
             missing: Vec::new(),
+            certain: None,
         }
     }
 
@@ -169,7 +177,7 @@ impl Event {
         });
         let m = v.as_object_mut().expect("an object");
         match self.kind {
-            Kind::Enter => {
+            Kind::Enter | Kind::Possible => {
                 m.insert("others".into(), self.others.into());
             }
             Kind::Outcome => {
@@ -180,6 +188,9 @@ impl Event {
                 m.insert("match_start".into(), self.match_start.map(round).into());
                 if let Some(msg) = &self.message {
                     m.insert("reason".into(), msg.clone().into());
+                }
+                if let Some(c) = self.certain {
+                    m.insert("certain".into(), c.into());
                 }
             }
             Kind::BadFrame => {
@@ -286,6 +297,10 @@ impl Event {
                     paint("1;32", "enter    ".into())
                 )
             }
+            Kind::Possible => format!(
+                "{t}  {}  {expl}  {binding}  (holds for some ground truths in the error box, not all)",
+                paint("2;32", "possible ".into())
+            ),
             Kind::Leave => format!("{t}  {}  {expl}", paint("33", "leave    ".into())),
             Kind::Uncovered => format!(
                 "{t}  {}  no context holds (⊥)",

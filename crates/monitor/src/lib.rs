@@ -13,6 +13,7 @@ pub mod event;
 pub mod stats;
 pub mod tape;
 pub mod track;
+pub mod uncertain;
 pub mod value;
 
 use std::time::Instant;

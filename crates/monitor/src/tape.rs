@@ -603,7 +603,7 @@ impl Tape {
         };
         let centre = b[ca.centre as usize % MAX_ROLES];
         let region = (x.at(r.lo), x.at(r.hi), centre, x.at(r.centre_x));
-        value::count_truth(ca, f, region)
+        value::count_truth(ca, f, region, b)
     }
 
     /// A long linear atom's value.

@@ -7,7 +7,7 @@ use tscx_model::eval::Truth;
 use tscx_model::formula::CmpOp;
 use tscx_model::layout::SlotFrame;
 
-use crate::compile::{Compiled, CountAtom, MAX_ROLES};
+use crate::compile::{Compiled, CountAtom, MAX_ROLES, NO_SLOT};
 
 /// The object of a role no binding has given one.
 pub const UNBOUND: u32 = u32::MAX;
@@ -198,8 +198,32 @@ pub(crate) fn get(f: &SlotFrame, b: &Binding, role: u16, slot: u16) -> f64 {
     f.slot(o as usize, slot as usize)
 }
 
-/// A count atom's truth alone, in its region ([`count_region`]).
-pub(crate) fn count_truth(ca: &CountAtom, f: &SlotFrame, region: Region) -> Truth {
+/// Under an error model, how far an object's region edges move for object `o`: the
+/// right line, the left line and the range, signed (out when widening). Zero without one.
+#[inline]
+fn moved(ca: &CountAtom, f: &SlotFrame, b: &Binding, o: u32) -> (f64, f64, f64) {
+    let Some(e) = &ca.err else {
+        return (0.0, 0.0, 0.0);
+    };
+    let at = |obj: u32, slot: u16| {
+        if slot == NO_SLOT || obj == UNBOUND {
+            0.0
+        } else {
+            f.slot(obj as usize, slot as usize)
+        }
+    };
+    let road = b[ca.road as usize % MAX_ROLES];
+    let centre = b[ca.centre as usize % MAX_ROLES];
+    let (ex, ey) = (at(o, e.ex), at(o, e.ey));
+    (
+        e.sign * (ey + at(road, e.elo)),
+        e.sign * (ey + at(road, e.ehi)),
+        e.sign * (ex + at(centre, e.ecx)),
+    )
+}
+
+/// A count atom's truth alone, in its region ([`count_region`]) under `b`.
+pub(crate) fn count_truth(ca: &CountAtom, f: &SlotFrame, region: Region, b: &Binding) -> Truth {
     let (lo, hi, centre, cx) = region;
     let (mut sure, mut maybe) = (0u32, 0u32);
     for &o in &f.by_class[ca.class.0] {
@@ -207,6 +231,8 @@ pub(crate) fn count_truth(ca: &CountAtom, f: &SlotFrame, region: Region) -> Trut
             continue;
         }
         let y = f.slot(o as usize, ca.y as usize);
+        let (dlo, dhi, dr) = moved(ca, f, b, o);
+        let (lo, hi) = (lo - dlo, hi + dhi);
         // Kleene's ∧ of the lateral and the longitudinal test: false when either is
         // known false, unknown when neither is and one needs a missing signal.
         let known = !(lo.is_nan() || hi.is_nan() || y.is_nan());
@@ -214,8 +240,8 @@ pub(crate) fn count_truth(ca: &CountAtom, f: &SlotFrame, region: Region) -> Trut
         let mut outside = known && !inside;
         if let Some(range) = ca.range {
             let d = (f.slot(o as usize, ca.x as usize) - cx).abs();
-            inside &= d <= range;
-            outside |= d > range;
+            inside &= d <= range + dr;
+            outside |= d > range + dr;
         }
         if outside {
             continue;
@@ -264,13 +290,15 @@ pub(crate) fn count(ca: &CountAtom, f: &SlotFrame, b: &Binding) -> Val {
             continue;
         }
         let y = f.slot(o as usize, ca.y as usize);
+        let (dlo, dhi, dr) = moved(ca, f, b, o);
+        let (lo, hi, range) = (lo - dlo, hi + dhi, ca.range.map(|r| r + dr));
         let mut inside = (y - lo).min(hi - y);
         let mut lat = if lo.is_nan() || hi.is_nan() || y.is_nan() {
             Truth::Unknown
         } else {
             Truth::from_bool(lo < y && y < hi)
         };
-        if let Some(range) = ca.range {
+        if let Some(range) = range {
             let x = f.slot(o as usize, ca.x as usize);
             let d = (x - cx).abs();
             inside = inside.min(range - d);

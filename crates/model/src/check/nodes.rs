@@ -458,6 +458,7 @@ impl<'a> Checker<'a> {
             centre,
             anchor,
             via,
+            err: None,
         };
         if region.via.is_none() {
             region.via = self.function_for(&region);

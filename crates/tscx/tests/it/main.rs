@@ -9,3 +9,4 @@ mod demo;
 mod live;
 mod monitor;
 mod ros2;
+mod uncertainty;

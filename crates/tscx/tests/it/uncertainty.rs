@@ -1,0 +1,224 @@
+//! Monitoring under an error model: sound definite verdicts on noisy drives whose ground
+//! truth the simulator knows, and a property test against the reference evaluator on
+//! ground truths sampled inside the error box.
+
+use proptest::prelude::*;
+use tscx_model::eval::{Evaluator, Truth};
+use tscx_model::frame::{Frame, Value};
+use tscx_model::{load, Model, SourceFile};
+use tscx_monitor::uncertain::{EnterOn, ErrorModel, UncertainMonitor};
+use tscx_monitor::{Monitor, Options, SlotFrame};
+
+fn case_study() -> Model {
+    load(&SourceFile::new(
+        "overtaking.tsc",
+        include_str!("../../../../examples/overtaking.tsc"),
+    ))
+    .model
+    .expect("the case study checks")
+}
+
+fn error_model(model: &Model, entries: &[&str]) -> ErrorModel {
+    let mut em = ErrorModel::default();
+    for e in entries {
+        em.push(e).expect("an entry");
+    }
+    em.check(model).expect("fits the spec");
+    em
+}
+
+/// SplitMix64, for noise the test controls.
+struct Rng(u64);
+
+impl Rng {
+    fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Uniform in [−b, b].
+    fn within(&mut self, b: f64) -> f64 {
+        (2.0 * self.uniform() - 1.0) * b
+    }
+}
+
+/// The frame with every vehicle's position moved by at most `b` per component.
+fn measured(f: &Frame, b: f64, rng: &mut Rng) -> Frame {
+    let mut m = f.clone();
+    for o in &mut m.objects {
+        for (name, v) in &mut o.attrs {
+            if let (true, Value::Vec2(x, y)) = (name == "pos", v) {
+                *x += rng.within(b);
+                *y += rng.within(b);
+            }
+        }
+    }
+    m
+}
+
+/// Each explanation's verdict on each frame: (plain monitor on the truth, plain on the
+/// measurements, the error model's verdict on the measurements).
+fn verdicts(scenario: &str, bound: f64, seed: u64) -> Vec<Vec<(Truth, Truth, &'static str)>> {
+    let model = case_study();
+    let em = error_model(&model, &[&format!("pos={bound}")]);
+    let frames = tscx_sim::run(&tscx_sim::Scenario::builtin(scenario).unwrap(), None);
+    let mut truth = Monitor::new(&model, Options::default()).unwrap();
+    let mut plain = Monitor::new(&model, Options::default()).unwrap();
+    let mut boxed =
+        UncertainMonitor::new(&model, &em, Options::default(), EnterOn::Definite).unwrap();
+    let (mut st, mut sm, mut sb, mut ev) = (
+        SlotFrame::default(),
+        SlotFrame::default(),
+        SlotFrame::default(),
+        Vec::new(),
+    );
+    let mut rng = Rng(seed);
+    let mut out = Vec::new();
+    for f in &frames {
+        let m = measured(f, bound, &mut rng);
+        st.fill(truth.layout(), f).unwrap();
+        sm.fill(plain.layout(), &m).unwrap();
+        sb.fill(boxed.layout(), &m).unwrap();
+        truth.step(&st, &mut ev);
+        plain.step(&sm, &mut ev);
+        boxed.step(&mut sb, &mut ev);
+        let row = (truth.verdicts().iter())
+            .zip(plain.verdicts())
+            .zip(boxed.verdicts())
+            .map(|((t, p), b)| (t.truth, p.truth, b))
+            .collect();
+        out.push(row);
+    }
+    out
+}
+
+#[test]
+fn definite_verdicts_on_noisy_drives_never_contradict_the_ground_truth() {
+    let (mut plain_wrong, mut truth_true, mut still_definite) = (0, 0, 0);
+    for (scenario, seed) in [
+        ("overtaking", 1),
+        ("abort", 2),
+        ("blocked", 3),
+        ("overtaking", 4),
+    ] {
+        for (k, row) in verdicts(scenario, 0.3, seed).iter().enumerate() {
+            for (i, &(truth, plain, boxed)) in row.iter().enumerate() {
+                match boxed {
+                    "true" => assert_eq!(truth, Truth::True, "{scenario}, frame {k}, context {i}"),
+                    "false" => {
+                        assert_eq!(truth, Truth::False, "{scenario}, frame {k}, context {i}")
+                    }
+                    _ => {}
+                }
+                plain_wrong += usize::from(plain != truth);
+                if truth == Truth::True {
+                    truth_true += 1;
+                    still_definite += usize::from(boxed == "true");
+                }
+            }
+        }
+    }
+    // The plain monitor on the same measurements is wrong near the boundaries.
+    assert!(plain_wrong > 0, "the noise never flipped a plain verdict");
+    // And the error model keeps most true verdicts definite.
+    let share = still_definite as f64 / truth_true as f64;
+    assert!(
+        share >= 0.8,
+        "{still_definite} of {truth_true} true verdicts definite ({share:.2})"
+    );
+}
+
+/// A small spec whose contexts are one atom, a conjunction with a shared variable, a
+/// nowhere-box and an unreliable boolean.
+const SMALL: &str = "class Car {\n  pos: vec2 [m]\n  v: real [m/s]\n  blink: bool\n}\nclass Road {\n  yR, yM, yL: real [m]\n  lane right = yR .. yM\n  lane left = yM .. yL\n}\nego: Car\nrole other: Car\nrole lane: Road\nsituation Ahead { distance ego -> other <= 20 m  ego behind other }\nsituation Band { ego.pos.y - other.pos.y > 1  ego.pos.y < 2 }\nsituation Free { ego in lane right  nowhere Car in lane left within 30 m of ego }\nsituation Blink { other.blink  other.v > ego.v }\nmanoeuvre M = node { ego behind other }\nmanoeuvre N = node { ego ahead of other }\nmanoeuvre P = node { ego in lane right }\nmanoeuvre Q = node { ego in lane left }\nexplanation A { context Ahead expectable M unexpectable N }\nexplanation B { context Band expectable M unexpectable N }\nexplanation F { context Free expectable P unexpectable Q }\nexplanation K { context Blink expectable M unexpectable N }\n";
+
+fn car(id: &str, x: f64, y: f64, v: f64, blink: bool) -> tscx_model::frame::Object {
+    tscx_model::frame::Object {
+        id: id.into(),
+        class: "Car".into(),
+        attrs: vec![
+            ("pos".into(), Value::Vec2(x, y)),
+            ("v".into(), Value::Num(v)),
+            ("blink".into(), Value::Bool(blink)),
+        ],
+    }
+}
+
+fn road() -> tscx_model::frame::Object {
+    tscx_model::frame::Object {
+        id: "road".into(),
+        class: "Road".into(),
+        attrs: vec![
+            ("yR".into(), Value::Num(-3.5)),
+            ("yM".into(), Value::Num(0.0)),
+            ("yL".into(), Value::Num(3.5)),
+        ],
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    /// `true` means every sampled ground truth in the box satisfies the context, `false`
+    /// that none does; `possible` means a sample or the box's corners decide both ways
+    /// for the single-atom context.
+    #[test]
+    fn verdicts_under_an_error_box_are_sound(
+        cars in proptest::collection::vec((-40.0..40.0f64, -5.0..5.0f64, 0.0..30.0f64, any::<bool>()), 2..4),
+        e_pos in 0.0..1.5f64,
+        e_v in 0.0..2.0f64,
+        unreliable in any::<bool>(),
+        seed in any::<u64>(),
+    ) {
+        let model = load(&SourceFile::new("small.tsc", SMALL)).model.expect("checks");
+        let blink = if unreliable { "blink=unreliable" } else { "blink=exact" };
+        let em = error_model(&model, &[&format!("pos={e_pos}"), &format!("v={e_v}"), blink]);
+        let mut objects: Vec<_> = cars
+            .iter()
+            .enumerate()
+            .map(|(i, &(x, y, v, b))| car(if i == 0 { "ego" } else { ["a", "b", "c"][i - 1] }, x, y, v, b))
+            .collect();
+        objects.push(road());
+        let frame = Frame { t: 0.0, ego: "ego".into(), objects };
+        let mut mon = UncertainMonitor::new(&model, &em, Options::default(), EnterOn::Definite).unwrap();
+        let mut sf = SlotFrame::default();
+        sf.fill(mon.layout(), &frame).unwrap();
+        mon.step(&mut sf, &mut Vec::new());
+        let verdicts = mon.verdicts();
+        // Sample ground truths in the box, corners included, and evaluate the measured
+        // spec on each with the reference evaluator.
+        let reference = Evaluator::new(&model);
+        let mut rng = Rng(seed);
+        let mut seen = vec![(false, false); model.explanations.len()];
+        for k in 0..200 {
+            let mut truth = frame.clone();
+            for o in truth.objects.iter_mut().filter(|o| o.class == "Car") {
+                for (name, v) in &mut o.attrs {
+                    let pick = |rng: &mut Rng, b: f64| if k < 8 { if rng.uniform() < 0.5 { -b } else { b } } else { rng.within(b) };
+                    match (name.as_str(), v) {
+                        ("pos", Value::Vec2(x, y)) => { *x += pick(&mut rng, e_pos); *y += pick(&mut rng, e_pos); }
+                        ("v", Value::Num(s)) => *s = (*s + pick(&mut rng, e_v)).max(0.0),
+                        ("blink", Value::Bool(b)) if unreliable && rng.uniform() < 0.5 => *b = !*b,
+                        _ => {}
+                    }
+                }
+            }
+            for (i, e) in model.explanations.iter().enumerate() {
+                let node = model.situations[e.context.0].node;
+                let (t, _) = reference.situation(&truth, node);
+                if t == Truth::True { seen[i].0 = true } else { seen[i].1 = true }
+            }
+        }
+        for (i, v) in verdicts.iter().enumerate() {
+            let name = &model.explanations[i].name;
+            match *v {
+                "true" => prop_assert!(!seen[i].1, "{name}: true, but a ground truth in the box falsifies it"),
+                "false" => prop_assert!(!seen[i].0, "{name}: false, but a ground truth in the box satisfies it"),
+                _ => {}
+            }
+        }
+    }
+}
