@@ -10,11 +10,12 @@ use tscx_io::Decoder;
 mod data;
 use data::{frames, model, scaled_frame, scaled_spec};
 use tscx_monitor::eval::Evaluator;
+use tscx_monitor::uncertain::{EnterOn, ErrorModel, UncertainMonitor};
 use tscx_monitor::{compile, Monitor, Options, SlotFrame};
 
 fn paper_model(c: &mut Criterion) {
     let m = model(data::OVERTAKING);
-    let (_, fs) = frames(&m, 2000);
+    let (lines, fs) = frames(&m, 2000);
     let compiled = compile(&m).unwrap();
     let mut g = c.benchmark_group("paper_model");
     g.throughput(Throughput::Elements(1));
@@ -42,6 +43,41 @@ fn paper_model(c: &mut Criterion) {
             || (Monitor::new(&m, Options::default()).unwrap(), Vec::new()),
             |(mon, out)| {
                 for f in &fs[..200] {
+                    out.clear();
+                    mon.step(f, out);
+                }
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    // The same step under an error model (positions ±0.3 m, speeds ±0.2 m/s): the
+    // error stage and both readings, to set against `monitor_step`.
+    g.bench_function("monitor_step_error_model", |b| {
+        let mut em = ErrorModel::default();
+        em.push("pos=0.3").unwrap();
+        em.push("v=0.2").unwrap();
+        em.check(&m).unwrap();
+        // Frames laid out with room for their bounds.
+        let layout = UncertainMonitor::new(&m, &em, Options::default(), EnterOn::Definite)
+            .unwrap()
+            .layout()
+            .clone();
+        let mut d = Decoder::default();
+        let boxed: Vec<SlotFrame> = (lines[..200].iter())
+            .map(|l| {
+                let mut f = SlotFrame::default();
+                d.decode(&layout, l, &mut f).expect("decodes");
+                f
+            })
+            .collect();
+        b.iter_batched_ref(
+            || {
+                let mon =
+                    UncertainMonitor::new(&m, &em, Options::default(), EnterOn::Definite).unwrap();
+                (mon, boxed.clone(), Vec::new())
+            },
+            |(mon, frames, out)| {
+                for f in frames.iter_mut() {
                     out.clear();
                     mon.step(f, out);
                 }

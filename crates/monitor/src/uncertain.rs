@@ -166,10 +166,10 @@ impl ErrorModel {
                 "y" => Some(Comp::Y),
                 _ => None,
             };
-            let vec2 = |s: &str| attr_of(s) == Some(Type::Vec2);
             let (object, attr, c) = match parts.as_slice() {
                 [a] => (None, *a, None),
-                [a, x] if vec2(a) && comp(x).is_some() => (None, *a, comp(x)),
+                // `pos.x`: a component; `v.x`: a component of no vec2 (refused below).
+                [a, x] if attr_of(a).is_some() && comp(x).is_some() => (None, *a, comp(x)),
                 [o, a] => (Some(*o), *a, None),
                 [o, a, x] if comp(x).is_some() => (Some(*o), *a, comp(x)),
                 _ => {
@@ -713,5 +713,63 @@ fn verdict(certain: Truth, possible: Truth) -> &'static str {
         (_, Truth::False) => "false",
         (Truth::Unknown, _) | (_, Truth::Unknown) => "unknown",
         _ => "possible",
+    }
+}
+
+/// What a command drives over a stream: a monitor, plain or under an error model.
+pub trait Monitoring {
+    /// The slot layout frames are filled for.
+    fn layout(&self) -> &Layout;
+    /// Evaluate one frame (which the monitor may complete, as the error stage does).
+    fn step_frame(&mut self, f: &mut SlotFrame, out: &mut Vec<Event>);
+    /// Report a frame that could not be read.
+    fn bad_frame_at(&mut self, t: Option<f64>, field: &str, message: &str, out: &mut Vec<Event>);
+    /// End of the stream.
+    fn finish_stream(&mut self, out: &mut Vec<Event>);
+    /// One `--every-frame` line.
+    fn frame_line(&self, t: f64) -> serde_json::Value;
+    /// Frames, events and timings so far.
+    fn statistics(&self) -> &crate::Stats;
+}
+
+impl Monitoring for Monitor {
+    fn layout(&self) -> &Layout {
+        Monitor::layout(self)
+    }
+    fn step_frame(&mut self, f: &mut SlotFrame, out: &mut Vec<Event>) {
+        self.step(f, out);
+    }
+    fn bad_frame_at(&mut self, t: Option<f64>, field: &str, message: &str, out: &mut Vec<Event>) {
+        self.bad_frame(t, field, message, out);
+    }
+    fn finish_stream(&mut self, out: &mut Vec<Event>) {
+        self.finish(out);
+    }
+    fn frame_line(&self, t: f64) -> serde_json::Value {
+        self.frame_report(t)
+    }
+    fn statistics(&self) -> &crate::Stats {
+        &self.stats
+    }
+}
+
+impl Monitoring for UncertainMonitor {
+    fn layout(&self) -> &Layout {
+        UncertainMonitor::layout(self)
+    }
+    fn step_frame(&mut self, f: &mut SlotFrame, out: &mut Vec<Event>) {
+        self.step(f, out);
+    }
+    fn bad_frame_at(&mut self, t: Option<f64>, field: &str, message: &str, out: &mut Vec<Event>) {
+        self.bad_frame(t, field, message, out);
+    }
+    fn finish_stream(&mut self, out: &mut Vec<Event>) {
+        self.finish(out);
+    }
+    fn frame_line(&self, t: f64) -> serde_json::Value {
+        self.frame_report(t)
+    }
+    fn statistics(&self) -> &crate::Stats {
+        &self.main().stats
     }
 }

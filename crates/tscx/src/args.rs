@@ -76,6 +76,9 @@ pub struct Common {
     pub hysteresis: Option<f64>,
     /// `--max-gap`: seconds; infinite for `none`.
     pub max_gap: Option<f64>,
+    /// `--error` entries, as written.
+    pub errors: Vec<String>,
+    pub enter_on: Option<tscx_monitor::uncertain::EnterOn>,
     pub stats: bool,
     pub scenario: Option<String>,
     pub rate: Option<f64>,

@@ -67,6 +67,8 @@ pub const OPTIONS: &[Opt] = &[
     opt("horizon", Some("S"), "10", "seconds after leaving a context within which its manoeuvre must complete (default 10)"),
     opt("debounce", Some("S"), "0.2", "seconds a context must hold before it is entered"),
     opt("hysteresis", Some("M"), "0.3", "robustness margin a context must lose by before it is left"),
+    opt("error", Some("[OBJECT.]ATTR=BOUND"), "pos=0.3", "a measurement error bound: SI units (0.3), relative (2%), both (0.2+2%), or exact/unreliable for a bool; ATTR.x or .y for one component of a vec2; later ones override earlier (repeatable)"),
+    opt("enter-on", Some("definite|possible"), "possible", "with --error: enter an explanation when its context certainly holds (default) or possibly holds"),
     opt("max-gap", Some("S|none"), "30", "a frame more than S seconds after the last is a bad frame, unless the next one confirms the pause (default 5; none: any gap is taken)"),
     opt("stats", None, "", "frames, events and time per frame at the end"),
     opt("rate", Some("HZ"), "20", "frames per second (simulator), or frames cut at this rate from ROS 2 data"),
@@ -101,6 +103,8 @@ const MONITOR_OPTIONS: &[&str] = &[
     "debounce",
     "hysteresis",
     "max-gap",
+    "error",
+    "enter-on",
     "stats",
     "rate",
     "ros2",
@@ -125,7 +129,7 @@ pub const COMMANDS: &[Command] = &[
     Command {
         name: "monitor",
         synopsis: "monitor SPEC --input FILE|- [--map MAPPING.toml] [--input-format jsonl|csv]\n             [--format jsonl|text] [--events FILE] [--every-frame] [--horizon S]\n             [--debounce S] [--hysteresis M] [--max-gap S] [--stats] [--rate HZ]
-             [--param NAME=VALUE]...\n     monitor SPEC --ros2 --map MAPPING.toml [--domain N] [--discovery localhost|network] [--idle S]",
+             [--param NAME=VALUE]... [--error [OBJECT.]ATTR=BOUND]... [--enter-on definite|possible]\n     monitor SPEC --ros2 --map MAPPING.toml [--domain N] [--discovery localhost|network] [--idle S]",
         about: "Recognise contexts in a stream of frames; print enter, leave, rebind, uncovered, uncovered_unknown, covered, outcome (expectable, unexpectable, none, with onset and lead time), unknown, invalid_frame and bad_frame events (docs/events.md). JSON Lines frames by default; a .csv input is read through --map, and so is a ROS 2 bag (.mcap or a rosbag2 directory; examples/carla.toml for the CARLA bridge). With --ros2 the frames come from live ROS 2 topics, and every event goes out on /tscx/events (std_msgs/String, the event's JSON).",
         options: MONITOR_OPTIONS,
     },
@@ -512,6 +516,19 @@ pub fn parse(args: Vec<OsString>) -> Result<Parsed, Error> {
             refuse_foreign(command, name, &arg)?;
         }
         match arg {
+            Long("error") => c.errors.push(parser.value()?.string()?),
+            Long("enter-on") => {
+                let v = parser.value()?.string()?;
+                c.enter_on = Some(match v.as_str() {
+                    "definite" => tscx_monitor::uncertain::EnterOn::Definite,
+                    "possible" => tscx_monitor::uncertain::EnterOn::Possible,
+                    _ => {
+                        return Err(
+                            format!("--enter-on takes definite or possible, not `{v}`").into()
+                        )
+                    }
+                });
+            }
             Long("param") => {
                 let v = parser.value()?.string()?;
                 let (k, val) = v

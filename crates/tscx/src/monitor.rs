@@ -3,6 +3,7 @@
 use std::io::{IsTerminal, Write};
 use std::time::Instant;
 
+use tscx_monitor::uncertain::{ErrorModel, Monitoring, UncertainMonitor};
 use tscx_monitor::{Event, Monitor, Options, SlotFrame};
 use tscx_source::{Read, Source};
 
@@ -99,21 +100,56 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         Loaded::SpecErrors => return Ok(EXIT_SPEC),
         Loaded::Model(m, f, _) => (m, f),
     };
-    let mut monitor = match new_monitor(&model, Some(&file), options_for(&model, c)) {
-        Ok(m) => m,
+    if c.errors.is_empty() {
+        if c.enter_on.is_some() {
+            return Err(String::from(
+                "--enter-on chooses how an error model enters explanations: give one with --error",
+            )
+            .into());
+        }
+        return match new_monitor(&model, Some(&file), options_for(&model, c)) {
+            Ok(m) => drive(c, &model, m),
+            Err(e) => {
+                eprintln!("{path}: error: {e}");
+                Ok(EXIT_SPEC)
+            }
+        };
+    }
+    let mut em = ErrorModel::default();
+    for e in &c.errors {
+        em.push(e)
+            .map_err(|e| format!("--error {}: {}", e.entry, e.message))?;
+    }
+    em.check(&model)
+        .map_err(|e| format!("--error {}: {}", e.entry, e.message))?;
+    let options = options_for(&model, c);
+    match UncertainMonitor::new(&model, &em, options, c.enter_on.unwrap_or_default()) {
+        Ok(mut m) => {
+            m.main_mut().name_places(&file);
+            drive(c, &model, m)
+        }
         Err(e) => {
             eprintln!("{path}: error: {e}");
-            return Ok(EXIT_SPEC);
+            Ok(EXIT_SPEC)
         }
-    };
-    let mut src = open_input(c, &model, monitor.layout())?;
+    }
+}
+
+/// Monitor the command's input to its end, writing events (and `--every-frame` lines
+/// and `--stats`) to its sink.
+fn drive<M: Monitoring>(
+    c: &Common,
+    model: &tscx_model::Model,
+    mut monitor: M,
+) -> Result<u8, Error> {
+    let mut src = open_input(c, model, monitor.layout())?;
     let mut sink = Sink::open(c)?;
     let started = Instant::now();
     let mut frame = SlotFrame::default();
     let mut events = Vec::new();
     while let Some(stepped) = next_into(&mut src, &mut monitor, &mut frame, &mut events)? {
         if stepped && c.every_frame {
-            let report = monitor.frame_report(frame.t);
+            let report = monitor.frame_line(frame.t);
             sink.line(&report.to_string())?;
         }
         for e in &events {
@@ -122,7 +158,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         publish(&src, &events)?;
     }
     events.clear();
-    monitor.finish(&mut events);
+    monitor.finish_stream(&mut events);
     for e in &events {
         sink.event(e)?;
     }
@@ -130,9 +166,9 @@ pub fn run(c: &Common) -> Result<u8, Error> {
     if c.stats {
         let wall = started.elapsed().as_secs_f64();
         if sink.is_text() {
-            eprintln!("{}", monitor.stats.to_text(wall));
+            eprintln!("{}", monitor.statistics().to_text(wall));
         } else {
-            sink.line(&monitor.stats.to_json(wall).to_string())?;
+            sink.line(&monitor.statistics().to_json(wall).to_string())?;
         }
     }
     Ok(EXIT_OK)
@@ -259,9 +295,9 @@ pub fn next_raw(
 /// Read the next frame into the monitor; its events replace `events`. `None` at the end;
 /// `Some(true)` when a frame was evaluated, `Some(false)` for a bad line or message
 /// (reported with its number).
-pub fn next_into(
+pub fn next_into<M: Monitoring>(
     src: &mut Source,
-    monitor: &mut Monitor,
+    monitor: &mut M,
     frame: &mut SlotFrame,
     events: &mut Vec<Event>,
 ) -> Result<Option<bool>, Error> {
@@ -269,7 +305,7 @@ pub fn next_into(
     Ok(match src.next(monitor.layout(), frame)? {
         Read::End => None,
         Read::Frame { line } => {
-            monitor.step(frame, events);
+            monitor.step_frame(frame, events);
             // A frame the monitor refuses (time going backwards) is named by its line.
             match events
                 .first_mut()
@@ -290,7 +326,7 @@ pub fn next_into(
             field,
             message,
         } => {
-            monitor.bad_frame(t, field, message, events);
+            monitor.bad_frame_at(t, &field, &message, events);
             if let (Some(e), Some(n)) = (events.last_mut(), number) {
                 e.frame = n;
             }

@@ -222,3 +222,88 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn the_command_line_takes_error_models_and_refuses_bad_ones_naming_them() {
+    use crate::common::tscx;
+    let input = "tests/fixtures/overtaking-noisy.jsonl";
+    // Every frame's verdicts carry `possible`; a possible context is an event.
+    let (code, out, err) = tscx(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        input,
+        "--every-frame",
+        "--error",
+        "pos=0.3",
+        "--error",
+        "v=0.1+1%",
+        "--error",
+        "indicators_left=exact",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let lines: Vec<serde_json::Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("JSON"))
+        .collect();
+    let frames: Vec<&serde_json::Value> = lines.iter().filter(|l| l["event"] == "frame").collect();
+    let verdict =
+        |f: &serde_json::Value, e: &str| f["verdicts"][e]["verdict"].as_str().map(str::to_string);
+    assert!(
+        frames
+            .iter()
+            .any(|f| verdict(f, "closing_gap").as_deref() == Some("possible")),
+        "no frame reads closing_gap as possible"
+    );
+    assert!(lines.iter().any(|l| l["event"] == "possible"));
+    assert!(lines
+        .iter()
+        .filter(|l| l["event"] == "outcome")
+        .all(|l| l["certain"] == true));
+    // The optimistic reading enters on possible verdicts; its outcomes are not certain.
+    let (code, out, _) = tscx(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        input,
+        "--error",
+        "pos=0.3",
+        "--enter-on",
+        "possible",
+    ]);
+    assert_eq!(code, 0);
+    assert!(out.contains("\"certain\":false"), "{out}");
+    // Bad error models, each named.
+    for (args, want) in [
+        (
+            vec!["--error", "v=-0.2"],
+            "--error v=-0.2: a bound must be a finite number ≥ 0",
+        ),
+        (
+            vec!["--error", "speed=0.2"],
+            "--error speed=0.2: no class of the spec has an attribute `speed`",
+        ),
+        (
+            vec!["--error", "indicators_left=0.5"],
+            "`indicators_left` is a bool: say `exact` or `unreliable`",
+        ),
+        (vec!["--error", "v=unreliable"], "`v` is a number"),
+        (vec!["--error", "v.x=0.3"], "`v` is not a vec2"),
+        (vec!["--error", "pos"], "write ATTRIBUTE=BOUND"),
+        (vec!["--error", "pos=fast"], "`fast` is not a bound"),
+        (vec!["--enter-on", "possible"], "give one with --error"),
+        (
+            vec!["--error", "pos=0.3", "--enter-on", "maybe"],
+            "--enter-on takes definite or possible",
+        ),
+    ] {
+        let mut all = vec!["monitor", "examples/overtaking.tsc", "--input", input];
+        all.extend(args.iter().copied());
+        let (code, _, err) = tscx(&all);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+    }
+    let (code, _, err) = tscx(&["formulas", "examples/overtaking.tsc", "--error", "pos=0.3"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("does not use --error"), "{err}");
+}
