@@ -28,6 +28,7 @@
 
 pub mod checks;
 pub mod encode;
+pub mod margins;
 pub mod solve;
 
 use tscx_model::frame::Frame;

@@ -228,6 +228,21 @@ impl ErrorModel {
             .map_or(Bound::Exact, |e| e.bound)
     }
 
+    /// The absolute part of the bound of `object`'s `attr`, component `k` (0, or 1 for
+    /// y), for design-time margins; 0 for exact and unreliable.
+    pub fn absolute(&self, object: &str, attr: &str, k: usize) -> f64 {
+        let comp = match k {
+            0 => [Comp::Whole, Comp::X],
+            _ => [Comp::Y, Comp::Y],
+        };
+        comp.iter()
+            .map(|c| match self.bound(object, attr, *c) {
+                Bound::Within { abs, .. } => abs,
+                _ => 0.0,
+            })
+            .fold(0.0, f64::max)
+    }
+
     /// Whether some entry bounds `attr` by more than nothing.
     fn bounds(&self, attr: &str) -> bool {
         self.entries

@@ -115,7 +115,85 @@ pub fn check(c: &Common, json: bool) -> Result<u8, Error> {
     if let Some(dir) = &c.emit_smt2 {
         println!("{} queries written to {dir}", analysis.queries.len());
     }
+    margins(c, &model, false)?;
     Ok(if run.errors { EXIT_SPEC } else { EXIT_OK })
+}
+
+/// `--margins`: how much measurement error the model tolerates, per pair of contexts
+/// and per context against ⊥; with `--error`, in multiples of the declared bounds, and
+/// which pairs the declared model can confuse.
+fn margins(c: &Common, model: &tscx_model::Model, json: bool) -> Result<(), Error> {
+    if !c.margins {
+        if !c.errors.is_empty() {
+            return Err(
+                String::from("--error on check bounds the margins: give --margins too").into(),
+            );
+        }
+        return Ok(());
+    }
+    let mut em = tscx_monitor::uncertain::ErrorModel::default();
+    for e in &c.errors {
+        em.push(e)
+            .map_err(|e| format!("--error {}: {}", e.entry, e.message))?;
+    }
+    em.check(model)
+        .map_err(|e| format!("--error {}: {}", e.entry, e.message))?;
+    let declared = !em.is_empty();
+    // In SI units (a limit of 100 m or m/s), or in multiples of the declared bounds.
+    let weight = |obj: &str, attr: &str, k: usize| {
+        if declared {
+            em.absolute(obj, attr, k)
+        } else {
+            1.0
+        }
+    };
+    let limit = if declared { 1000.0 } else { 100.0 };
+    let started = std::time::Instant::now();
+    let found = tscx_analysis::margins::margins(model, limit, &weight).map_err(|e| e.0)?;
+    let secs = started.elapsed().as_secs_f64();
+    let mut out = std::io::stdout().lock();
+    if json {
+        for m in &found {
+            writeln!(
+                out,
+                "{}",
+                serde_json::json!({
+                    "kind": "margin",
+                    "a": m.a,
+                    "b": m.b,
+                    "distance": m.distance,
+                    "unit": if declared { "declared bounds" } else { "SI" },
+                    "confused": declared.then(|| m.distance.is_some_and(|d| d <= 1.0)),
+                    "witness": m.witness.as_ref().map(|(x, y)| [x.to_json(), y.to_json()]),
+                })
+            )?;
+        }
+        return Ok(());
+    }
+    if declared {
+        writeln!(out, "margins, in multiples of the declared error bounds (at most 1: the error model can confuse them), {secs:.2} s:")?;
+    } else {
+        writeln!(out, "margins: the smallest measurement error (L∞ over positions and speeds, SI units) that can confuse two contexts, {secs:.2} s:")?;
+    }
+    for m in &found {
+        let b = m.b.as_deref().unwrap_or("⊥ (no context)");
+        let d = match m.distance {
+            Some(d) if d <= 0.001 => {
+                "< 0.001  (they touch: any error can confuse them)".to_string()
+            }
+            Some(d) if declared && d <= 1.0 => format!("{d:.3}  confused by the error model"),
+            Some(d) => format!("{d:.3}"),
+            None => format!(
+                "none within {limit} (they differ in what is not measured: a boolean, a road)"
+            ),
+        };
+        writeln!(out, "  {:<14} {:<18} {d}", m.a, b)?;
+        if let Some((x, y)) = &m.witness {
+            writeln!(out, "      witness: {}", x.to_json())?;
+            writeln!(out, "               {}", y.to_json())?;
+        }
+    }
+    Ok(())
 }
 
 /// `analysis: no findings (47 queries, 0.08 s)` or the count of each kind.
@@ -160,6 +238,8 @@ fn check_json(c: &Common, path: &str) -> Result<u8, Error> {
         return Ok(EXIT_OK);
     }
     let run = analyse(c, &model, &mut |f| writeln!(out, "{}", f.to_json(&file)))?;
+    drop(out);
+    margins(c, &model, true)?;
     Ok(if run.errors { EXIT_SPEC } else { EXIT_OK })
 }
 

@@ -91,6 +91,7 @@ pub struct Common {
     pub headless: bool,
     pub report: Option<String>,
     pub png: bool,
+    pub margins: bool,
     pub plot: Option<String>,
     pub strict: bool,
     pub emit_smt2: Option<String>,

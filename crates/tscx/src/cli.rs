@@ -88,6 +88,7 @@ pub const OPTIONS: &[Opt] = &[
     opt("headless", None, "", "no server: run as fast as possible and print the summary"),
     opt("report", Some("FILE.html"), "report.html", "also write the drive report"),
     opt("png", None, "", "PNG beside every SVG"),
+    opt("margins", None, "", "report, for each pair of contexts and for each context against no context, the smallest measurement error that can confuse them, with a witness pair of frames"),
     opt("plot", Some("SIGNALS"), "distance,ego.v", "the report's figure: distance and ID.ATTR[.x|.y], comma-separated"),
 ];
 
@@ -116,9 +117,9 @@ const MONITOR_OPTIONS: &[&str] = &[
 pub const COMMANDS: &[Command] = &[
     Command {
         name: "check",
-        synopsis: "check SPEC [--param NAME=VALUE]... [--format text|json] [--strict]\n           [--emit-smt2 DIR] [--extra-objects N] [--overlap-objects N] [--no-analysis]",
+        synopsis: "check SPEC [--param NAME=VALUE]... [--format text|json] [--strict]\n           [--emit-smt2 DIR] [--extra-objects N] [--overlap-objects N] [--no-analysis]\n           [--margins [--error [OBJECT.]ATTR=BOUND]...]",
         about: "Check a spec: names, types, linearity, explanations; then analyse it with the SMT solver: overlapping contexts, vacuous nodes, sequences that need a jump, ambiguous manoeuvres, situations of the domain no context covers, manoeuvres that cannot start from their context, lanes of unordered width; each with a witness or the clauses that contradict each other. Exit 0 clean or warnings only, 1 errors, 2 usage or I/O error.",
-        options: &["param", "format", "strict", "emit-smt2", "extra-objects", "overlap-objects", "no-analysis"],
+        options: &["param", "format", "strict", "emit-smt2", "extra-objects", "overlap-objects", "no-analysis", "margins", "error"],
     },
     Command {
         name: "formulas",
@@ -584,6 +585,7 @@ pub fn parse(args: Vec<OsString>) -> Result<Parsed, Error> {
             Long("report") => c.report = Some(parser.value()?.string()?),
             Long("headless") => c.headless = true,
             Long("png") => c.png = true,
+            Long("margins") => c.margins = true,
             Long("plot") => c.plot = Some(parser.value()?.string()?),
             Long("strict") => c.strict = true,
             Long("no-analysis") => c.no_analysis = true,

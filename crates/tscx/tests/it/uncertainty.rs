@@ -307,3 +307,50 @@ fn the_command_line_takes_error_models_and_refuses_bad_ones_naming_them() {
     assert_eq!(code, 2);
     assert!(err.contains("does not use --error"), "{err}");
 }
+
+#[test]
+fn margins_are_the_smallest_error_that_confuses_two_contexts_with_witnesses() {
+    use tscx_analysis::margins::margins;
+    // Near (≤ 20 m) and Far (≥ 30 m) are 10 m apart: each position 5 m off confuses them.
+    let spec = "class Car {\n  pos: vec2 [m]\n  v: real [m/s]\n}\nego: Car\nrole other: Car\nsituation Near { ego behind other  distance ego -> other <= 20 m }\nsituation Far { ego behind other  distance ego -> other >= 30 m }\nmanoeuvre M = node { ego behind other }\nmanoeuvre N = node { ego ahead of other }\nexplanation A { context Near expectable M unexpectable N }\nexplanation B { context Far expectable M unexpectable N }\n";
+    let model = load(&SourceFile::new("gap.tsc", spec))
+        .model
+        .expect("checks");
+    let found = margins(&model, 100.0, &|_, _, _| 1.0).expect("encodes");
+    let pair = found
+        .iter()
+        .find(|m| m.b.as_deref() == Some("Far"))
+        .unwrap();
+    assert_eq!(pair.distance, Some(5.0));
+    // The witnesses: one frame of each context, no measured value more than 5 m apart.
+    let (x, y) = pair.witness.clone().expect("a witness pair");
+    let reference = Evaluator::new(&model);
+    let node = |n: &str| model.situations.iter().find(|s| s.name == n).unwrap().node;
+    assert_eq!(reference.situation(&x, node("Near")).0, Truth::True);
+    assert_eq!(reference.situation(&y, node("Far")).0, Truth::True);
+    for (a, b) in x.objects.iter().zip(&y.objects) {
+        if let (Some(Value::Vec2(x1, y1)), Some(Value::Vec2(x2, y2))) = (a.get("pos"), b.get("pos"))
+        {
+            assert!((x1 - x2).abs() <= 5.0 + 1e-9 && (y1 - y2).abs() <= 5.0 + 1e-9);
+        }
+    }
+    // In multiples of declared bounds: 2 m tolerates 2.5 of them; 6 m confuses them.
+    let found = margins(&model, 100.0, &|_, a, _| if a == "pos" { 2.0 } else { 0.0 }).unwrap();
+    assert_eq!(found[0].distance, Some(2.5));
+    let found = margins(&model, 100.0, &|_, a, _| if a == "pos" { 6.0 } else { 0.0 }).unwrap();
+    assert!(found[0].distance.is_some_and(|d| d < 1.0 && d > 0.83));
+    // The case study: consecutive phases touch; a lane change and approaching differ in
+    // the indicator, which no position error changes.
+    let model = case_study();
+    let found = margins(&model, 100.0, &|_, _, _| 1.0).unwrap();
+    let get = |a: &str, b: Option<&str>| {
+        found
+            .iter()
+            .find(|m| m.a == a && m.b.as_deref() == b)
+            .unwrap()
+            .distance
+    };
+    assert!(get("S1", Some("S2")).is_some_and(|d| d <= 0.001));
+    assert_eq!(get("S1", Some("C3")), None);
+    assert!(get("C4", None).is_some_and(|d| d <= 0.001));
+}
