@@ -50,12 +50,20 @@ fn paper_model(c: &mut Criterion) {
             BatchSize::SmallInput,
         )
     });
-    // The same step under an error model (positions ±0.3 m, speeds ±0.2 m/s): the
-    // error stage and both readings, to set against `monitor_step`.
-    g.bench_function("monitor_step_error_model", |b| {
+    // The same step under an error model, both readings: absolute bounds (positions
+    // ±0.3 m, speeds ±0.2 m/s, folded into the atoms), and with a relative part and a
+    // bound for one object (written into each frame by the error stage).
+    for (name, entries) in [
+        ("monitor_step_error_model", &["pos=0.3", "v=0.2"][..]),
+        (
+            "monitor_step_error_model_per_frame",
+            &["pos=0.3", "v=0.2+2%", "van.pos=0.5"][..],
+        ),
+    ] {
         let mut em = ErrorModel::default();
-        em.push("pos=0.3").unwrap();
-        em.push("v=0.2").unwrap();
+        for e in entries {
+            em.push(e).unwrap();
+        }
         em.check(&m).unwrap();
         // Frames laid out with room for their bounds.
         let layout = UncertainMonitor::new(&m, &em, Options::default(), EnterOn::Definite)
@@ -70,21 +78,23 @@ fn paper_model(c: &mut Criterion) {
                 f
             })
             .collect();
-        b.iter_batched_ref(
-            || {
-                let mon =
-                    UncertainMonitor::new(&m, &em, Options::default(), EnterOn::Definite).unwrap();
-                (mon, boxed.clone(), Vec::new())
-            },
-            |(mon, frames, out)| {
-                for f in frames.iter_mut() {
-                    out.clear();
-                    mon.step(f, out);
-                }
-            },
-            BatchSize::SmallInput,
-        )
-    });
+        g.bench_function(name, |b| {
+            b.iter_batched_ref(
+                || {
+                    let mon = UncertainMonitor::new(&m, &em, Options::default(), EnterOn::Definite)
+                        .unwrap();
+                    (mon, boxed.clone(), Vec::new())
+                },
+                |(mon, frames, out)| {
+                    for f in frames.iter_mut() {
+                        out.clear();
+                        mon.step(f, out);
+                    }
+                },
+                BatchSize::SmallInput,
+            )
+        });
+    }
     g.finish();
 }
 

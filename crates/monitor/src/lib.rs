@@ -51,6 +51,9 @@ pub struct Options {
     /// (it follows the refused frame within this gap, not the clock): then the data
     /// really paused, and monitoring resumes from there. Infinite: any gap is taken.
     pub max_gap: f64,
+    /// Track manoeuvres for outcomes. Off for a monitor that only decides contexts (the
+    /// second reading under an error model): no outcome events, and no manoeuvre tapes.
+    pub track: bool,
 }
 
 impl Default for Options {
@@ -63,6 +66,7 @@ impl Default for Options {
             timing: false,
             implied: Vec::new(),
             max_gap: 5.0,
+            track: true,
         }
     }
 }
@@ -434,6 +438,9 @@ impl Monitor {
                     st.pending_since = None;
                     st.binding = pairs.clone();
                     st.shown_ids = ids.clone();
+                    if !self.options.track {
+                        continue;
+                    }
                     let min = |n: usize| self.compiled.nodes[n].min_duration;
                     let implied = |n: usize| self.implied[i][n];
                     let trackers = self.compiled.manoeuvres[i]

@@ -243,6 +243,25 @@ impl ErrorModel {
             .fold(0.0, f64::max)
     }
 
+    /// The bound of `attr`'s component when it is one constant for every object and
+    /// value (no entry names an object, no relative part): folded into the atoms
+    /// instead of read from a companion slot each frame. 1 for an unreliable boolean.
+    fn fixed(&self, attr: &str, comp: Comp) -> Option<f64> {
+        if self
+            .entries
+            .iter()
+            .any(|e| e.attr == attr && e.object.is_some())
+        {
+            return None;
+        }
+        match self.bound("", attr, comp) {
+            Bound::Within { abs, rel } if rel == 0.0 => Some(abs),
+            Bound::Within { .. } => None,
+            Bound::Exact => Some(0.0),
+            Bound::Unreliable => Some(1.0),
+        }
+    }
+
     /// Whether some entry bounds `attr` by more than nothing.
     fn bounds(&self, attr: &str) -> bool {
         self.entries
@@ -296,6 +315,7 @@ pub fn transform(model: &Model, em: &ErrorModel, reading: Reading) -> Model {
     let aux = companions(&mut out, em);
     let rw = Rewrite {
         model: &out,
+        em,
         aux: &aux,
         params: out.param_values(),
     };
@@ -330,8 +350,17 @@ pub fn transform(model: &Model, em: &ErrorModel, reading: Reading) -> Model {
 
 struct Rewrite<'m> {
     model: &'m Model,
+    em: &'m ErrorModel,
     aux: &'m [Vec<Option<AttrId>>],
     params: Vec<f64>,
+}
+
+/// How an atom's variable is bounded.
+enum Radius {
+    /// By a constant, the same for every object and value.
+    Fixed(f64),
+    /// By its companion variable, written each frame.
+    Var(Var),
 }
 
 impl Rewrite<'_> {
@@ -340,6 +369,19 @@ impl Rewrite<'_> {
             Var::Role(r, _) => self.model.roles[r.0].class,
             Var::This(c, _) | Var::Bound(c, _) => *c,
         }
+    }
+
+    /// `v`'s bound: a constant, or its companion variable; `None` when it has none.
+    fn radius(&self, v: &Var) -> Option<Radius> {
+        let e = self.companion(v)?;
+        let (field, class) = match v {
+            Var::Role(_, f) | Var::This(_, f) | Var::Bound(_, f) => (f, self.class_of(v)),
+        };
+        let name = &self.model.classes[class.0].attrs[field.attr.0].name;
+        Some(match self.em.fixed(name, field.comp) {
+            Some(b) => Radius::Fixed(b),
+            None => Radius::Var(e),
+        })
     }
 
     /// The variable holding `v`'s bound, if it has one.
@@ -363,9 +405,11 @@ impl Rewrite<'_> {
     fn formula(&self, f: &Formula, strict: bool) -> Formula {
         match f {
             Formula::Const(_) => f.clone(),
-            Formula::Bool(v) => match self.companion(v) {
+            Formula::Bool(v) => match self.radius(v) {
+                Some(Radius::Fixed(b)) if b > 0.5 => Formula::Const(!strict),
+                Some(Radius::Fixed(_)) | None => f.clone(),
                 // An unreliable boolean (its bound 1) may be either.
-                Some(e) => {
+                Some(Radius::Var(e)) => {
                     let unreliable = Formula::Cmp(Term::Var(e), CmpOp::Gt, Term::Num(0.5));
                     if strict {
                         Formula::And(vec![f.clone(), Formula::Not(Box::new(unreliable))])
@@ -373,7 +417,6 @@ impl Rewrite<'_> {
                         Formula::Or(vec![f.clone(), unreliable])
                     }
                 }
-                None => f.clone(),
             },
             Formula::Cmp(a, op, b) => self.cmp(a, *op, b, strict),
             Formula::Count(r, op, n) => self.count(r, *op, *n, strict),
@@ -395,15 +438,21 @@ impl Rewrite<'_> {
             constant: la.constant - lb.constant,
         };
         diff.terms.extend(lb.terms.iter().map(|(c, v)| (-c, *v)));
-        let radius: Vec<(f64, Var)> = (diff.terms.iter())
-            .filter_map(|(c, v)| self.companion(v).map(|e| (c.abs(), e)))
-            .collect();
-        if radius.is_empty() {
+        // The radius: constant bounds folded into one number, the others by variable.
+        let (mut fixed, mut radius) = (0.0, Vec::new());
+        for (c, v) in &diff.terms {
+            match self.radius(v) {
+                Some(Radius::Fixed(b)) => fixed += c.abs() * b,
+                Some(Radius::Var(e)) => radius.push((c.abs(), e)),
+                None => {}
+            }
+        }
+        if radius.is_empty() && fixed == 0.0 {
             return Formula::Cmp(a.clone(), op, b.clone());
         }
         // lhs ± R op 0, the sign chosen so that the claim gets harder (strict) or easier.
         let shifted = |sign: f64, op: CmpOp| {
-            let mut t = Term::Num(diff.constant);
+            let mut t = Term::Num(diff.constant + sign * fixed);
             for (c, v) in &diff.terms {
                 t = Term::Add(
                     Box::new(t),
@@ -507,8 +556,21 @@ impl Rewrite<'_> {
 #[derive(Clone, Debug)]
 pub struct ErrorStage {
     model: ErrorModel,
-    /// Per class: (attribute name, value slot, companion slot, components).
-    classes: Vec<Vec<(String, usize, usize, u8)>>,
+    /// Per class: the bounded attributes.
+    classes: Vec<Vec<Bounded>>,
+}
+
+/// One bounded attribute of a class.
+#[derive(Clone, Debug)]
+struct Bounded {
+    name: String,
+    slot: usize,
+    aux: usize,
+    /// Components: 1, or 2 for a `vec2`.
+    n: usize,
+    /// Per component, the bound when no entry names an object (the usual case): then
+    /// no id is compared per frame.
+    fixed: [Option<Bound>; 2],
 }
 
 impl ErrorStage {
@@ -521,7 +583,23 @@ impl ErrorStage {
                     .filter_map(|(ai, a)| {
                         let aux = c.attr(&format!("{}~", a.name))?;
                         let n = if a.ty == Type::Vec2 { 2 } else { 1 };
-                        Some((a.name.clone(), cl.attr_slot[ai], cl.attr_slot[aux.0], n))
+                        let per_object = em
+                            .entries
+                            .iter()
+                            .any(|e| e.attr == a.name && e.object.is_some());
+                        let comps = if n == 2 {
+                            [Comp::X, Comp::Y]
+                        } else {
+                            [Comp::Whole, Comp::Whole]
+                        };
+                        let fixed = comps.map(|k| (!per_object).then(|| em.bound("", &a.name, k)));
+                        Some(Bounded {
+                            name: a.name.clone(),
+                            slot: cl.attr_slot[ai],
+                            aux: cl.attr_slot[aux.0],
+                            n,
+                            fixed,
+                        })
                     })
                     .collect()
             })
@@ -537,20 +615,23 @@ impl ErrorStage {
         for o in 0..f.objects.len() {
             let class = f.objects[o].class.0;
             let base = f.objects[o].base as usize;
-            for (name, slot, aux, n) in &self.classes[class] {
-                for k in 0..*n as usize {
-                    let comp = match (n, k) {
-                        (1, _) => Comp::Whole,
-                        (_, 0) => Comp::X,
-                        _ => Comp::Y,
-                    };
-                    let x = f.slots[base + slot + k];
-                    let e = match self.model.bound(f.id(o), name, comp) {
+            for b in &self.classes[class] {
+                for k in 0..b.n {
+                    let x = f.slots[base + b.slot + k];
+                    let bound = b.fixed[k].unwrap_or_else(|| {
+                        let comp = match (b.n, k) {
+                            (1, _) => Comp::Whole,
+                            (_, 0) => Comp::X,
+                            _ => Comp::Y,
+                        };
+                        self.model.bound(f.id(o), &b.name, comp)
+                    });
+                    let e = match bound {
                         Bound::Within { abs, rel } => abs + rel * x.abs(),
                         Bound::Unreliable => 1.0,
                         Bound::Exact => 0.0,
                     };
-                    f.slots[base + aux + k] = if x.is_nan() { f64::NAN } else { e };
+                    f.slots[base + b.aux + k] = if x.is_nan() { f64::NAN } else { e };
                 }
             }
         }
@@ -589,8 +670,14 @@ impl UncertainMonitor {
     ) -> Result<UncertainMonitor, CompileError> {
         let certain_model = transform(model, em, Reading::Certain);
         let possible_model = transform(model, em, Reading::Possible);
-        let certain = Monitor::new(&certain_model, options.clone())?;
-        let possible = Monitor::new(&possible_model, options)?;
+        // The reading that does not enter only decides contexts: no manoeuvre tracking.
+        let (mut c_opts, mut p_opts) = (options.clone(), options);
+        match enter_on {
+            EnterOn::Definite => p_opts.track = false,
+            EnterOn::Possible => c_opts.track = false,
+        }
+        let certain = Monitor::new(&certain_model, c_opts)?;
+        let possible = Monitor::new(&possible_model, p_opts)?;
         let stage = ErrorStage::new(em, &certain_model, certain.layout());
         Ok(UncertainMonitor {
             certain,

@@ -68,6 +68,7 @@ pub fn options(c: &Common) -> Options {
         timing: c.stats,
         implied: Vec::new(),
         max_gap: c.max_gap.unwrap_or(d.max_gap),
+        track: true,
     }
 }
 

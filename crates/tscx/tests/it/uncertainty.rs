@@ -171,11 +171,20 @@ proptest! {
         e_pos in 0.0..1.5f64,
         e_v in 0.0..2.0f64,
         unreliable in any::<bool>(),
+        rel in prop_oneof![Just(0.0), 0.0..5.0f64],
+        e_a in proptest::option::of(0.0..2.0f64),
         seed in any::<u64>(),
     ) {
         let model = load(&SourceFile::new("small.tsc", SMALL)).model.expect("checks");
         let blink = if unreliable { "blink=unreliable" } else { "blink=exact" };
-        let em = error_model(&model, &[&format!("pos={e_pos}"), &format!("v={e_v}"), blink]);
+        // A relative part, and a bound for one object, take the per-frame path; plain
+        // absolute bounds are folded into the atoms.
+        let mut entries = vec![format!("pos={e_pos}"), format!("v={e_v}+{rel}%"), blink.to_string()];
+        if let Some(e) = e_a {
+            entries.push(format!("a.pos={e}"));
+        }
+        let entries: Vec<&str> = entries.iter().map(String::as_str).collect();
+        let em = error_model(&model, &entries);
         let mut objects: Vec<_> = cars
             .iter()
             .enumerate()
@@ -196,11 +205,18 @@ proptest! {
         for k in 0..200 {
             let mut truth = frame.clone();
             for o in truth.objects.iter_mut().filter(|o| o.class == "Car") {
+                let e_pos = match (o.id.as_str(), e_a) {
+                    ("a", Some(e)) => e,
+                    _ => e_pos,
+                };
                 for (name, v) in &mut o.attrs {
                     let pick = |rng: &mut Rng, b: f64| if k < 8 { if rng.uniform() < 0.5 { -b } else { b } } else { rng.within(b) };
                     match (name.as_str(), v) {
                         ("pos", Value::Vec2(x, y)) => { *x += pick(&mut rng, e_pos); *y += pick(&mut rng, e_pos); }
-                        ("v", Value::Num(s)) => *s = (*s + pick(&mut rng, e_v)).max(0.0),
+                        ("v", Value::Num(s)) => {
+                            let b = e_v + rel / 100.0 * s.abs();
+                            *s += pick(&mut rng, b);
+                        }
                         ("blink", Value::Bool(b)) if unreliable && rng.uniform() < 0.5 => *b = !*b,
                         _ => {}
                     }
