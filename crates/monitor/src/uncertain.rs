@@ -255,7 +255,7 @@ impl ErrorModel {
             return None;
         }
         match self.bound("", attr, comp) {
-            Bound::Within { abs, rel } if rel == 0.0 => Some(abs),
+            Bound::Within { abs, rel: 0.0 } => Some(abs),
             Bound::Within { .. } => None,
             Bound::Exact => Some(0.0),
             Bound::Unreliable => Some(1.0),
