@@ -7,7 +7,9 @@
 //! never make a frame of one read as a frame of the other. The margin of a context to
 //! ⊥ is the smallest distance from one of its situations to a situation in which no
 //! context holds. Each is found by bisection over ε with the solver, to a millimetre,
-//! and comes with a witness pair of frames at the distance found.
+//! and comes with a witness pair of frames at the distance found. Roads are taken with
+//! lanes at least [`MIN_LANE`] wide: a road a millimetre wide would make every lateral
+//! margin vanish.
 
 use std::collections::HashMap;
 
@@ -19,6 +21,9 @@ use z3::{SatResult, Solver};
 
 use crate::encode::{rational, EncodeError, Encoder, Slot, Universe, Vars};
 use crate::solve::frame;
+
+/// The narrowest lane the margins assume, metres (narrow urban and roadworks lanes).
+pub const MIN_LANE: f64 = 2.5;
 
 /// The margin of a pair of contexts, or of a context to ⊥.
 #[derive(Clone, Debug)]
@@ -132,6 +137,24 @@ impl Pair {
             base.extend(enc.invariants(&universe, v)?.into_iter().map(|(f, _, _)| f));
         }
         let measured = |c: ClassId| model.position_anchor(c).is_some();
+        // Real lanes: each at least MIN_LANE wide.
+        let min_lane =
+            rational(MIN_LANE).unwrap_or_else(|| Real::from_int(&z3::ast::Int::from_i64(2)));
+        for (oi, o) in universe.objects.iter().enumerate() {
+            for lane in &model.classes[o.class.0].lanes {
+                for v in [&a, &b] {
+                    let field = |attr| tscx_model::formula::Field {
+                        attr,
+                        comp: tscx_model::formula::Comp::Whole,
+                    };
+                    if let (Some(Slot::Real(lo)), Some(Slot::Real(hi))) =
+                        (v.slot(oi, &field(lane.lo)), v.slot(oi, &field(lane.hi)))
+                    {
+                        base.push(Real::sub(&[hi.clone(), lo.clone()]).ge(&min_lane));
+                    }
+                }
+            }
+        }
         for ((oa, attr, k, sa), (_, _, _, sb)) in a.iter().zip(b.iter()) {
             let class = universe.objects[oa].class;
             let ty = model.classes[class.0].attrs[attr.0].ty;
