@@ -28,6 +28,9 @@ struct FileSpec {
     map: Option<crate::road::MapSpec>,
     #[serde(default)]
     own_ship: Option<crate::ship::OwnShipSpec>,
+    /// Measurement error bounds (read by [`error_entries`]).
+    #[serde(default)]
+    errors: BTreeMap<String, toml::Value>,
 }
 
 fn default_time() -> String {
@@ -48,6 +51,8 @@ struct ObjectSpec {
     attributes: BTreeMap<String, SignalSpec>,
     #[serde(default)]
     constants: BTreeMap<String, toml::Value>,
+    #[serde(default)]
+    errors: BTreeMap<String, toml::Value>,
 }
 
 /// A signal: a column's name, or a table with the column and how to read it. Read from
@@ -147,6 +152,71 @@ pub struct Mapping {
     pub map: Option<crate::road::MapSpec>,
     /// The `[own_ship]` table, if the positions are latitudes and longitudes.
     pub own_ship: Option<crate::ship::OwnShipSpec>,
+}
+
+/// The measurement error bounds a mapping declares, as error model entries in the
+/// command line's form (`pos=0.3`, `van.pos=0.5`) with where each is written: an
+/// `[errors]` table bounds an attribute of every object, an `[objects.ID.errors]` table
+/// one object's. A bound is a number (SI units) or a string (`"0.2+2%"`, `"exact"`,
+/// `"unreliable"`). Entries come in the file's order of tables, every-object first, so
+/// that an object's own bound overrides the general one.
+pub fn error_entries(
+    file: &str,
+    text: &str,
+) -> Result<Vec<(String, Option<(usize, usize)>)>, MappingError> {
+    let err = |at: Option<(usize, usize)>, message: String| MappingError {
+        file: file.to_string(),
+        at,
+        message,
+    };
+    let spec: FileSpec = toml::from_str(text).map_err(|e| {
+        let at = e.span().map(|s| position(text, s.start));
+        err(at, e.message().trim().to_string())
+    })?;
+    let bound = |attr: &str, v: &toml::Value| -> Result<String, MappingError> {
+        match v {
+            toml::Value::Float(x) => Ok(x.to_string()),
+            toml::Value::Integer(n) => Ok(n.to_string()),
+            toml::Value::String(s) => Ok(s.clone()),
+            other => Err(err(
+                locate(text, attr),
+                format!("error bound `{attr}`: give a number (0.3), or a string (\"0.2+2%\", \"exact\", \"unreliable\"), not {}", other.type_str()),
+            )),
+        }
+    };
+    let mut out = Vec::new();
+    for (attr, v) in &spec.errors {
+        let at = locate_in(text, "errors", attr);
+        out.push((format!("{attr}={}", bound(attr, v)?), at));
+    }
+    for (id, o) in &spec.objects {
+        for (attr, v) in &o.errors {
+            let at = locate_in(text, &format!("objects.{id}.errors"), attr);
+            out.push((format!("{id}.{attr}={}", bound(attr, v)?), at));
+        }
+    }
+    Ok(out)
+}
+
+/// Where `key = …` is written in the table `[table]`, else where `key` first appears.
+fn locate_in(text: &str, table: &str, key: &str) -> Option<(usize, usize)> {
+    let header = format!("[{table}]");
+    let mut inside = false;
+    let mut offset = 0;
+    for line in text.split_inclusive('\n') {
+        let t = line.trim();
+        if t.starts_with('[') {
+            inside = t == header;
+        } else if inside {
+            let k = t.split('=').next().unwrap_or("").trim().trim_matches('"');
+            if k == key && t.contains('=') {
+                let col = line.len() - line.trim_start().len();
+                return Some(position(text, offset + col));
+            }
+        }
+        offset += line.len();
+    }
+    locate(text, key)
 }
 
 /// What a number in a mapping file must be, so that data can be read with it. The CSV and

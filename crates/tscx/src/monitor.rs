@@ -101,7 +101,22 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         Loaded::SpecErrors => return Ok(EXIT_SPEC),
         Loaded::Model(m, f, _) => (m, f),
     };
-    if c.errors.is_empty() {
+    // The mapping's error bounds first, so that the command line's override them.
+    let mut em = ErrorModel::default();
+    if let Some(map) = &c.map {
+        let text = std::fs::read_to_string(map).map_err(|e| format!("{map}: {e}"))?;
+        // A ROS 2 mapping has no [errors] table; its own reader refuses what it lacks.
+        if let Ok(entries) = tscx_io::mapping::error_entries(map, &text) {
+            for (entry, at) in entries {
+                let place = at.map_or(map.clone(), |(l, col)| format!("{map}:{l}:{col}"));
+                em.push(&entry)
+                    .map_err(|e| format!("{place}: error bound `{}`: {}", e.entry, e.message))?;
+                em.check(&model)
+                    .map_err(|e| format!("{place}: error bound `{}`: {}", e.entry, e.message))?;
+            }
+        }
+    }
+    if c.errors.is_empty() && em.is_empty() {
         if c.enter_on.is_some() {
             return Err(String::from(
                 "--enter-on chooses how an error model enters explanations: give one with --error",
@@ -116,7 +131,6 @@ pub fn run(c: &Common) -> Result<u8, Error> {
             }
         };
     }
-    let mut em = ErrorModel::default();
     for e in &c.errors {
         em.push(e)
             .map_err(|e| format!("--error {}: {}", e.entry, e.message))?;

@@ -370,3 +370,62 @@ fn margins_are_the_smallest_error_that_confuses_two_contexts_with_witnesses() {
     assert_eq!(get("S1", Some("C3")), None);
     assert!(get("C4", None).is_some_and(|d| d <= 0.001));
 }
+
+#[test]
+fn a_mapping_declares_error_bounds_and_the_command_line_overrides_them() {
+    use crate::common::{temp, tscx};
+    let base =
+        std::fs::read_to_string(crate::common::root().join("examples/highway-env.toml")).unwrap();
+    let dir = temp("mapping-errors");
+    std::fs::create_dir_all(&dir).unwrap();
+    let with = dir.join("with-errors.toml");
+    std::fs::write(
+        &with,
+        format!(
+            "{base}\n[errors]\npos = 0.5\nv = \"0.2+2%\"\n\n[objects.other.errors]\npos = 0.8\n"
+        ),
+    )
+    .unwrap();
+    let run = |map: &str, extra: &[&str]| {
+        let mut args = vec![
+            "monitor",
+            "examples/overtaking.tsc",
+            "--input",
+            "tests/fixtures/highway_overtake_20hz.csv",
+            "--map",
+            map,
+        ];
+        args.extend(extra);
+        tscx(&args)
+    };
+    let (code, plain, err) = run("examples/highway-env.toml", &[]);
+    assert_eq!(code, 0, "{err}");
+    let (code, bounded, err) = run(with.to_str().unwrap(), &["--every-frame"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!plain.contains("\"possible\""));
+    // Near the 25 m boundary the verdicts are possible; the outcomes rest on certain ones.
+    assert!(bounded.contains("\"verdict\":\"possible\""));
+    assert!(bounded.contains("\"certain\":true"));
+    // The command line's exact bounds override the mapping's: the plain events again.
+    let (_, exact, _) = run(
+        with.to_str().unwrap(),
+        &["--error", "pos=exact", "--error", "v=exact"],
+    );
+    // The same events (outcomes aside, which say they are certain).
+    let events = |s: &str| -> Vec<String> {
+        s.lines()
+            .map(|l| l.replace(",\"certain\":true", ""))
+            .collect()
+    };
+    assert_eq!(events(&exact), events(&plain));
+    // A bound the spec cannot take is refused where the mapping writes it.
+    let bad = dir.join("bad-errors.toml");
+    std::fs::write(&bad, format!("{base}\n[errors]\nindicators_left = 0.5\n")).unwrap();
+    let (code, _, err) = run(bad.to_str().unwrap(), &[]);
+    assert_eq!(code, 2, "{err}");
+    let line = base.lines().count() + 3;
+    assert!(
+        err.contains(&format!("bad-errors.toml:{line}:1")) && err.contains("is a bool"),
+        "{err}"
+    );
+}
