@@ -154,16 +154,16 @@ pub struct Mapping {
     pub own_ship: Option<crate::ship::OwnShipSpec>,
 }
 
+/// An error bound as `tscx monitor --error` writes it, with its line and column.
+pub type ErrorEntry = (String, Option<(usize, usize)>);
+
 /// The measurement error bounds a mapping declares, as error model entries in the
 /// command line's form (`pos=0.3`, `van.pos=0.5`) with where each is written: an
 /// `[errors]` table bounds an attribute of every object, an `[objects.ID.errors]` table
 /// one object's. A bound is a number (SI units) or a string (`"0.2+2%"`, `"exact"`,
 /// `"unreliable"`). Entries come in the file's order of tables, every-object first, so
 /// that an object's own bound overrides the general one.
-pub fn error_entries(
-    file: &str,
-    text: &str,
-) -> Result<Vec<(String, Option<(usize, usize)>)>, MappingError> {
+pub fn error_entries(file: &str, text: &str) -> Result<Vec<ErrorEntry>, MappingError> {
     let err = |at: Option<(usize, usize)>, message: String| MappingError {
         file: file.to_string(),
         at,
