@@ -15,7 +15,9 @@ Last, a model of the explanation library on the simulator's three-lane road
 lane lines, show the rescue-lane explanation while the ambulance comes up, and draw it
 with its siren; a third screenshot. And the COLREG model at sea
 (`--spec builtin:colreg --scenario colreg-head-on`): the page must draw the plot round
-the own ship and show the head-on explanation; a fourth screenshot.
+the own ship and show the head-on explanation; a fourth screenshot. Last, the nominal
+drive under an error model (`--error pos=0.6`): between approaching and closing the gap
+the page must say "Probably: …" in its hedged style; a fifth screenshot.
 
 usage: dashboard.py TSCX_BINARY SCREENSHOT.png
 Needs only Python's standard library, chromium and chromium-driver (Debian packages).
@@ -48,6 +50,7 @@ def main():
     replayed(tscx, f"{root}-replay{ext}")
     three_lanes(tscx, f"{root}-rescue-lane{ext}")
     at_sea(tscx, f"{root}-colreg{ext}")
+    hedged(tscx, f"{root}-possible{ext}")
 
 
 def session_for(demo_port, driver_port, profile):
@@ -225,6 +228,54 @@ def at_sea(tscx, shot):
         assert not errors, f"console errors: {errors}"
         print(f"dashboard, at sea: head_on shown with the tanker {seen[4]:.0f} m ahead on a "
               f"reciprocal course; screenshot {shot} ({len(png)} bytes); no console errors")
+    finally:
+        if session:
+            try:
+                call(base, "DELETE", f"/session/{session}")
+            except OSError:
+                pass
+        driver.kill()
+        demo.kill()
+        shutil.rmtree(profile, ignore_errors=True)
+
+
+def hedged(tscx, shot):
+    demo_port, driver_port = free_port(), free_port()
+    profile = tempfile.mkdtemp(prefix="tscx-chromium-")
+    demo = subprocess.Popen([tscx, "demo", "--speed", "2", "--port", str(demo_port),
+                             "--error", "pos=0.6"], stdout=subprocess.PIPE, text=True)
+    driver = subprocess.Popen(["chromedriver", f"--port={driver_port}"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    session = None
+    base = f"http://127.0.0.1:{driver_port}"
+    try:
+        first = demo.stdout.readline()
+        assert f"http://127.0.0.1:{demo_port}/" in first, first
+        base, session = session_for(demo_port, driver_port, profile)
+        s = f"/session/{session}"
+        probe = ("const n = document.getElementById('now'), f = window.tscx.state.frame;"
+                 "const seen = [f ? f.t : null, n.classList.contains('possible'),"
+                 " document.getElementById('title').textContent, n.dataset.explanation];"
+                 "if (seen[1]) window.tscx.pause();"
+                 "return seen;")
+        deadline = time.time() + 60
+        seen = None
+        while time.time() < deadline:
+            seen = call(base, "POST", s + "/execute/sync", {"script": probe, "args": []})["value"]
+            if seen and seen[1]:
+                break
+            time.sleep(0.05)
+        assert seen and seen[1], f"no hedged explanation shown: {seen}"
+        assert seen[2].startswith("Probably: "), f"not in hedged words: {seen}"
+        assert seen[3] in ("approaching", "closing_gap"), f"not a possible context: {seen}"
+        png = base64.b64decode(call(base, "GET", s + "/screenshot")["value"])
+        with open(shot, "wb") as f:
+            f.write(png)
+        logs = call(base, "POST", s + "/se/log", {"type": "browser"})["value"]
+        errors = [l for l in logs if l.get("level") == "SEVERE"]
+        assert not errors, f"console errors: {errors}"
+        print(f"dashboard, error model: \"{seen[2]}\" at {seen[0]:.2f} s in the hedged style; "
+              f"screenshot {shot} ({len(png)} bytes); no console errors")
     finally:
         if session:
             try:

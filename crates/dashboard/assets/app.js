@@ -24,6 +24,7 @@ const state = {
   now: 0,
   paused: false,      // a presenter froze the view (the drive goes on)
   lastSeq: 0,         // the last event applied
+  possibleKey: "",    // the explanations possible on the last frame, joined
   syncing: true,      // the history is being loaded; live events wait
   scrubbing: false,   // the scrubber is being dragged
   pending: [],
@@ -75,8 +76,13 @@ function manoeuvreItem(m) {
 
 function showExplanation() {
   const now = document.getElementById("now");
-  const name = state.active[state.active.length - 1];
+  // An entered explanation; else, under an error model, one whose context possibly
+  // holds, in hedged words ("probably").
+  const possible = (state.frame && state.frame.possible) || [];
+  const hedged = state.active.length === 0 && possible.length > 0;
+  const name = hedged ? possible[0] : state.active[state.active.length - 1];
   const e = name && state.byName[name];
+  now.classList.toggle("possible", hedged);
   const exp = document.getElementById("expectable");
   const unexp = document.getElementById("unexpectable");
   const el1 = document.getElementById("expectable-list");
@@ -98,8 +104,13 @@ function showExplanation() {
   }
   now.classList.remove("uncovered");
   now.dataset.explanation = e.name;
-  document.getElementById("title").textContent = e.title || e.name;
-  document.getElementById("context-text").textContent = e.context.description ? e.context.description + "." : e.context.text + ".";
+  const others = hedged
+    ? possible.slice(1).map((n) => (state.byName[n] && state.byName[n].title) || n)
+    : [];
+  document.getElementById("title").textContent = (hedged ? "Probably: " : "") + (e.title || e.name)
+    + others.map((t) => ", or " + t).join("");
+  document.getElementById("context-text").textContent = (e.context.description ? e.context.description + "." : e.context.text + ".")
+    + (hedged ? " The measurements allow this situation but do not prove it: within the sensors' error bounds it may or may not hold." : "");
   document.getElementById("context-picture").replaceChildren(picture(e.context.svg, "context"));
   // The paper's colours: blue for several expectable manoeuvres, green for one, red for
   // the unexpectable ones.
@@ -482,6 +493,11 @@ async function start() {
     if (state.paused) return;
     state.frame = JSON.parse(m.data);
     state.now = state.frame.t;
+    const key = (state.frame.possible || []).join(",");
+    if (key !== state.possibleKey) {
+      state.possibleKey = key;
+      showExplanation();
+    }
     if (state.spec && state.spec.replay && !state.scrubbing) {
       document.getElementById("scrub").value = String(state.now - state.spec.replay.t0);
     }

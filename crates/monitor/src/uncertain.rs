@@ -832,6 +832,11 @@ pub trait Monitoring {
     fn frame_line(&self, t: f64) -> serde_json::Value;
     /// Frames, events and timings so far.
     fn statistics(&self) -> &crate::Stats;
+    /// The explanations whose contexts possibly but not certainly hold on the last frame
+    /// (always none without an error model).
+    fn possible_now(&self) -> Vec<String> {
+        Vec::new()
+    }
 }
 
 impl Monitoring for Monitor {
@@ -873,5 +878,12 @@ impl Monitoring for UncertainMonitor {
     }
     fn statistics(&self) -> &crate::Stats {
         &self.main().stats
+    }
+    fn possible_now(&self) -> Vec<String> {
+        let names = self.certain.explanation_names();
+        (self.verdicts().iter().zip(names))
+            .filter(|(v, _)| **v == "possible")
+            .map(|(_, n)| n.clone())
+            .collect()
     }
 }

@@ -9,7 +9,8 @@ use serde_json::json;
 use tscx_dashboard::Hub;
 use tscx_model::frame::{Frame, Value};
 use tscx_model::Model;
-use tscx_monitor::{Event, Kind, Monitor, SlotFrame};
+use tscx_monitor::uncertain::Monitoring;
+use tscx_monitor::{Event, Kind, SlotFrame};
 use tscx_sim::{Scenario, Simulation};
 
 use crate::args::{Common, Error, EXIT_OK, EXIT_SPEC};
@@ -79,6 +80,18 @@ pub fn spec_json(model: &Model, scenario: &Scenario) -> serde_json::Value {
         "sea": sea,
         "explanations": explanations,
     })
+}
+
+/// A frame for the page with the explanations that possibly (not certainly) hold on it
+/// under the monitor's error model: the page words them "probably".
+fn with_possible(frame: String, monitor: &dyn Monitoring) -> String {
+    let possible = monitor.possible_now();
+    if possible.is_empty() {
+        return frame;
+    }
+    let mut v: serde_json::Value = serde_json::from_str(&frame).unwrap_or_default();
+    v["possible"] = json!(possible);
+    v.to_string()
 }
 
 /// A frame for the bird's-eye view: vehicles (objects with a position) and the objects
@@ -365,7 +378,7 @@ fn replay(
 
 /// One simulated frame into the monitor (and the report's recorder).
 fn feed(
-    monitor: &mut Monitor,
+    monitor: &mut dyn Monitoring,
     sf: &mut SlotFrame,
     frame: &Frame,
     events: &mut Vec<Event>,
@@ -373,12 +386,12 @@ fn feed(
 ) {
     match sf.fill(monitor.layout(), frame) {
         Ok(()) => {
-            monitor.step(sf, events);
+            monitor.step_frame(sf, events);
             if let Some(r) = rec {
                 r.record(sf);
             }
         }
-        Err(e) => monitor.bad_frame(Some(frame.t), "", e.to_string(), events),
+        Err(e) => monitor.bad_frame_at(Some(frame.t), "", &e.to_string(), events),
     }
 }
 
@@ -394,6 +407,9 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         Loaded::Model(m, f, _) => (m, f),
     };
     if c.input.is_some() {
+        if !c.errors.is_empty() || c.enter_on.is_some() {
+            return Err(String::from("tscx demo --input replays a recording as it was monitored; monitor it under an error model with tscx monitor --input … --error …").into());
+        }
         if c.scenario.is_some() || c.seed.is_some() || c.duration.is_some() {
             return Err("tscx demo --input replays a recording: --scenario, --seed and --duration are for the simulator".to_string().into());
         }
@@ -409,8 +425,18 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         return Err(format!("--speed {speed} must be positive").into());
     }
     let opts = crate::monitor::options_for(&model, c);
+    let em = crate::monitor::error_model(c, &model)?;
+    if !em.is_empty() && c.ros2 {
+        return Err(String::from("tscx demo --ros2 shows live topics as they are; monitor them under an error model with tscx monitor --ros2 --error …").into());
+    }
+    if em.is_empty() && c.enter_on.is_some() {
+        return Err(String::from(
+            "--enter-on chooses how an error model enters explanations: give one with --error",
+        )
+        .into());
+    }
     let new_monitor = || {
-        crate::monitor::new_monitor(&model, Some(&file), opts.clone())
+        crate::monitor::any_monitor(c, &model, &file, &em, opts.clone())
             .map_err(|e| Error::Usage(format!("{spec_path}: {e}")))
     };
     let color = std::io::stdout().is_terminal();
@@ -449,7 +475,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
                 std::thread::sleep(wait);
             }
             events.clear();
-            feed(&mut monitor, &mut sf, &frame, &mut events, rec.as_mut());
+            feed(&mut *monitor, &mut sf, &frame, &mut events, rec.as_mut());
             for e in &events {
                 print_event(&mut stdout, e, color)?;
                 hub.event(&e.to_json().to_string());
@@ -457,10 +483,10 @@ pub fn run(c: &Common) -> Result<u8, Error> {
             if rec.is_some() {
                 all.extend(events.iter().cloned());
             }
-            hub.frame(&frame_json(&frame));
+            hub.frame(&with_possible(frame_json(&frame), &*monitor));
         }
         events.clear();
-        monitor.finish(&mut events);
+        monitor.finish_stream(&mut events);
         for e in &events {
             print_event(&mut stdout, e, color)?;
             hub.event(&e.to_json().to_string());
@@ -471,7 +497,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
                 &model,
                 format!("tscx demo, scenario `{}`", scenario.name),
                 &all,
-                &monitor.stats,
+                monitor.statistics(),
                 None,
             );
             crate::pictures::write(path, &html)?;
@@ -487,14 +513,14 @@ fn live(
     c: &Common,
     model: &Model,
     hub: &Hub,
-    mut monitor: Monitor,
+    mut monitor: Box<dyn Monitoring>,
     color: bool,
 ) -> Result<u8, Error> {
     let mut src = crate::monitor::open_input(c, model, monitor.layout())?;
     let mut stdout = std::io::stdout();
     hub.reset(&json!({"round": 1}).to_string());
     let (mut sf, mut events) = (SlotFrame::default(), Vec::new());
-    while crate::monitor::next_into(&mut src, &mut monitor, &mut sf, &mut events)?.is_some() {
+    while crate::monitor::next_into(&mut src, &mut *monitor, &mut sf, &mut events)?.is_some() {
         for e in &events {
             print_event(&mut stdout, e, color)?;
             hub.event(&e.to_json().to_string());
@@ -505,7 +531,7 @@ fn live(
         }
     }
     events.clear();
-    monitor.finish(&mut events);
+    monitor.finish_stream(&mut events);
     for e in &events {
         print_event(&mut stdout, e, color)?;
         hub.event(&e.to_json().to_string());
@@ -518,7 +544,7 @@ fn headless(
     model: &Model,
     scenario: &Scenario,
     c: &Common,
-    mut monitor: Monitor,
+    mut monitor: Box<dyn Monitoring>,
     color: bool,
 ) -> Result<u8, Error> {
     let mut out = std::io::stdout();
@@ -533,18 +559,18 @@ fn headless(
     let started = Instant::now();
     while let Some(frame) = sim.next_frame() {
         events.clear();
-        feed(&mut monitor, &mut sf, &frame, &mut events, rec.as_mut());
+        feed(&mut *monitor, &mut sf, &frame, &mut events, rec.as_mut());
         all.extend(events.iter().cloned());
     }
     events.clear();
-    monitor.finish(&mut events);
+    monitor.finish_stream(&mut events);
     all.extend(events);
     if let (Some(r), Some(path)) = (&rec, &c.report) {
         let html = r.html(
             model,
             format!("tscx demo --headless, scenario `{}`", scenario.name),
             &all,
-            &monitor.stats,
+            monitor.statistics(),
             None,
         );
         crate::pictures::write(path, &html)?;
@@ -556,7 +582,10 @@ fn headless(
     writeln!(
         out,
         "\nsummary of scenario `{}` ({} frames, {:.1} s simulated in {:.3} s):",
-        scenario.name, monitor.stats.frames, scenario.duration, wall
+        scenario.name,
+        monitor.statistics().frames,
+        scenario.duration,
+        wall
     )?;
     for e in &model.explanations {
         let entered: Vec<f64> = all
@@ -597,7 +626,7 @@ fn headless(
             }
         )?;
     }
-    let uncovered = monitor.stats.uncovered_share() * 100.0;
+    let uncovered = monitor.statistics().uncovered_share() * 100.0;
     writeln!(out, "  uncovered (⊥): {uncovered:.1} % of the drive")?;
     if let Some(path) = &c.report {
         writeln!(out, "  report: {path}")?;

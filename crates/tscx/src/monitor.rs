@@ -95,12 +95,9 @@ pub fn new_monitor(
     Ok(m)
 }
 
-pub fn run(c: &Common) -> Result<u8, Error> {
-    let path = spec_path(c)?;
-    let (model, file) = match spec::load(path, &c.params, true)? {
-        Loaded::SpecErrors => return Ok(EXIT_SPEC),
-        Loaded::Model(m, f, _) => (m, f),
-    };
+/// The error model of the command: the mapping's `[errors]` tables, then `--error`
+/// entries, checked against the spec; empty without either.
+pub fn error_model(c: &Common, model: &tscx_model::Model) -> Result<ErrorModel, Error> {
     // The mapping's error bounds first, so that the command line's override them.
     let mut em = ErrorModel::default();
     if let Some(map) = &c.map {
@@ -111,12 +108,44 @@ pub fn run(c: &Common) -> Result<u8, Error> {
                 let place = at.map_or(map.clone(), |(l, col)| format!("{map}:{l}:{col}"));
                 em.push(&entry)
                     .map_err(|e| format!("{place}: error bound `{}`: {}", e.entry, e.message))?;
-                em.check(&model)
+                em.check(model)
                     .map_err(|e| format!("{place}: error bound `{}`: {}", e.entry, e.message))?;
             }
         }
     }
-    if c.errors.is_empty() && em.is_empty() {
+    for e in &c.errors {
+        em.push(e)
+            .map_err(|e| format!("--error {}: {}", e.entry, e.message))?;
+    }
+    em.check(model)
+        .map_err(|e| format!("--error {}: {}", e.entry, e.message))?;
+    Ok(em)
+}
+
+/// A monitor of the command: under its error model when it has one.
+pub fn any_monitor(
+    c: &Common,
+    model: &tscx_model::Model,
+    file: &tscx_model::SourceFile,
+    em: &ErrorModel,
+    options: Options,
+) -> Result<Box<dyn Monitoring>, tscx_monitor::CompileError> {
+    if em.is_empty() {
+        return Ok(Box::new(new_monitor(model, Some(file), options)?));
+    }
+    let mut m = UncertainMonitor::new(model, em, options, c.enter_on.unwrap_or_default())?;
+    m.main_mut().name_places(file);
+    Ok(Box::new(m))
+}
+
+pub fn run(c: &Common) -> Result<u8, Error> {
+    let path = spec_path(c)?;
+    let (model, file) = match spec::load(path, &c.params, true)? {
+        Loaded::SpecErrors => return Ok(EXIT_SPEC),
+        Loaded::Model(m, f, _) => (m, f),
+    };
+    let em = error_model(c, &model)?;
+    if em.is_empty() {
         if c.enter_on.is_some() {
             return Err(String::from(
                 "--enter-on chooses how an error model enters explanations: give one with --error",
@@ -131,12 +160,6 @@ pub fn run(c: &Common) -> Result<u8, Error> {
             }
         };
     }
-    for e in &c.errors {
-        em.push(e)
-            .map_err(|e| format!("--error {}: {}", e.entry, e.message))?;
-    }
-    em.check(&model)
-        .map_err(|e| format!("--error {}: {}", e.entry, e.message))?;
     let options = options_for(&model, c);
     match UncertainMonitor::new(&model, &em, options, c.enter_on.unwrap_or_default()) {
         Ok(mut m) => {
@@ -310,7 +333,7 @@ pub fn next_raw(
 /// Read the next frame into the monitor; its events replace `events`. `None` at the end;
 /// `Some(true)` when a frame was evaluated, `Some(false)` for a bad line or message
 /// (reported with its number).
-pub fn next_into<M: Monitoring>(
+pub fn next_into<M: Monitoring + ?Sized>(
     src: &mut Source,
     monitor: &mut M,
     frame: &mut SlotFrame,
