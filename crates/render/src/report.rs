@@ -156,6 +156,13 @@ pub fn figure(model: &Model, d: &Drive) -> String {
             );
         }
     }
+    // Under an error model: where a context possibly held before it certainly did (or
+    // without it ever certainly holding), a hollow marker under the axis.
+    for e in d.events.iter().filter(|e| e.kind == Kind::Possible) {
+        if let Some(t) = e.t {
+            s.circle((x(t), bottom + 17.0), 4.5, WHITE, POSSIBLE, "possible");
+        }
+    }
     for (p, title) in d.panels.iter().enumerate() {
         let py = top + p as f64 * (panel_h + 26.0);
         let pts: Vec<(f64, f64)> = d
@@ -380,6 +387,14 @@ th{{color:#5d6778;font-weight:600}}.expectable{{color:{GREEN}}}.unexpectable{{co
                 e.message.as_deref().unwrap_or("")
             ),
             Kind::Unknown => format!("missing: {}", e.missing.join(", ")),
+            Kind::Possible => format!(
+                "{} possibly holds (for some ground truths within the error bounds), not certainly",
+                e.binding
+                    .iter()
+                    .map(|(r, o)| format!("{r}={o}"))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            ),
             _ => String::new(),
         };
         let _ = writeln!(

@@ -19,6 +19,8 @@ pub mod palette {
     pub const SHOULDER: &str = "#d9dce1";
     /// Open water, where ships are drawn.
     pub const SEA: &str = "#e3eff9";
+    /// A context that possibly holds under an error model (hedged).
+    pub const POSSIBLE: &str = "#c98a00";
     /// Range rings round the own ship.
     pub const SEA_RING: &str = "#b9d3ea";
     /// Grid lines of the report's figure.

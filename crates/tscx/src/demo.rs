@@ -436,7 +436,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         .into());
     }
     let new_monitor = || {
-        crate::monitor::any_monitor(c, &model, &file, &em, opts.clone())
+        crate::monitor::any_monitor(c, &model, Some(&file), &em, opts.clone())
             .map_err(|e| Error::Usage(format!("{spec_path}: {e}")))
     };
     let color = std::io::stdout().is_terminal();

@@ -126,15 +126,17 @@ pub fn error_model(c: &Common, model: &tscx_model::Model) -> Result<ErrorModel, 
 pub fn any_monitor(
     c: &Common,
     model: &tscx_model::Model,
-    file: &tscx_model::SourceFile,
+    file: Option<&tscx_model::SourceFile>,
     em: &ErrorModel,
     options: Options,
 ) -> Result<Box<dyn Monitoring>, tscx_monitor::CompileError> {
     if em.is_empty() {
-        return Ok(Box::new(new_monitor(model, Some(file), options)?));
+        return Ok(Box::new(new_monitor(model, file, options)?));
     }
     let mut m = UncertainMonitor::new(model, em, options, c.enter_on.unwrap_or_default())?;
-    m.main_mut().name_places(file);
+    if let Some(file) = file {
+        m.main_mut().name_places(file);
+    }
     Ok(Box::new(m))
 }
 

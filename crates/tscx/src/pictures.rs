@@ -154,7 +154,14 @@ pub fn report(c: &Common) -> Result<u8, Error> {
         .ok_or_else(|| "report needs --out report.html".to_string())?;
     let mut opts = crate::monitor::options_for(&model, c);
     opts.timing = true;
-    let mut monitor = match crate::monitor::new_monitor(&model, None, opts) {
+    let em = crate::monitor::error_model(c, &model)?;
+    if em.is_empty() && c.enter_on.is_some() {
+        return Err(String::from(
+            "--enter-on chooses how an error model enters explanations: give one with --error",
+        )
+        .into());
+    }
+    let mut monitor = match crate::monitor::any_monitor(c, &model, None, &em, opts) {
         Ok(m) => m,
         Err(e) => {
             eprintln!("error: {e}");
@@ -170,7 +177,7 @@ pub fn report(c: &Common) -> Result<u8, Error> {
     // Ego's map-frame path, when a map turns the positions into road coordinates.
     let mut path: Vec<(f64, (f64, f64))> = Vec::new();
     while let Some(stepped) =
-        crate::monitor::next_into(&mut src, &mut monitor, &mut frame, &mut events)?
+        crate::monitor::next_into(&mut src, &mut *monitor, &mut frame, &mut events)?
     {
         if stepped {
             rec.record(&frame);
@@ -181,15 +188,15 @@ pub fn report(c: &Common) -> Result<u8, Error> {
         all.extend(events.iter().cloned());
     }
     events.clear();
-    monitor.finish(&mut events);
+    monitor.finish_stream(&mut events);
     all.extend(events);
     let title = format!("{} on {}", spec_path(c)?, c.input.as_deref().unwrap_or("?"));
     let plan = src.road().and_then(|r| plan_svg(r.network(), &path, &all));
-    let html = rec.html(&model, title, &all, &monitor.stats, plan);
+    let html = rec.html(&model, title, &all, monitor.statistics(), plan);
     write(out_path, &html)?;
     println!(
         "{out_path}: {} frames, {} events",
-        monitor.stats.frames,
+        monitor.statistics().frames,
         all.len()
     );
     Ok(EXIT_OK)

@@ -322,6 +322,27 @@ fn the_command_line_takes_error_models_and_refuses_bad_ones_naming_them() {
     let (code, _, err) = tscx(&["formulas", "examples/overtaking.tsc", "--error", "pos=0.3"]);
     assert_eq!(code, 2);
     assert!(err.contains("does not use --error"), "{err}");
+    // The demo and the report take an error model too.
+    let (code, out, err) = tscx(&["demo", "--headless", "--error", "pos=0.6"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("possible   closing_gap"), "{out}");
+    let (code, _, err) = tscx(&["demo", "--input", input, "--error", "pos=0.6"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("tscx monitor --input"), "{err}");
+    let report = crate::common::temp("possible-report.html");
+    let (code, _, err) = tscx(&[
+        "report",
+        "examples/overtaking.tsc",
+        "--input",
+        input,
+        "--error",
+        "pos=0.6",
+        "--out",
+        report.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let html = std::fs::read_to_string(&report).unwrap();
+    assert!(html.contains("class=\"possible\"") && html.contains("possibly holds"));
 }
 
 #[test]
