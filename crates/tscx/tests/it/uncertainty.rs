@@ -450,3 +450,129 @@ fn a_mapping_declares_error_bounds_and_the_command_line_overrides_them() {
         "{err}"
     );
 }
+
+/// The exact verdict of a context over an error box, by the solver: whether some ground
+/// truth in the box satisfies it, and whether some falsifies it.
+fn exact(
+    model: &Model,
+    frame: &Frame,
+    bound: &dyn Fn(&str, &str) -> f64,
+    context: &str,
+) -> (bool, bool) {
+    use tscx_analysis::encode::{rational, Encoder, Slot, Universe, Vars};
+    use z3::{SatResult, Solver};
+    let cars: Vec<&tscx_model::frame::Object> =
+        frame.objects.iter().filter(|o| o.class == "Car").collect();
+    let road = frame.objects.iter().find(|o| o.class == "Road").unwrap();
+    let roles: Vec<tscx_model::RoleId> = (0..model.roles.len()).map(tscx_model::RoleId).collect();
+    let car = model
+        .classes
+        .iter()
+        .position(|c| c.name == "Car")
+        .map(tscx_model::ClassId)
+        .unwrap();
+    let u = Universe::new(model, &roles, &[(car, cars.len() - 2)]);
+    let vars = Vars::new(model, &u, "", None);
+    // Universe objects: ego, other, lane, then the extra cars; the frame's in that order.
+    let mut of_universe: Vec<&tscx_model::frame::Object> = vec![cars[0], cars[1], road];
+    of_universe.extend(&cars[2..]);
+    let solver = Solver::new();
+    let num = |x: f64| rational(x).unwrap();
+    for (obj, attr, k, slot) in vars.iter() {
+        let o = of_universe[obj];
+        let class = &model.classes[u.objects[obj].class.0];
+        let name = &class.attrs[attr.0].name;
+        let measured = match o.get(name) {
+            Some(Value::Vec2(x, y)) => Value::Num(if k == 0 { x } else { y }),
+            Some(v) => v,
+            None => continue,
+        };
+        match (slot, measured) {
+            (Slot::Real(t), Value::Num(m)) => {
+                let e = bound(&o.id, name);
+                solver.assert(t.ge(num(m - e)));
+                solver.assert(t.le(num(m + e)));
+            }
+            (Slot::Bool(b), Value::Bool(m)) if bound(&o.id, name) == 0.0 => {
+                solver.assert(b.eq(z3::ast::Bool::from_bool(m)));
+            }
+            _ => {}
+        }
+    }
+    let node = model
+        .situations
+        .iter()
+        .find(|s| s.name == context)
+        .unwrap()
+        .node;
+    let c = Encoder::new(model).situation(node, &u, &vars).unwrap();
+    let sat = |f: z3::ast::Bool| {
+        solver.push();
+        solver.assert(&f);
+        let r = solver.check() == SatResult::Sat;
+        solver.pop(1);
+        r
+    };
+    (sat(c.clone()), sat(c.not()))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(150))]
+
+    /// Against the solver: a context whose atoms are exact over the box (one linear form,
+    /// or atoms on disjoint variables) gets exactly the solver's verdict; every other is
+    /// sound (definite only where the solver agrees).
+    #[test]
+    fn possible_verdicts_match_the_solver_where_the_atoms_are_exact(
+        cars in proptest::collection::vec((-30.0..30.0f64, -5.0..5.0f64, 0.0..30.0f64, any::<bool>()), 2..4),
+        e_pos in 0.0..1.5f64,
+        e_v in 0.0..2.0f64,
+        rel in prop_oneof![Just(0.0), 0.0..5.0f64],
+        unreliable in any::<bool>(),
+    ) {
+        let model = load(&SourceFile::new("small.tsc", SMALL)).model.expect("checks");
+        let blink = if unreliable { "blink=unreliable" } else { "blink=exact" };
+        let entries = [format!("pos={e_pos}"), format!("v={e_v}+{rel}%"), blink.to_string()];
+        let entries: Vec<&str> = entries.iter().map(String::as_str).collect();
+        let em = error_model(&model, &entries);
+        let mut objects: Vec<_> = cars
+            .iter()
+            .enumerate()
+            .map(|(i, &(x, y, v, b))| car(if i == 0 { "ego" } else { ["a", "b", "c"][i - 1] }, x, y, v, b))
+            .collect();
+        objects.push(road());
+        let frame = Frame { t: 0.0, ego: "ego".into(), objects };
+        let mut mon = UncertainMonitor::new(&model, &em, Options::default(), EnterOn::Definite).unwrap();
+        let mut sf = SlotFrame::default();
+        sf.fill(mon.layout(), &frame).unwrap();
+        mon.step(&mut sf, &mut Vec::new());
+        let verdicts = mon.verdicts();
+        let speeds: Vec<(String, f64)> = frame.objects.iter().filter_map(|o| match o.get("v") {
+            Some(Value::Num(v)) => Some((o.id.clone(), v)),
+            _ => None,
+        }).collect();
+        let bound = |id: &str, attr: &str| match attr {
+            "pos" => e_pos,
+            "v" => e_v + rel / 100.0 * speeds.iter().find(|(i, _)| i == id).map_or(0.0, |s| s.1.abs()),
+            "blink" if unreliable => 1.0,
+            _ => 0.0,
+        };
+        for (i, e) in model.explanations.iter().enumerate() {
+            let context = &model.situations[e.context.0].name;
+            let (some_true, some_false) = exact(&model, &frame, &bound, context);
+            let want = match (some_true, some_false) {
+                (true, false) => "true",
+                (false, true) => "false",
+                _ => "possible",
+            };
+            match context.as_str() {
+                "Ahead" | "Blink" => prop_assert_eq!(verdicts[i], want, "{}", context),
+                _ => {
+                    if verdicts[i] != "possible" {
+                        prop_assert_eq!(verdicts[i], want, "{}", context);
+                    }
+                }
+            }
+        }
+    }
+}
