@@ -31,6 +31,9 @@ struct Spec {
     topics: BTreeMap<String, TopicSpec>,
     #[serde(default)]
     map: Option<tscx_io::road::MapSpec>,
+    /// Measurement error bounds for every object (read by [`error_entries`]).
+    #[serde(default)]
+    errors: BTreeMap<String, toml::Value>,
 }
 
 fn default_ego() -> String {
@@ -57,6 +60,8 @@ struct ObjSpec {
     attributes: BTreeMap<String, SourceSpec>,
     #[serde(default)]
     constants: BTreeMap<String, toml::Value>,
+    #[serde(default)]
+    errors: BTreeMap<String, toml::Value>,
 }
 
 #[derive(Deserialize)]
@@ -83,6 +88,9 @@ struct TopicSpec {
     ty: Option<String>,
     /// A file with the type's definition and its dependencies, as rosbag2 stores it.
     schema: Option<String>,
+    /// Measurement error bounds of the attributes this topic feeds.
+    #[serde(default)]
+    errors: BTreeMap<String, toml::Value>,
 }
 
 #[derive(Deserialize)]
@@ -101,6 +109,67 @@ struct SourceSpec {
     /// A point (x, y) in the map frame, taken to the road frame.
     #[serde(default)]
     transform: bool,
+}
+
+/// The measurement error bounds a ROS 2 mapping declares, as error model entries in the
+/// command line's form with where each is written: `[errors]` for every object,
+/// `[objects.ID.errors]` for one object, and `[topics."/name".errors]` for the
+/// attributes of the named objects that topic feeds. Entries come general first, then
+/// per topic, then per object, so that the more specific override.
+pub fn error_entries(
+    file: &str,
+    text: &str,
+) -> Result<Vec<tscx_io::mapping::ErrorEntry>, MappingError> {
+    let err = |at: Option<(usize, usize)>, message: String| MappingError {
+        file: file.to_string(),
+        at,
+        message,
+    };
+    let spec: Spec = toml::from_str(text).map_err(|e| {
+        let at = e.span().map(|s| position(text, s.start));
+        err(at, e.message().to_string())
+    })?;
+    let bound = |attr: &str, v: &toml::Value| -> Result<String, MappingError> {
+        match v {
+            toml::Value::Float(x) => Ok(x.to_string()),
+            toml::Value::Integer(n) => Ok(n.to_string()),
+            toml::Value::String(s) => Ok(s.clone()),
+            other => Err(err(
+                locate(text, "errors", attr),
+                format!("error bound `{attr}`: give a number (0.3), or a string (\"0.2+2%\", \"exact\", \"unreliable\"), not {}", other.type_str()),
+            )),
+        }
+    };
+    let mut out = Vec::new();
+    for (attr, v) in &spec.errors {
+        out.push((
+            format!("{attr}={}", bound(attr, v)?),
+            locate(text, "errors", attr),
+        ));
+    }
+    for (topic, t) in &spec.topics {
+        for (attr, v) in &t.errors {
+            let b = bound(attr, v)?;
+            // The named objects whose `attr` comes from this topic.
+            for (id, o) in &spec.objects {
+                let fed = o.attributes.iter().any(|(a, s)| {
+                    a.split('.').next() == Some(attr.as_str()) && s.topic.as_deref() == Some(topic)
+                });
+                if fed {
+                    out.push((format!("{id}.{attr}={b}"), locate(text, "errors", attr)));
+                }
+            }
+        }
+    }
+    for (id, o) in &spec.objects {
+        for (attr, v) in &o.errors {
+            out.push((
+                format!("{id}.{attr}={}", bound(attr, v)?),
+                locate(text, "errors", attr),
+            ));
+        }
+    }
+    Ok(out)
 }
 
 /// How one attribute is read from a message.

@@ -102,8 +102,15 @@ pub fn error_model(c: &Common, model: &tscx_model::Model) -> Result<ErrorModel, 
     let mut em = ErrorModel::default();
     if let Some(map) = &c.map {
         let text = std::fs::read_to_string(map).map_err(|e| format!("{map}: {e}"))?;
-        // A ROS 2 mapping has no [errors] table; its own reader refuses what it lacks.
-        if let Ok(entries) = tscx_io::mapping::error_entries(map, &text) {
+        // A ROS 2 mapping for bags and live topics, a CSV one otherwise; a mapping that
+        // does not parse is refused with its place when the source opens it.
+        let ros2 = c.ros2 || c.input.as_deref().is_some_and(tscx_ros2::is_bag);
+        let entries = if ros2 {
+            tscx_ros2::mapping::error_entries(map, &text)
+        } else {
+            tscx_io::mapping::error_entries(map, &text)
+        };
+        if let Ok(entries) = entries {
             for (entry, at) in entries {
                 let place = at.map_or(map.clone(), |(l, col)| format!("{map}:{l}:{col}"));
                 em.push(&entry)

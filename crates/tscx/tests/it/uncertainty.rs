@@ -576,3 +576,45 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_ros2_mapping_bounds_the_attributes_a_topic_feeds() {
+    use crate::common::{temp, tscx};
+    let base =
+        std::fs::read_to_string(crate::common::root().join("tests/fixtures/ros2/highway-env.toml"))
+            .unwrap();
+    let map = temp("ros2-errors.toml");
+    std::fs::write(
+        &map,
+        format!("{base}\n[topics.\"/carla/ego_vehicle/odometry\".errors]\npos = 0.8\n"),
+    )
+    .unwrap();
+    let (code, out, err) = tscx(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        "tests/fixtures/ros2/highway_overtake.mcap",
+        "--map",
+        map.to_str().unwrap(),
+        "--every-frame",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("\"verdict\":\"possible\""));
+    assert!(out.contains("\"certain\":true"));
+    // A bound on an attribute the spec lacks is refused, naming the mapping.
+    std::fs::write(&map, format!("{base}\n[errors]\nspeed = 0.2\n")).unwrap();
+    let (code, _, err) = tscx(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        "tests/fixtures/ros2/highway_overtake.mcap",
+        "--map",
+        map.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("ros2-errors.toml:")
+            && err.contains("no class of the spec has an attribute `speed`"),
+        "{err}"
+    );
+}
