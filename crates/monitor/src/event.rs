@@ -29,11 +29,15 @@ pub enum Kind {
     /// Under an error model: a context possibly holds (for some ground truth in the
     /// measurement box), but not certainly, so its explanation is not entered.
     Possible,
+    /// With a look-ahead: a context that does not hold now is predicted to hold.
+    Predict,
+    /// A prediction disappeared without its context being entered.
+    Withdraw,
 }
 
 impl Kind {
     /// Every kind, in the order of the statistics.
-    pub const ALL: [Kind; 11] = [
+    pub const ALL: [Kind; 13] = [
         Kind::Enter,
         Kind::Leave,
         Kind::Uncovered,
@@ -45,6 +49,8 @@ impl Kind {
         Kind::Rebind,
         Kind::InvalidFrame,
         Kind::Possible,
+        Kind::Predict,
+        Kind::Withdraw,
     ];
 
     /// The kind's name in events: `enter`, `bad_frame`, …
@@ -61,6 +67,8 @@ impl Kind {
             Kind::Rebind => "rebind",
             Kind::InvalidFrame => "invalid_frame",
             Kind::Possible => "possible",
+            Kind::Predict => "predict",
+            Kind::Withdraw => "withdraw",
         }
     }
 }
@@ -131,6 +139,10 @@ pub struct Event {
     pub missing: Vec<String>,
     /// Under an error model, for outcomes: whether they rest on certain node verdicts.
     pub certain: Option<bool>,
+    /// For `predict`: the predicted time to the context, seconds.
+    pub predicted_in: Option<f64>,
+    /// For `predict`: the motion model that predicted it.
+    pub motion: Option<&'static str>,
 }
 
 impl Event {
@@ -157,6 +169,8 @@ impl Event {
             message: None,
             missing: Vec::new(),
             certain: None,
+            predicted_in: None,
+            motion: None,
         }
     }
 
@@ -192,6 +206,11 @@ impl Event {
                 if let Some(c) = self.certain {
                     m.insert("certain".into(), c.into());
                 }
+            }
+            Kind::Predict => {
+                m.insert("in".into(), self.predicted_in.map(round).into());
+                m.insert("kind".into(), "kinematic".into());
+                m.insert("motion".into(), self.motion.into());
             }
             Kind::BadFrame => {
                 m.insert("line".into(), self.frame.into());
@@ -297,6 +316,13 @@ impl Event {
                     paint("1;32", "enter    ".into())
                 )
             }
+            Kind::Predict => format!(
+                "{t}  {}  {expl}  {binding}  in {:.2} s ({})",
+                paint("2;36", "predict  ".into()),
+                self.predicted_in.unwrap_or(f64::NAN),
+                self.motion.unwrap_or("?")
+            ),
+            Kind::Withdraw => format!("{t}  {}  {expl}", paint("2;33", "withdraw ".into())),
             Kind::Possible => format!(
                 "{t}  {}  {expl}  {binding}  (holds for some ground truths in the error box, not all)",
                 paint("2;32", "possible ".into())

@@ -10,6 +10,7 @@
 pub mod compile;
 pub mod eval;
 pub mod event;
+pub mod predict;
 pub mod stats;
 pub mod tape;
 pub mod track;

@@ -837,6 +837,8 @@ pub trait Monitoring {
     fn possible_now(&self) -> Vec<String> {
         Vec::new()
     }
+    /// The monitor whose verdicts and events are reported.
+    fn reporting(&self) -> &Monitor;
 }
 
 impl Monitoring for Monitor {
@@ -858,6 +860,9 @@ impl Monitoring for Monitor {
     fn statistics(&self) -> &crate::Stats {
         &self.stats
     }
+    fn reporting(&self) -> &Monitor {
+        self
+    }
 }
 
 impl Monitoring for UncertainMonitor {
@@ -878,6 +883,9 @@ impl Monitoring for UncertainMonitor {
     }
     fn statistics(&self) -> &crate::Stats {
         &self.main().stats
+    }
+    fn reporting(&self) -> &Monitor {
+        self.main()
     }
     fn possible_now(&self) -> Vec<String> {
         let names = self.certain.explanation_names();

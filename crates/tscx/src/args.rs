@@ -79,6 +79,8 @@ pub struct Common {
     /// `--error` entries, as written.
     pub errors: Vec<String>,
     pub enter_on: Option<tscx_monitor::uncertain::EnterOn>,
+    pub look_ahead: Option<f64>,
+    pub motion: Option<tscx_monitor::predict::Motion>,
     pub stats: bool,
     pub scenario: Option<String>,
     pub rate: Option<f64>,

@@ -191,10 +191,32 @@ fn drive<M: Monitoring>(
 ) -> Result<u8, Error> {
     let mut src = open_input(c, model, monitor.layout())?;
     let mut sink = Sink::open(c)?;
+    if c.motion.is_some() && c.look_ahead.is_none() {
+        return Err(String::from(
+            "--motion chooses how --look-ahead extrapolates: give --look-ahead S",
+        )
+        .into());
+    }
+    let mut predictor = match c.look_ahead {
+        Some(s) => Some(
+            tscx_monitor::predict::Predictor::new(
+                model,
+                &monitor.reporting().compiled,
+                s,
+                0.1,
+                c.motion.unwrap_or_default(),
+            )
+            .map_err(|e| e.to_string())?,
+        ),
+        None => None,
+    };
     let started = Instant::now();
     let mut frame = SlotFrame::default();
     let mut events = Vec::new();
     while let Some(stepped) = next_into(&mut src, &mut monitor, &mut frame, &mut events)? {
+        if let (true, Some(p)) = (stepped, predictor.as_mut()) {
+            p.step(monitor.reporting(), &frame, &mut events);
+        }
         if stepped && c.every_frame {
             let report = monitor.frame_line(frame.t);
             sink.line(&report.to_string())?;

@@ -8,5 +8,6 @@ mod cli;
 mod demo;
 mod live;
 mod monitor;
+mod predict;
 mod ros2;
 mod uncertainty;

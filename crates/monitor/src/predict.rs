@@ -1,0 +1,257 @@
+//! Look-ahead: which contexts will hold within the next seconds, and when.
+//!
+//! Each frame is extrapolated over the look-ahead with a motion model, and the compiled
+//! context monitors, unchanged, are evaluated on the predicted frames (ten per second
+//! by default). A context that does not hold now but holds on a predicted frame is
+//! predicted, with the time to the first such frame: a `predict` event, repeated when
+//! that time moves by more than [`Predictor::RETELL`], and a `withdraw` event when the
+//! prediction disappears without the context being entered. A prediction is extra
+//! information: the semantics of enter, leave and outcome do not change.
+//!
+//! The motion models move every object with a position by its velocity, estimated from
+//! its recent positions (an exponential average of finite differences, so that the
+//! models need no velocity attribute): constant velocity, the default, or constant
+//! acceleration along x. In the road frame (and in the road coordinates a map gives) x
+//! runs along the road, so both models follow the road. Lateral motion is continued as
+//! measured: a lane change under way goes on.
+
+use std::collections::HashMap;
+
+use tscx_model::eval::Truth;
+use tscx_model::layout::SlotFrame;
+use tscx_model::{ClassId, Model};
+
+use crate::compile::{CompileError, Compiled};
+use crate::eval::Evaluator;
+use crate::event::{Event, Kind};
+use crate::value::{ContextVerdict, UNBOUND};
+use crate::Monitor;
+
+/// How objects are extrapolated.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Motion {
+    /// x and y continue at their current rates.
+    #[default]
+    ConstantVelocity,
+    /// x continues with its current acceleration, y at its current rate.
+    ConstantAcceleration,
+}
+
+impl Motion {
+    /// Its name in events.
+    pub fn name(self) -> &'static str {
+        match self {
+            Motion::ConstantVelocity => "constant-velocity",
+            Motion::ConstantAcceleration => "constant-acceleration",
+        }
+    }
+}
+
+/// An object's estimated motion.
+#[derive(Clone, Copy, Debug)]
+struct Track {
+    t: f64,
+    x: f64,
+    y: f64,
+    vx: f64,
+    vy: f64,
+    ax: f64,
+}
+
+/// The predictions of one monitor's contexts.
+pub struct Predictor {
+    horizon: f64,
+    step: f64,
+    motion: Motion,
+    eval: Evaluator,
+    /// Per class: the x slot of its position anchor (y is the next).
+    anchor: Vec<Option<usize>>,
+    tracks: HashMap<String, Track>,
+    scratch: SlotFrame,
+    verdicts: Vec<ContextVerdict>,
+    /// Per explanation: the absolute time last announced for its context.
+    announced: Vec<Option<f64>>,
+}
+
+impl Predictor {
+    /// A `predict` event is repeated when the predicted time of entry moves by more
+    /// than this, seconds.
+    pub const RETELL: f64 = 0.25;
+
+    /// Predict over `horizon` seconds in steps of `step` for the monitor's model.
+    pub fn new(
+        model: &Model,
+        compiled: &Compiled,
+        horizon: f64,
+        step: f64,
+        motion: Motion,
+    ) -> Result<Predictor, CompileError> {
+        let anchor = (0..model.classes.len())
+            .map(|c| {
+                model
+                    .position_anchor(ClassId(c))
+                    .map(|a| compiled.layout.classes[c].attr_slot[a.0])
+            })
+            .collect();
+        Ok(Predictor {
+            horizon,
+            step,
+            motion,
+            eval: Evaluator::new(compiled)?,
+            anchor,
+            tracks: HashMap::new(),
+            scratch: SlotFrame::default(),
+            verdicts: vec![ContextVerdict::default(); compiled.contexts.len()],
+            announced: vec![None; compiled.contexts.len()],
+        })
+    }
+
+    /// Update the motion estimates from a frame the monitor has just stepped, predict,
+    /// and append `predict` and `withdraw` events.
+    pub fn step(&mut self, monitor: &Monitor, f: &SlotFrame, out: &mut Vec<Event>) {
+        self.observe(f);
+        let n = self.announced.len();
+        let mut first: Vec<Option<(f64, crate::value::Binding)>> = vec![None; n];
+        let now: Vec<bool> = monitor
+            .verdicts()
+            .iter()
+            .map(|v| v.truth == Truth::True)
+            .collect();
+        let active: Vec<usize> = monitor.active().collect();
+        if self.horizon > 0.0 && now.iter().any(|h| !h) {
+            let steps = (self.horizon / self.step).round() as usize;
+            for k in 1..=steps {
+                let tau = k as f64 * self.step;
+                self.extrapolate(f, tau);
+                self.eval.begin_frame();
+                self.eval
+                    .contexts(&monitor.compiled, &self.scratch, &mut self.verdicts);
+                for (i, v) in self.verdicts.iter().enumerate() {
+                    if !now[i] && first[i].is_none() && v.truth == Truth::True {
+                        first[i] = Some((tau, v.best));
+                    }
+                }
+                if first.iter().zip(&now).all(|(p, h)| p.is_some() || *h) {
+                    break;
+                }
+            }
+        }
+        let names = monitor.explanation_names();
+        for i in 0..n {
+            if active.contains(&i) || now[i] {
+                // Entered (or holding): the prediction came true; nothing to withdraw.
+                self.announced[i] = None;
+                continue;
+            }
+            match (first[i], self.announced[i]) {
+                (Some((tau, best)), last) => {
+                    let at = f.t + tau;
+                    if last.is_none_or(|l| (l - at).abs() > Self::RETELL) {
+                        let mut e = Event::new(Kind::Predict, Some(f.t), 0);
+                        e.explanation = Some(names[i].clone());
+                        e.context = monitor.context_name(i).map(str::to_string);
+                        e.binding = monitor.role_pairs(f, &best);
+                        e.predicted_in = Some(tau);
+                        e.motion = Some(self.motion.name());
+                        out.push(e);
+                        self.announced[i] = Some(at);
+                    }
+                }
+                (None, Some(_)) => {
+                    let mut e = Event::new(Kind::Withdraw, Some(f.t), 0);
+                    e.explanation = Some(names[i].clone());
+                    e.context = monitor.context_name(i).map(str::to_string);
+                    out.push(e);
+                    self.announced[i] = None;
+                }
+                (None, None) => {}
+            }
+        }
+    }
+
+    /// Update each object's velocity (and acceleration) from its new position.
+    fn observe(&mut self, f: &SlotFrame) {
+        // Velocities follow the data closely; accelerations, a second difference, are
+        // smoothed harder (positions to the millimetre at 20 Hz make ±0.4 m/s² of noise).
+        const ALPHA: f64 = 0.5;
+        const ALPHA_A: f64 = 0.05;
+        for o in 0..f.objects.len() {
+            let Some(p) = self.anchor[f.objects[o].class.0] else {
+                continue;
+            };
+            let base = f.objects[o].base as usize;
+            let (x, y) = (f.slots[base + p], f.slots[base + p + 1]);
+            if !(x.is_finite() && y.is_finite()) {
+                continue;
+            }
+            let id = f.id(o);
+            match self.tracks.get_mut(id) {
+                Some(tr) if f.t > tr.t => {
+                    let dt = f.t - tr.t;
+                    let (vx, vy) = ((x - tr.x) / dt, (y - tr.y) / dt);
+                    if tr.vx.is_nan() {
+                        // The first difference: the velocity as measured.
+                        (tr.vx, tr.vy) = (vx, vy);
+                    } else {
+                        let ax = (vx - tr.vx) / dt;
+                        tr.ax = ALPHA_A * ax + (1.0 - ALPHA_A) * tr.ax;
+                        tr.vx = ALPHA * vx + (1.0 - ALPHA) * tr.vx;
+                        tr.vy = ALPHA * vy + (1.0 - ALPHA) * tr.vy;
+                    }
+                    (tr.t, tr.x, tr.y) = (f.t, x, y);
+                }
+                Some(_) => {}
+                None => {
+                    self.tracks.insert(
+                        id.to_string(),
+                        Track {
+                            t: f.t,
+                            x,
+                            y,
+                            vx: f64::NAN,
+                            vy: f64::NAN,
+                            ax: 0.0,
+                        },
+                    );
+                }
+            }
+        }
+    }
+
+    /// The frame `tau` seconds ahead under the motion model, into the scratch frame.
+    fn extrapolate(&mut self, f: &SlotFrame, tau: f64) {
+        self.scratch.clone_from(f);
+        self.scratch.t = f.t + tau;
+        for o in 0..f.objects.len() {
+            let Some(p) = self.anchor[f.objects[o].class.0] else {
+                continue;
+            };
+            // An object seen once has no velocity yet: it stays where it is.
+            let Some(tr) = self.tracks.get(f.id(o)).filter(|t| t.vx.is_finite()) else {
+                continue;
+            };
+            let base = f.objects[o].base as usize;
+            let ax = match self.motion {
+                Motion::ConstantVelocity => 0.0,
+                Motion::ConstantAcceleration => tr.ax,
+            };
+            self.scratch.slots[base + p] += tr.vx * tau + 0.5 * ax * tau * tau;
+            self.scratch.slots[base + p + 1] += tr.vy * tau;
+        }
+    }
+}
+
+impl Monitor {
+    /// The context name of explanation `i`.
+    pub fn context_name(&self, i: usize) -> Option<&str> {
+        self.context_names.get(i).map(String::as_str)
+    }
+
+    /// A binding as role → object id pairs, ego left out.
+    pub fn role_pairs(&self, f: &SlotFrame, b: &crate::value::Binding) -> Vec<(String, String)> {
+        (self.role_names.iter().enumerate().skip(1))
+            .filter(|(r, _)| b[*r] != UNBOUND && (b[*r] as usize) < f.objects.len())
+            .map(|(r, name)| (name.clone(), f.id(b[r] as usize).to_string()))
+            .collect()
+    }
+}

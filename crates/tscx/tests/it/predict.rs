@@ -1,0 +1,155 @@
+//! Look-ahead: kinematic predictions of the contexts to come, on simulated drives and on
+//! scenes that do not move.
+
+use tscx_model::{load, Model, SourceFile};
+use tscx_monitor::predict::{Motion, Predictor};
+use tscx_monitor::{Event, Kind, Monitor, Options, SlotFrame};
+
+fn case_study() -> Model {
+    load(&SourceFile::new(
+        "overtaking.tsc",
+        include_str!("../../../../examples/overtaking.tsc"),
+    ))
+    .model
+    .expect("the case study checks")
+}
+
+/// Every event of a built-in scenario, monitored with a look-ahead of `horizon`.
+fn run(scenario: &str, horizon: f64, motion: Motion) -> Vec<Event> {
+    let model = case_study();
+    let frames = tscx_sim::run(&tscx_sim::Scenario::builtin(scenario).unwrap(), None);
+    let mut mon = Monitor::new(&model, Options::default()).unwrap();
+    let mut pred = Predictor::new(&model, &mon.compiled, horizon, 0.1, motion).unwrap();
+    let (mut sf, mut out) = (SlotFrame::default(), Vec::new());
+    for f in &frames {
+        sf.fill(mon.layout(), f).unwrap();
+        mon.step(&sf, &mut out);
+        pred.step(&mon, &sf, &mut out);
+    }
+    out
+}
+
+#[test]
+fn no_look_ahead_predicts_nothing() {
+    for s in ["overtaking", "abort", "blocked"] {
+        let events = run(s, 0.0, Motion::ConstantVelocity);
+        assert!(
+            !events
+                .iter()
+                .any(|e| matches!(e.kind, Kind::Predict | Kind::Withdraw)),
+            "{s}"
+        );
+    }
+}
+
+#[test]
+fn a_scene_that_does_not_move_is_predicted_as_it_is() {
+    // The nominal drive's first frame, over and over, 0.05 s apart: every velocity is 0,
+    // so every predicted frame is the present one and no context is predicted that does
+    // not hold now.
+    let model = case_study();
+    let mut first =
+        tscx_sim::run(&tscx_sim::Scenario::builtin("overtaking").unwrap(), None).remove(0);
+    let mut mon = Monitor::new(&model, Options::default()).unwrap();
+    let mut pred = Predictor::new(
+        &model,
+        &mon.compiled,
+        5.0,
+        0.1,
+        Motion::ConstantAcceleration,
+    )
+    .unwrap();
+    let (mut sf, mut out) = (SlotFrame::default(), Vec::new());
+    for k in 0..100 {
+        first.t = k as f64 * 0.05;
+        sf.fill(mon.layout(), &first).unwrap();
+        mon.step(&sf, &mut out);
+        pred.step(&mon, &sf, &mut out);
+    }
+    assert!(!out.iter().any(|e| e.kind == Kind::Predict), "{out:#?}");
+}
+
+#[test]
+fn closing_the_gap_is_predicted_with_a_countdown_before_it_holds() {
+    for motion in [Motion::ConstantVelocity, Motion::ConstantAcceleration] {
+        let events = run("overtaking", 5.0, motion);
+        let entry = events
+            .iter()
+            .find(|e| e.kind == Kind::Enter && e.explanation.as_deref() == Some("closing_gap"))
+            .and_then(|e| e.t)
+            .expect("closing_gap entered");
+        let predictions: Vec<(f64, f64)> = events
+            .iter()
+            .filter(|e| e.kind == Kind::Predict && e.explanation.as_deref() == Some("closing_gap"))
+            .map(|e| (e.t.unwrap(), e.predicted_in.unwrap()))
+            .collect();
+        let (t0, _) = *predictions.first().expect("predicted");
+        assert!(
+            entry - t0 >= 1.0,
+            "{motion:?}: first predicted at {t0}, entered at {entry}"
+        );
+        // The prediction in force 1 s before the entry: its error under 0.5 s.
+        let (t, tau) = *predictions
+            .iter()
+            .rev()
+            .find(|(t, _)| *t <= entry - 1.0)
+            .expect("a prediction before then");
+        let err = (t + tau - entry).abs();
+        assert!(err < 0.5, "{motion:?}: predicted {} for {entry}", t + tau);
+        // Every prediction names the binding and the motion model.
+        for e in events.iter().filter(|e| e.kind == Kind::Predict) {
+            assert!(!e.binding.is_empty() && e.motion.is_some());
+            assert_eq!(e.to_json()["kind"], "kinematic");
+        }
+    }
+}
+
+#[test]
+fn the_command_line_predicts_and_refuses_a_motion_without_a_look_ahead() {
+    use crate::common::tscx;
+    let input = "tests/fixtures/overtaking-nominal.jsonl";
+    let (code, out, err) = tscx(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        input,
+        "--look-ahead",
+        "5",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("\"event\":\"predict\"") && out.contains("\"in\":"),
+        "{out}"
+    );
+    let (code, _, err) = tscx(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        input,
+        "--motion",
+        "ca",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("give --look-ahead"), "{err}");
+    let (code, _, err) = tscx(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        input,
+        "--look-ahead",
+        "-1",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    let (code, _, err) = tscx(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        input,
+        "--look-ahead",
+        "5",
+        "--motion",
+        "warp",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--motion takes cv"), "{err}");
+}
