@@ -10,6 +10,7 @@ use tscx_io::Decoder;
 mod data;
 use data::{frames, model, scaled_frame, scaled_spec};
 use tscx_monitor::eval::Evaluator;
+use tscx_monitor::predict::{Motion, Predictor};
 use tscx_monitor::uncertain::{EnterOn, ErrorModel, UncertainMonitor};
 use tscx_monitor::{compile, Monitor, Options, SlotFrame};
 
@@ -45,6 +46,25 @@ fn paper_model(c: &mut Criterion) {
                 for f in &fs[..200] {
                     out.clear();
                     mon.step(f, out);
+                }
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    // The step with a look-ahead of 5 s at 10 predicted frames a second.
+    g.bench_function("monitor_step_look_ahead_5s", |b| {
+        b.iter_batched_ref(
+            || {
+                let mon = Monitor::new(&m, Options::default()).unwrap();
+                let pred =
+                    Predictor::new(&m, &mon.compiled, 5.0, 0.1, Motion::ConstantVelocity).unwrap();
+                (mon, pred, Vec::new())
+            },
+            |(mon, pred, out)| {
+                for f in &fs[..200] {
+                    out.clear();
+                    mon.step(f, out);
+                    pred.step(mon, f, out);
                 }
             },
             BatchSize::SmallInput,

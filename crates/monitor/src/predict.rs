@@ -68,6 +68,9 @@ pub struct Predictor {
     anchor: Vec<Option<usize>>,
     tracks: HashMap<String, Track>,
     scratch: SlotFrame,
+    /// This frame's moving objects: (x slot, x, y, vx, vy, ax), so that each predicted
+    /// frame rewrites positions only.
+    moving: Vec<(usize, f64, f64, f64, f64, f64)>,
     verdicts: Vec<ContextVerdict>,
     /// Per explanation: the absolute time last announced for its context.
     announced: Vec<Option<f64>>,
@@ -101,6 +104,7 @@ impl Predictor {
             anchor,
             tracks: HashMap::new(),
             scratch: SlotFrame::default(),
+            moving: Vec::new(),
             verdicts: vec![ContextVerdict::default(); compiled.contexts.len()],
             announced: vec![None; compiled.contexts.len()],
         })
@@ -119,6 +123,7 @@ impl Predictor {
             .collect();
         let active: Vec<usize> = monitor.active().collect();
         if self.horizon > 0.0 && now.iter().any(|h| !h) {
+            self.prepare(f);
             let steps = (self.horizon / self.step).round() as usize;
             for k in 1..=steps {
                 let tau = k as f64 * self.step;
@@ -218,10 +223,10 @@ impl Predictor {
         }
     }
 
-    /// The frame `tau` seconds ahead under the motion model, into the scratch frame.
-    fn extrapolate(&mut self, f: &SlotFrame, tau: f64) {
+    /// The scratch frame for this frame's predictions, and what moves in it.
+    fn prepare(&mut self, f: &SlotFrame) {
         self.scratch.clone_from(f);
-        self.scratch.t = f.t + tau;
+        self.moving.clear();
         for o in 0..f.objects.len() {
             let Some(p) = self.anchor[f.objects[o].class.0] else {
                 continue;
@@ -230,13 +235,22 @@ impl Predictor {
             let Some(tr) = self.tracks.get(f.id(o)).filter(|t| t.vx.is_finite()) else {
                 continue;
             };
-            let base = f.objects[o].base as usize;
+            let slot = f.objects[o].base as usize + p;
             let ax = match self.motion {
                 Motion::ConstantVelocity => 0.0,
                 Motion::ConstantAcceleration => tr.ax,
             };
-            self.scratch.slots[base + p] += tr.vx * tau + 0.5 * ax * tau * tau;
-            self.scratch.slots[base + p + 1] += tr.vy * tau;
+            self.moving
+                .push((slot, f.slots[slot], f.slots[slot + 1], tr.vx, tr.vy, ax));
+        }
+    }
+
+    /// The frame `tau` seconds ahead under the motion model, in the scratch frame.
+    fn extrapolate(&mut self, f: &SlotFrame, tau: f64) {
+        self.scratch.t = f.t + tau;
+        for &(slot, x, y, vx, vy, ax) in &self.moving {
+            self.scratch.slots[slot] = x + vx * tau + 0.5 * ax * tau * tau;
+            self.scratch.slots[slot + 1] = y + vy * tau;
         }
     }
 }
