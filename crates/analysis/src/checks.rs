@@ -16,7 +16,7 @@ use crate::{Analysis, Clause, Finding, Kind, Options};
 
 mod start;
 
-pub use start::implied;
+pub use start::{implied, next_contexts, Next};
 
 /// Run every check on a model; the findings come sorted (by kind, place, and the places
 /// of their clauses).

@@ -34,7 +34,7 @@ pub mod solve;
 use tscx_model::frame::Frame;
 use tscx_model::{Diagnostic, Severity, SourceFile, Span};
 
-pub use checks::{analyse, analyse_each, implied};
+pub use checks::{analyse, analyse_each, implied, next_contexts, Next};
 pub use solve::Query;
 
 /// What a finding is about; also the order findings are reported in.

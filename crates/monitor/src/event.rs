@@ -143,6 +143,9 @@ pub struct Event {
     pub predicted_in: Option<f64>,
     /// For `predict`: the motion model that predicted it.
     pub motion: Option<&'static str>,
+    /// For `predict` and `withdraw`: `kinematic` (extrapolated, with a countdown) or
+    /// `model` (what the explanation model says comes next, without one).
+    pub predicted_by: Option<&'static str>,
 }
 
 impl Event {
@@ -171,6 +174,7 @@ impl Event {
             certain: None,
             predicted_in: None,
             motion: None,
+            predicted_by: None,
         }
     }
 
@@ -209,8 +213,17 @@ impl Event {
             }
             Kind::Predict => {
                 m.insert("in".into(), self.predicted_in.map(round).into());
-                m.insert("kind".into(), "kinematic".into());
+                m.insert(
+                    "kind".into(),
+                    self.predicted_by.unwrap_or("kinematic").into(),
+                );
                 m.insert("motion".into(), self.motion.into());
+            }
+            Kind::Withdraw => {
+                m.insert(
+                    "kind".into(),
+                    self.predicted_by.unwrap_or("kinematic").into(),
+                );
             }
             Kind::BadFrame => {
                 m.insert("line".into(), self.frame.into());
@@ -316,12 +329,17 @@ impl Event {
                     paint("1;32", "enter    ".into())
                 )
             }
-            Kind::Predict => format!(
-                "{t}  {}  {expl}  {binding}  in {:.2} s ({})",
-                paint("2;36", "predict  ".into()),
-                self.predicted_in.unwrap_or(f64::NAN),
-                self.motion.unwrap_or("?")
-            ),
+            Kind::Predict => match self.predicted_in {
+                Some(tau) => format!(
+                    "{t}  {}  {expl}  {binding}  in {tau:.2} s ({})",
+                    paint("2;36", "predict  ".into()),
+                    self.motion.unwrap_or("?")
+                ),
+                None => format!(
+                    "{t}  {}  {expl}  {binding}  expected next (the explanation model)",
+                    paint("2;36", "predict  ".into()),
+                ),
+            },
             Kind::Withdraw => format!("{t}  {}  {expl}", paint("2;33", "withdraw ".into())),
             Kind::Possible => format!(
                 "{t}  {}  {expl}  {binding}  (holds for some ground truths in the error box, not all)",

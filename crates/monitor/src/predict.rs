@@ -74,6 +74,13 @@ pub struct Predictor {
     verdicts: Vec<ContextVerdict>,
     /// Per explanation: the absolute time last announced for its context.
     announced: Vec<Option<f64>>,
+    /// Per explanation: the explanations its expectable manoeuvres lead into, decided at
+    /// design time (`tscx_analysis::next_contexts`); empty: no model predictions.
+    next: Vec<Vec<usize>>,
+    /// Per explanation: predicted as expected next while this explanation is active.
+    expected: Vec<Option<usize>>,
+    /// Explanations active on the last frame.
+    was_active: Vec<bool>,
 }
 
 impl Predictor {
@@ -107,7 +114,21 @@ impl Predictor {
             moving: Vec::new(),
             verdicts: vec![ContextVerdict::default(); compiled.contexts.len()],
             announced: vec![None; compiled.contexts.len()],
+            next: vec![Vec::new(); compiled.contexts.len()],
+            expected: vec![None; compiled.contexts.len()],
+            was_active: vec![false; compiled.contexts.len()],
         })
+    }
+
+    /// Predict from the explanation model too: `next[e]` are the explanations the
+    /// expectable manoeuvres of explanation `e` lead into. When `e` is entered, each is
+    /// predicted as expected next, without a countdown; the prediction is withdrawn when
+    /// `e` is left and it has not been entered.
+    pub fn with_next(mut self, next: Vec<Vec<usize>>) -> Predictor {
+        if next.len() == self.next.len() {
+            self.next = next;
+        }
+        self
     }
 
     /// Update the motion estimates from a frame the monitor has just stepped, predict,
@@ -142,6 +163,7 @@ impl Predictor {
             }
         }
         let names = monitor.explanation_names();
+        self.model_predictions(monitor, f, &active, &now, out);
         for i in 0..n {
             if active.contains(&i) || now[i] {
                 // Entered (or holding): the prediction came true; nothing to withdraw.
@@ -158,12 +180,14 @@ impl Predictor {
                         e.binding = monitor.role_pairs(f, &best);
                         e.predicted_in = Some(tau);
                         e.motion = Some(self.motion.name());
+                        e.predicted_by = Some("kinematic");
                         out.push(e);
                         self.announced[i] = Some(at);
                     }
                 }
                 (None, Some(_)) => {
                     let mut e = Event::new(Kind::Withdraw, Some(f.t), 0);
+                    e.predicted_by = Some("kinematic");
                     e.explanation = Some(names[i].clone());
                     e.context = monitor.context_name(i).map(str::to_string);
                     out.push(e);
@@ -172,6 +196,56 @@ impl Predictor {
                 (None, None) => {}
             }
         }
+    }
+
+    /// Predictions from the explanation model: on entering an explanation, the ones its
+    /// expectable manoeuvres lead into; withdrawn when it is left before they come.
+    fn model_predictions(
+        &mut self,
+        monitor: &Monitor,
+        f: &SlotFrame,
+        active: &[usize],
+        now: &[bool],
+        out: &mut Vec<Event>,
+    ) {
+        let names = monitor.explanation_names();
+        let n = self.next.len();
+        let is_active: Vec<bool> = (0..n).map(|i| active.contains(&i)).collect();
+        for j in 0..n {
+            if let Some(from) = self.expected[j] {
+                // Another active explanation that leads into it carries the prediction on.
+                let carrier = (0..n).find(|&i| is_active[i] && self.next[i].contains(&j));
+                if is_active[j] || now[j] {
+                    self.expected[j] = None; // it came
+                } else if !is_active[from] && carrier.is_some() {
+                    self.expected[j] = carrier;
+                } else if !is_active[from] {
+                    let mut e = Event::new(Kind::Withdraw, Some(f.t), 0);
+                    e.explanation = Some(names[j].clone());
+                    e.context = monitor.context_name(j).map(str::to_string);
+                    e.predicted_by = Some("model");
+                    out.push(e);
+                    self.expected[j] = None;
+                }
+            }
+        }
+        for i in 0..n {
+            if is_active[i] && !self.was_active[i] {
+                for &j in &self.next[i] {
+                    if is_active[j] || now[j] || self.expected[j].is_some() {
+                        continue;
+                    }
+                    let mut e = Event::new(Kind::Predict, Some(f.t), 0);
+                    e.explanation = Some(names[j].clone());
+                    e.context = monitor.context_name(j).map(str::to_string);
+                    e.binding = monitor.shown_binding(i);
+                    e.predicted_by = Some("model");
+                    out.push(e);
+                    self.expected[j] = Some(i);
+                }
+            }
+        }
+        self.was_active = is_active;
     }
 
     /// Update each object's velocity (and acceleration) from its new position.
@@ -256,6 +330,14 @@ impl Predictor {
 }
 
 impl Monitor {
+    /// The binding explanation `i` was entered with (role → object id), if it is active.
+    pub fn shown_binding(&self, i: usize) -> Vec<(String, String)> {
+        self.states
+            .get(i)
+            .map(|s| s.binding.clone())
+            .unwrap_or_default()
+    }
+
     /// The context name of explanation `i`.
     pub fn context_name(&self, i: usize) -> Option<&str> {
         self.context_names.get(i).map(String::as_str)

@@ -17,6 +17,8 @@ pub fn formulas(c: &Common) -> Result<u8, Error> {
     // Which of each explanation's manoeuvre nodes its context implies (the onset skips
     // them), as 1-based positions in the manoeuvre's chart.
     let implied = tscx_analysis::implied(&model, &tscx_analysis::Options::default());
+    // What comes next after each expectable manoeuvre, decided with the solver.
+    let next = tscx_analysis::next_contexts(&model, &tscx_analysis::Options::default());
     let implied_in = |e: usize, m: &tscx_model::Manoeuvre| -> (Vec<usize>, usize) {
         let mut nodes = Vec::new();
         m.chart.nodes(&mut nodes);
@@ -43,6 +45,17 @@ pub fn formulas(c: &Common) -> Result<u8, Error> {
                 }
             }
         }
+        v["next"] = next
+            .iter()
+            .map(|n| {
+                serde_json::json!({
+                    "explanation": model.explanations[n.explanation].name,
+                    "manoeuvre": n.manoeuvre,
+                    "next": n.next.iter().map(|&j| model.explanations[j].name.clone()).collect::<Vec<_>>(),
+                })
+            })
+            .collect::<Vec<_>>()
+            .into();
         w(&mut out, v.to_string())?;
         return Ok(EXIT_OK);
     }
@@ -108,6 +121,31 @@ pub fn formulas(c: &Common) -> Result<u8, Error> {
                     )?;
                 }
             }
+        }
+        w(&mut out, String::new())?;
+    }
+    if !next.is_empty() {
+        w(
+            &mut out,
+            "// what comes next: the explanations whose context each expectable manoeuvre ends in"
+                .into(),
+        )?;
+        for n in &next {
+            let to: Vec<&str> = (n.next.iter())
+                .map(|&j| model.explanations[j].name.as_str())
+                .collect();
+            let to = if to.is_empty() {
+                "(no other explanation)".to_string()
+            } else {
+                to.join(" | ")
+            };
+            w(
+                &mut out,
+                format!(
+                    "{} --{}--> {to}",
+                    model.explanations[n.explanation].name, n.manoeuvre
+                ),
+            )?;
         }
         w(&mut out, String::new())?;
     }

@@ -182,6 +182,21 @@ pub fn run(c: &Common) -> Result<u8, Error> {
     }
 }
 
+/// Per explanation, the explanations its expectable manoeuvres lead into (the
+/// explanation model's "what comes next", decided with the solver).
+pub fn next_of(model: &tscx_model::Model) -> Vec<Vec<usize>> {
+    let mut next = vec![Vec::new(); model.explanations.len()];
+    for n in tscx_analysis::next_contexts(model, &tscx_analysis::Options::default()) {
+        let to: &mut Vec<usize> = &mut next[n.explanation];
+        for j in n.next {
+            if !to.contains(&j) {
+                to.push(j);
+            }
+        }
+    }
+    next
+}
+
 /// Monitor the command's input to its end, writing events (and `--every-frame` lines
 /// and `--stats`) to its sink.
 fn drive<M: Monitoring>(
@@ -206,7 +221,8 @@ fn drive<M: Monitoring>(
                 0.1,
                 c.motion.unwrap_or_default(),
             )
-            .map_err(|e| e.to_string())?,
+            .map_err(|e| e.to_string())?
+            .with_next(next_of(model)),
         ),
         None => None,
     };

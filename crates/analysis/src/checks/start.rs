@@ -35,6 +35,56 @@ pub fn implied(model: &Model, options: &Options) -> Vec<(usize, NodeId)> {
     out
 }
 
+/// What comes next after each explanation: for each expectable manoeuvre, the other
+/// explanations whose context a situation of its last node can be in, under the same
+/// binding (the manoeuvre inherits the context's). Decided with the solver; the
+/// explanation model's own prediction of the next context, which no kinematics can give
+/// when a decision (an indicator switched on) enters it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Next {
+    /// The explanation, by index.
+    pub explanation: usize,
+    /// Its expectable manoeuvre.
+    pub manoeuvre: String,
+    /// The explanations (by index) whose contexts the manoeuvre's end can be in.
+    pub next: Vec<usize>,
+}
+
+/// The explanation model's "what comes next" graph ([`Next`]), one entry per
+/// explanation and expectable manoeuvre whose chart is a set of node sequences.
+pub fn next_contexts(model: &Model, options: &Options) -> Vec<Next> {
+    let mut none = |_: Finding| {};
+    let mut cx = Cx::new(model, options, &mut none);
+    let mut out = Vec::new();
+    for (ei, e) in model.explanations.iter().enumerate() {
+        for m in &e.expectable {
+            let man = &model.manoeuvres[m.0];
+            let Some(seqs) = sequences(&man.chart) else {
+                continue;
+            };
+            let mut lasts: Vec<NodeId> = seqs.iter().filter_map(|s| s.last().copied()).collect();
+            lasts.sort();
+            lasts.dedup();
+            let mut next = Vec::new();
+            for (fi, f) in model.explanations.iter().enumerate() {
+                if fi == ei || f.context == e.context {
+                    continue;
+                }
+                let ctx = model.situations[f.context.0].node;
+                if lasts.iter().any(|&n| cx.meets(n, ctx) == Ok(true)) {
+                    next.push(fi);
+                }
+            }
+            out.push(Next {
+                explanation: ei,
+                manoeuvre: man.name.clone(),
+                next,
+            });
+        }
+    }
+    out
+}
+
 /// The node sequences a chart's matches are made of, if it has no `par` or `not`.
 fn sequences(c: &Chart) -> Option<Vec<Vec<NodeId>>> {
     const LIMIT: usize = 64;
@@ -91,6 +141,31 @@ impl Cx<'_> {
         solver.assert(self.exact.node(node, &vars, &bind)?.not());
         let name = format!("implies-{}-{}", context.0, node.0);
         Ok(self.log.check(&name, &solver, &[]) == SatResult::Unsat)
+    }
+
+    /// Whether a situation satisfies both nodes under one binding.
+    fn meets(&mut self, a: NodeId, b: NodeId) -> Result<bool, EncodeError> {
+        let model = self.model;
+        let mut counted: Vec<ClassId> = Vec::new();
+        for n in [a, b] {
+            for e in &model.nodes[n.0].elements {
+                e.clause.visit_regions(&mut |r| counted.push(r.class));
+            }
+        }
+        counted.sort();
+        counted.dedup();
+        let extra: Vec<(ClassId, usize)> = (counted.iter())
+            .map(|c| (*c, self.options.extra_objects))
+            .collect();
+        let u = Universe::new(model, &union_roles(model, &[a, b]), &extra);
+        let vars = Vars::new(model, &u, "", None);
+        let bind = u.role_object.clone();
+        let solver = self.solver();
+        self.invariants(&u, &[&vars], &solver, None)?;
+        solver.assert(self.exact.node(a, &vars, &bind)?);
+        solver.assert(self.exact.node(b, &vars, &bind)?);
+        let name = format!("meets-{}-{}", a.0, b.0);
+        Ok(self.log.check(&name, &solver, &[]) == SatResult::Sat)
     }
 
     // ---- cannot-start ----

@@ -105,6 +105,70 @@ fn closing_the_gap_is_predicted_with_a_countdown_before_it_holds() {
 }
 
 #[test]
+fn the_explanation_model_says_what_comes_next_when_a_decision_enters_it() {
+    // The lane change is entered when the indicator goes on: no kinematics foresees it,
+    // but closing the gap's expectable manoeuvre ends in it.
+    let model = case_study();
+    let next = tscx_analysis::next_contexts(&model, &tscx_analysis::Options::default());
+    let index = |n: &str| model.explanations.iter().position(|e| e.name == n).unwrap();
+    let close = next
+        .iter()
+        .find(|n| n.manoeuvre == "close_overtake")
+        .expect("close_overtake");
+    assert_eq!(close.explanation, index("closing_gap"));
+    assert!(close.next.contains(&index("lane_change")));
+    let change = next
+        .iter()
+        .find(|n| n.manoeuvre == "change_complete")
+        .unwrap();
+    assert_eq!(change.next, vec![index("overtaking")]);
+    let mut table = vec![Vec::new(); model.explanations.len()];
+    for n in &next {
+        table[n.explanation].extend(n.next.iter().copied());
+    }
+    let frames = tscx_sim::run(&tscx_sim::Scenario::builtin("overtaking").unwrap(), None);
+    let mut mon = Monitor::new(&model, Options::default()).unwrap();
+    let mut pred = Predictor::new(&model, &mon.compiled, 5.0, 0.1, Motion::ConstantVelocity)
+        .unwrap()
+        .with_next(table);
+    let (mut sf, mut out) = (SlotFrame::default(), Vec::new());
+    for f in &frames {
+        sf.fill(mon.layout(), f).unwrap();
+        mon.step(&sf, &mut out);
+        pred.step(&mon, &sf, &mut out);
+    }
+    let at = |kind: Kind, e: &str, by: Option<&str>| {
+        out.iter()
+            .find(|x| {
+                x.kind == kind
+                    && x.explanation.as_deref() == Some(e)
+                    && (by.is_none() || x.predicted_by == by)
+            })
+            .and_then(|x| x.t)
+    };
+    let predicted =
+        at(Kind::Predict, "lane_change", Some("model")).expect("lane_change expected next");
+    let entered = at(Kind::Enter, "lane_change", None).unwrap();
+    assert!(
+        predicted < entered,
+        "predicted at {predicted}, entered at {entered}"
+    );
+    // Approaching's overtaking manoeuvre already ends in it: expected from the start,
+    // and carried on by closing the gap.
+    assert_eq!(Some(predicted), at(Kind::Enter, "approaching", None));
+    let e = out
+        .iter()
+        .find(|x| x.kind == Kind::Predict && x.predicted_by == Some("model"))
+        .unwrap();
+    assert_eq!(e.to_json()["in"], serde_json::Value::Null);
+    assert_eq!(e.to_json()["kind"], "model");
+    // It came: no withdraw of it.
+    assert!(!out.iter().any(|x| x.kind == Kind::Withdraw
+        && x.explanation.as_deref() == Some("lane_change")
+        && x.predicted_by == Some("model")));
+}
+
+#[test]
 fn the_command_line_predicts_and_refuses_a_motion_without_a_look_ahead() {
     use crate::common::tscx;
     let input = "tests/fixtures/overtaking-nominal.jsonl";
