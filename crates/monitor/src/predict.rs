@@ -58,6 +58,70 @@ struct Track {
     ax: f64,
 }
 
+/// How well the kinematic predictions did over a stream.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Scores {
+    /// Predicted contexts that were entered while predicted (hits).
+    pub hits: u32,
+    /// Predictions withdrawn without the context being entered.
+    pub false_alarms: u32,
+    /// Per hit: how much earlier the first prediction came than the entry, seconds.
+    pub gains: Vec<f64>,
+    /// Per hit: |predicted − actual| time of entry, for the prediction in force one
+    /// second before the entry (or the first, when it came later), seconds.
+    pub errors: Vec<f64>,
+    /// Per hit and per announcement: (time to entry predicted, time to entry actual).
+    pub pairs: Vec<(f64, f64)>,
+}
+
+impl Scores {
+    /// The share of predictions that came true (hits over hits and false alarms).
+    pub fn hit_rate(&self) -> Option<f64> {
+        let n = self.hits + self.false_alarms;
+        (n > 0).then(|| f64::from(self.hits) / f64::from(n))
+    }
+
+    /// The median of some numbers.
+    pub fn median(xs: &[f64]) -> Option<f64> {
+        let mut v = xs.to_vec();
+        v.sort_by(f64::total_cmp);
+        (!v.is_empty()).then(|| v[v.len() / 2])
+    }
+
+    /// One line of `--stats`.
+    pub fn to_text(&self) -> String {
+        let f = |x: Option<f64>| x.map_or("–".to_string(), |x| format!("{x:.2}"));
+        format!(
+            "predictions: {} came true, {} false alarms (hit rate {}); lead-time gain median {} s; time error median {} s (max {})",
+            self.hits,
+            self.false_alarms,
+            self.hit_rate().map_or("–".to_string(), |r| format!("{:.0} %", r * 100.0)),
+            f(Self::median(&self.gains)),
+            f(Self::median(&self.errors)),
+            f(self.errors.iter().copied().reduce(f64::max)),
+        )
+    }
+
+    /// The same as JSON.
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "event": "prediction_stats",
+            "hits": self.hits,
+            "false_alarms": self.false_alarms,
+            "hit_rate": self.hit_rate(),
+            "lead_time_gain_median": Self::median(&self.gains),
+            "time_error_median": Self::median(&self.errors),
+            "time_error_max": self.errors.iter().copied().reduce(f64::max),
+        })
+    }
+}
+
+/// One context's open prediction: every announcement (made at, predicted entry).
+#[derive(Clone, Debug, Default)]
+struct Episode {
+    told: Vec<(f64, f64)>,
+}
+
 /// The predictions of one monitor's contexts.
 pub struct Predictor {
     horizon: f64,
@@ -81,6 +145,10 @@ pub struct Predictor {
     expected: Vec<Option<usize>>,
     /// Explanations active on the last frame.
     was_active: Vec<bool>,
+    /// Per explanation: the kinematic prediction open now.
+    episodes: Vec<Episode>,
+    /// How the predictions did so far.
+    pub scores: Scores,
 }
 
 impl Predictor {
@@ -117,6 +185,8 @@ impl Predictor {
             next: vec![Vec::new(); compiled.contexts.len()],
             expected: vec![None; compiled.contexts.len()],
             was_active: vec![false; compiled.contexts.len()],
+            episodes: vec![Episode::default(); compiled.contexts.len()],
+            scores: Scores::default(),
         })
     }
 
@@ -167,6 +237,7 @@ impl Predictor {
         for i in 0..n {
             if active.contains(&i) || now[i] {
                 // Entered (or holding): the prediction came true; nothing to withdraw.
+                self.score_hit(i, f.t);
                 self.announced[i] = None;
                 continue;
             }
@@ -183,6 +254,7 @@ impl Predictor {
                         e.predicted_by = Some("kinematic");
                         out.push(e);
                         self.announced[i] = Some(at);
+                        self.episodes[i].told.push((f.t, at));
                     }
                 }
                 (None, Some(_)) => {
@@ -192,9 +264,34 @@ impl Predictor {
                     e.context = monitor.context_name(i).map(str::to_string);
                     out.push(e);
                     self.announced[i] = None;
+                    if !self.episodes[i].told.is_empty() {
+                        self.scores.false_alarms += 1;
+                    }
+                    self.episodes[i].told.clear();
                 }
                 (None, None) => {}
             }
+        }
+    }
+
+    /// A predicted context was entered at `t`: score its open prediction.
+    fn score_hit(&mut self, i: usize, t: f64) {
+        let told = std::mem::take(&mut self.episodes[i].told);
+        let Some(&(first, _)) = told.first() else {
+            return;
+        };
+        self.scores.hits += 1;
+        self.scores.gains.push(t - first);
+        let in_force = told
+            .iter()
+            .rev()
+            .find(|(made, _)| *made <= t - 1.0)
+            .or(told.first());
+        if let Some(&(_, at)) = in_force {
+            self.scores.errors.push((at - t).abs());
+        }
+        for &(made, at) in &told {
+            self.scores.pairs.push((at - made, t - made));
         }
     }
 

@@ -653,3 +653,89 @@ impl Recorder {
         html(model, &drive)
     }
 }
+
+/// The report's section on look-ahead predictions: how many came true, the false
+/// alarms, the lead-time gain and the time error, and a plot of each announcement's
+/// predicted against its actual time to the context (on the diagonal: exact). Goes
+/// before the end of the page ([`with_section`]).
+pub fn predictions_section(scores: &tscx_monitor::predict::Scores) -> String {
+    let mut h = String::from("<section><h2>Predictions (look-ahead)</h2>\n");
+    let _ = writeln!(h, "<p>{}</p>", escape(&scores.to_text()));
+    if scores.pairs.is_empty() {
+        h.push_str("<p>No prediction came true, so there is nothing to plot.</p></section>\n");
+        return h;
+    }
+    let (w, hgt, pad) = (420.0, 320.0, 46.0);
+    let max = scores
+        .pairs
+        .iter()
+        .flat_map(|p| [p.0, p.1])
+        .fold(1.0f64, f64::max)
+        .ceil();
+    let x = |v: f64| pad + v / max * (w - 2.0 * pad);
+    let y = |v: f64| hgt - pad - v / max * (hgt - 2.0 * pad);
+    let mut s = Svg::default();
+    s.rect(
+        Rect::new(0.0, 0.0, w, hgt),
+        Paint::fill(WHITE),
+        "background",
+    );
+    s.line(
+        (x(0.0), y(0.0)),
+        (x(max), y(max)),
+        Stroke::new(GRID, 1.5),
+        "diagonal",
+    );
+    s.line(
+        (x(0.0), y(0.0)),
+        (x(max), y(0.0)),
+        Stroke::new(SLATE, 1.0),
+        "axis",
+    );
+    s.line(
+        (x(0.0), y(0.0)),
+        (x(0.0), y(max)),
+        Stroke::new(SLATE, 1.0),
+        "axis",
+    );
+    for k in 0..=(max as i64) {
+        let v = k as f64;
+        s.text(
+            (x(v) - 3.0, y(0.0) + 15.0),
+            &format!("{k}"),
+            Text::new(11.0, MUTED),
+            "tick",
+        );
+        s.text(
+            (x(0.0) - 16.0, y(v) + 4.0),
+            &format!("{k}"),
+            Text::new(11.0, MUTED),
+            "tick",
+        );
+    }
+    s.text(
+        (w / 2.0 - 70.0, hgt - 8.0),
+        "predicted time to context, s",
+        Text::new(12.0, INK),
+        "label",
+    );
+    s.text((6.0, 16.0), "actual, s", Text::new(12.0, INK), "label");
+    for &(p, a) in &scores.pairs {
+        s.circle((x(p), y(a)), 3.5, BLUE, INK, "pair");
+    }
+    let _ = write!(
+        h,
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{hgt}\" viewBox=\"0 0 {w} {hgt}\" class=\"predictions\">{}</svg>",
+        s.finish()
+    );
+    h.push_str("</section>\n");
+    h
+}
+
+/// A report page with a section added before its end.
+pub fn with_section(page: &str, section: &str) -> String {
+    match page.rfind("</main>") {
+        Some(i) => format!("{}{section}{}", &page[..i], &page[i..]),
+        None => format!("{page}{section}"),
+    }
+}

@@ -172,7 +172,7 @@ pub const COMMANDS: &[Command] = &[
         name: "report",
         synopsis: "report SPEC --input TRACE [--map MAPPING.toml] --out report.html [--plot SIGNALS]",
         about: "A self-contained HTML drive report: the paper's evaluation figure, events, outcomes with lead times, uncovered stretches, statistics and the pictures shown.",
-        options: &["param", "input", "map", "input-format", "out", "plot", "horizon", "debounce", "hysteresis", "max-gap", "rate", "error", "enter-on"],
+        options: &["param", "input", "map", "input-format", "out", "plot", "horizon", "debounce", "hysteresis", "max-gap", "rate", "error", "enter-on", "look-ahead", "motion"],
     },
     Command {
         name: "library",

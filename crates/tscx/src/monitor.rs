@@ -252,8 +252,14 @@ fn drive<M: Monitoring>(
         let wall = started.elapsed().as_secs_f64();
         if sink.is_text() {
             eprintln!("{}", monitor.statistics().to_text(wall));
+            if let Some(p) = &predictor {
+                eprintln!("{}", p.scores.to_text());
+            }
         } else {
             sink.line(&monitor.statistics().to_json(wall).to_string())?;
+            if let Some(p) = &predictor {
+                sink.line(&p.scores.to_json().to_string())?;
+            }
         }
     }
     Ok(EXIT_OK)

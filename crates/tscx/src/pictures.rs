@@ -169,6 +169,26 @@ pub fn report(c: &Common) -> Result<u8, Error> {
         }
     };
     let mut src = crate::monitor::open_input(c, &model, monitor.layout())?;
+    if c.motion.is_some() && c.look_ahead.is_none() {
+        return Err(String::from(
+            "--motion chooses how --look-ahead extrapolates: give --look-ahead S",
+        )
+        .into());
+    }
+    let mut predictor = match c.look_ahead {
+        Some(s) => Some(
+            tscx_monitor::predict::Predictor::new(
+                &model,
+                &monitor.reporting().compiled,
+                s,
+                0.1,
+                c.motion.unwrap_or_default(),
+            )
+            .map_err(|e| e.to_string())?
+            .with_next(crate::monitor::next_of(&model)),
+        ),
+        None => None,
+    };
     let layout = monitor.layout().clone();
     let mut rec = recorder(c, &layout)?;
     let mut frame = tscx_monitor::SlotFrame::default();
@@ -179,6 +199,9 @@ pub fn report(c: &Common) -> Result<u8, Error> {
     while let Some(stepped) =
         crate::monitor::next_into(&mut src, &mut *monitor, &mut frame, &mut events)?
     {
+        if let (true, Some(p)) = (stepped, predictor.as_mut()) {
+            p.step(monitor.reporting(), &frame, &mut events);
+        }
         if stepped {
             rec.record(&frame);
             if let Some(road) = src.road() {
@@ -192,7 +215,11 @@ pub fn report(c: &Common) -> Result<u8, Error> {
     all.extend(events);
     let title = format!("{} on {}", spec_path(c)?, c.input.as_deref().unwrap_or("?"));
     let plan = src.road().and_then(|r| plan_svg(r.network(), &path, &all));
-    let html = rec.html(&model, title, &all, monitor.statistics(), plan);
+    let mut html = rec.html(&model, title, &all, monitor.statistics(), plan);
+    if let Some(p) = &predictor {
+        let section = tscx_render::report::predictions_section(&p.scores);
+        html = tscx_render::report::with_section(&html, &section);
+    }
     write(out_path, &html)?;
     println!(
         "{out_path}: {} frames, {} events",

@@ -16,10 +16,22 @@ fn case_study() -> Model {
 
 /// Every event of a built-in scenario, monitored with a look-ahead of `horizon`.
 fn run(scenario: &str, horizon: f64, motion: Motion) -> Vec<Event> {
+    run_with(scenario, horizon, motion, false)
+}
+
+/// The same, with the explanation model's predictions when `model_too`.
+fn run_with(scenario: &str, horizon: f64, motion: Motion, model_too: bool) -> Vec<Event> {
     let model = case_study();
     let frames = tscx_sim::run(&tscx_sim::Scenario::builtin(scenario).unwrap(), None);
     let mut mon = Monitor::new(&model, Options::default()).unwrap();
     let mut pred = Predictor::new(&model, &mon.compiled, horizon, 0.1, motion).unwrap();
+    if model_too {
+        let mut table = vec![Vec::new(); model.explanations.len()];
+        for n in tscx_analysis::next_contexts(&model, &tscx_analysis::Options::default()) {
+            table[n.explanation].extend(n.next);
+        }
+        pred = pred.with_next(table);
+    }
     let (mut sf, mut out) = (SlotFrame::default(), Vec::new());
     for f in &frames {
         sf.fill(mon.layout(), f).unwrap();
@@ -166,6 +178,51 @@ fn the_explanation_model_says_what_comes_next_when_a_decision_enters_it() {
     assert!(!out.iter().any(|x| x.kind == Kind::Withdraw
         && x.explanation.as_deref() == Some("lane_change")
         && x.predicted_by == Some("model")));
+}
+
+#[test]
+fn every_context_entered_after_the_start_is_predicted_before_it_holds() {
+    for scenario in ["overtaking", "abort", "overtake-right"] {
+        let events = run_with(scenario, 5.0, Motion::ConstantVelocity, true);
+        for e in events
+            .iter()
+            .filter(|e| e.kind == Kind::Enter && e.t > Some(0.0))
+        {
+            let predicted = events
+                .iter()
+                .any(|p| p.kind == Kind::Predict && p.explanation == e.explanation && p.t <= e.t);
+            assert!(
+                predicted,
+                "{scenario}: {:?} entered at {:?} unannounced",
+                e.explanation, e.t
+            );
+        }
+    }
+}
+
+#[test]
+fn where_the_lane_is_blocked_the_lane_change_comes_by_decision_and_the_gap_is_a_false_alarm() {
+    // The left lane is occupied until 14 s: no context holds (⊥) while ego follows. The
+    // gap's closing is predicted, but the driver indicates before it closes: the lane
+    // change is entered from ⊥ by a decision, which neither kinematics nor the model (no
+    // explanation is active) can foresee, and closing the gap is withdrawn.
+    let events = run_with("blocked", 5.0, Motion::ConstantVelocity, true);
+    let enter = |n: &str| {
+        events
+            .iter()
+            .find(|e| e.kind == Kind::Enter && e.explanation.as_deref() == Some(n))
+            .and_then(|e| e.t)
+    };
+    let change = enter("lane_change").expect("the lane change");
+    assert!(!events.iter().any(|e| e.kind == Kind::Predict
+        && e.explanation.as_deref() == Some("lane_change")
+        && e.t < Some(change)));
+    let withdrawn = events
+        .iter()
+        .find(|e| e.kind == Kind::Withdraw && e.explanation.as_deref() == Some("closing_gap"))
+        .and_then(|e| e.t);
+    assert_eq!(withdrawn, Some(change));
+    assert_eq!(enter("closing_gap"), None);
 }
 
 #[test]
