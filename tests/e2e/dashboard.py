@@ -17,7 +17,8 @@ with its siren; a third screenshot. And the COLREG model at sea
 (`--spec builtin:colreg --scenario colreg-head-on`): the page must draw the plot round
 the own ship and show the head-on explanation; a fourth screenshot. Last, the nominal
 drive under an error model (`--error pos=0.6`): between approaching and closing the gap
-the page must say "Probably: …" in its hedged style; a fifth screenshot.
+the page must say "Probably: …" in its hedged style, and with `--look-ahead 5` show
+closing the gap as coming up with a countdown; a fifth screenshot.
 
 usage: dashboard.py TSCX_BINARY SCREENSHOT.png
 Needs only Python's standard library, chromium and chromium-driver (Debian packages).
@@ -243,7 +244,7 @@ def hedged(tscx, shot):
     demo_port, driver_port = free_port(), free_port()
     profile = tempfile.mkdtemp(prefix="tscx-chromium-")
     demo = subprocess.Popen([tscx, "demo", "--speed", "2", "--port", str(demo_port),
-                             "--error", "pos=0.6"], stdout=subprocess.PIPE, text=True)
+                             "--error", "pos=0.6", "--look-ahead", "5"], stdout=subprocess.PIPE, text=True)
     driver = subprocess.Popen(["chromedriver", f"--port={driver_port}"],
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     session = None
@@ -253,6 +254,18 @@ def hedged(tscx, shot):
         assert f"http://127.0.0.1:{demo_port}/" in first, first
         base, session = session_for(demo_port, driver_port, profile)
         s = f"/session/{session}"
+        # First, what is coming up: closing the gap, with a countdown.
+        coming = ("const c = document.getElementById('coming');"
+                  "return [c.hidden, c.textContent];")
+        deadline = time.time() + 40
+        seen = None
+        while time.time() < deadline:
+            seen = call(base, "POST", s + "/execute/sync", {"script": coming, "args": []})["value"]
+            if seen and not seen[0] and "Coming up in" in seen[1]:
+                break
+            time.sleep(0.1)
+        assert seen and not seen[0] and "Coming up in" in seen[1] and "Closing Gap" in seen[1], f"no countdown: {seen}"
+        print(f"dashboard, look-ahead: {seen[1]!r}")
         probe = ("const n = document.getElementById('now'), f = window.tscx.state.frame;"
                  "const seen = [f ? f.t : null, n.classList.contains('possible'),"
                  " document.getElementById('title').textContent, n.dataset.explanation];"

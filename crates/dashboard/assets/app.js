@@ -25,6 +25,8 @@ const state = {
   paused: false,      // a presenter froze the view (the drive goes on)
   lastSeq: 0,         // the last event applied
   possibleKey: "",    // the explanations possible on the last frame, joined
+  predictions: {},     // explanation -> {t, at (predicted time of entry, or null), kind}
+  predicted: [],       // every prediction made, for the timeline: {name, t, at}
   syncing: true,      // the history is being loaded; live events wait
   scrubbing: false,   // the scrubber is being dragged
   pending: [],
@@ -134,7 +136,15 @@ function onEvent(ev, live) {
   }
   const t = ev.t === null || ev.t === undefined ? state.now : ev.t;
   switch (ev.event) {
+    case "predict":
+      state.predictions[ev.explanation] = { t, at: ev.in === null || ev.in === undefined ? null : t + ev.in, kind: ev.kind };
+      state.predicted.push({ name: ev.explanation, t, at: state.predictions[ev.explanation].at });
+      break;
+    case "withdraw":
+      delete state.predictions[ev.explanation];
+      break;
     case "enter":
+      delete state.predictions[ev.explanation];
       state.active = state.active.filter((n) => n !== ev.explanation).concat([ev.explanation]);
       state.bindings[ev.explanation] = ev.binding || {};
       state.bands.push({ name: ev.explanation, t0: t, t1: null });
@@ -183,8 +193,25 @@ function reset() {
   state.uncovered = [];
   state.enters = [];
   state.outcomes = [];
+  state.predictions = {};
+  state.predicted = [];
   document.getElementById("outcomes").replaceChildren();
   showExplanation();
+}
+
+// What is coming up: the contexts predicted to hold soon, with a countdown where
+// kinematics gives one, and the ones the explanation model expects next.
+function showComing() {
+  const box = document.getElementById("coming");
+  const items = Object.entries(state.predictions).map(([name, p]) => {
+    const title = (state.byName[name] && state.byName[name].title) || name;
+    if (p.at === null) return { order: Infinity, text: `Expected next: ${title}` };
+    const left = Math.max(0, p.at - state.now);
+    return { order: left, text: `Coming up in ${left.toFixed(1)} s: ${title}` };
+  });
+  items.sort((a, b) => a.order - b.order);
+  box.hidden = items.length === 0;
+  box.replaceChildren(...items.map((i) => el("div", { class: "coming-item" }, i.text)));
 }
 
 // ---- the bird's-eye view ----
@@ -417,6 +444,17 @@ function drawTimeline() {
     const t1 = u.t1 === null ? state.now : u.t1;
     parts.push(`<rect x="${X(u.t0)}" y="${top + ui * rowH + 4}" width="${Math.max(2, X(t1) - X(u.t0))}" height="${rowH - 8}" fill="#8c959f" opacity=".6" rx="4"/>`);
   }
+  // Predictions: a hollow triangle where one was made, a thin line to the time it
+  // predicted (kinematic ones), on the predicted explanation's row.
+  for (const p of state.predicted) {
+    const i = names.indexOf(p.name);
+    if (i < 0) continue;
+    const y = top + i * rowH + rowH / 2;
+    if (p.at !== null) {
+      parts.push(`<line x1="${X(p.t)}" x2="${X(p.at)}" y1="${y}" y2="${y}" stroke="#c98a00" stroke-width="1.5" opacity=".7" class="prediction"/>`);
+    }
+    parts.push(`<path d="M${X(p.t)},${y - 6} L${X(p.t) + 6},${y + 5} L${X(p.t) - 6},${y + 5} Z" fill="#fff" stroke="#c98a00" stroke-width="1.5" class="prediction"/>`);
+  }
   // Dashed lines where a monitor first recognises its context.
   for (const e of state.enters) {
     parts.push(`<line x1="${X(e.t)}" x2="${X(e.t)}" y1="${top}" y2="${top + rows.length * rowH}" stroke="#1d2330" stroke-dasharray="3,3" opacity=".45"/>`);
@@ -448,6 +486,7 @@ function drawTimeline() {
 function render() {
   drawRoad();
   drawTimeline();
+  showComing();
   requestAnimationFrame(render);
 }
 

@@ -152,9 +152,9 @@ pub const COMMANDS: &[Command] = &[
     },
     Command {
         name: "demo",
-        synopsis: "demo [--scenario NAME] [--spec FILE] [--port 8080] [--bind ADDR] [--speed 1.0]\n          [--headless] [--report FILE.html] [--debounce S] [--hysteresis M]\n          [--error [OBJECT.]ATTR=BOUND]... [--enter-on definite|possible]\n     demo --input FILE [--map MAPPING.toml] [--spec FILE]",
+        synopsis: "demo [--scenario NAME] [--spec FILE] [--port 8080] [--bind ADDR] [--speed 1.0]\n          [--headless] [--report FILE.html] [--debounce S] [--hysteresis M]\n          [--error [OBJECT.]ATTR=BOUND]... [--enter-on definite|possible] [--look-ahead S]\n     demo --input FILE [--map MAPPING.toml] [--spec FILE]",
         about: "Simulate at real time × speed, monitor every frame, and serve a live page with the explanations as they appear (http://127.0.0.1:8080/). --headless runs as fast as possible without a server and prints the event summary. --input replays a recording (JSON Lines, CSV or a ROS 2 bag, through --map) on the page, with a scrubber, and with the map's real lanes when the mapping names one.",
-        options: &["param", "scenario", "spec", "port", "bind", "speed", "headless", "horizon", "debounce", "hysteresis", "max-gap", "report", "seed", "duration", "rate", "ros2", "map", "domain", "discovery", "idle", "input", "input-format", "error", "enter-on"],
+        options: &["param", "scenario", "spec", "port", "bind", "speed", "headless", "horizon", "debounce", "hysteresis", "max-gap", "report", "seed", "duration", "rate", "ros2", "map", "domain", "discovery", "idle", "input", "input-format", "error", "enter-on", "look-ahead", "motion"],
     },
     Command {
         name: "render",

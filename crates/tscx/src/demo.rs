@@ -82,6 +82,33 @@ pub fn spec_json(model: &Model, scenario: &Scenario) -> serde_json::Value {
     })
 }
 
+/// The look-ahead of the command, if it asks for one.
+fn predictor(
+    c: &Common,
+    model: &Model,
+    monitor: &dyn Monitoring,
+) -> Result<Option<tscx_monitor::predict::Predictor>, Error> {
+    if c.motion.is_some() && c.look_ahead.is_none() {
+        return Err(String::from(
+            "--motion chooses how --look-ahead extrapolates: give --look-ahead S",
+        )
+        .into());
+    }
+    let Some(s) = c.look_ahead else {
+        return Ok(None);
+    };
+    let p = tscx_monitor::predict::Predictor::new(
+        model,
+        &monitor.reporting().compiled,
+        s,
+        0.1,
+        c.motion.unwrap_or_default(),
+    )
+    .map_err(|e| e.to_string())?
+    .with_next(crate::monitor::next_of(model));
+    Ok(Some(p))
+}
+
 /// A frame for the page with the explanations that possibly (not certainly) hold on it
 /// under the monitor's error model: the page words them "probably".
 fn with_possible(frame: String, monitor: &dyn Monitoring) -> String {
@@ -407,8 +434,12 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         Loaded::Model(m, f, _) => (m, f),
     };
     if c.input.is_some() {
-        if !c.errors.is_empty() || c.enter_on.is_some() {
-            return Err(String::from("tscx demo --input replays a recording as it was monitored; monitor it under an error model with tscx monitor --input … --error …").into());
+        if !c.errors.is_empty()
+            || c.enter_on.is_some()
+            || c.look_ahead.is_some()
+            || c.motion.is_some()
+        {
+            return Err(String::from("tscx demo --input replays a recording as it was monitored; monitor it under an error model or with a look-ahead with tscx monitor --input … --error … --look-ahead …").into());
         }
         if c.scenario.is_some() || c.seed.is_some() || c.duration.is_some() {
             return Err("tscx demo --input replays a recording: --scenario, --seed and --duration are for the simulator".to_string().into());
@@ -426,6 +457,9 @@ pub fn run(c: &Common) -> Result<u8, Error> {
     }
     let opts = crate::monitor::options_for(&model, c);
     let em = crate::monitor::error_model(c, &model)?;
+    if c.ros2 && (c.look_ahead.is_some() || c.motion.is_some()) {
+        return Err(String::from("tscx demo --ros2 shows live topics as they are; predict on them with tscx monitor --ros2 --look-ahead …").into());
+    }
     if !em.is_empty() && c.ros2 {
         return Err(String::from("tscx demo --ros2 shows live topics as they are; monitor them under an error model with tscx monitor --ros2 --error …").into());
     }
@@ -458,6 +492,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
     loop {
         round += 1;
         let mut monitor = new_monitor()?;
+        let mut predictor = predictor(c, &model, &*monitor)?;
         let mut sim = Simulation::new(scenario.clone(), c.seed.map(|s| s + round - 1));
         hub.reset(&json!({"round": round}).to_string());
         let start = Instant::now();
@@ -476,6 +511,9 @@ pub fn run(c: &Common) -> Result<u8, Error> {
             }
             events.clear();
             feed(&mut *monitor, &mut sf, &frame, &mut events, rec.as_mut());
+            if let Some(p) = predictor.as_mut() {
+                p.step(monitor.reporting(), &sf, &mut events);
+            }
             for e in &events {
                 print_event(&mut stdout, e, color)?;
                 hub.event(&e.to_json().to_string());
@@ -557,9 +595,13 @@ fn headless(
         None => None,
     };
     let started = Instant::now();
+    let mut predictor = predictor(c, model, &*monitor)?;
     while let Some(frame) = sim.next_frame() {
         events.clear();
         feed(&mut *monitor, &mut sf, &frame, &mut events, rec.as_mut());
+        if let Some(p) = predictor.as_mut() {
+            p.step(monitor.reporting(), &sf, &mut events);
+        }
         all.extend(events.iter().cloned());
     }
     events.clear();
