@@ -12,6 +12,7 @@ mod chart;
 mod explanation;
 mod gallery;
 mod layout;
+mod next;
 mod node;
 #[cfg(feature = "png")]
 mod raster;
@@ -22,6 +23,7 @@ mod svg;
 pub use chart::chart;
 pub use explanation::{expectable_colour, explanation};
 pub use gallery::{all, gallery};
+pub use next::next_graph;
 pub use node::node;
 #[cfg(feature = "png")]
 pub use raster::{png, RasterError, Rasterizer};

@@ -112,6 +112,14 @@ impl Svg {
         let _ = writeln!(self.out, "<path class=\"{class}\" d=\"{d}\" fill=\"none\" stroke=\"{stroke}\" stroke-width=\"2\"/>");
     }
 
+    /// A closed shape filled with one colour (an arrowhead).
+    pub fn filled_path(&mut self, d: &str, fill: &str, class: &str) {
+        let _ = writeln!(
+            self.out,
+            "<path class=\"{class}\" d=\"{d}\" fill=\"{fill}\"/>"
+        );
+    }
+
     pub fn circle(&mut self, (cx, cy): (f64, f64), r: f64, fill: &str, stroke: &str, class: &str) {
         let _ = writeln!(self.out, "<circle class=\"{class}\" cx=\"{cx:.1}\" cy=\"{cy:.1}\" r=\"{r:.1}\" fill=\"{fill}\" stroke=\"{stroke}\" stroke-width=\"1\"/>");
     }

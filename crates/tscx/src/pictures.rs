@@ -22,7 +22,16 @@ pub fn render(c: &Common) -> Result<u8, Error> {
         .as_deref()
         .ok_or_else(|| "render needs --out DIR".to_string())?;
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create `{dir}`: {e}"))?;
-    let pictures = tscx_render::all(&model);
+    let mut pictures = tscx_render::all(&model);
+    // The explanation model's "what comes next", decided with the solver.
+    let next: Vec<(usize, String, Vec<usize>)> =
+        tscx_analysis::next_contexts(&model, &tscx_analysis::Options::default())
+            .into_iter()
+            .map(|n| (n.explanation, n.manoeuvre, n.next))
+            .collect();
+    if !next.is_empty() {
+        pictures.push(("next".to_string(), tscx_render::next_graph(&model, &next)));
+    }
     let write = |name: &str, bytes: &[u8]| {
         let p = std::path::Path::new(dir).join(name);
         std::fs::write(&p, bytes).map_err(|e| format!("cannot write `{}`: {e}", p.display()))

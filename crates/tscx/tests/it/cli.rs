@@ -187,7 +187,8 @@ fn render_writes_every_picture_and_a_gallery() {
         "--png",
     ]);
     assert_eq!(code, 0, "{err}");
-    assert!(out.contains("31 pictures (SVG and PNG)"), "{out}");
+    // 31 pictures of the model, and its "what comes next" graph.
+    assert!(out.contains("32 pictures (SVG and PNG)"), "{out}");
     for stem in [
         "explanation-closing_gap",
         "context-S2",

@@ -274,3 +274,22 @@ fn the_command_line_predicts_and_refuses_a_motion_without_a_look_ahead() {
     assert_eq!(code, 2);
     assert!(err.contains("--motion takes cv"), "{err}");
 }
+
+#[test]
+fn the_pictures_show_what_comes_next() {
+    use crate::common::{temp, tscx};
+    let dir = temp("next-pictures");
+    let (code, _, err) = tscx(&[
+        "render",
+        "examples/overtaking.tsc",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let svg = std::fs::read_to_string(dir.join("next.svg")).expect("next.svg");
+    // approaching → lane_change, overtaking; closing_gap → lane_change, overtaking;
+    // lane_change → overtaking: one arrow per pair.
+    assert_eq!(svg.matches("class=\"next\"").count(), 5, "{svg}");
+    assert!(svg.contains("approach_overtake, approach_stay_behind"));
+    assert_eq!(svg.matches("class=\"explanation\"").count(), 4);
+}
