@@ -9,9 +9,10 @@
 //! information: the semantics of enter, leave and outcome do not change.
 //!
 //! The motion models move every object with a position by its velocity, estimated from
-//! its recent positions (an exponential average of finite differences, so that the
-//! models need no velocity attribute): constant velocity, the default, or constant
-//! acceleration along x. In the road frame (and in the road coordinates a map gives) x
+//! its positions over the last second (a least-squares fit, so that the models need no
+//! velocity attribute and measurement noise averages out): constant velocity, the
+//! default; constant acceleration along x; or along the road with lateral motion only
+//! while the object indicates. In the road frame (and in the road coordinates a map gives) x
 //! runs along the road, so both models follow the road. Lateral motion is continued as
 //! measured: a lane change under way goes on.
 
@@ -35,6 +36,10 @@ pub enum Motion {
     ConstantVelocity,
     /// x continues with its current acceleration, y at its current rate.
     ConstantAcceleration,
+    /// Along the road at constant velocity; lateral motion continued only while the
+    /// object indicates (a boolean attribute whose name has `indicator` in it is true),
+    /// else held: weaving within a lane is not read as a lane change.
+    Indicated,
 }
 
 impl Motion {
@@ -43,19 +48,46 @@ impl Motion {
         match self {
             Motion::ConstantVelocity => "constant-velocity",
             Motion::ConstantAcceleration => "constant-acceleration",
+            Motion::Indicated => "along-road-lateral-while-indicating",
         }
     }
 }
 
 /// An object's estimated motion.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 struct Track {
     t: f64,
-    x: f64,
-    y: f64,
+    /// The positions of the last [`WINDOW`] seconds: (t, x, y).
+    recent: std::collections::VecDeque<(f64, f64, f64)>,
     vx: f64,
     vy: f64,
     ax: f64,
+}
+
+/// The seconds of positions a velocity is fitted to: long enough to average measurement
+/// noise out (0.15 m of noise at 20 Hz is ±4 m/s between two frames, ±0.1 m/s over a
+/// second), short enough to follow a lane change.
+const WINDOW: f64 = 1.0;
+
+/// The least-squares slopes of x and y over time.
+fn slopes(pts: &std::collections::VecDeque<(f64, f64, f64)>) -> Option<(f64, f64)> {
+    let n = pts.len() as f64;
+    if pts.len() < 2 {
+        return None;
+    }
+    let t0 = pts[0].0;
+    let (mut st, mut sx, mut sy, mut stt, mut stx, mut sty) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    for &(t, x, y) in pts {
+        let t = t - t0;
+        st += t;
+        sx += x;
+        sy += y;
+        stt += t * t;
+        stx += t * x;
+        sty += t * y;
+    }
+    let d = n * stt - st * st;
+    (d > 0.0).then(|| ((n * stx - st * sx) / d, (n * sty - st * sy) / d))
 }
 
 /// How well the kinematic predictions did over a stream.
@@ -130,6 +162,8 @@ pub struct Predictor {
     eval: Evaluator,
     /// Per class: the x slot of its position anchor (y is the next).
     anchor: Vec<Option<usize>>,
+    /// Per class: the slots of its indicator booleans.
+    indicators: Vec<Vec<usize>>,
     tracks: HashMap<String, Track>,
     scratch: SlotFrame,
     /// This frame's moving objects: (x slot, x, y, vx, vy, ax), so that each predicted
@@ -171,7 +205,17 @@ impl Predictor {
                     .map(|a| compiled.layout.classes[c].attr_slot[a.0])
             })
             .collect();
+        let indicators = (0..model.classes.len())
+            .map(|c| {
+                let class = &model.classes[c];
+                (class.attrs.iter().enumerate())
+                    .filter(|(_, a)| a.ty == tscx_model::Type::Bool && a.name.contains("indicator"))
+                    .map(|(i, _)| compiled.layout.classes[c].attr_slot[i])
+                    .collect()
+            })
+            .collect();
         Ok(Predictor {
+            indicators,
             horizon,
             step,
             motion,
@@ -347,9 +391,7 @@ impl Predictor {
 
     /// Update each object's velocity (and acceleration) from its new position.
     fn observe(&mut self, f: &SlotFrame) {
-        // Velocities follow the data closely; accelerations, a second difference, are
-        // smoothed harder (positions to the millimetre at 20 Hz make ±0.4 m/s² of noise).
-        const ALPHA: f64 = 0.5;
+        // Accelerations, the change of the fitted velocity, are smoothed hard.
         const ALPHA_A: f64 = 0.05;
         for o in 0..f.objects.len() {
             let Some(p) = self.anchor[f.objects[o].class.0] else {
@@ -360,36 +402,28 @@ impl Predictor {
             if !(x.is_finite() && y.is_finite()) {
                 continue;
             }
-            let id = f.id(o);
-            match self.tracks.get_mut(id) {
-                Some(tr) if f.t > tr.t => {
-                    let dt = f.t - tr.t;
-                    let (vx, vy) = ((x - tr.x) / dt, (y - tr.y) / dt);
-                    if tr.vx.is_nan() {
-                        // The first difference: the velocity as measured.
-                        (tr.vx, tr.vy) = (vx, vy);
-                    } else {
-                        let ax = (vx - tr.vx) / dt;
-                        tr.ax = ALPHA_A * ax + (1.0 - ALPHA_A) * tr.ax;
-                        tr.vx = ALPHA * vx + (1.0 - ALPHA) * tr.vx;
-                        tr.vy = ALPHA * vy + (1.0 - ALPHA) * tr.vy;
-                    }
-                    (tr.t, tr.x, tr.y) = (f.t, x, y);
+            let tr = self.tracks.entry(f.id(o).to_string()).or_insert(Track {
+                t: f64::NEG_INFINITY,
+                recent: std::collections::VecDeque::new(),
+                vx: f64::NAN,
+                vy: f64::NAN,
+                ax: 0.0,
+            });
+            if f.t <= tr.t {
+                continue;
+            }
+            let dt = f.t - tr.t;
+            tr.t = f.t;
+            tr.recent.push_back((f.t, x, y));
+            while tr.recent.front().is_some_and(|r| r.0 < f.t - WINDOW) {
+                tr.recent.pop_front();
+            }
+            if let Some((vx, vy)) = slopes(&tr.recent) {
+                if tr.vx.is_finite() && dt.is_finite() {
+                    let ax = (vx - tr.vx) / dt;
+                    tr.ax = ALPHA_A * ax + (1.0 - ALPHA_A) * tr.ax;
                 }
-                Some(_) => {}
-                None => {
-                    self.tracks.insert(
-                        id.to_string(),
-                        Track {
-                            t: f.t,
-                            x,
-                            y,
-                            vx: f64::NAN,
-                            vy: f64::NAN,
-                            ax: 0.0,
-                        },
-                    );
-                }
+                (tr.vx, tr.vy) = (vx, vy);
             }
         }
     }
@@ -406,13 +440,21 @@ impl Predictor {
             let Some(tr) = self.tracks.get(f.id(o)).filter(|t| t.vx.is_finite()) else {
                 continue;
             };
-            let slot = f.objects[o].base as usize + p;
+            let base = f.objects[o].base as usize;
+            let slot = base + p;
             let ax = match self.motion {
-                Motion::ConstantVelocity => 0.0,
+                Motion::ConstantVelocity | Motion::Indicated => 0.0,
                 Motion::ConstantAcceleration => tr.ax,
             };
+            let indicating =
+                (self.indicators[f.objects[o].class.0].iter()).any(|&i| f.slots[base + i] == 1.0);
+            let vy = if self.motion == Motion::Indicated && !indicating {
+                0.0
+            } else {
+                tr.vy
+            };
             self.moving
-                .push((slot, f.slots[slot], f.slots[slot + 1], tr.vx, tr.vy, ax));
+                .push((slot, f.slots[slot], f.slots[slot + 1], tr.vx, vy, ax));
         }
     }
 

@@ -69,7 +69,7 @@ pub const OPTIONS: &[Opt] = &[
     opt("hysteresis", Some("M"), "0.3", "robustness margin a context must lose by before it is left"),
     opt("error", Some("[OBJECT.]ATTR=BOUND"), "pos=0.3", "a measurement error bound: SI units (0.3), relative (2%), both (0.2+2%), or exact/unreliable for a bool; ATTR.x or .y for one component of a vec2; later ones override earlier (repeatable)"),
     opt("look-ahead", Some("S"), "5", "predict, S seconds ahead, the contexts that will hold: predict and withdraw events (0: none)"),
-    opt("motion", Some("cv|ca"), "ca", "with --look-ahead: extrapolate at constant velocity (cv, the default) or constant acceleration (ca)"),
+    opt("motion", Some("cv|ca|road"), "ca", "with --look-ahead: extrapolate at constant velocity (cv, the default), constant acceleration (ca), or along the road with lateral motion only while indicating (road)"),
     opt("enter-on", Some("definite|possible"), "possible", "with --error: enter an explanation when its context certainly holds (default) or possibly holds"),
     opt("max-gap", Some("S|none"), "30", "a frame more than S seconds after the last is a bad frame, unless the next one confirms the pause (default 5; none: any gap is taken)"),
     opt("stats", None, "", "frames, events and time per frame at the end"),
@@ -134,7 +134,7 @@ pub const COMMANDS: &[Command] = &[
     Command {
         name: "monitor",
         synopsis: "monitor SPEC --input FILE|- [--map MAPPING.toml] [--input-format jsonl|csv]\n             [--format jsonl|text] [--events FILE] [--every-frame] [--horizon S]\n             [--debounce S] [--hysteresis M] [--max-gap S] [--stats] [--rate HZ]
-             [--param NAME=VALUE]... [--error [OBJECT.]ATTR=BOUND]... [--enter-on definite|possible]\n             [--look-ahead S [--motion cv|ca]]\n     monitor SPEC --ros2 --map MAPPING.toml [--domain N] [--discovery localhost|network] [--idle S]",
+             [--param NAME=VALUE]... [--error [OBJECT.]ATTR=BOUND]... [--enter-on definite|possible]\n             [--look-ahead S [--motion cv|ca|road]]\n     monitor SPEC --ros2 --map MAPPING.toml [--domain N] [--discovery localhost|network] [--idle S]",
         about: "Recognise contexts in a stream of frames; print enter, leave, rebind, uncovered, uncovered_unknown, covered, outcome (expectable, unexpectable, none, with onset and lead time), unknown, invalid_frame and bad_frame events (docs/events.md). JSON Lines frames by default; a .csv input is read through --map, and so is a ROS 2 bag (.mcap or a rosbag2 directory; examples/carla.toml for the CARLA bridge). With --ros2 the frames come from live ROS 2 topics, and every event goes out on /tscx/events (std_msgs/String, the event's JSON).",
         options: MONITOR_OPTIONS,
     },
@@ -534,7 +534,8 @@ pub fn parse(args: Vec<OsString>) -> Result<Parsed, Error> {
                 c.motion = Some(match v.as_str() {
                     "cv" => tscx_monitor::predict::Motion::ConstantVelocity,
                     "ca" => tscx_monitor::predict::Motion::ConstantAcceleration,
-                    _ => return Err(format!("--motion takes cv (constant velocity) or ca (constant acceleration), not `{v}`").into()),
+                    "road" => tscx_monitor::predict::Motion::Indicated,
+                    _ => return Err(format!("--motion takes cv (constant velocity), ca (constant acceleration) or road (lateral only while indicating), not `{v}`").into()),
                 });
             }
             Long("enter-on") => {

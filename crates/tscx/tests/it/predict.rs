@@ -83,7 +83,11 @@ fn a_scene_that_does_not_move_is_predicted_as_it_is() {
 
 #[test]
 fn closing_the_gap_is_predicted_with_a_countdown_before_it_holds() {
-    for motion in [Motion::ConstantVelocity, Motion::ConstantAcceleration] {
+    for motion in [
+        Motion::ConstantVelocity,
+        Motion::ConstantAcceleration,
+        Motion::Indicated,
+    ] {
         let events = run("overtaking", 5.0, motion);
         let entry = events
             .iter()
