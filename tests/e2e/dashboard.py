@@ -23,7 +23,7 @@ closing the gap as coming up with a countdown; a fifth screenshot.
 usage: dashboard.py TSCX_BINARY SCREENSHOT.png
 Needs only Python's standard library, chromium and chromium-driver (Debian packages).
 """
-import base64, json, os, shutil, socket, subprocess, sys, tempfile, time, urllib.request
+import base64, contextlib, json, os, shutil, socket, subprocess, sys, tempfile, time, urllib.request
 
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
                  "--disable-background-networking", "--disable-component-update",
@@ -73,60 +73,62 @@ def session_for(demo_port, driver_port, profile):
     return base, session
 
 
-def replayed(tscx, shot):
+class Page:
+    """A demo served on a free port and opened in headless Chromium over WebDriver."""
+
+    def __init__(self, base, session):
+        self.base, self.s = base, f"/session/{session}"
+
+    def run(self, script):
+        return call(self.base, "POST", self.s + "/execute/sync", {"script": script, "args": []})["value"]
+
+    def wait(self, script, done, seconds, pause=0.1):
+        """Run `script` until `done(value)` holds or `seconds` pass; the last value."""
+        deadline = time.time() + seconds
+        seen = None
+        while time.time() < deadline:
+            seen = self.run(script)
+            if done(seen):
+                break
+            time.sleep(pause)
+        return seen
+
+    def screenshot(self, shot):
+        png = base64.b64decode(call(self.base, "GET", self.s + "/screenshot")["value"])
+        os.makedirs(os.path.dirname(os.path.abspath(shot)), exist_ok=True)
+        with open(shot, "wb") as f:
+            f.write(png)
+        return len(png)
+
+    def console(self):
+        """The browser's console messages; fails on an error among them."""
+        logs = call(self.base, "POST", self.s + "/se/log", {"type": "browser"})["value"]
+        errors = [l for l in logs if l.get("level") == "SEVERE"]
+        assert not errors, f"console errors: {errors}"
+        return logs
+
+
+@contextlib.contextmanager
+def page(tscx, args, first):
+    """`tscx demo ARGS --port P` and a browser on its page; `first` must be in the demo's
+    first line of output (`{port}` is replaced by the port)."""
     demo_port, driver_port = free_port(), free_port()
     profile = tempfile.mkdtemp(prefix="tscx-chromium-")
-    demo = subprocess.Popen([tscx, "demo", "--port", str(demo_port), "--speed", "4",
-                             "--input", "tests/fixtures/maps/sumo-overtake-curved-2.csv",
-                             "--map", "tests/fixtures/maps/sumo-curved.toml"],
+    demo = subprocess.Popen([tscx, "demo", "--port", str(demo_port)] + args,
                             stdout=subprocess.PIPE, text=True)
     driver = subprocess.Popen(["chromedriver", f"--port={driver_port}"],
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     session = None
+    base = f"http://127.0.0.1:{driver_port}"
     try:
-        first = demo.stdout.readline()
-        assert "replaying" in first, first
+        line = demo.stdout.readline()
+        assert first.replace("{port}", str(demo_port)) in line, line
         base, session = session_for(demo_port, driver_port, profile)
-        s = f"/session/{session}"
-        probe = ("const st = window.tscx.state; const f = st.frame;"
-                 "return [f ? f.t : null, !!(f && f.map && f.map.lines.length >= 3),"
-                 " !document.getElementById('scrub').hidden, st.bands.length];")
-        run = lambda script: call(base, "POST", s + "/execute/sync", {"script": script, "args": []})["value"]
-        deadline = time.time() + 60
-        seen = None
-        while time.time() < deadline:
-            seen = run(probe)
-            if seen[0] is not None and seen[0] > 16 and seen[3] >= 3:
-                break
-            time.sleep(0.2)
-        assert seen and seen[1], f"the map's lanes are not drawn: {seen}"
-        assert seen[2], "the scrubber is not shown for a recording"
-        assert seen[3] >= 3, f"three explanations by 16 s: {seen}"
-        # Back to 5 s with the scrubber: the replay starts over there, and the timeline
-        # holds only what was shown by then (approaching).
-        run("const r = document.getElementById('scrub'); r.value = '5';"
-            "r.dispatchEvent(new Event('change'));")
-        deadline = time.time() + 30
-        while time.time() < deadline:
-            seen = run(probe)
-            if seen[0] is not None and seen[0] < 8:
-                break
-            time.sleep(0.1)
-        assert seen[0] is not None and 5 <= seen[0] < 8, f"no jump back to 5 s: {seen}"
-        assert seen[3] == 1, f"the timeline was not rebuilt up to 5 s: {seen}"
-        run("window.tscx.pause();")
-        png = base64.b64decode(call(base, "GET", s + "/screenshot")["value"])
-        with open(shot, "wb") as f:
-            f.write(png)
-        logs = call(base, "POST", s + "/se/log", {"type": "browser"})["value"]
-        errors = [l for l in logs if l.get("level") == "SEVERE"]
-        assert not errors, f"console errors: {errors}"
-        print(f"dashboard replay: the curved map's lanes drawn, the scrubber jumped back to "
-              f"{seen[0]:.2f} s; screenshot {shot} ({len(png)} bytes); no console errors")
+        yield Page(base, session)
     finally:
         if session:
             try:
-                call(f"http://127.0.0.1:{driver_port}", "DELETE", f"/session/{session}")
+                call(base, "DELETE", f"/session/{session}")
             except OSError:
                 pass
         driver.kill()
@@ -134,21 +136,33 @@ def replayed(tscx, shot):
         shutil.rmtree(profile, ignore_errors=True)
 
 
+def replayed(tscx, shot):
+    with page(tscx, ["--speed", "4", "--input", "tests/fixtures/maps/sumo-overtake-curved-2.csv",
+                     "--map", "tests/fixtures/maps/sumo-curved.toml"], "replaying") as p:
+        probe = ("const st = window.tscx.state; const f = st.frame;"
+                 "return [f ? f.t : null, !!(f && f.map && f.map.lines.length >= 3),"
+                 " !document.getElementById('scrub').hidden, st.bands.length];")
+        seen = p.wait(probe, lambda v: v[0] is not None and v[0] > 16 and v[3] >= 3, 60, 0.2)
+        assert seen and seen[1], f"the map's lanes are not drawn: {seen}"
+        assert seen[2], "the scrubber is not shown for a recording"
+        assert seen[3] >= 3, f"three explanations by 16 s: {seen}"
+        # Back to 5 s with the scrubber: the replay starts over there, and the timeline
+        # holds only what was shown by then (approaching).
+        p.run("const r = document.getElementById('scrub'); r.value = '5';"
+              "r.dispatchEvent(new Event('change'));")
+        seen = p.wait(probe, lambda v: v[0] is not None and v[0] < 8, 30)
+        assert seen[0] is not None and 5 <= seen[0] < 8, f"no jump back to 5 s: {seen}"
+        assert seen[3] == 1, f"the timeline was not rebuilt up to 5 s: {seen}"
+        p.run("window.tscx.pause();")
+        n = p.screenshot(shot)
+        p.console()
+        print(f"dashboard replay: the curved map's lanes drawn, the scrubber jumped back to "
+              f"{seen[0]:.2f} s; screenshot {shot} ({n} bytes); no console errors")
+
+
 def three_lanes(tscx, shot):
-    demo_port, driver_port = free_port(), free_port()
-    profile = tempfile.mkdtemp(prefix="tscx-chromium-")
-    demo = subprocess.Popen([tscx, "demo", "--speed", "4", "--port", str(demo_port),
-                             "--spec", "builtin:rescue-lane", "--scenario", "rescue-lane"],
-                            stdout=subprocess.PIPE, text=True)
-    driver = subprocess.Popen(["chromedriver", f"--port={driver_port}"],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    session = None
-    base = f"http://127.0.0.1:{driver_port}"
-    try:
-        first = demo.stdout.readline()
-        assert f"http://127.0.0.1:{demo_port}/" in first, first
-        base, session = session_for(demo_port, driver_port, profile)
-        s = f"/session/{session}"
+    with page(tscx, ["--speed", "4", "--spec", "builtin:rescue-lane", "--scenario", "rescue-lane"],
+              "http://127.0.0.1:{port}/") as p:
         # Once the ambulance is close behind ego (within the 25 m the view shows behind
         # it), with the explanation shown, pause and look.
         probe = ("const st = window.tscx.state, f = st.frame;"
@@ -159,50 +173,19 @@ def three_lanes(tscx, shot):
                  " amb ? ego.x - amb.x : null, amb ? amb.siren : null];"
                  "if (seen[2] === 'rescue_lane_middle' && seen[3] !== null && seen[3] < 20) window.tscx.pause();"
                  "return seen;")
-        deadline = time.time() + 60
-        seen = None
-        while time.time() < deadline:
-            seen = call(base, "POST", s + "/execute/sync", {"script": probe, "args": []})["value"]
-            if seen and seen[2] == "rescue_lane_middle" and seen[3] is not None and seen[3] < 20:
-                break
-            time.sleep(0.1)
+        seen = p.wait(probe, lambda v: v and v[2] == "rescue_lane_middle" and v[3] is not None and v[3] < 20, 60)
         assert seen and seen[2] == "rescue_lane_middle", f"the rescue lane is never explained: {seen}"
         assert seen[1] == [-3.5, 0, 3.5, 7], f"not the three-lane road's lines: {seen}"
         assert seen[3] is not None and seen[3] < 20 and seen[4] is True, f"no ambulance with its siren near: {seen}"
-        png = base64.b64decode(call(base, "GET", s + "/screenshot")["value"])
-        with open(shot, "wb") as f:
-            f.write(png)
-        logs = call(base, "POST", s + "/se/log", {"type": "browser"})["value"]
-        errors = [l for l in logs if l.get("level") == "SEVERE"]
-        assert not errors, f"console errors: {errors}"
+        n = p.screenshot(shot)
+        p.console()
         print(f"dashboard, three lanes: four lane lines, rescue_lane_middle shown with the "
-              f"ambulance {seen[3]:.1f} m behind; screenshot {shot} ({len(png)} bytes); no console errors")
-    finally:
-        if session:
-            try:
-                call(base, "DELETE", f"/session/{session}")
-            except OSError:
-                pass
-        driver.kill()
-        demo.kill()
-        shutil.rmtree(profile, ignore_errors=True)
+              f"ambulance {seen[3]:.1f} m behind; screenshot {shot} ({n} bytes); no console errors")
 
 
 def at_sea(tscx, shot):
-    demo_port, driver_port = free_port(), free_port()
-    profile = tempfile.mkdtemp(prefix="tscx-chromium-")
-    demo = subprocess.Popen([tscx, "demo", "--speed", "20", "--port", str(demo_port),
-                             "--spec", "builtin:colreg", "--scenario", "colreg-head-on"],
-                            stdout=subprocess.PIPE, text=True)
-    driver = subprocess.Popen(["chromedriver", f"--port={driver_port}"],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    session = None
-    base = f"http://127.0.0.1:{driver_port}"
-    try:
-        first = demo.stdout.readline()
-        assert f"http://127.0.0.1:{demo_port}/" in first, first
-        base, session = session_for(demo_port, driver_port, profile)
-        s = f"/session/{session}"
+    with page(tscx, ["--speed", "20", "--spec", "builtin:colreg", "--scenario", "colreg-head-on"],
+              "http://127.0.0.1:{port}/") as p:
         probe = ("const st = window.tscx.state, f = st.frame;"
                  "if (!f || !st.spec) return null;"
                  "const t = f.objects.find((o) => o.id === 'tanker');"
@@ -210,60 +193,24 @@ def at_sea(tscx, shot):
                  " t ? t.course : null, t ? t.x : null];"
                  "if (seen[2] === 'head_on') window.tscx.pause();"
                  "return seen;")
-        deadline = time.time() + 60
-        seen = None
-        while time.time() < deadline:
-            seen = call(base, "POST", s + "/execute/sync", {"script": probe, "args": []})["value"]
-            if seen and seen[2] == "head_on":
-                break
-            time.sleep(0.1)
+        seen = p.wait(probe, lambda v: v and v[2] == "head_on", 60)
         assert seen and seen[2] == "head_on", f"the head-on meeting is never explained: {seen}"
         assert seen[1] is True, f"the page does not know it is at sea: {seen}"
         assert seen[3] is not None and abs(seen[3] - 3.14159) < 0.11, f"not a reciprocal course: {seen}"
         assert seen[4] is not None and 1500 < seen[4] <= 3000, f"the tanker is not ahead within range: {seen}"
-        png = base64.b64decode(call(base, "GET", s + "/screenshot")["value"])
-        with open(shot, "wb") as f:
-            f.write(png)
-        logs = call(base, "POST", s + "/se/log", {"type": "browser"})["value"]
-        errors = [l for l in logs if l.get("level") == "SEVERE"]
-        assert not errors, f"console errors: {errors}"
+        n = p.screenshot(shot)
+        p.console()
         print(f"dashboard, at sea: head_on shown with the tanker {seen[4]:.0f} m ahead on a "
-              f"reciprocal course; screenshot {shot} ({len(png)} bytes); no console errors")
-    finally:
-        if session:
-            try:
-                call(base, "DELETE", f"/session/{session}")
-            except OSError:
-                pass
-        driver.kill()
-        demo.kill()
-        shutil.rmtree(profile, ignore_errors=True)
+              f"reciprocal course; screenshot {shot} ({n} bytes); no console errors")
 
 
 def hedged(tscx, shot):
-    demo_port, driver_port = free_port(), free_port()
-    profile = tempfile.mkdtemp(prefix="tscx-chromium-")
-    demo = subprocess.Popen([tscx, "demo", "--speed", "2", "--port", str(demo_port),
-                             "--error", "pos=0.6", "--look-ahead", "5"], stdout=subprocess.PIPE, text=True)
-    driver = subprocess.Popen(["chromedriver", f"--port={driver_port}"],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    session = None
-    base = f"http://127.0.0.1:{driver_port}"
-    try:
-        first = demo.stdout.readline()
-        assert f"http://127.0.0.1:{demo_port}/" in first, first
-        base, session = session_for(demo_port, driver_port, profile)
-        s = f"/session/{session}"
+    with page(tscx, ["--speed", "2", "--error", "pos=0.6", "--look-ahead", "5"],
+              "http://127.0.0.1:{port}/") as p:
         # First, what is coming up: closing the gap, with a countdown.
         coming = ("const c = document.getElementById('coming');"
                   "return [c.hidden, c.textContent];")
-        deadline = time.time() + 40
-        seen = None
-        while time.time() < deadline:
-            seen = call(base, "POST", s + "/execute/sync", {"script": coming, "args": []})["value"]
-            if seen and not seen[0] and "Coming up in" in seen[1]:
-                break
-            time.sleep(0.1)
+        seen = p.wait(coming, lambda v: v and not v[0] and "Coming up in" in v[1], 40)
         assert seen and not seen[0] and "Coming up in" in seen[1] and "Closing Gap" in seen[1], f"no countdown: {seen}"
         print(f"dashboard, look-ahead: {seen[1]!r}")
         probe = ("const n = document.getElementById('now'), f = window.tscx.state.frame;"
@@ -271,49 +218,18 @@ def hedged(tscx, shot):
                  " document.getElementById('title').textContent, n.dataset.explanation];"
                  "if (seen[1]) window.tscx.pause();"
                  "return seen;")
-        deadline = time.time() + 60
-        seen = None
-        while time.time() < deadline:
-            seen = call(base, "POST", s + "/execute/sync", {"script": probe, "args": []})["value"]
-            if seen and seen[1]:
-                break
-            time.sleep(0.05)
+        seen = p.wait(probe, lambda v: v and v[1], 60, 0.05)
         assert seen and seen[1], f"no hedged explanation shown: {seen}"
         assert seen[2].startswith("Probably: "), f"not in hedged words: {seen}"
         assert seen[3] in ("approaching", "closing_gap"), f"not a possible context: {seen}"
-        png = base64.b64decode(call(base, "GET", s + "/screenshot")["value"])
-        with open(shot, "wb") as f:
-            f.write(png)
-        logs = call(base, "POST", s + "/se/log", {"type": "browser"})["value"]
-        errors = [l for l in logs if l.get("level") == "SEVERE"]
-        assert not errors, f"console errors: {errors}"
+        n = p.screenshot(shot)
+        p.console()
         print(f"dashboard, error model: \"{seen[2]}\" at {seen[0]:.2f} s in the hedged style; "
-              f"screenshot {shot} ({len(png)} bytes); no console errors")
-    finally:
-        if session:
-            try:
-                call(base, "DELETE", f"/session/{session}")
-            except OSError:
-                pass
-        driver.kill()
-        demo.kill()
-        shutil.rmtree(profile, ignore_errors=True)
+              f"screenshot {shot} ({n} bytes); no console errors")
 
 
 def simulated(tscx, shot):
-    demo_port, driver_port = free_port(), free_port()
-    profile = tempfile.mkdtemp(prefix="tscx-chromium-")
-    demo = subprocess.Popen([tscx, "demo", "--speed", "10", "--port", str(demo_port)],
-                            stdout=subprocess.PIPE, text=True)
-    driver = subprocess.Popen(["chromedriver", f"--port={driver_port}"],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    session = None
-    base = f"http://127.0.0.1:{driver_port}"
-    try:
-        first = demo.stdout.readline()
-        assert f"http://127.0.0.1:{demo_port}/" in first, first
-        base, session = session_for(demo_port, driver_port, profile)
-        s = f"/session/{session}"
+    with page(tscx, ["--speed", "10"], "http://127.0.0.1:{port}/") as p:
         # When closing_gap shows in green, freeze the view (the presenter's pause) so that
         # the screenshot shows it, at ten times real speed.
         probe = ("const n = document.getElementById('now');"
@@ -322,35 +238,15 @@ def simulated(tscx, shot):
                  " document.getElementById('expectable-list').children.length];"
                  "if (seen[0] === 'closing_gap' && seen[1] === 'rgb(46, 139, 61)') window.tscx.pause();"
                  "return seen;")
-        deadline = time.time() + 90
-        seen = None
-        while time.time() < deadline:
-            seen = call(base, "POST", s + "/execute/sync", {"script": probe, "args": []})["value"]
-            # The frame colour fades in over 0.3 s.
-            if seen[0] == "closing_gap" and seen[1] == "rgb(46, 139, 61)":
-                break
-            time.sleep(0.1)
+        # The frame colour fades in over 0.3 s.
+        seen = p.wait(probe, lambda v: v[0] == "closing_gap" and v[1] == "rgb(46, 139, 61)", 90)
         assert seen and seen[0] == "closing_gap", f"closing_gap never shown: {seen}"
         assert seen[1] == "rgb(46, 139, 61)", f"its expectable manoeuvre is not in a green frame: {seen}"
         assert seen[2] == 1, seen
-        png = base64.b64decode(call(base, "GET", s + "/screenshot")["value"])
-        os.makedirs(os.path.dirname(os.path.abspath(shot)), exist_ok=True)
-        with open(shot, "wb") as f:
-            f.write(png)
-        logs = call(base, "POST", s + "/se/log", {"type": "browser"})["value"]
-        errors = [l for l in logs if l.get("level") == "SEVERE"]
-        assert not errors, f"console errors: {errors}"
+        n = p.screenshot(shot)
+        logs = p.console()
         print(f"dashboard end-to-end: closing_gap shown in its green frame; screenshot {shot} "
-              f"({len(png)} bytes); {len(logs)} console messages, no errors")
-    finally:
-        if session:
-            try:
-                call(base, "DELETE", f"/session/{session}")
-            except OSError:
-                pass
-        driver.kill()
-        demo.kill()
-        shutil.rmtree(profile, ignore_errors=True)
+              f"({n} bytes); {len(logs)} console messages, no errors")
 
 
 if __name__ == "__main__":

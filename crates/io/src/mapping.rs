@@ -154,6 +154,21 @@ pub struct Mapping {
     pub own_ship: Option<crate::ship::OwnShipSpec>,
 }
 
+/// A mapping's error bound as the command line writes it: a number (SI units) or a
+/// string (`"0.2+2%"`, `"exact"`, `"unreliable"`); else why not. The CSV and the ROS 2
+/// mappings read their `errors` tables with it.
+pub fn bound_text(attr: &str, v: &toml::Value) -> Result<String, String> {
+    match v {
+        toml::Value::Float(x) => Ok(x.to_string()),
+        toml::Value::Integer(n) => Ok(n.to_string()),
+        toml::Value::String(s) => Ok(s.clone()),
+        other => Err(format!(
+            "error bound `{attr}`: give a number (0.3), or a string (\"0.2+2%\", \"exact\", \"unreliable\"), not {}",
+            other.type_str()
+        )),
+    }
+}
+
 /// An error bound as `tscx monitor --error` writes it, with its line and column.
 pub type ErrorEntry = (String, Option<(usize, usize)>);
 
@@ -173,17 +188,8 @@ pub fn error_entries(file: &str, text: &str) -> Result<Vec<ErrorEntry>, MappingE
         let at = e.span().map(|s| position(text, s.start));
         err(at, e.message().trim().to_string())
     })?;
-    let bound = |attr: &str, v: &toml::Value| -> Result<String, MappingError> {
-        match v {
-            toml::Value::Float(x) => Ok(x.to_string()),
-            toml::Value::Integer(n) => Ok(n.to_string()),
-            toml::Value::String(s) => Ok(s.clone()),
-            other => Err(err(
-                locate(text, attr),
-                format!("error bound `{attr}`: give a number (0.3), or a string (\"0.2+2%\", \"exact\", \"unreliable\"), not {}", other.type_str()),
-            )),
-        }
-    };
+    let bound =
+        |attr: &str, v: &toml::Value| bound_text(attr, v).map_err(|m| err(locate(text, attr), m));
     let mut out = Vec::new();
     for (attr, v) in &spec.errors {
         let at = locate_in(text, "errors", attr);

@@ -129,16 +129,8 @@ pub fn error_entries(
         let at = e.span().map(|s| position(text, s.start));
         err(at, e.message().to_string())
     })?;
-    let bound = |attr: &str, v: &toml::Value| -> Result<String, MappingError> {
-        match v {
-            toml::Value::Float(x) => Ok(x.to_string()),
-            toml::Value::Integer(n) => Ok(n.to_string()),
-            toml::Value::String(s) => Ok(s.clone()),
-            other => Err(err(
-                locate(text, "errors", attr),
-                format!("error bound `{attr}`: give a number (0.3), or a string (\"0.2+2%\", \"exact\", \"unreliable\"), not {}", other.type_str()),
-            )),
-        }
+    let bound = |attr: &str, v: &toml::Value| {
+        tscx_io::mapping::bound_text(attr, v).map_err(|m| err(locate(text, "errors", attr), m))
     };
     let mut out = Vec::new();
     for (attr, v) in &spec.errors {

@@ -120,31 +120,23 @@ impl Cx<'_> {
     /// count over extra objects, so that "no car in the left lane" is not implied by a
     /// context that only speaks of the cars it binds.
     fn implies(&mut self, context: NodeId, node: NodeId) -> Result<bool, EncodeError> {
-        let model = self.model;
-        let mut counted: Vec<ClassId> = Vec::new();
-        for n in [context, node] {
-            for e in &model.nodes[n.0].elements {
-                e.clause.visit_regions(&mut |r| counted.push(r.class));
-            }
-        }
-        counted.sort();
-        counted.dedup();
-        let extra: Vec<(ClassId, usize)> = (counted.iter())
-            .map(|c| (*c, self.options.extra_objects))
-            .collect();
-        let u = Universe::new(model, &union_roles(model, &[context, node]), &extra);
-        let vars = Vars::new(model, &u, "", None);
-        let bind = u.role_object.clone();
-        let solver = self.solver();
-        self.invariants(&u, &[&vars], &solver, None)?;
-        solver.assert(self.exact.node(context, &vars, &bind)?);
-        solver.assert(self.exact.node(node, &vars, &bind)?.not());
-        let name = format!("implies-{}-{}", context.0, node.0);
-        Ok(self.log.check(&name, &solver, &[]) == SatResult::Unsat)
+        Ok(self.together(context, node, false, "implies")? == SatResult::Unsat)
     }
 
     /// Whether a situation satisfies both nodes under one binding.
     fn meets(&mut self, a: NodeId, b: NodeId) -> Result<bool, EncodeError> {
+        Ok(self.together(a, b, true, "meets")? == SatResult::Sat)
+    }
+
+    /// `a ∧ b` (or `a ∧ ¬b`) under the identity binding of their roles, over ego, one
+    /// object per role and the extra objects of every class they count.
+    fn together(
+        &mut self,
+        a: NodeId,
+        b: NodeId,
+        both: bool,
+        what: &str,
+    ) -> Result<SatResult, EncodeError> {
         let model = self.model;
         let mut counted: Vec<ClassId> = Vec::new();
         for n in [a, b] {
@@ -163,9 +155,10 @@ impl Cx<'_> {
         let solver = self.solver();
         self.invariants(&u, &[&vars], &solver, None)?;
         solver.assert(self.exact.node(a, &vars, &bind)?);
-        solver.assert(self.exact.node(b, &vars, &bind)?);
-        let name = format!("meets-{}-{}", a.0, b.0);
-        Ok(self.log.check(&name, &solver, &[]) == SatResult::Sat)
+        let second = self.exact.node(b, &vars, &bind)?;
+        solver.assert(if both { second } else { second.not() });
+        let name = format!("{what}-{}-{}", a.0, b.0);
+        Ok(self.log.check(&name, &solver, &[]))
     }
 
     // ---- cannot-start ----
