@@ -389,6 +389,17 @@ impl Predictor {
         self.was_active = is_active;
     }
 
+    /// The context verdicts on the frame predicted `tau` seconds after `f` (which the
+    /// predictor has seen): what a prediction is made from.
+    pub fn verdicts_ahead(&mut self, monitor: &Monitor, f: &SlotFrame, tau: f64) -> Vec<Truth> {
+        self.prepare(f);
+        self.extrapolate(f, tau);
+        self.eval.begin_frame();
+        self.eval
+            .contexts(&monitor.compiled, &self.scratch, &mut self.verdicts);
+        self.verdicts.iter().map(|v| v.truth).collect()
+    }
+
     /// Update each object's velocity (and acceleration) from its new position.
     fn observe(&mut self, f: &SlotFrame) {
         // Accelerations, the change of the fitted velocity, are smoothed hard.

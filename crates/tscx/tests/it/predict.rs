@@ -1,6 +1,8 @@
 //! Look-ahead: kinematic predictions of the contexts to come, on simulated drives and on
 //! scenes that do not move.
 
+use proptest::prelude::*;
+use tscx_model::frame::{Frame, Object, Value};
 use tscx_model::{load, Model, SourceFile};
 use tscx_monitor::predict::{Motion, Predictor};
 use tscx_monitor::{Event, Kind, Monitor, Options, SlotFrame};
@@ -296,4 +298,60 @@ fn the_pictures_show_what_comes_next() {
     assert_eq!(svg.matches("class=\"next\"").count(), 5, "{svg}");
     assert!(svg.contains("approach_overtake, approach_stay_behind"));
     assert_eq!(svg.matches("class=\"explanation\"").count(), 4);
+}
+
+fn car(id: &str, x: f64, y: f64, v: f64, left: bool) -> Object {
+    Object {
+        id: id.into(),
+        class: "Car".into(),
+        attrs: vec![
+            ("pos".into(), Value::Vec2(x, y)),
+            ("v".into(), Value::Num(v)),
+            ("indicators_left".into(), Value::Bool(left)),
+            ("indicators_right".into(), Value::Bool(false)),
+        ],
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// On any scene of the case study: with a look-ahead of 0 nothing is predicted, and
+    /// when the scene does not move every predicted frame is the present one, so no
+    /// context that does not hold now is predicted (the present verdicts stand).
+    #[test]
+    fn predictions_of_a_still_scene_are_its_present(
+        cars in proptest::collection::vec((-60.0..60.0f64, -3.4..3.4f64, 0.0..35.0f64, any::<bool>()), 1..4),
+        horizon in prop_oneof![Just(0.0), 0.5..6.0f64],
+    ) {
+        let model = case_study();
+        let mut objects: Vec<Object> = cars
+            .iter()
+            .enumerate()
+            .map(|(i, &(x, y, v, l))| car(if i == 0 { "ego" } else { ["a", "b", "c"][i - 1] }, if i == 0 { 0.0 } else { x }, y, v, l))
+            .collect();
+        objects.push(Object {
+            id: "road".into(),
+            class: "DoubleLane".into(),
+            attrs: vec![("yR".into(), Value::Num(-3.5)), ("yM".into(), Value::Num(0.0)), ("yL".into(), Value::Num(3.5))],
+        });
+        let mut frame = Frame { t: 0.0, ego: "ego".into(), objects };
+        let mut mon = Monitor::new(&model, Options::default()).unwrap();
+        let mut pred = Predictor::new(&model, &mon.compiled, horizon, 0.1, Motion::ConstantVelocity).unwrap();
+        let (mut sf, mut out) = (SlotFrame::default(), Vec::new());
+        for k in 0..30 {
+            frame.t = k as f64 * 0.05;
+            sf.fill(mon.layout(), &frame).unwrap();
+            mon.step(&sf, &mut out);
+            pred.step(&mon, &sf, &mut out);
+        }
+        let kinematic = out.iter().filter(|e| e.kind == Kind::Predict && e.predicted_by == Some("kinematic")).count();
+        prop_assert_eq!(kinematic, 0, "{:#?}", out);
+        // And directly: the verdicts on every predicted frame are the present ones.
+        let present: Vec<_> = mon.verdicts().iter().map(|v| v.truth).collect();
+        for k in 1..=10 {
+            let ahead = pred.verdicts_ahead(&mon, &sf, k as f64 * 0.5);
+            prop_assert_eq!(&ahead, &present, "{} s ahead", k as f64 * 0.5);
+        }
+    }
 }
