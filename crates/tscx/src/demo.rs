@@ -82,33 +82,6 @@ pub fn spec_json(model: &Model, scenario: &Scenario) -> serde_json::Value {
     })
 }
 
-/// The look-ahead of the command, if it asks for one.
-fn predictor(
-    c: &Common,
-    model: &Model,
-    monitor: &dyn Monitoring,
-) -> Result<Option<tscx_monitor::predict::Predictor>, Error> {
-    if c.motion.is_some() && c.look_ahead.is_none() {
-        return Err(String::from(
-            "--motion chooses how --look-ahead extrapolates: give --look-ahead S",
-        )
-        .into());
-    }
-    let Some(s) = c.look_ahead else {
-        return Ok(None);
-    };
-    let p = tscx_monitor::predict::Predictor::new(
-        model,
-        &monitor.reporting().compiled,
-        s,
-        0.1,
-        c.motion.unwrap_or_default(),
-    )
-    .map_err(|e| e.to_string())?
-    .with_next(crate::monitor::next_of(model));
-    Ok(Some(p))
-}
-
 /// A frame for the page with the explanations that possibly (not certainly) hold on it
 /// under the monitor's error model: the page words them "probably".
 fn with_possible(frame: String, monitor: &dyn Monitoring) -> String {
@@ -463,12 +436,6 @@ pub fn run(c: &Common) -> Result<u8, Error> {
     if !em.is_empty() && c.ros2 {
         return Err(String::from("tscx demo --ros2 shows live topics as they are; monitor them under an error model with tscx monitor --ros2 --error …").into());
     }
-    if em.is_empty() && c.enter_on.is_some() {
-        return Err(String::from(
-            "--enter-on chooses how an error model enters explanations: give one with --error",
-        )
-        .into());
-    }
     let new_monitor = || {
         crate::monitor::any_monitor(c, &model, Some(&file), &em, opts.clone())
             .map_err(|e| Error::Usage(format!("{spec_path}: {e}")))
@@ -492,7 +459,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
     loop {
         round += 1;
         let mut monitor = new_monitor()?;
-        let mut predictor = predictor(c, &model, &*monitor)?;
+        let mut predictor = crate::monitor::predictor(c, &model, &*monitor)?;
         let mut sim = Simulation::new(scenario.clone(), c.seed.map(|s| s + round - 1));
         hub.reset(&json!({"round": round}).to_string());
         let start = Instant::now();
@@ -595,7 +562,7 @@ fn headless(
         None => None,
     };
     let started = Instant::now();
-    let mut predictor = predictor(c, model, &*monitor)?;
+    let mut predictor = crate::monitor::predictor(c, model, &*monitor)?;
     while let Some(frame) = sim.next_frame() {
         events.clear();
         feed(&mut *monitor, &mut sf, &frame, &mut events, rec.as_mut());

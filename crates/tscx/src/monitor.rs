@@ -126,6 +126,12 @@ pub fn error_model(c: &Common, model: &tscx_model::Model) -> Result<ErrorModel, 
     }
     em.check(model)
         .map_err(|e| format!("--error {}: {}", e.entry, e.message))?;
+    if em.is_empty() && c.enter_on.is_some() {
+        return Err(String::from(
+            "--enter-on chooses how an error model enters explanations: give one with --error",
+        )
+        .into());
+    }
     Ok(em)
 }
 
@@ -154,32 +160,40 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         Loaded::Model(m, f, _) => (m, f),
     };
     let em = error_model(c, &model)?;
-    if em.is_empty() {
-        if c.enter_on.is_some() {
-            return Err(String::from(
-                "--enter-on chooses how an error model enters explanations: give one with --error",
-            )
-            .into());
-        }
-        return match new_monitor(&model, Some(&file), options_for(&model, c)) {
-            Ok(m) => drive(c, &model, m),
-            Err(e) => {
-                eprintln!("{path}: error: {e}");
-                Ok(EXIT_SPEC)
-            }
-        };
-    }
-    let options = options_for(&model, c);
-    match UncertainMonitor::new(&model, &em, options, c.enter_on.unwrap_or_default()) {
-        Ok(mut m) => {
-            m.main_mut().name_places(&file);
-            drive(c, &model, m)
-        }
+    match any_monitor(c, &model, Some(&file), &em, options_for(&model, c)) {
+        Ok(m) => drive(c, &model, m),
         Err(e) => {
             eprintln!("{path}: error: {e}");
             Ok(EXIT_SPEC)
         }
     }
+}
+
+/// The look-ahead of the command, if it asks for one (`--look-ahead`, `--motion`).
+pub fn predictor(
+    c: &Common,
+    model: &tscx_model::Model,
+    monitor: &dyn Monitoring,
+) -> Result<Option<tscx_monitor::predict::Predictor>, Error> {
+    if c.motion.is_some() && c.look_ahead.is_none() {
+        return Err(String::from(
+            "--motion chooses how --look-ahead extrapolates: give --look-ahead S",
+        )
+        .into());
+    }
+    let Some(s) = c.look_ahead else {
+        return Ok(None);
+    };
+    let p = tscx_monitor::predict::Predictor::new(
+        model,
+        &monitor.reporting().compiled,
+        s,
+        0.1,
+        c.motion.unwrap_or_default(),
+    )
+    .map_err(|e| e.to_string())?
+    .with_next(next_of(model));
+    Ok(Some(p))
 }
 
 /// Per explanation, the explanations its expectable manoeuvres lead into (the
@@ -199,37 +213,18 @@ pub fn next_of(model: &tscx_model::Model) -> Vec<Vec<usize>> {
 
 /// Monitor the command's input to its end, writing events (and `--every-frame` lines
 /// and `--stats`) to its sink.
-fn drive<M: Monitoring>(
+fn drive(
     c: &Common,
     model: &tscx_model::Model,
-    mut monitor: M,
+    mut monitor: Box<dyn Monitoring>,
 ) -> Result<u8, Error> {
     let mut src = open_input(c, model, monitor.layout())?;
     let mut sink = Sink::open(c)?;
-    if c.motion.is_some() && c.look_ahead.is_none() {
-        return Err(String::from(
-            "--motion chooses how --look-ahead extrapolates: give --look-ahead S",
-        )
-        .into());
-    }
-    let mut predictor = match c.look_ahead {
-        Some(s) => Some(
-            tscx_monitor::predict::Predictor::new(
-                model,
-                &monitor.reporting().compiled,
-                s,
-                0.1,
-                c.motion.unwrap_or_default(),
-            )
-            .map_err(|e| e.to_string())?
-            .with_next(next_of(model)),
-        ),
-        None => None,
-    };
+    let mut predictor = predictor(c, model, &*monitor)?;
     let started = Instant::now();
     let mut frame = SlotFrame::default();
     let mut events = Vec::new();
-    while let Some(stepped) = next_into(&mut src, &mut monitor, &mut frame, &mut events)? {
+    while let Some(stepped) = next_into(&mut src, &mut *monitor, &mut frame, &mut events)? {
         if let (true, Some(p)) = (stepped, predictor.as_mut()) {
             p.step(monitor.reporting(), &frame, &mut events);
         }

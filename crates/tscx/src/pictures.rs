@@ -164,12 +164,6 @@ pub fn report(c: &Common) -> Result<u8, Error> {
     let mut opts = crate::monitor::options_for(&model, c);
     opts.timing = true;
     let em = crate::monitor::error_model(c, &model)?;
-    if em.is_empty() && c.enter_on.is_some() {
-        return Err(String::from(
-            "--enter-on chooses how an error model enters explanations: give one with --error",
-        )
-        .into());
-    }
     let mut monitor = match crate::monitor::any_monitor(c, &model, None, &em, opts) {
         Ok(m) => m,
         Err(e) => {
@@ -178,26 +172,7 @@ pub fn report(c: &Common) -> Result<u8, Error> {
         }
     };
     let mut src = crate::monitor::open_input(c, &model, monitor.layout())?;
-    if c.motion.is_some() && c.look_ahead.is_none() {
-        return Err(String::from(
-            "--motion chooses how --look-ahead extrapolates: give --look-ahead S",
-        )
-        .into());
-    }
-    let mut predictor = match c.look_ahead {
-        Some(s) => Some(
-            tscx_monitor::predict::Predictor::new(
-                &model,
-                &monitor.reporting().compiled,
-                s,
-                0.1,
-                c.motion.unwrap_or_default(),
-            )
-            .map_err(|e| e.to_string())?
-            .with_next(crate::monitor::next_of(&model)),
-        ),
-        None => None,
-    };
+    let mut predictor = crate::monitor::predictor(c, &model, &*monitor)?;
     let layout = monitor.layout().clone();
     let mut rec = recorder(c, &layout)?;
     let mut frame = tscx_monitor::SlotFrame::default();
