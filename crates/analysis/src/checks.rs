@@ -123,7 +123,8 @@ fn contexts(model: &Model) -> Vec<(SituationId, Vec<String>)> {
     out
 }
 
-fn union_roles(model: &Model, nodes: &[NodeId]) -> Vec<RoleId> {
+/// The roles the nodes mention, sorted, each once.
+pub(crate) fn union_roles(model: &Model, nodes: &[NodeId]) -> Vec<RoleId> {
     let mut roles: Vec<RoleId> = nodes
         .iter()
         .flat_map(|n| model.nodes[n.0].roles())

@@ -19,6 +19,7 @@ use tscx_model::{ClassId, Model, NodeId, RoleId, Type};
 use z3::ast::{Bool, Real};
 use z3::{SatResult, Solver};
 
+use crate::checks::union_roles;
 use crate::encode::{rational, EncodeError, Encoder, Slot, Universe, Vars};
 use crate::solve::frame;
 
@@ -242,14 +243,4 @@ impl Pair {
         }
         (Some((hi * 1e3).ceil() / 1e3), Some(best))
     }
-}
-
-fn union_roles(model: &Model, nodes: &[NodeId]) -> Vec<RoleId> {
-    let mut roles: Vec<RoleId> = nodes
-        .iter()
-        .flat_map(|n| model.nodes[n.0].roles())
-        .collect();
-    roles.sort();
-    roles.dedup();
-    roles
 }

@@ -169,6 +169,15 @@ pub fn bound_text(attr: &str, v: &toml::Value) -> Result<String, String> {
     }
 }
 
+/// A mapping file's TOML, or where and why it is not one.
+fn read_spec(file: &str, text: &str) -> Result<FileSpec, MappingError> {
+    toml::from_str(text).map_err(|e| MappingError {
+        file: file.to_string(),
+        at: e.span().map(|s| position(text, s.start)),
+        message: e.message().trim().to_string(),
+    })
+}
+
 /// An error bound as `tscx monitor --error` writes it, with its line and column.
 pub type ErrorEntry = (String, Option<(usize, usize)>);
 
@@ -184,10 +193,7 @@ pub fn error_entries(file: &str, text: &str) -> Result<Vec<ErrorEntry>, MappingE
         at,
         message,
     };
-    let spec: FileSpec = toml::from_str(text).map_err(|e| {
-        let at = e.span().map(|s| position(text, s.start));
-        err(at, e.message().trim().to_string())
-    })?;
+    let spec = read_spec(file, text)?;
     let bound =
         |attr: &str, v: &toml::Value| bound_text(attr, v).map_err(|m| err(locate(text, attr), m));
     let mut out = Vec::new();
@@ -302,10 +308,7 @@ impl Mapping {
             at,
             message,
         };
-        let spec: FileSpec = toml::from_str(text).map_err(|e| {
-            let at = e.span().map(|s| position(text, s.start));
-            err(at, e.message().trim().to_string())
-        })?;
+        let spec = read_spec(file, text)?;
         let time_scale = match spec.time_unit.as_deref() {
             None => 1.0,
             Some(u) => match units::parse(u, None) {

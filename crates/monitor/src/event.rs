@@ -416,6 +416,20 @@ impl Event {
     }
 }
 
+/// A robustness in `--every-frame` records: rounded, `"+inf"` / `"-inf"`, or `null` for
+/// an unknown verdict, which has none.
+pub(crate) fn robustness_json(rob: f64) -> serde_json::Value {
+    if rob.is_finite() {
+        json!(round(rob))
+    } else if rob.is_nan() {
+        serde_json::Value::Null
+    } else if rob > 0.0 {
+        "+inf".into()
+    } else {
+        "-inf".into()
+    }
+}
+
 /// Times and lead times to the microsecond, so that 10.95 prints as 10.95.
 pub fn round(x: f64) -> f64 {
     (x * 1e6).round() / 1e6

@@ -721,15 +721,7 @@ impl Monitor {
                 Truth::False => "false",
                 Truth::Unknown => "unknown",
             };
-            let rob = if v.rob.is_finite() {
-                serde_json::json!(event::round(v.rob))
-            } else if v.rob.is_nan() {
-                serde_json::Value::Null
-            } else if v.rob > 0.0 {
-                "+inf".into()
-            } else {
-                "-inf".into()
-            };
+            let rob = event::robustness_json(v.rob);
             verdicts.insert(
                 self.explanation_names[i].clone(),
                 serde_json::json!({"context": self.context_names[i], "verdict": truth, "robustness": rob, "active": self.states[i].active}),

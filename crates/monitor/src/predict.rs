@@ -181,6 +181,11 @@ pub struct Predictor {
     was_active: Vec<bool>,
     /// Per explanation: the kinematic prediction open now.
     episodes: Vec<Episode>,
+    /// Per explanation, this frame: the first predicted entry (time ahead, binding),
+    /// whether its context holds now, whether it is entered. Kept to reuse.
+    first: Vec<Option<(f64, crate::value::Binding)>>,
+    now: Vec<bool>,
+    active: Vec<bool>,
     /// How the predictions did so far.
     pub scores: Scores,
 }
@@ -230,6 +235,9 @@ impl Predictor {
             expected: vec![None; compiled.contexts.len()],
             was_active: vec![false; compiled.contexts.len()],
             episodes: vec![Episode::default(); compiled.contexts.len()],
+            first: Vec::new(),
+            now: Vec::new(),
+            active: Vec::new(),
             scores: Scores::default(),
         })
     }
@@ -250,13 +258,21 @@ impl Predictor {
     pub fn step(&mut self, monitor: &Monitor, f: &SlotFrame, out: &mut Vec<Event>) {
         self.observe(f);
         let n = self.announced.len();
-        let mut first: Vec<Option<(f64, crate::value::Binding)>> = vec![None; n];
-        let now: Vec<bool> = monitor
-            .verdicts()
-            .iter()
-            .map(|v| v.truth == Truth::True)
-            .collect();
-        let active: Vec<usize> = monitor.active().collect();
+        // This frame's buffers, reused from frame to frame: no allocation per frame.
+        let (mut first, mut now, mut active) = (
+            std::mem::take(&mut self.first),
+            std::mem::take(&mut self.now),
+            std::mem::take(&mut self.active),
+        );
+        first.clear();
+        first.resize(n, None);
+        now.clear();
+        now.extend(monitor.verdicts().iter().map(|v| v.truth == Truth::True));
+        active.clear();
+        active.resize(n, false);
+        for i in monitor.active() {
+            active[i] = true;
+        }
         if self.horizon > 0.0 && now.iter().any(|h| !h) {
             self.prepare(f);
             let steps = (self.horizon / self.step).round() as usize;
@@ -279,7 +295,7 @@ impl Predictor {
         let names = monitor.explanation_names();
         self.model_predictions(monitor, f, &active, &now, out);
         for i in 0..n {
-            if active.contains(&i) || now[i] {
+            if active[i] || now[i] {
                 // Entered (or holding): the prediction came true; nothing to withdraw.
                 self.score_hit(i, f.t);
                 self.announced[i] = None;
@@ -316,6 +332,7 @@ impl Predictor {
                 (None, None) => {}
             }
         }
+        (self.first, self.now, self.active) = (first, now, active);
     }
 
     /// A predicted context was entered at `t`: score its open prediction.
@@ -345,13 +362,12 @@ impl Predictor {
         &mut self,
         monitor: &Monitor,
         f: &SlotFrame,
-        active: &[usize],
+        is_active: &[bool],
         now: &[bool],
         out: &mut Vec<Event>,
     ) {
         let names = monitor.explanation_names();
         let n = self.next.len();
-        let is_active: Vec<bool> = (0..n).map(|i| active.contains(&i)).collect();
         for j in 0..n {
             if let Some(from) = self.expected[j] {
                 // Another active explanation that leads into it carries the prediction on.
@@ -386,7 +402,7 @@ impl Predictor {
                 }
             }
         }
-        self.was_active = is_active;
+        self.was_active.copy_from_slice(is_active);
     }
 
     /// The context verdicts on the frame predicted `tau` seconds after `f` (which the

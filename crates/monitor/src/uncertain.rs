@@ -728,11 +728,10 @@ impl UncertainMonitor {
         self.other.clear();
         other.step(f, &mut self.other);
         if definite {
-            let active: Vec<usize> = self.certain.active().collect();
             let names = self.certain.explanation_names();
             for e in self.other.iter().filter(|e| e.kind == Kind::Enter) {
                 let i = names.iter().position(|n| Some(n) == e.explanation.as_ref());
-                if i.is_some_and(|i| !active.contains(&i)) {
+                if i.is_some_and(|i| !self.certain.active().any(|a| a == i)) {
                     let mut p = e.clone();
                     p.kind = Kind::Possible;
                     out.push(p);
@@ -779,18 +778,7 @@ impl UncertainMonitor {
                 let rob = c[i].rob;
                 if let Some(v) = vs.get_mut(name).and_then(|v| v.as_object_mut()) {
                     v.insert("verdict".into(), verdict.into());
-                    v.insert(
-                        "robustness".into(),
-                        if rob.is_finite() {
-                            serde_json::json!(crate::event::round(rob))
-                        } else if rob.is_nan() {
-                            serde_json::Value::Null
-                        } else if rob > 0.0 {
-                            "+inf".into()
-                        } else {
-                            "-inf".into()
-                        },
-                    );
+                    v.insert("robustness".into(), crate::event::robustness_json(rob));
                 }
             }
         }

@@ -219,11 +219,12 @@ impl Sea {
                     if self.done.contains(&j) || x.hypot(y) > self.own.act_range {
                         continue;
                     }
+                    let encounter = self.encounter(j);
                     let give_way = matches!(
-                        self.encounter(j),
+                        encounter,
                         Encounter::HeadOn | Encounter::CrossingFromStarboard
                     );
-                    let overtaken = self.encounter(j) == Encounter::Overtaken;
+                    let overtaken = encounter == Encounter::Overtaken;
                     let change = match self.own.colreg {
                         Colreg::Comply if give_way => alteration,
                         Colreg::Port if give_way || overtaken => -alteration,

@@ -84,20 +84,23 @@ pub fn spec_json(model: &Model, scenario: &Scenario) -> serde_json::Value {
 
 /// A frame for the page with the explanations that possibly (not certainly) hold on it
 /// under the monitor's error model: the page words them "probably".
-fn with_possible(frame: String, monitor: &dyn Monitoring) -> String {
+fn with_possible(mut frame: serde_json::Value, monitor: &dyn Monitoring) -> String {
     let possible = monitor.possible_now();
-    if possible.is_empty() {
-        return frame;
+    if !possible.is_empty() {
+        frame["possible"] = json!(possible);
     }
-    let mut v: serde_json::Value = serde_json::from_str(&frame).unwrap_or_default();
-    v["possible"] = json!(possible);
-    v.to_string()
+    frame.to_string()
 }
 
 /// A frame for the bird's-eye view: vehicles (objects with a position) and the objects
 /// without one (the road, with its lane lines by name: the page knows each road class's
 /// lines from the spec).
 pub fn frame_json(f: &Frame) -> String {
+    frame_value(f).to_string()
+}
+
+/// [`frame_json`] before it is written out, for the views that add to it.
+fn frame_value(f: &Frame) -> serde_json::Value {
     let mut objects = Vec::new();
     let mut fixed = Vec::new();
     for o in &f.objects {
@@ -118,7 +121,7 @@ pub fn frame_json(f: &Frame) -> String {
             fixed.push(json!({"id": o.id, "class": o.class, "values": values}));
         }
     }
-    json!({"t": f.t, "objects": objects, "fixed": fixed}).to_string()
+    json!({"t": f.t, "objects": objects, "fixed": fixed})
 }
 
 /// The page's server on `--bind`:`--port`, in a thread of its own: the hub to publish
@@ -196,7 +199,7 @@ fn replay_frame_json(
     road: Option<&tscx_io::road::RoadStage>,
 ) -> String {
     let f = on_road.to_frame(layout, "ego");
-    let mut v: serde_json::Value = serde_json::from_str(&frame_json(&f)).unwrap_or_default();
+    let mut v = frame_value(&f);
     let Some(stage) = road else {
         return v.to_string();
     };
@@ -488,7 +491,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
             if rec.is_some() {
                 all.extend(events.iter().cloned());
             }
-            hub.frame(&with_possible(frame_json(&frame), &*monitor));
+            hub.frame(&with_possible(frame_value(&frame), &*monitor));
         }
         events.clear();
         monitor.finish_stream(&mut events);

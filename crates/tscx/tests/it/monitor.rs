@@ -10,24 +10,9 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
+/// `tscx monitor` on the case study.
 fn monitor(args: &[&str]) -> (i32, Vec<Value>, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tscx"))
-        .arg("monitor")
-        .arg("examples/overtaking.tsc")
-        .args(["--format", "jsonl"])
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("tscx runs");
-    let events = String::from_utf8_lossy(&out.stdout)
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("not JSON ({e}): {l}")))
-        .collect();
-    (
-        out.status.code().unwrap_or(-1),
-        events,
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    monitor_file("examples/overtaking.tsc", args)
 }
 
 fn of_kind<'a>(events: &'a [Value], kind: &str) -> Vec<&'a Value> {
