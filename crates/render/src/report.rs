@@ -157,10 +157,11 @@ pub fn figure(model: &Model, d: &Drive) -> String {
         }
     }
     // Under an error model: where a context possibly held before it certainly did (or
-    // without it ever certainly holding), a hollow marker under the axis.
+    // without it ever certainly holding), a hollow marker on the ⊥ bar's row, clear of
+    // the axis's numbers.
     for e in d.events.iter().filter(|e| e.kind == Kind::Possible) {
         if let Some(t) = e.t {
-            s.circle((x(t), bottom + 17.0), 4.5, WHITE, POSSIBLE, "possible");
+            s.circle((x(t), bottom + 6.0), 4.5, WHITE, POSSIBLE, "possible");
         }
     }
     for (p, title) in d.panels.iter().enumerate() {
@@ -314,7 +315,12 @@ th{{color:#5d6778;font-weight:600}}.expectable{{color:{GREEN}}}.unexpectable{{co
     if let Some(plan) = &d.plan {
         let _ = write!(h, "<section class=\"plan\"><h2>The drive on the map</h2>\n<p class=\"muted\">The map's lanes around the drive (OpenDRIVE), ego's path in blue, a dot where each explanation was entered.</p>\n{plan}\n</section>\n");
     }
-    let _ = write!(h, "<section><h2>Recognised contexts over the drive</h2>\n<p class=\"muted\">Shaded: the explanation shown while its context held. Dashed: where a monitor first recognised its context. Grey bar: no context held (⊥).</p>\n{}\n</section>\n", figure(model, d));
+    let possible = if d.events.iter().any(|e| e.kind == Kind::Possible) {
+        " Amber circle: a context possibly held, within the sensors' error bounds, but not certainly."
+    } else {
+        ""
+    };
+    let _ = write!(h, "<section><h2>Recognised contexts over the drive</h2>\n<p class=\"muted\">Shaded: the explanation shown while its context held. Dashed: where a monitor first recognised its context. Grey bar: no context held (⊥).{possible}</p>\n{}\n</section>\n", figure(model, d));
     // Outcomes.
     h.push_str("<section><h2>Outcomes</h2><table><tr><th>explanation</th><th>context</th><th>entered</th><th>outcome</th><th>manoeuvre</th><th>lead time</th></tr>\n");
     let mut entered: Vec<(String, f64)> = Vec::new();
