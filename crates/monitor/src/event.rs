@@ -146,6 +146,63 @@ pub struct Event {
     /// For `predict` and `withdraw`: `kinematic` (extrapolated, with a countdown) or
     /// `model` (what the explanation model says comes next, without one).
     pub predicted_by: Option<&'static str>,
+    /// For `enter`, with an explanation history: the earlier occurrences of the
+    /// explanation in a similar situation.
+    pub recurrence: Option<Box<Recurrence>>,
+    /// For `enter`, with an explanation history: how the explanation is presented.
+    pub presentation: Option<Presentation>,
+}
+
+/// How an entered explanation is presented, as an explanation history's policy decides.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Presentation {
+    /// Context, manoeuvres and pictures: the first times, or when nothing similar came before.
+    Full,
+    /// One line: the situation is known.
+    Short,
+    /// Not shown again: it repeats within the policy's quiet time.
+    Suppressed,
+}
+
+impl Presentation {
+    /// The form's name in events and in the history: `full`, `short`, `suppressed`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Presentation::Full => "full",
+            Presentation::Short => "short",
+            Presentation::Suppressed => "suppressed",
+        }
+    }
+
+    /// The form of a name, as [`Presentation::name`] writes it.
+    pub fn from_name(s: &str) -> Option<Presentation> {
+        match s {
+            "full" => Some(Presentation::Full),
+            "short" => Some(Presentation::Short),
+            "suppressed" => Some(Presentation::Suppressed),
+            _ => None,
+        }
+    }
+}
+
+/// The earlier occurrences of an explanation in a similar situation (its key values in
+/// the same bands), from an explanation history.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Recurrence {
+    /// How often it occurred before.
+    pub before: u64,
+    /// The band signature that made them similar (`distance.ego.other=2;ego.v=5`).
+    pub band: String,
+    /// The drive of the last occurrence, as the history numbers drives.
+    pub last_drive: i64,
+    /// Its time in that drive.
+    pub last_t: f64,
+    /// Seconds between the last occurrence and this one.
+    pub ago: f64,
+    /// What the vehicle did then: the outcome's kind, `None` while it is not known.
+    pub then: Option<OutcomeKind>,
+    /// The manoeuvre it performed then.
+    pub then_manoeuvre: Option<String>,
 }
 
 impl Event {
@@ -175,6 +232,8 @@ impl Event {
             predicted_in: None,
             motion: None,
             predicted_by: None,
+            recurrence: None,
+            presentation: None,
         }
     }
 
@@ -197,6 +256,21 @@ impl Event {
         match self.kind {
             Kind::Enter | Kind::Possible => {
                 m.insert("others".into(), self.others.into());
+                if let Some(p) = self.presentation {
+                    m.insert("presentation".into(), p.name().into());
+                }
+                if let Some(r) = &self.recurrence {
+                    m.insert(
+                        "recurrence".into(),
+                        json!({
+                            "before": r.before,
+                            "band": r.band,
+                            "last": {"drive": r.last_drive, "t": round(r.last_t), "ago": round(r.ago)},
+                            "then": r.then.map(OutcomeKind::name),
+                            "then_manoeuvre": r.then_manoeuvre,
+                        }),
+                    );
+                }
             }
             Kind::Outcome => {
                 m.insert("manoeuvre".into(), self.manoeuvre.clone().into());
@@ -324,8 +398,23 @@ impl Event {
                 } else {
                     String::new()
                 };
+                let again = match (&self.recurrence, self.presentation) {
+                    (Some(r), p) => format!(
+                        "  (seen {} time(s) before, last {:.0} s ago{}{})",
+                        r.before,
+                        r.ago,
+                        match (r.then, &r.then_manoeuvre) {
+                            (Some(k), Some(m)) => format!(", then {} {m}", k.name()),
+                            (Some(k), None) => format!(", then {}", k.name()),
+                            _ => String::new(),
+                        },
+                        p.map_or(String::new(), |p| format!("; shown {}", p.name()))
+                    ),
+                    (None, Some(p)) => format!("  (shown {})", p.name()),
+                    (None, None) => String::new(),
+                };
                 format!(
-                    "{t}  {}  {expl}  {binding}{others}",
+                    "{t}  {}  {expl}  {binding}{others}{again}",
                     paint("1;32", "enter    ".into())
                 )
             }

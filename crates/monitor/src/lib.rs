@@ -24,7 +24,7 @@ use tscx_model::{Model, NodeId, SourceFile};
 
 pub use compile::{compile, CompileError, Compiled};
 use eval::{Binding, ContextVerdict, Evaluator, UNBOUND};
-pub use event::{Event, Kind, OutcomeKind};
+pub use event::{Event, Kind, OutcomeKind, Presentation, Recurrence};
 pub use stats::Stats;
 use track::Tracker;
 pub use tscx_model::layout::{Layout, SlotFrame};

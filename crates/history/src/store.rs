@@ -1,0 +1,722 @@
+//! Opening a history, recording a drive into it, and the presentation policy.
+
+use std::collections::HashMap;
+use std::time::{Duration, Instant};
+
+use rusqlite::{params, Connection, OpenFlags};
+use serde_json::json;
+use tscx_model::layout::{Layout, SlotFrame};
+use tscx_model::Model;
+use tscx_monitor::{Event, Kind, OutcomeKind, Presentation, Recurrence};
+
+use crate::keys::{Bands, Keys};
+use crate::{schema, unix_now, Error};
+
+/// At most this much of a drive's events is kept in memory before it is committed.
+const FLUSH_EVERY: Duration = Duration::from_secs(1);
+
+/// How a recurring explanation is presented: in full the first `full_first` times in a
+/// similar situation, then short; suppressed when it repeats within `suppress_within`
+/// seconds of its last occurrence (the first occurrence is always in full).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Policy {
+    /// How many occurrences are shown in full.
+    pub full_first: u64,
+    /// Seconds within which a repetition is not shown again.
+    pub suppress_within: f64,
+}
+
+impl Default for Policy {
+    fn default() -> Policy {
+        Policy {
+            full_first: 1,
+            suppress_within: 30.0,
+        }
+    }
+}
+
+impl Policy {
+    /// The form of an occurrence with `before` similar ones before it, the last `ago`
+    /// seconds ago.
+    pub fn decide(&self, before: u64, ago: Option<f64>) -> Presentation {
+        match ago {
+            None => Presentation::Full,
+            _ if before == 0 => Presentation::Full,
+            Some(a) if a <= self.suppress_within => Presentation::Suppressed,
+            _ if before < self.full_first => Presentation::Full,
+            _ => Presentation::Short,
+        }
+    }
+}
+
+/// What is known of a drive when it starts.
+#[derive(Clone, Debug)]
+pub struct DriveInfo {
+    /// Where its frames come from: a file, `simulator:SCENARIO`, `ros2:live`.
+    pub source: String,
+    /// The spec's name (its file name without directories and `.tsc`).
+    pub spec_name: String,
+    /// The spec's text, hashed to tell its versions apart.
+    pub spec_text: String,
+    /// The monitor's options and anything else worth keeping, as JSON.
+    pub options: serde_json::Value,
+}
+
+/// The last occurrence of an explanation in a band, and how many there were.
+#[derive(Clone, Debug)]
+struct Occurrences {
+    count: u64,
+    last: Option<Last>,
+}
+
+#[derive(Clone, Debug)]
+struct Last {
+    drive: i64,
+    t: f64,
+    at: f64,
+    /// This process's id of the row, while it may still get its outcome.
+    local: Option<u64>,
+    then: Option<(OutcomeKind, Option<String>)>,
+}
+
+/// A row not yet committed.
+#[derive(Debug)]
+enum Pending {
+    Shown {
+        local: u64,
+        drive: i64,
+        explanation: String,
+        context: String,
+        entered: f64,
+        binding: String,
+        key_values: String,
+        band: String,
+        presentation: Presentation,
+        at: f64,
+    },
+    Left {
+        local: u64,
+        t: f64,
+    },
+    Outcome {
+        drive: i64,
+        shown: Option<u64>,
+        explanation: String,
+        t: Option<f64>,
+        manoeuvre: Option<String>,
+        kind: OutcomeKind,
+        lead_time: Option<f64>,
+        onset: Option<f64>,
+        certain: Option<bool>,
+    },
+    Uncovered {
+        local: u64,
+        drive: i64,
+        start: f64,
+        unknown: bool,
+    },
+    Covered {
+        local: u64,
+        end: f64,
+    },
+    Progress {
+        drive: i64,
+        frames: u64,
+        t_first: Option<f64>,
+        t_last: Option<f64>,
+        finished: Option<String>,
+    },
+}
+
+/// An open history file.
+pub struct Store {
+    conn: Connection,
+    path: String,
+    pending: Vec<Pending>,
+    last_flush: Instant,
+    next_local: u64,
+    /// Row ids of this process's rows that later rows refer to.
+    rowids: HashMap<u64, i64>,
+    /// By (spec name, explanation, band): loaded from the file when first asked, then
+    /// kept up to date with this process's own occurrences.
+    occurrences: HashMap<(String, String, String), Occurrences>,
+    /// Spec hashes whose catalogue this process has written.
+    catalogued: std::collections::HashSet<String>,
+}
+
+fn configure(conn: &Connection, path: &str) -> Result<(), Error> {
+    conn.busy_timeout(Duration::from_secs(10))
+        .map_err(|e| Error::sqlite(path, e))?;
+    // WAL: readers and one writer at a time never block each other, and a killed
+    // writer leaves its committed transactions intact; NORMAL syncs at checkpoints.
+    let mode: String = conn
+        .query_row("PRAGMA journal_mode=WAL", [], |r| r.get(0))
+        .map_err(|e| Error::sqlite(path, e))?;
+    if !mode.eq_ignore_ascii_case("wal") {
+        return Err(Error::Sqlite {
+            path: path.to_string(),
+            message: format!("cannot use write-ahead logging here (journal mode {mode})"),
+            damaged: false,
+        });
+    }
+    conn.pragma_update(None, "synchronous", "NORMAL")
+        .map_err(|e| Error::sqlite(path, e))?;
+    conn.pragma_update(None, "foreign_keys", "ON")
+        .map_err(|e| Error::sqlite(path, e))
+}
+
+impl Store {
+    /// Open `path` for recording, creating it when it does not exist and migrating an
+    /// older schema.
+    pub fn open(path: &str) -> Result<Store, Error> {
+        Store::open_with(path, true)
+    }
+
+    /// Open an existing history for queries (an older schema is migrated, since a
+    /// query reads the current one).
+    pub fn open_existing(path: &str) -> Result<Store, Error> {
+        if !std::path::Path::new(path).exists() {
+            return Err(Error::Missing {
+                path: path.to_string(),
+            });
+        }
+        Store::open_with(path, false)
+    }
+
+    fn open_with(path: &str, create: bool) -> Result<Store, Error> {
+        let mut flags = OpenFlags::SQLITE_OPEN_READ_WRITE | OpenFlags::SQLITE_OPEN_NO_MUTEX;
+        if create {
+            flags |= OpenFlags::SQLITE_OPEN_CREATE;
+        }
+        let mut conn =
+            Connection::open_with_flags(path, flags).map_err(|e| Error::sqlite(path, e))?;
+        configure(&conn, path)?;
+        schema::migrate(&mut conn, path)?;
+        Ok(Store {
+            conn,
+            path: path.to_string(),
+            pending: Vec::new(),
+            last_flush: Instant::now(),
+            next_local: 0,
+            rowids: HashMap::new(),
+            occurrences: HashMap::new(),
+            catalogued: Default::default(),
+        })
+    }
+
+    /// The file's path.
+    pub fn path(&self) -> &str {
+        &self.path
+    }
+
+    pub(crate) fn conn(&self) -> &Connection {
+        &self.conn
+    }
+
+    pub(crate) fn err(&self, e: rusqlite::Error) -> Error {
+        Error::sqlite(&self.path, e)
+    }
+
+    fn local(&mut self) -> u64 {
+        self.next_local += 1;
+        self.next_local
+    }
+
+    /// Commit every pending row in one transaction.
+    pub fn flush(&mut self) -> Result<(), Error> {
+        self.last_flush = Instant::now();
+        if self.pending.is_empty() {
+            return Ok(());
+        }
+        let pending = std::mem::take(&mut self.pending);
+        let path = self.path.clone();
+        let e = |e| Error::sqlite(&path, e);
+        let tx = self
+            .conn
+            .transaction_with_behavior(rusqlite::TransactionBehavior::Immediate)
+            .map_err(e)?;
+        for p in &pending {
+            match p {
+                Pending::Shown {
+                    local,
+                    drive,
+                    explanation,
+                    context,
+                    entered,
+                    binding,
+                    key_values,
+                    band,
+                    presentation,
+                    at,
+                } => {
+                    tx.prepare_cached("INSERT INTO shown (drive, explanation, context, entered, binding, key_values, band, presentation, at) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)")
+                        .and_then(|mut s| s.execute(params![drive, explanation, context, entered, binding, key_values, band, presentation.name(), at]))
+                        .map_err(e)?;
+                    self.rowids.insert(*local, tx.last_insert_rowid());
+                }
+                Pending::Left { local, t } => {
+                    if let Some(id) = self.rowids.get(local) {
+                        tx.prepare_cached("UPDATE shown SET left = ?1 WHERE id = ?2")
+                            .and_then(|mut s| s.execute(params![t, id]))
+                            .map_err(e)?;
+                    }
+                }
+                Pending::Outcome {
+                    drive,
+                    shown,
+                    explanation,
+                    t,
+                    manoeuvre,
+                    kind,
+                    lead_time,
+                    onset,
+                    certain,
+                } => {
+                    let shown = shown.and_then(|l| self.rowids.get(&l).copied());
+                    tx.prepare_cached("INSERT INTO outcome (drive, shown, explanation, t, manoeuvre, kind, lead_time, onset, certain) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)")
+                        .and_then(|mut s| s.execute(params![drive, shown, explanation, t, manoeuvre, kind.name(), lead_time, onset, certain]))
+                        .map_err(e)?;
+                }
+                Pending::Uncovered {
+                    local,
+                    drive,
+                    start,
+                    unknown,
+                } => {
+                    tx.prepare_cached(
+                        "INSERT INTO uncovered (drive, start, unknown) VALUES (?1, ?2, ?3)",
+                    )
+                    .and_then(|mut s| s.execute(params![drive, start, unknown]))
+                    .map_err(e)?;
+                    self.rowids.insert(*local, tx.last_insert_rowid());
+                }
+                Pending::Covered { local, end } => {
+                    if let Some(id) = self.rowids.remove(local) {
+                        tx.prepare_cached("UPDATE uncovered SET end = ?1 WHERE id = ?2")
+                            .and_then(|mut s| s.execute(params![end, id]))
+                            .map_err(e)?;
+                    }
+                }
+                Pending::Progress {
+                    drive,
+                    frames,
+                    t_first,
+                    t_last,
+                    finished,
+                } => {
+                    tx.prepare_cached("UPDATE drive SET frames = ?1, t_first = ?2, t_last = ?3, finished = ?4 WHERE id = ?5")
+                        .and_then(|mut s| s.execute(params![*frames as i64, t_first, t_last, finished, drive]))
+                        .map_err(e)?;
+                }
+            }
+        }
+        tx.commit().map_err(e)
+    }
+
+    /// The occurrences of an explanation in a band, loaded when first asked.
+    fn occurrences(
+        &mut self,
+        spec: &str,
+        explanation: &str,
+        band: &str,
+    ) -> Result<&mut Occurrences, Error> {
+        let key = (spec.to_string(), explanation.to_string(), band.to_string());
+        if !self.occurrences.contains_key(&key) {
+            let path = self.path.clone();
+            let e = |e| Error::sqlite(&path, e);
+            let count: i64 = self
+                .conn
+                .prepare_cached("SELECT count(*) FROM shown s JOIN drive d ON d.id = s.drive WHERE d.spec_name = ?1 AND s.explanation = ?2 AND s.band = ?3")
+                .and_then(|mut s| s.query_row(params![spec, explanation, band], |r| r.get(0)))
+                .map_err(e)?;
+            let last = self
+                .conn
+                .prepare_cached("SELECT s.drive, s.entered, coalesce(s.at, 0), o.kind, o.manoeuvre FROM shown s JOIN drive d ON d.id = s.drive LEFT JOIN outcome o ON o.shown = s.id WHERE d.spec_name = ?1 AND s.explanation = ?2 AND s.band = ?3 ORDER BY s.at DESC, s.id DESC LIMIT 1")
+                .and_then(|mut s| {
+                    let mut rows = s.query(params![spec, explanation, band])?;
+                    match rows.next()? {
+                        None => Ok(None),
+                        Some(r) => {
+                            let kind: Option<String> = r.get(3)?;
+                            let then = kind.as_deref().and_then(outcome_kind);
+                            Ok(Some(Last {
+                                drive: r.get(0)?,
+                                t: r.get(1)?,
+                                at: r.get(2)?,
+                                local: None,
+                                then: then.map(|k| (k, r.get(4).ok().flatten())),
+                            }))
+                        }
+                    }
+                })
+                .map_err(e)?;
+            self.occurrences.insert(
+                key.clone(),
+                Occurrences {
+                    count: count.max(0) as u64,
+                    last,
+                },
+            );
+        }
+        self.occurrences
+            .get_mut(&key)
+            .ok_or_else(|| Error::Unknown {
+                message: "the occurrence cache lost an entry".into(),
+            })
+    }
+}
+
+pub(crate) fn outcome_kind(s: &str) -> Option<OutcomeKind> {
+    match s {
+        "expectable" => Some(OutcomeKind::Expectable),
+        "unexpectable" => Some(OutcomeKind::Unexpectable),
+        "none" => Some(OutcomeKind::None),
+        _ => None,
+    }
+}
+
+/// An entered explanation that may still get its outcome.
+#[derive(Debug)]
+struct Open {
+    local: u64,
+    explanation: String,
+    binding: Vec<(String, String)>,
+    band: String,
+    left: bool,
+}
+
+/// One drive being recorded.
+pub struct Recorder<'s> {
+    store: &'s mut Store,
+    drive: i64,
+    spec_name: String,
+    started: f64,
+    keys: Keys,
+    bands: Bands,
+    policy: Policy,
+    index: HashMap<String, usize>,
+    open: Vec<Open>,
+    uncovered: Option<u64>,
+    frames: u64,
+    t_first: Option<f64>,
+    t_last: Option<f64>,
+    since_check: u32,
+    last_check_t: f64,
+    finished: bool,
+}
+
+/// A spec's text hashed (FNV-1a, 64 bits): tells versions of a spec apart; not a
+/// cryptographic digest.
+pub fn spec_hash(text: &str) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.as_bytes() {
+        h ^= u64::from(*b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+impl<'s> Recorder<'s> {
+    /// Start recording a drive of `model` (frames laid out by `layout`).
+    pub fn new(
+        store: &'s mut Store,
+        info: &DriveInfo,
+        model: &Model,
+        layout: &Layout,
+        bands: Bands,
+        policy: Policy,
+    ) -> Result<Recorder<'s>, Error> {
+        let started = unix_now();
+        let hash = spec_hash(&info.spec_text);
+        let params: serde_json::Map<String, serde_json::Value> = (model.params.iter())
+            .map(|p| (p.name.clone(), json!(p.value)))
+            .collect();
+        let names = |ids: &[tscx_model::ManoeuvreId]| -> String {
+            json!(ids
+                .iter()
+                .map(|m| model.manoeuvres[m.0].name.clone())
+                .collect::<Vec<_>>())
+            .to_string()
+        };
+        let path = store.path.clone();
+        let e = |e| Error::sqlite(&path, e);
+        let tx = store
+            .conn
+            .transaction_with_behavior(rusqlite::TransactionBehavior::Immediate)
+            .map_err(e)?;
+        tx.prepare_cached("INSERT INTO drive (source, started, spec_name, spec_hash, params, options) VALUES (?1, ?2, ?3, ?4, ?5, ?6)")
+            .and_then(|mut s| s.execute(params![info.source, crate::rfc3339(started), info.spec_name, hash, serde_json::Value::Object(params).to_string(), info.options.to_string()]))
+            .map_err(e)?;
+        let drive = tx.last_insert_rowid();
+        let catalogue = if store.catalogued.contains(&hash) {
+            &[][..]
+        } else {
+            &model.explanations[..]
+        };
+        for x in catalogue {
+            let situation = &model.situations[x.context.0];
+            let description = x
+                .description
+                .clone()
+                .or_else(|| situation.description.clone());
+            tx.prepare_cached("INSERT OR REPLACE INTO catalogue (spec_hash, explanation, context, description, expectable, unexpectable) VALUES (?1, ?2, ?3, ?4, ?5, ?6)")
+                .and_then(|mut s| s.execute(params![hash, x.name, situation.name, description, names(&x.expectable), names(&x.unexpectable)]))
+                .map_err(e)?;
+        }
+        tx.commit().map_err(e)?;
+        store.catalogued.insert(hash);
+        let keys = Keys::new(model, layout);
+        Ok(Recorder {
+            store,
+            drive,
+            spec_name: info.spec_name.clone(),
+            started,
+            keys,
+            bands,
+            policy,
+            index: (model.explanations.iter().enumerate())
+                .map(|(i, e)| (e.name.clone(), i))
+                .collect(),
+            open: Vec::new(),
+            uncovered: None,
+            frames: 0,
+            t_first: None,
+            t_last: None,
+            since_check: 0,
+            last_check_t: f64::NEG_INFINITY,
+            finished: false,
+        })
+    }
+
+    /// The drive's number in the history.
+    pub fn drive(&self) -> i64 {
+        self.drive
+    }
+
+    /// The occurrence clock: the drive's start on the wall clock plus its time.
+    fn at(&self, t: f64) -> f64 {
+        self.started + (t - self.t_first.unwrap_or(t)).max(0.0)
+    }
+
+    /// Record one step of the monitor: the frame it evaluated (`None` for a line that
+    /// was no frame) and its events. `enter` events get their recurrence and
+    /// presentation here, so call this before the events are written anywhere.
+    pub fn step(&mut self, frame: Option<&SlotFrame>, events: &mut [Event]) -> Result<(), Error> {
+        if let Some(f) = frame {
+            self.frames += 1;
+            if f.t.is_finite() {
+                self.t_first.get_or_insert(f.t);
+                self.t_last = Some(f.t);
+            }
+        }
+        for e in events.iter_mut() {
+            self.event(frame, e)?;
+        }
+        if !self.store.pending.is_empty() {
+            // The wall clock is read every 64 frames or 50 ms of drive time: cheap on a
+            // file read at millions of frames a second, and at least once a second at
+            // 20 Hz.
+            self.since_check += 1;
+            let t = self.t_last.unwrap_or(0.0);
+            if self.since_check >= 64 || t - self.last_check_t >= 0.05 {
+                self.since_check = 0;
+                self.last_check_t = t;
+                if self.store.last_flush.elapsed() >= FLUSH_EVERY {
+                    self.progress(None);
+                    self.store.flush()?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn progress(&mut self, finished: Option<String>) {
+        self.store.pending.push(Pending::Progress {
+            drive: self.drive,
+            frames: self.frames,
+            t_first: self.t_first,
+            t_last: self.t_last,
+            finished,
+        });
+    }
+
+    fn event(&mut self, frame: Option<&SlotFrame>, e: &mut Event) -> Result<(), Error> {
+        let t = e.t.or(self.t_last).unwrap_or(0.0);
+        match e.kind {
+            Kind::Enter => {
+                let Some(name) = e.explanation.clone() else {
+                    return Ok(());
+                };
+                let ei = self.index.get(&name).copied();
+                let values = match (ei, frame) {
+                    (Some(i), Some(f)) => self.keys.values(i, f, &e.binding),
+                    (Some(i), None) => (self.keys.of[i].iter())
+                        .map(|k| (k.name.clone(), f64::NAN))
+                        .collect(),
+                    _ => Vec::new(),
+                };
+                let band = match ei {
+                    Some(i) => self.bands.signature(&name, &self.keys.of[i], &values),
+                    None => String::new(),
+                };
+                let at = self.at(t);
+                let drive = self.drive;
+                let spec = self.spec_name.clone();
+                let policy = self.policy;
+                let local = self.store.local();
+                let occ = self.store.occurrences(&spec, &name, &band)?;
+                let before = occ.count;
+                let recurrence = occ.last.as_ref().map(|l| Recurrence {
+                    before,
+                    band: band.clone(),
+                    last_drive: l.drive,
+                    last_t: l.t,
+                    ago: (at - l.at).max(0.0),
+                    then: l.then.as_ref().map(|x| x.0),
+                    then_manoeuvre: l.then.as_ref().and_then(|x| x.1.clone()),
+                });
+                let presentation = policy.decide(before, recurrence.as_ref().map(|r| r.ago));
+                occ.count += 1;
+                occ.last = Some(Last {
+                    drive,
+                    t,
+                    at,
+                    local: Some(local),
+                    then: None,
+                });
+                e.recurrence = recurrence.filter(|r| r.before > 0).map(Box::new);
+                e.presentation = Some(presentation);
+                let key_values: serde_json::Map<String, serde_json::Value> = (values.iter())
+                    .map(|(k, v)| {
+                        let v = if v.is_finite() {
+                            json!(tscx_monitor::event::round(*v))
+                        } else {
+                            serde_json::Value::Null
+                        };
+                        (k.clone(), v)
+                    })
+                    .collect();
+                self.store.pending.push(Pending::Shown {
+                    local,
+                    drive,
+                    explanation: name.clone(),
+                    context: e.context.clone().unwrap_or_default(),
+                    entered: t,
+                    binding: binding_json(&e.binding),
+                    key_values: serde_json::Value::Object(key_values).to_string(),
+                    band: band.clone(),
+                    presentation,
+                    at,
+                });
+                self.open.push(Open {
+                    local,
+                    explanation: name,
+                    binding: e.binding.clone(),
+                    band,
+                    left: false,
+                });
+            }
+            Kind::Leave => {
+                if let Some(o) = (self.open.iter_mut().rev())
+                    .find(|o| !o.left && Some(&o.explanation) == e.explanation.as_ref())
+                {
+                    o.left = true;
+                    self.store.pending.push(Pending::Left { local: o.local, t });
+                }
+            }
+            Kind::Outcome => {
+                let name = e.explanation.clone().unwrap_or_default();
+                // The occurrence it ends: the latest of its explanation with its binding,
+                // or else the latest of its explanation.
+                let pos = (self.open.iter())
+                    .rposition(|o| o.explanation == name && o.binding == e.binding)
+                    .or_else(|| self.open.iter().rposition(|o| o.explanation == name));
+                let opened = pos.map(|i| self.open.remove(i));
+                let kind = e.outcome.unwrap_or(OutcomeKind::None);
+                if let Some(o) = &opened {
+                    let spec = self.spec_name.clone();
+                    let occ = self.store.occurrences(&spec, &name, &o.band)?;
+                    if let Some(l) = occ.last.as_mut().filter(|l| l.local == Some(o.local)) {
+                        l.then = Some((kind, e.manoeuvre.clone()));
+                    }
+                }
+                self.store.pending.push(Pending::Outcome {
+                    drive: self.drive,
+                    shown: opened.map(|o| o.local),
+                    explanation: name,
+                    t: e.t,
+                    manoeuvre: e.manoeuvre.clone(),
+                    kind,
+                    lead_time: e.lead_time,
+                    onset: e.onset,
+                    certain: e.certain,
+                });
+            }
+            Kind::Uncovered | Kind::UncoveredUnknown => {
+                self.close_uncovered(t);
+                let local = self.store.local();
+                self.uncovered = Some(local);
+                self.store.pending.push(Pending::Uncovered {
+                    local,
+                    drive: self.drive,
+                    start: t,
+                    unknown: e.kind == Kind::UncoveredUnknown,
+                });
+            }
+            Kind::Covered => self.close_uncovered(t),
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn close_uncovered(&mut self, t: f64) {
+        if let Some(local) = self.uncovered.take() {
+            self.store.pending.push(Pending::Covered { local, end: t });
+        }
+    }
+
+    /// The drive ended: close its open stretch and mark it finished. Its last rows are
+    /// committed within the second, with the next drive's, or by [`Store::close`].
+    pub fn finish(mut self) -> Result<i64, Error> {
+        self.finished = true;
+        if let Some(t) = self.t_last {
+            self.close_uncovered(t);
+        }
+        self.progress(Some(crate::rfc3339(unix_now())));
+        if self.store.last_flush.elapsed() >= FLUSH_EVERY {
+            self.store.flush()?;
+        }
+        Ok(self.drive)
+    }
+}
+
+impl Drop for Recorder<'_> {
+    /// A drive that ends by an error keeps what it recorded (without `finished`).
+    fn drop(&mut self) {
+        if !self.finished {
+            self.finished = true;
+            self.progress(None);
+        }
+    }
+}
+
+impl Store {
+    /// Commit what is pending and close the file.
+    pub fn close(mut self) -> Result<(), Error> {
+        self.flush()
+    }
+}
+
+impl Drop for Store {
+    /// Pending rows are committed when the store goes; an error here has nobody to go
+    /// to ([`Store::close`] reports it).
+    fn drop(&mut self) {
+        let _ = self.flush();
+    }
+}
+
+fn binding_json(b: &[(String, String)]) -> String {
+    let m: serde_json::Map<String, serde_json::Value> =
+        b.iter().map(|(r, o)| (r.clone(), json!(o))).collect();
+    serde_json::Value::Object(m).to_string()
+}
