@@ -18,7 +18,10 @@ with its siren; a third screenshot. And the COLREG model at sea
 the own ship and show the head-on explanation; a fourth screenshot. Last, the nominal
 drive under an error model (`--error pos=0.6`): between approaching and closing the gap
 the page must say "Probably: …" in its hedged style, and with `--look-ahead 5` show
-closing the gap as coming up with a countdown; a fifth screenshot.
+closing the gap as coming up with a countdown; a fifth screenshot. And with an
+explanation history (`--history`), the second drive's explanations come in their short
+form with what happened last time, and "always in full" brings the full form back; a
+sixth screenshot.
 
 usage: dashboard.py TSCX_BINARY SCREENSHOT.png
 Needs only Python's standard library, chromium and chromium-driver (Debian packages).
@@ -52,6 +55,7 @@ def main():
     three_lanes(tscx, f"{root}-rescue-lane{ext}")
     at_sea(tscx, f"{root}-colreg{ext}")
     hedged(tscx, f"{root}-possible{ext}")
+    recurring(tscx, f"{root}-recurring{ext}")
 
 
 def session_for(demo_port, driver_port, profile):
@@ -226,6 +230,31 @@ def hedged(tscx, shot):
         p.console()
         print(f"dashboard, error model: \"{seen[2]}\" at {seen[0]:.2f} s in the hedged style; "
               f"screenshot {shot} ({n} bytes); no console errors")
+
+
+def recurring(tscx, shot):
+    history = os.path.join(tempfile.mkdtemp(prefix="tscx-history-"), "h.sqlite")
+    with page(tscx, ["--speed", "20", "--history", history],
+              "http://127.0.0.1:{port}/") as p:
+        probe = ("const n = document.getElementById('now'), r = document.getElementById('recurrence');"
+                 "const seen = [n.dataset.explanation, n.dataset.form, r.hidden, r.textContent,"
+                 " document.getElementById('expectable').offsetHeight];"
+                 "if (seen[0] === 'closing_gap' && seen[1] === 'short') window.tscx.pause();"
+                 "return seen;")
+        # The first drive (in full) is over before the browser has connected at this
+        # speed; the recorder's tests check its form.
+        seen = p.wait(probe, lambda v: v and v[0] == "closing_gap" and v[1] == "short", 60, 0.05)
+        assert seen and seen[1] == "short", f"no short form on the second drive: {seen}"
+        assert not seen[2] and "came up once before" in seen[3], f"no recurrence: {seen}"
+        pictures = "return document.querySelectorAll('#now .picture.chart svg').length > 0 && getComputedStyle(document.querySelector('#now .picture.chart')).display;"
+        assert p.run(pictures) == "none", "the short form still shows the pictures"
+        n = p.screenshot(shot)
+        p.run("document.getElementById('full').click();")
+        assert p.run("return document.getElementById('now').dataset.form;") == "full", "always in full"
+        assert p.run(pictures) not in ("none", False), "always in full shows no pictures"
+        p.console()
+        print(f"dashboard, history: \"{seen[3]}\" in the short form; screenshot {shot} ({n} bytes); "
+              "always in full brings the pictures back; no console errors")
 
 
 def simulated(tscx, shot):

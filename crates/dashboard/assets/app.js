@@ -30,6 +30,8 @@ const state = {
   syncing: true,      // the history is being loaded; live events wait
   scrubbing: false,   // the scrubber is being dragged
   pending: [],
+  forms: {},          // explanation -> {form, recurrence}: how an explanation history presents it
+  alwaysFull: new URLSearchParams(location.search).get("full") === "1",
 };
 
 // Freeze the view to talk about it; the drive and the monitor go on, and the view
@@ -76,6 +78,11 @@ function manoeuvreItem(m) {
   return li;
 }
 
+function manoeuvreTitle(e, name) {
+  const m = e.expectable.concat(e.unexpectable).find((m) => m.name === name);
+  return m ? (m.description || m.name) : name;
+}
+
 function showExplanation() {
   const now = document.getElementById("now");
   // An entered explanation; else, under an error model, one whose context possibly
@@ -95,6 +102,9 @@ function showExplanation() {
   unexp.className = "frame unexpectable";
   if (!e) {
     now.dataset.explanation = "";
+    now.dataset.form = "";
+    now.classList.remove("short", "suppressed");
+    document.getElementById("recurrence").hidden = true;
     now.classList.add("uncovered");
     document.getElementById("title").textContent = state.frame ? "No explanation applies (⊥)" : "Waiting for the drive to start…";
     document.getElementById("context-text").textContent = state.frame
@@ -106,6 +116,25 @@ function showExplanation() {
   }
   now.classList.remove("uncovered");
   now.dataset.explanation = e.name;
+  // With an explanation history, a recurring explanation is shown short or not again
+  // (the event says which); "always in full" overrides it.
+  const f = (!hedged && state.forms[e.name]) || { form: "full", recurrence: null };
+  const form = state.alwaysFull ? "full" : f.form;
+  now.dataset.form = form;
+  now.classList.toggle("short", form === "short");
+  now.classList.toggle("suppressed", form === "suppressed");
+  const rec = document.getElementById("recurrence");
+  rec.hidden = !f.recurrence;
+  if (f.recurrence) {
+    const r = f.recurrence;
+    const times = r.before === 1 ? "once" : `${r.before} times`;
+    const ago = r.last.ago < 120 ? `${Math.round(r.last.ago)} s` : `${Math.round(r.last.ago / 60)} min`;
+    const then = r.then_manoeuvre
+      ? ` Last time the car did ${(state.byName[e.name] && manoeuvreTitle(e, r.then_manoeuvre)) || r.then_manoeuvre} (${r.then}).`
+      : "";
+    rec.textContent = (form === "suppressed" ? "Shown again only briefly: " : "")
+      + `This situation came up ${times} before, last ${ago} ago.${then}`;
+  }
   const others = hedged
     ? possible.slice(1).map((n) => (state.byName[n] && state.byName[n].title) || n)
     : [];
@@ -147,6 +176,7 @@ function onEvent(ev, live) {
       delete state.predictions[ev.explanation];
       state.active = state.active.filter((n) => n !== ev.explanation).concat([ev.explanation]);
       state.bindings[ev.explanation] = ev.binding || {};
+      state.forms[ev.explanation] = { form: ev.presentation || "full", recurrence: ev.recurrence || null };
       state.bands.push({ name: ev.explanation, t0: t, t1: null });
       state.enters.push({ name: ev.explanation, t });
       break;
@@ -187,6 +217,7 @@ function addOutcome(ev) {
 }
 
 function reset() {
+  state.forms = {};
   state.lastSeq = 0;
   state.active = [];
   state.bands = [];
@@ -549,6 +580,9 @@ async function start() {
   });
   source.addEventListener("reset", () => { if (!state.paused) reset(); });
   document.getElementById("pause").addEventListener("click", () => setPaused(!state.paused));
+  const full = document.getElementById("full");
+  full.checked = state.alwaysFull;
+  full.addEventListener("change", () => { state.alwaysFull = full.checked; showExplanation(); });
   document.addEventListener("keydown", (e) => { if (e.key === " ") { e.preventDefault(); setPaused(!state.paused); } });
   requestAnimationFrame(render);
 }

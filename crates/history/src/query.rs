@@ -130,6 +130,12 @@ impl Summary {
     }
 }
 
+/// A time or value to the microsecond, as the event stream writes them; null if unknown.
+fn num(x: Option<f64>) -> Value {
+    x.filter(|x| x.is_finite())
+        .map_or(Value::Null, |x| json!(tscx_monitor::event::round(x)))
+}
+
 fn or_list(xs: &[&str]) -> String {
     match xs {
         [] => String::new(),
@@ -318,11 +324,11 @@ pub fn drives(store: &mut Store) -> Result<Table, Error> {
             json!(r.get::<_, String>(3).map_err(e)?),
             json!(r.get::<_, String>(4).map_err(e)?),
             json!(r.get::<_, i64>(5).map_err(e)?),
-            json!(r.get::<_, Option<f64>>(6).map_err(e)?),
+            num(r.get(6).map_err(e)?),
             json!(r.get::<_, bool>(7).map_err(e)?),
             json!(r.get::<_, i64>(8).map_err(e)?),
             json!(r.get::<_, i64>(9).map_err(e)?),
-            json!(r.get::<_, f64>(10).map_err(e)?),
+            num(r.get(10).map_err(e)?),
             serde_json::from_str(&params).unwrap_or(Value::String(params)),
         ]);
     }
@@ -385,14 +391,14 @@ pub fn events(store: &mut Store, filter: &EventFilter) -> Result<Table, Error> {
     while let Some(r) = rows.next().map_err(e)? {
         t.rows.push(vec![
             json!(r.get::<_, i64>(0).map_err(e)?),
-            json!(r.get::<_, Option<f64>>(1).map_err(e)?),
+            num(r.get(1).map_err(e)?),
             json!(r.get::<_, String>(2).map_err(e)?),
             json!(r.get::<_, Option<String>>(3).map_err(e)?),
             json!(r.get::<_, Option<String>>(4).map_err(e)?),
             js(r.get(5).map_err(e)?),
             json!(r.get::<_, Option<String>>(6).map_err(e)?),
             json!(r.get::<_, Option<String>>(7).map_err(e)?),
-            json!(r.get::<_, Option<f64>>(8).map_err(e)?),
+            num(r.get(8).map_err(e)?),
             json!(r.get::<_, Option<String>>(9).map_err(e)?),
             json!(r.get::<_, Option<String>>(10).map_err(e)?),
             js(r.get(11).map_err(e)?),
@@ -468,14 +474,14 @@ pub fn explanation(store: &mut Store, name: &str) -> Result<Detail, Error> {
         let kv: String = r.get(5).map_err(e)?;
         occurrences.rows.push(vec![
             json!(r.get::<_, i64>(0).map_err(e)?),
-            json!(r.get::<_, f64>(1).map_err(e)?),
-            json!(r.get::<_, Option<f64>>(2).map_err(e)?),
+            num(r.get(1).map_err(e)?),
+            num(r.get(2).map_err(e)?),
             json!(r.get::<_, String>(3).map_err(e)?),
             json!(r.get::<_, String>(4).map_err(e)?),
             serde_json::from_str(&kv).unwrap_or(Value::String(kv)),
             json!(r.get::<_, Option<String>>(6).map_err(e)?),
             json!(r.get::<_, Option<String>>(7).map_err(e)?),
-            json!(r.get::<_, Option<f64>>(8).map_err(e)?),
+            num(r.get(8).map_err(e)?),
         ]);
     }
     Ok(Detail {

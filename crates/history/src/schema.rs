@@ -65,16 +65,19 @@ CREATE INDEX uncovered_by_drive ON uncovered(drive);
 ";
 
 /// Version 2: the situation's key values and band at entry, the form it was presented
-/// in, the occurrence clock, certain outcomes, unknown stretches, and the catalogue of
-/// each spec's explanations (so that a summary can name what never happened).
+/// in, the occurrence clock (of drives and of what they showed), certain outcomes,
+/// unknown stretches, and the catalogue of each spec's explanations (so that a summary
+/// can name what never happened).
 const V2: &str = "
+ALTER TABLE drive ADD COLUMN clock REAL;
+UPDATE drive SET clock = unixepoch(started);
 ALTER TABLE shown ADD COLUMN key_values TEXT NOT NULL DEFAULT '{}';
 ALTER TABLE shown ADD COLUMN band TEXT NOT NULL DEFAULT '';
 ALTER TABLE shown ADD COLUMN presentation TEXT NOT NULL DEFAULT 'full'
   CHECK (presentation IN ('full', 'short', 'suppressed'));
 ALTER TABLE shown ADD COLUMN at REAL;
 UPDATE shown SET at = (
-  SELECT unixepoch(d.started) + shown.entered - coalesce(d.t_first, shown.entered)
+  SELECT d.clock + shown.entered - coalesce(d.t_first, shown.entered)
   FROM drive d WHERE d.id = shown.drive
 );
 ALTER TABLE outcome ADD COLUMN certain INTEGER;

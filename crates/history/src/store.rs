@@ -142,6 +142,8 @@ pub struct Store {
     occurrences: HashMap<(String, String, String), Occurrences>,
     /// Spec hashes whose catalogue this process has written.
     catalogued: std::collections::HashSet<String>,
+    /// Where the occurrence clock stands after this process's last drive.
+    clock_end: f64,
 }
 
 fn configure(conn: &Connection, path: &str) -> Result<(), Error> {
@@ -201,6 +203,7 @@ impl Store {
             rowids: HashMap::new(),
             occurrences: HashMap::new(),
             catalogued: Default::default(),
+            clock_end: f64::NEG_INFINITY,
         })
     }
 
@@ -426,7 +429,21 @@ impl<'s> Recorder<'s> {
         bands: Bands,
         policy: Policy,
     ) -> Result<Recorder<'s>, Error> {
-        let started = unix_now();
+        let now = unix_now();
+        // The occurrence clock: the wall clock, except that a drive never starts before
+        // the last one recorded ended, so that drives replayed faster than real time lie
+        // end to end as they were driven.
+        // The file is asked once; this process's own drives are then followed in memory.
+        if store.clock_end == f64::NEG_INFINITY {
+            let path = store.path.clone();
+            let last_end: Option<f64> = store
+                .conn
+                .prepare_cached("SELECT max(clock + coalesce(t_last - t_first, 0)) FROM drive")
+                .and_then(|mut s| s.query_row([], |r| r.get(0)))
+                .map_err(|e| Error::sqlite(&path, e))?;
+            store.clock_end = last_end.unwrap_or(f64::NEG_INFINITY);
+        }
+        let started = now.max(store.clock_end);
         let hash = spec_hash(&info.spec_text);
         let params: serde_json::Map<String, serde_json::Value> = (model.params.iter())
             .map(|p| (p.name.clone(), json!(p.value)))
@@ -444,8 +461,8 @@ impl<'s> Recorder<'s> {
             .conn
             .transaction_with_behavior(rusqlite::TransactionBehavior::Immediate)
             .map_err(e)?;
-        tx.prepare_cached("INSERT INTO drive (source, started, spec_name, spec_hash, params, options) VALUES (?1, ?2, ?3, ?4, ?5, ?6)")
-            .and_then(|mut s| s.execute(params![info.source, crate::rfc3339(started), info.spec_name, hash, serde_json::Value::Object(params).to_string(), info.options.to_string()]))
+        tx.prepare_cached("INSERT INTO drive (source, started, spec_name, spec_hash, params, options, clock) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)")
+            .and_then(|mut s| s.execute(params![info.source, crate::rfc3339(now), info.spec_name, hash, serde_json::Value::Object(params).to_string(), info.options.to_string(), started]))
             .map_err(e)?;
         let drive = tx.last_insert_rowid();
         let catalogue = if store.catalogued.contains(&hash) {
@@ -531,6 +548,9 @@ impl<'s> Recorder<'s> {
     }
 
     fn progress(&mut self, finished: Option<String>) {
+        if let (Some(a), Some(b)) = (self.t_first, self.t_last) {
+            self.store.clock_end = self.store.clock_end.max(self.started + (b - a));
+        }
         self.store.pending.push(Pending::Progress {
             drive: self.drive,
             frames: self.frames,

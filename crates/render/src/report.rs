@@ -745,3 +745,147 @@ pub fn with_section(page: &str, section: &str) -> String {
         None => format!("{page}{section}"),
     }
 }
+
+/// One explanation of an explanation history, as the report's history section shows it.
+#[derive(Clone, Debug)]
+pub struct HistoryRow<'a> {
+    /// The explanation.
+    pub explanation: &'a str,
+    /// Its context.
+    pub context: &'a str,
+    /// How often it occurred.
+    pub occurrences: u64,
+    /// Outcomes: expectable, unexpectable, none.
+    pub outcomes: [u64; 3],
+    /// Every lead time, sorted.
+    pub lead_times: &'a [f64],
+    /// The 5th percentile, the median and the 95th percentile of the lead times.
+    pub quantiles: (Option<f64>, Option<f64>, Option<f64>),
+    /// The global explanation in one sentence.
+    pub sentence: String,
+}
+
+/// The lead times of one explanation on a shared axis from 0 to `max` seconds: every
+/// lead time a dot, the 5th–95th percentile a bar, the median a tick.
+pub fn lead_time_plot(row: &HistoryRow, max: f64) -> String {
+    let (w, h, pad) = (520.0, 64.0, 28.0);
+    let max = max.max(1.0).ceil();
+    let x = |v: f64| pad + v.clamp(0.0, max) / max * (w - 2.0 * pad);
+    let mid = 24.0;
+    let mut s = Svg::default();
+    s.rect(Rect::new(0.0, 0.0, w, h), Paint::fill(WHITE), "background");
+    s.line(
+        (x(0.0), mid + 14.0),
+        (x(max), mid + 14.0),
+        Stroke::new(SLATE, 1.0),
+        "axis",
+    );
+    let step = if max > 20.0 {
+        5.0
+    } else if max > 8.0 {
+        2.0
+    } else {
+        1.0
+    };
+    let mut k = 0.0;
+    while k <= max + 1e-9 {
+        s.line(
+            (x(k), mid + 14.0),
+            (x(k), mid + 18.0),
+            Stroke::new(SLATE, 1.0),
+            "tick",
+        );
+        s.text(
+            (x(k), mid + 30.0),
+            &format!("{k}"),
+            Text::new(10.0, MUTED).middle(),
+            "tick",
+        );
+        k += step;
+    }
+    s.text(
+        (w - pad, 10.0),
+        "lead time, s",
+        Text::new(10.0, MUTED).end(),
+        "label",
+    );
+    if let (Some(p5), Some(p50), Some(p95)) = row.quantiles {
+        s.rect(
+            Rect::new(x(p5), mid - 6.0, (x(p95) - x(p5)).max(1.5), 12.0),
+            Paint::fill(GRID).stroke(Stroke::new(MUTED, 1.0)),
+            "p5-p95",
+        );
+        s.line(
+            (x(p50), mid - 9.0),
+            (x(p50), mid + 9.0),
+            Stroke::new(INK, 2.5),
+            "median",
+        );
+    }
+    // Dots of equal lead times are spread vertically so that each stays visible.
+    let mut last: Option<(f64, usize)> = None;
+    for &v in row.lead_times {
+        let n = match last {
+            Some((p, n)) if (x(p) - x(v)).abs() < 2.0 => n + 1,
+            _ => 0,
+        };
+        last = Some((v, n));
+        let dy = [0.0, -4.0, 4.0, -8.0, 8.0][n % 5];
+        s.circle((x(v), mid + dy), 2.6, BLUE, WHITE, "lead-time");
+    }
+    format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" class=\"lead-times\">{}</svg>",
+        s.finish()
+    )
+}
+
+/// The report's section on the explanation history: per explanation its occurrences,
+/// outcomes, lead-time quantiles, the sentence that generalises over them, and the
+/// distribution of its lead times (one axis for all, so that they compare).
+pub fn history_section(file: &str, drives: usize, rows: &[HistoryRow]) -> String {
+    let mut h =
+        String::from("<section class=\"history\" id=\"history\"><h2>Explanation history</h2>\n");
+    let _ = writeln!(
+        h,
+        "<p>{} drive(s) in <code>{}</code>, this one included.</p>",
+        drives,
+        escape(file)
+    );
+    let max = (rows.iter())
+        .flat_map(|r| r.lead_times.iter().copied())
+        .fold(0.0f64, f64::max);
+    h.push_str("<table><tr><th>explanation</th><th>context</th><th>occurrences</th><th>expectable</th><th>unexpectable</th><th>none</th><th>lead time p5 / median / p95</th></tr>\n");
+    let q = |x: Option<f64>| x.map_or("–".to_string(), |x| format!("{x:.2}"));
+    for r in rows {
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{} / {} / {} s</td></tr>",
+            escape(r.explanation),
+            escape(r.context),
+            r.occurrences,
+            r.outcomes[0],
+            r.outcomes[1],
+            r.outcomes[2],
+            q(r.quantiles.0),
+            q(r.quantiles.1),
+            q(r.quantiles.2)
+        );
+    }
+    h.push_str("</table>\n");
+    for r in rows {
+        let _ = writeln!(
+            h,
+            "<h3>{}</h3><p class=\"sentence\">{}</p>",
+            escape(r.explanation),
+            escape(&r.sentence)
+        );
+        if r.lead_times.is_empty() {
+            h.push_str("<p>No outcome with a lead time yet.</p>\n");
+        } else {
+            h.push_str(&lead_time_plot(r, max));
+            h.push('\n');
+        }
+    }
+    h.push_str("</section>\n");
+    h
+}

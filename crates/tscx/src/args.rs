@@ -54,6 +54,8 @@ pub enum Format {
     #[default]
     Text,
     Json,
+    /// `tscx history` only.
+    Csv,
 }
 
 /// Every option of every command, as given; each command reads the ones it uses (the
@@ -105,6 +107,14 @@ pub struct Common {
     pub discovery: Option<String>,
     pub idle: Option<f64>,
     pub wait: Option<f64>,
+    /// `--history`: the explanation history to record into.
+    pub history: Option<String>,
+    /// `--band` entries, as written.
+    pub bands: Vec<String>,
+    pub full_first: Option<u64>,
+    pub suppress_within: Option<f64>,
+    pub explanation: Option<String>,
+    pub kind: Option<String>,
     /// Further positional arguments after SPEC (e.g. the name for `explain`).
     pub rest: Vec<String>,
 }

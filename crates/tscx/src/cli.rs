@@ -53,7 +53,7 @@ const fn short(o: Opt, c: char) -> Opt {
 
 pub const OPTIONS: &[Opt] = &[
     opt("param", Some("NAME=VALUE"), "safe_dist=25", "override a parameter of the spec (repeatable)"),
-    opt("format", Some("text|json"), "json", "output format: text for people, json (JSON Lines) for programs"),
+    opt("format", Some("text|json"), "json", "output format: text for people, json (JSON Lines) for programs; tscx history also writes csv"),
     opt("strict", None, "", "overlapping contexts are errors, not warnings"),
     opt("emit-smt2", Some("DIR"), "smt2", "write every solver query as SMT-LIB 2 into DIR"),
     opt("extra-objects", Some("N"), "1", "objects beyond the roles in the coverage check (default 1)"),
@@ -91,6 +91,12 @@ pub const OPTIONS: &[Opt] = &[
     opt("report", Some("FILE.html"), "report.html", "also write the drive report"),
     opt("png", None, "", "PNG beside every SVG"),
     opt("margins", None, "", "report, for each pair of contexts and for each context against no context, the smallest measurement error that can confuse them, with a witness pair of frames"),
+    opt("history", Some("FILE.sqlite"), "history.sqlite", "record the drive into an explanation history (created when missing); enter events then carry their recurrence and presentation"),
+    opt("band", Some("[EXPLANATION:]KEY=WIDTH|off"), "distance.ego.other=10", "with --history: the band width of a key value (SI units) that makes two situations similar; off leaves the key out (defaults: distances 10 m, speeds 5 m/s; repeatable)"),
+    opt("full-first", Some("N"), "2", "with --history: show an explanation in full the first N times in a similar situation, then short (default 1)"),
+    opt("suppress-within", Some("S"), "60", "with --history: do not show an explanation again that repeats within S seconds (default 30)"),
+    opt("explanation", Some("NAME"), "overtake", "only this explanation's events"),
+    opt("kind", Some("expectable|unexpectable|none"), "unexpectable", "only outcomes of this kind"),
     opt("plot", Some("SIGNALS"), "distance,ego.v", "the report's figure: distance and ID.ATTR[.x|.y], comma-separated"),
 ];
 
@@ -116,6 +122,10 @@ const MONITOR_OPTIONS: &[&str] = &[
     "domain",
     "discovery",
     "idle",
+    "history",
+    "band",
+    "full-first",
+    "suppress-within",
 ];
 
 pub const COMMANDS: &[Command] = &[
@@ -154,7 +164,7 @@ pub const COMMANDS: &[Command] = &[
         name: "demo",
         synopsis: "demo [--scenario NAME] [--spec FILE] [--port 8080] [--bind ADDR] [--speed 1.0]\n          [--headless] [--report FILE.html] [--debounce S] [--hysteresis M]\n          [--error [OBJECT.]ATTR=BOUND]... [--enter-on definite|possible] [--look-ahead S]\n     demo --input FILE [--map MAPPING.toml] [--spec FILE]",
         about: "Simulate at real time × speed, monitor every frame, and serve a live page with the explanations as they appear (http://127.0.0.1:8080/). --headless runs as fast as possible without a server and prints the event summary. --input replays a recording (JSON Lines, CSV or a ROS 2 bag, through --map) on the page, with a scrubber, and with the map's real lanes when the mapping names one.",
-        options: &["param", "scenario", "spec", "port", "bind", "speed", "headless", "horizon", "debounce", "hysteresis", "max-gap", "report", "seed", "duration", "rate", "ros2", "map", "domain", "discovery", "idle", "input", "input-format", "error", "enter-on", "look-ahead", "motion"],
+        options: &["param", "scenario", "spec", "port", "bind", "speed", "headless", "horizon", "debounce", "hysteresis", "max-gap", "report", "seed", "duration", "rate", "ros2", "map", "domain", "discovery", "idle", "input", "input-format", "error", "enter-on", "look-ahead", "motion", "history", "band", "full-first", "suppress-within"],
     },
     Command {
         name: "render",
@@ -172,7 +182,13 @@ pub const COMMANDS: &[Command] = &[
         name: "report",
         synopsis: "report SPEC --input TRACE [--map MAPPING.toml] --out report.html [--plot SIGNALS]",
         about: "A self-contained HTML drive report: the paper's evaluation figure, events, outcomes with lead times, uncovered stretches, statistics and the pictures shown.",
-        options: &["param", "input", "map", "input-format", "out", "plot", "horizon", "debounce", "hysteresis", "max-gap", "rate", "error", "enter-on", "look-ahead", "motion"],
+        options: &["param", "input", "map", "input-format", "out", "plot", "horizon", "debounce", "hysteresis", "max-gap", "rate", "error", "enter-on", "look-ahead", "motion", "history", "band", "full-first", "suppress-within"],
+    },
+    Command {
+        name: "history",
+        synopsis: "history FILE.sqlite summary [--format text|json|csv]\n     history FILE.sqlite drives [--format text|json|csv]\n     history FILE.sqlite events [--explanation NAME] [--kind expectable|unexpectable|none] [--format text|json|csv]\n     history FILE.sqlite explanation NAME [--format text|json|csv]",
+        about: "Ask an explanation history (recorded with --history; docs/history.md): summary gives, per explanation, its occurrences, outcomes, lead-time quantiles and one sentence that generalises over them; drives lists the drives; events lists what was shown, the outcomes and the uncovered stretches; explanation gives one explanation's occurrences by band and one by one.",
+        options: &["format", "explanation", "kind"],
     },
     Command {
         name: "library",
@@ -563,6 +579,7 @@ pub fn parse(args: Vec<OsString>) -> Result<Parsed, Error> {
                 c.format = match v.as_str() {
                     "text" => Format::Text,
                     "json" | "jsonl" => Format::Json,
+                    "csv" if cmd == "history" => Format::Csv,
                     other => {
                         return Err(format!("unknown format `{other}`: use text or json").into())
                     }
@@ -607,6 +624,25 @@ pub fn parse(args: Vec<OsString>) -> Result<Parsed, Error> {
             Long("png") => c.png = true,
             Long("margins") => c.margins = true,
             Long("plot") => c.plot = Some(parser.value()?.string()?),
+            Long("history") => c.history = Some(parser.value()?.string()?),
+            Long("band") => c.bands.push(parser.value()?.string()?),
+            Long("full-first") => {
+                c.full_first = Some(whole(&mut parser, "--full-first", "a whole number")?)
+            }
+            Long("suppress-within") => {
+                c.suppress_within = Some(seconds(&mut parser, "--suppress-within")?)
+            }
+            Long("explanation") => c.explanation = Some(parser.value()?.string()?),
+            Long("kind") => {
+                let v = parser.value()?.string()?;
+                if !matches!(v.as_str(), "expectable" | "unexpectable" | "none") {
+                    return Err(format!(
+                        "--kind takes expectable, unexpectable or none, not `{v}`"
+                    )
+                    .into());
+                }
+                c.kind = Some(v);
+            }
             Long("strict") => c.strict = true,
             Long("no-analysis") => c.no_analysis = true,
             Long("ros2") => c.ros2 = true,
@@ -635,6 +671,7 @@ pub fn parse(args: Vec<OsString>) -> Result<Parsed, Error> {
             {
                 c.rest.push(v.string()?)
             }
+            Value(v) if cmd == "history" && c.rest.len() < 3 => c.rest.push(v.string()?),
             other => return Err(other.unexpected().into()),
         }
     }
@@ -692,6 +729,7 @@ pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
         "render" => crate::pictures::render(&c),
         "explain" => crate::pictures::explain(&c),
         "report" => crate::pictures::report(&c),
+        "history" => crate::history::run(&c),
         "library" => crate::library::run(&c),
         "help" => {
             let text = match c.rest.first() {

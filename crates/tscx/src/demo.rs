@@ -291,20 +291,36 @@ fn replay(
     };
     let color = std::io::stdout().is_terminal();
     let mut stdout = std::io::stdout();
+    let mut history =
+        crate::history::open(c, model, file, spec_path, &crate::history::source_of(c))?;
     if c.headless {
         let mut monitor = new_monitor()?;
+        let mut drive = crate::history::recorder(&mut history, model, &layout)?;
         let mut events = Vec::new();
         for f in &rec.road {
             events.clear();
             monitor.step(f, &mut events);
+            if let Some(d) = drive.as_mut() {
+                d.step(Some(f), &mut events)?;
+            }
             for e in &events {
                 print_event(&mut stdout, e, color)?;
             }
         }
         events.clear();
         monitor.finish(&mut events);
+        if let Some(d) = drive.as_mut() {
+            d.step(None, &mut events)?;
+        }
         for e in &events {
             print_event(&mut stdout, e, color)?;
+        }
+        if let Some(d) = drive.take() {
+            d.finish()?;
+        }
+        drop(drive);
+        if let Some(h) = history {
+            h.close()?;
         }
         return Ok(EXIT_OK);
     }
@@ -322,6 +338,12 @@ fn replay(
         round += 1;
         let mut monitor = new_monitor()?;
         hub.reset(&json!({"round": round}).to_string());
+        // Each replay from the start is a drive of the history; one that starts from a
+        // seek is not (it would count the part before the seek twice).
+        let mut drive = match from {
+            0 => crate::history::recorder(&mut history, model, &layout)?,
+            _ => None,
+        };
         let mut events = Vec::new();
         let (mut start, mut i, mut base) = (Instant::now(), 0usize, t0);
         while i < rec.road.len() {
@@ -344,6 +366,9 @@ fn replay(
             }
             events.clear();
             monitor.step(f, &mut events);
+            if let Some(d) = drive.as_mut() {
+                d.step(Some(f), &mut events)?;
+            }
             for e in &events {
                 if i >= from {
                     print_event(&mut stdout, e, color)?;
@@ -358,13 +383,20 @@ fn replay(
             i += 1;
         }
         if i < rec.road.len() {
+            // A drive cut short by a seek keeps what it recorded, without `finished`.
             continue;
         }
         events.clear();
         monitor.finish(&mut events);
+        if let Some(d) = drive.as_mut() {
+            d.step(None, &mut events)?;
+        }
         for e in &events {
             print_event(&mut stdout, e, color)?;
             hub.event(&e.to_json().to_string());
+        }
+        if let Some(d) = drive.take() {
+            d.finish()?;
         }
         writeln!(stdout, "— end of the recording; it starts again in 5 s —")?;
         from = 0;
@@ -379,22 +411,27 @@ fn replay(
     }
 }
 
-/// One simulated frame into the monitor (and the report's recorder).
+/// One simulated frame into the monitor (and the report's recorder); whether it was a
+/// frame of the model.
 fn feed(
     monitor: &mut dyn Monitoring,
     sf: &mut SlotFrame,
     frame: &Frame,
     events: &mut Vec<Event>,
     rec: Option<&mut tscx_render::report::Recorder>,
-) {
+) -> bool {
     match sf.fill(monitor.layout(), frame) {
         Ok(()) => {
             monitor.step_frame(sf, events);
             if let Some(r) = rec {
                 r.record(sf);
             }
+            true
         }
-        Err(e) => monitor.bad_frame_at(Some(frame.t), "", &e.to_string(), events),
+        Err(e) => {
+            monitor.bad_frame_at(Some(frame.t), "", &e.to_string(), events);
+            false
+        }
     }
 }
 
@@ -445,8 +482,10 @@ pub fn run(c: &Common) -> Result<u8, Error> {
     };
     let color = std::io::stdout().is_terminal();
     let mut stdout = std::io::stdout();
+    let mut history =
+        crate::history::open(c, &model, &file, spec_path, &crate::history::source_of(c))?;
     if c.headless {
-        return headless(&model, &scenario, c, new_monitor()?, color);
+        return headless(&model, &scenario, c, new_monitor()?, color, history);
     }
     let (hub, url) = serve_page(c, spec_json(&model, &scenario))?;
     writeln!(
@@ -456,7 +495,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
     )?;
     stdout.flush()?;
     if c.ros2 {
-        return live(c, &model, &hub, new_monitor()?, color);
+        return live(c, &model, &hub, new_monitor()?, color, history);
     }
     let mut round = 0u64;
     loop {
@@ -465,6 +504,8 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         let mut predictor = crate::monitor::predictor(c, &model, &*monitor)?;
         let mut sim = Simulation::new(scenario.clone(), c.seed.map(|s| s + round - 1));
         hub.reset(&json!({"round": round}).to_string());
+        let layout = monitor.layout().clone();
+        let mut drive = crate::history::recorder(&mut history, &model, &layout)?;
         let start = Instant::now();
         let mut sf = SlotFrame::default();
         let mut events = Vec::new();
@@ -480,9 +521,12 @@ pub fn run(c: &Common) -> Result<u8, Error> {
                 std::thread::sleep(wait);
             }
             events.clear();
-            feed(&mut *monitor, &mut sf, &frame, &mut events, rec.as_mut());
+            let stepped = feed(&mut *monitor, &mut sf, &frame, &mut events, rec.as_mut());
             if let Some(p) = predictor.as_mut() {
                 p.step(monitor.reporting(), &sf, &mut events);
+            }
+            if let Some(d) = drive.as_mut() {
+                d.step(stepped.then_some(&sf), &mut events)?;
             }
             for e in &events {
                 print_event(&mut stdout, e, color)?;
@@ -495,10 +539,17 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         }
         events.clear();
         monitor.finish_stream(&mut events);
+        if let Some(d) = drive.as_mut() {
+            d.step(None, &mut events)?;
+        }
         for e in &events {
             print_event(&mut stdout, e, color)?;
             hub.event(&e.to_json().to_string());
         }
+        if let Some(d) = drive.take() {
+            d.finish()?;
+        }
+        drop(drive);
         if let (Some(r), Some(path)) = (&rec, &c.report) {
             all.extend(events.iter().cloned());
             let html = r.html(
@@ -523,12 +574,20 @@ fn live(
     hub: &Hub,
     mut monitor: Box<dyn Monitoring>,
     color: bool,
+    mut history: Option<crate::history::History>,
 ) -> Result<u8, Error> {
     let mut src = crate::monitor::open_input(c, model, monitor.layout())?;
     let mut stdout = std::io::stdout();
     hub.reset(&json!({"round": 1}).to_string());
+    let layout = monitor.layout().clone();
+    let mut drive = crate::history::recorder(&mut history, model, &layout)?;
     let (mut sf, mut events) = (SlotFrame::default(), Vec::new());
-    while crate::monitor::next_into(&mut src, &mut *monitor, &mut sf, &mut events)?.is_some() {
+    while let Some(stepped) =
+        crate::monitor::next_into(&mut src, &mut *monitor, &mut sf, &mut events)?
+    {
+        if let Some(d) = drive.as_mut() {
+            d.step(stepped.then_some(&sf), &mut events)?;
+        }
         for e in &events {
             print_event(&mut stdout, e, color)?;
             hub.event(&e.to_json().to_string());
@@ -540,11 +599,21 @@ fn live(
     }
     events.clear();
     monitor.finish_stream(&mut events);
+    if let Some(d) = drive.as_mut() {
+        d.step(None, &mut events)?;
+    }
     for e in &events {
         print_event(&mut stdout, e, color)?;
         hub.event(&e.to_json().to_string());
     }
     crate::monitor::publish(&src, &events)?;
+    if let Some(d) = drive.take() {
+        d.finish()?;
+    }
+    drop(drive);
+    if let Some(h) = history {
+        h.close()?;
+    }
     Ok(EXIT_OK)
 }
 
@@ -554,9 +623,12 @@ fn headless(
     c: &Common,
     mut monitor: Box<dyn Monitoring>,
     color: bool,
+    mut history: Option<crate::history::History>,
 ) -> Result<u8, Error> {
     let mut out = std::io::stdout();
     let mut sim = Simulation::new(scenario.clone(), c.seed);
+    let layout = monitor.layout().clone();
+    let mut drive = crate::history::recorder(&mut history, model, &layout)?;
     let mut sf = SlotFrame::default();
     let mut all = Vec::new();
     let mut events = Vec::new();
@@ -568,15 +640,28 @@ fn headless(
     let mut predictor = crate::monitor::predictor(c, model, &*monitor)?;
     while let Some(frame) = sim.next_frame() {
         events.clear();
-        feed(&mut *monitor, &mut sf, &frame, &mut events, rec.as_mut());
+        let stepped = feed(&mut *monitor, &mut sf, &frame, &mut events, rec.as_mut());
         if let Some(p) = predictor.as_mut() {
             p.step(monitor.reporting(), &sf, &mut events);
+        }
+        if let Some(d) = drive.as_mut() {
+            d.step(stepped.then_some(&sf), &mut events)?;
         }
         all.extend(events.iter().cloned());
     }
     events.clear();
     monitor.finish_stream(&mut events);
+    if let Some(d) = drive.as_mut() {
+        d.step(None, &mut events)?;
+    }
     all.extend(events);
+    if let Some(d) = drive.take() {
+        d.finish()?;
+    }
+    drop(drive);
+    if let Some(h) = history {
+        h.close()?;
+    }
     if let (Some(r), Some(path)) = (&rec, &c.report) {
         let html = r.html(
             model,

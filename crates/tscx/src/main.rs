@@ -50,6 +50,7 @@ mod args;
 mod cli;
 mod demo;
 mod formulas;
+mod history;
 mod library;
 mod live;
 mod monitor;

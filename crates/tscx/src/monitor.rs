@@ -161,7 +161,11 @@ pub fn run(c: &Common) -> Result<u8, Error> {
     };
     let em = error_model(c, &model)?;
     match any_monitor(c, &model, Some(&file), &em, options_for(&model, c)) {
-        Ok(m) => drive(c, &model, m),
+        Ok(m) => {
+            let history =
+                crate::history::open(c, &model, &file, path, &crate::history::source_of(c))?;
+            drive(c, &model, m, history)
+        }
         Err(e) => {
             eprintln!("{path}: error: {e}");
             Ok(EXIT_SPEC)
@@ -217,16 +221,22 @@ fn drive(
     c: &Common,
     model: &tscx_model::Model,
     mut monitor: Box<dyn Monitoring>,
+    mut history: Option<crate::history::History>,
 ) -> Result<u8, Error> {
     let mut src = open_input(c, model, monitor.layout())?;
     let mut sink = Sink::open(c)?;
     let mut predictor = predictor(c, model, &*monitor)?;
+    let layout = monitor.layout().clone();
+    let mut rec = crate::history::recorder(&mut history, model, &layout)?;
     let started = Instant::now();
     let mut frame = SlotFrame::default();
     let mut events = Vec::new();
     while let Some(stepped) = next_into(&mut src, &mut *monitor, &mut frame, &mut events)? {
         if let (true, Some(p)) = (stepped, predictor.as_mut()) {
             p.step(monitor.reporting(), &frame, &mut events);
+        }
+        if let Some(r) = rec.as_mut() {
+            r.step(stepped.then_some(&frame), &mut events)?;
         }
         if stepped && c.every_frame {
             let report = monitor.frame_line(frame.t);
@@ -239,10 +249,20 @@ fn drive(
     }
     events.clear();
     monitor.finish_stream(&mut events);
+    if let Some(r) = rec.as_mut() {
+        r.step(None, &mut events)?;
+    }
     for e in &events {
         sink.event(e)?;
     }
     publish(&src, &events)?;
+    if let Some(r) = rec.take() {
+        r.finish()?;
+    }
+    drop(rec);
+    if let Some(h) = history {
+        h.close()?;
+    }
     if c.stats {
         let wall = started.elapsed().as_secs_f64();
         if sink.is_text() {

@@ -154,8 +154,10 @@ pub fn write(path: &str, content: &str) -> Result<(), Error> {
 }
 
 pub fn report(c: &Common) -> Result<u8, Error> {
-    let Some(model) = model(c)? else {
-        return Ok(EXIT_SPEC);
+    let path = spec_path(c)?;
+    let (model, file) = match spec::load(path, &c.params, true)? {
+        Loaded::SpecErrors => return Ok(EXIT_SPEC),
+        Loaded::Model(m, f, _) => (m, f),
     };
     let out_path = c
         .out
@@ -175,6 +177,8 @@ pub fn report(c: &Common) -> Result<u8, Error> {
     let mut predictor = crate::monitor::predictor(c, &model, &*monitor)?;
     let layout = monitor.layout().clone();
     let mut rec = recorder(c, &layout)?;
+    let mut history = crate::history::open(c, &model, &file, path, &crate::history::source_of(c))?;
+    let mut drive = crate::history::recorder(&mut history, &model, &layout)?;
     let mut frame = tscx_monitor::SlotFrame::default();
     let mut events = Vec::new();
     let mut all = Vec::new();
@@ -186,6 +190,9 @@ pub fn report(c: &Common) -> Result<u8, Error> {
         if let (true, Some(p)) = (stepped, predictor.as_mut()) {
             p.step(monitor.reporting(), &frame, &mut events);
         }
+        if let Some(d) = drive.as_mut() {
+            d.step(stepped.then_some(&frame), &mut events)?;
+        }
         if stepped {
             rec.record(&frame);
             if let Some(road) = src.road() {
@@ -196,12 +203,23 @@ pub fn report(c: &Common) -> Result<u8, Error> {
     }
     events.clear();
     monitor.finish_stream(&mut events);
+    if let Some(d) = drive.as_mut() {
+        d.step(None, &mut events)?;
+    }
     all.extend(events);
+    if let Some(d) = drive.take() {
+        d.finish()?;
+    }
+    drop(drive);
     let title = format!("{} on {}", spec_path(c)?, c.input.as_deref().unwrap_or("?"));
     let plan = src.road().and_then(|r| plan_svg(r.network(), &path, &all));
     let mut html = rec.html(&model, title, &all, monitor.statistics(), plan);
     if let Some(p) = &predictor {
         let section = tscx_render::report::predictions_section(&p.scores);
+        html = tscx_render::report::with_section(&html, &section);
+    }
+    if let Some(h) = history {
+        let section = crate::history::report_section(h, &model)?;
         html = tscx_render::report::with_section(&html, &section);
     }
     write(out_path, &html)?;

@@ -92,6 +92,8 @@ fn later_occurrences_carry_their_recurrence_and_the_policy_chooses_their_form() 
         let r = e.recurrence.as_ref().expect("a recurrence");
         assert_eq!(r.before, 1);
         assert_eq!(r.last_drive, 1);
+        // Drives recorded faster than real time lie end to end on the occurrence clock.
+        assert!(r.ago >= 30.0, "{r:?}");
         assert_eq!(r.then, Some(OutcomeKind::Expectable), "{e:?}");
         assert!(r.then_manoeuvre.is_some());
         assert_eq!(

@@ -6,6 +6,7 @@ mod analysis;
 mod architecture;
 mod cli;
 mod demo;
+mod history;
 mod live;
 mod monitor;
 mod predict;
