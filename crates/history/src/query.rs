@@ -312,7 +312,11 @@ pub fn drives(store: &mut Store) -> Result<Table, Error> {
     ]);
     let mut st = store
         .conn()
-        .prepare("SELECT d.id, d.source, d.started, d.spec_name, d.spec_hash, d.frames, d.t_last - d.t_first, d.finished IS NOT NULL, (SELECT count(*) FROM shown s WHERE s.drive = d.id), (SELECT count(*) FROM outcome o WHERE o.drive = d.id AND o.kind = 'unexpectable'), (SELECT total(coalesce(u.end, d.t_last) - u.start) FROM uncovered u WHERE u.drive = d.id AND u.unknown = 0), d.params FROM drive d ORDER BY d.id")
+        .prepare("SELECT d.id, d.source, d.started, d.spec_name, d.spec_hash, d.frames, d.t_last - d.t_first, d.finished IS NOT NULL, coalesce(s.n, 0), coalesce(o.n, 0), coalesce(u.total, 0.0), d.params FROM drive d
+            LEFT JOIN (SELECT drive, count(*) AS n FROM shown GROUP BY drive) s ON s.drive = d.id
+            LEFT JOIN (SELECT drive, count(*) AS n FROM outcome WHERE kind = 'unexpectable' GROUP BY drive) o ON o.drive = d.id
+            LEFT JOIN (SELECT u.drive, total(coalesce(u.end, x.t_last) - u.start) AS total FROM uncovered u JOIN drive x ON x.id = u.drive WHERE u.unknown = 0 GROUP BY u.drive) u ON u.drive = d.id
+            ORDER BY d.id")
         .map_err(e)?;
     let mut rows = st.query([]).map_err(e)?;
     while let Some(r) = rows.next().map_err(e)? {

@@ -59,12 +59,10 @@ CREATE TABLE uncovered (
   start REAL NOT NULL,
   end REAL
 );
-CREATE INDEX shown_by_drive ON shown(drive);
-CREATE INDEX outcome_by_drive ON outcome(drive);
-CREATE INDEX uncovered_by_drive ON uncovered(drive);
 ";
 
-/// Version 2: the situation's key values and band at entry, the form it was presented
+/// Version 2: drive numbers reserved from a sequence (so that a drive's row can wait
+/// for the next commit with its number known), the situation's key values and band at entry, the form it was presented
 /// in, the occurrence clock (of drives and of what they showed), certain outcomes,
 /// unknown stretches, and the catalogue of each spec's explanations (so that a summary
 /// can name what never happened).
@@ -92,6 +90,8 @@ CREATE TABLE catalogue (
   PRIMARY KEY (spec_hash, explanation)
 );
 CREATE INDEX shown_by_band ON shown(explanation, band);
+CREATE TABLE drive_sequence (next INTEGER NOT NULL);
+INSERT INTO drive_sequence SELECT coalesce(max(id), 0) + 1 FROM drive;
 ";
 
 /// Bring the open file's schema to [`VERSION`]: create it in an empty file, migrate an

@@ -12,8 +12,9 @@ use tscx_monitor::{Event, Kind, OutcomeKind, Presentation, Recurrence};
 use crate::keys::{Bands, Keys};
 use crate::{schema, unix_now, Error};
 
-/// At most this much of a drive's events is kept in memory before it is committed.
-const FLUSH_EVERY: Duration = Duration::from_secs(1);
+/// Rows are committed this long after the last commit; with the clock read every 0.5 s
+/// of drive time, no event waits more than a second.
+const FLUSH_EVERY: Duration = Duration::from_millis(500);
 
 /// How a recurring explanation is presented: in full the first `full_first` times in a
 /// similar situation, then short; suppressed when it repeats within `suppress_within`
@@ -82,6 +83,24 @@ struct Last {
 /// A row not yet committed.
 #[derive(Debug)]
 enum Pending {
+    Drive {
+        id: i64,
+        source: String,
+        started: String,
+        spec_name: String,
+        spec_hash: String,
+        params: String,
+        options: String,
+        clock: f64,
+    },
+    Catalogue {
+        spec_hash: String,
+        explanation: String,
+        context: String,
+        description: Option<String>,
+        expectable: String,
+        unexpectable: String,
+    },
     Shown {
         local: u64,
         drive: i64,
@@ -137,13 +156,21 @@ pub struct Store {
     next_local: u64,
     /// Row ids of this process's rows that later rows refer to.
     rowids: HashMap<u64, i64>,
-    /// By (spec name, explanation, band): loaded from the file when first asked, then
+    /// By `spec \0 explanation \0 band`: loaded from the file when first asked, then
     /// kept up to date with this process's own occurrences.
-    occurrences: HashMap<(String, String, String), Occurrences>,
+    occurrences: HashMap<String, Occurrences>,
+    /// The key being looked up, reused.
+    key: String,
     /// Spec hashes whose catalogue this process has written.
     catalogued: std::collections::HashSet<String>,
     /// Where the occurrence clock stands after this process's last drive.
     clock_end: f64,
+    /// Drive numbers reserved and not yet used: `ids.0..ids.1`.
+    ids: (i64, i64),
+    /// How many the next reservation takes.
+    block: i64,
+    /// The last spec's text and its hash.
+    spec_hash: Option<(String, String)>,
 }
 
 fn configure(conn: &Connection, path: &str) -> Result<(), Error> {
@@ -202,8 +229,12 @@ impl Store {
             next_local: 0,
             rowids: HashMap::new(),
             occurrences: HashMap::new(),
+            key: String::new(),
             catalogued: Default::default(),
             clock_end: f64::NEG_INFINITY,
+            ids: (0, 0),
+            block: 1,
+            spec_hash: None,
         })
     }
 
@@ -232,6 +263,23 @@ impl Store {
             return Ok(());
         }
         let pending = std::mem::take(&mut self.pending);
+        // A leave or an end whose row is in the same batch goes into that row's insert
+        // instead of an update of its own.
+        let mut ends: HashMap<u64, f64> = HashMap::new();
+        let mut fresh: std::collections::HashSet<u64> = std::collections::HashSet::new();
+        for p in &pending {
+            match p {
+                Pending::Shown { local, .. } | Pending::Uncovered { local, .. } => {
+                    fresh.insert(*local);
+                }
+                Pending::Left { local, t: end } | Pending::Covered { local, end }
+                    if fresh.contains(local) =>
+                {
+                    ends.insert(*local, *end);
+                }
+                _ => {}
+            }
+        }
         let path = self.path.clone();
         let e = |e| Error::sqlite(&path, e);
         let tx = self
@@ -240,6 +288,32 @@ impl Store {
             .map_err(e)?;
         for p in &pending {
             match p {
+                Pending::Drive {
+                    id,
+                    source,
+                    started,
+                    spec_name,
+                    spec_hash,
+                    params,
+                    options,
+                    clock,
+                } => {
+                    tx.prepare_cached("INSERT INTO drive (id, source, started, spec_name, spec_hash, params, options, clock) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)")
+                        .and_then(|mut s| s.execute(params![id, source, started, spec_name, spec_hash, params, options, clock]))
+                        .map_err(e)?;
+                }
+                Pending::Catalogue {
+                    spec_hash,
+                    explanation,
+                    context,
+                    description,
+                    expectable,
+                    unexpectable,
+                } => {
+                    tx.prepare_cached("INSERT OR REPLACE INTO catalogue (spec_hash, explanation, context, description, expectable, unexpectable) VALUES (?1, ?2, ?3, ?4, ?5, ?6)")
+                        .and_then(|mut s| s.execute(params![spec_hash, explanation, context, description, expectable, unexpectable]))
+                        .map_err(e)?;
+                }
                 Pending::Shown {
                     local,
                     drive,
@@ -252,11 +326,13 @@ impl Store {
                     presentation,
                     at,
                 } => {
-                    tx.prepare_cached("INSERT INTO shown (drive, explanation, context, entered, binding, key_values, band, presentation, at) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)")
-                        .and_then(|mut s| s.execute(params![drive, explanation, context, entered, binding, key_values, band, presentation.name(), at]))
+                    let left = ends.get(local);
+                    tx.prepare_cached("INSERT INTO shown (drive, explanation, context, entered, binding, key_values, band, presentation, at, left) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)")
+                        .and_then(|mut s| s.execute(params![drive, explanation, context, entered, binding, key_values, band, presentation.name(), at, left]))
                         .map_err(e)?;
                     self.rowids.insert(*local, tx.last_insert_rowid());
                 }
+                Pending::Left { local, .. } if ends.contains_key(local) => {}
                 Pending::Left { local, t } => {
                     if let Some(id) = self.rowids.get(local) {
                         tx.prepare_cached("UPDATE shown SET left = ?1 WHERE id = ?2")
@@ -286,13 +362,17 @@ impl Store {
                     start,
                     unknown,
                 } => {
+                    let end = ends.get(local);
                     tx.prepare_cached(
-                        "INSERT INTO uncovered (drive, start, unknown) VALUES (?1, ?2, ?3)",
+                        "INSERT INTO uncovered (drive, start, unknown, end) VALUES (?1, ?2, ?3, ?4)",
                     )
-                    .and_then(|mut s| s.execute(params![drive, start, unknown]))
+                    .and_then(|mut s| s.execute(params![drive, start, unknown, end]))
                     .map_err(e)?;
-                    self.rowids.insert(*local, tx.last_insert_rowid());
+                    if end.is_none() {
+                        self.rowids.insert(*local, tx.last_insert_rowid());
+                    }
                 }
+                Pending::Covered { local, .. } if ends.contains_key(local) => {}
                 Pending::Covered { local, end } => {
                     if let Some(id) = self.rowids.remove(local) {
                         tx.prepare_cached("UPDATE uncovered SET end = ?1 WHERE id = ?2")
@@ -316,6 +396,34 @@ impl Store {
         tx.commit().map_err(e)
     }
 
+    /// The next drive number: taken from a block reserved in the file's sequence, so that
+    /// two processes never number a drive alike and a drive costs no transaction of its
+    /// own. Blocks grow from 1 to 64, so that a process that records one drive leaves
+    /// no gap.
+    fn drive_id(&mut self) -> Result<i64, Error> {
+        if self.ids.0 >= self.ids.1 {
+            let n = self.block;
+            self.block = (self.block * 2).min(64);
+            let path = self.path.clone();
+            let e = |e| Error::sqlite(&path, e);
+            let tx = self
+                .conn
+                .transaction_with_behavior(rusqlite::TransactionBehavior::Immediate)
+                .map_err(e)?;
+            let end: i64 = tx
+                .query_row(
+                    "UPDATE drive_sequence SET next = max(next, (SELECT coalesce(max(id), 0) + 1 FROM drive)) + ?1 RETURNING next",
+                    params![n],
+                    |r| r.get(0),
+                )
+                .map_err(e)?;
+            tx.commit().map_err(e)?;
+            self.ids = (end - n, end);
+        }
+        self.ids.0 += 1;
+        Ok(self.ids.0 - 1)
+    }
+
     /// The occurrences of an explanation in a band, loaded when first asked.
     fn occurrences(
         &mut self,
@@ -323,8 +431,14 @@ impl Store {
         explanation: &str,
         band: &str,
     ) -> Result<&mut Occurrences, Error> {
-        let key = (spec.to_string(), explanation.to_string(), band.to_string());
-        if !self.occurrences.contains_key(&key) {
+        self.key.clear();
+        for (i, part) in [spec, explanation, band].into_iter().enumerate() {
+            if i > 0 {
+                self.key.push('\0');
+            }
+            self.key.push_str(part);
+        }
+        if !self.occurrences.contains_key(self.key.as_str()) {
             let path = self.path.clone();
             let e = |e| Error::sqlite(&path, e);
             let count: i64 = self
@@ -354,7 +468,7 @@ impl Store {
                 })
                 .map_err(e)?;
             self.occurrences.insert(
-                key.clone(),
+                self.key.clone(),
                 Occurrences {
                     count: count.max(0) as u64,
                     last,
@@ -362,7 +476,7 @@ impl Store {
             );
         }
         self.occurrences
-            .get_mut(&key)
+            .get_mut(self.key.as_str())
             .ok_or_else(|| Error::Unknown {
                 message: "the occurrence cache lost an entry".into(),
             })
@@ -444,7 +558,15 @@ impl<'s> Recorder<'s> {
             store.clock_end = last_end.unwrap_or(f64::NEG_INFINITY);
         }
         let started = now.max(store.clock_end);
-        let hash = spec_hash(&info.spec_text);
+        // A fleet's drives share their spec: its hash is computed once.
+        let hash = match &store.spec_hash {
+            Some((text, hash)) if *text == info.spec_text => hash.clone(),
+            _ => {
+                let hash = spec_hash(&info.spec_text);
+                store.spec_hash = Some((info.spec_text.clone(), hash.clone()));
+                hash
+            }
+        };
         let params: serde_json::Map<String, serde_json::Value> = (model.params.iter())
             .map(|p| (p.name.clone(), json!(p.value)))
             .collect();
@@ -455,33 +577,32 @@ impl<'s> Recorder<'s> {
                 .collect::<Vec<_>>())
             .to_string()
         };
-        let path = store.path.clone();
-        let e = |e| Error::sqlite(&path, e);
-        let tx = store
-            .conn
-            .transaction_with_behavior(rusqlite::TransactionBehavior::Immediate)
-            .map_err(e)?;
-        tx.prepare_cached("INSERT INTO drive (source, started, spec_name, spec_hash, params, options, clock) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)")
-            .and_then(|mut s| s.execute(params![info.source, crate::rfc3339(now), info.spec_name, hash, serde_json::Value::Object(params).to_string(), info.options.to_string(), started]))
-            .map_err(e)?;
-        let drive = tx.last_insert_rowid();
-        let catalogue = if store.catalogued.contains(&hash) {
-            &[][..]
-        } else {
-            &model.explanations[..]
-        };
-        for x in catalogue {
-            let situation = &model.situations[x.context.0];
-            let description = x
-                .description
-                .clone()
-                .or_else(|| situation.description.clone());
-            tx.prepare_cached("INSERT OR REPLACE INTO catalogue (spec_hash, explanation, context, description, expectable, unexpectable) VALUES (?1, ?2, ?3, ?4, ?5, ?6)")
-                .and_then(|mut s| s.execute(params![hash, x.name, situation.name, description, names(&x.expectable), names(&x.unexpectable)]))
-                .map_err(e)?;
+        let drive = store.drive_id()?;
+        store.pending.push(Pending::Drive {
+            id: drive,
+            source: info.source.clone(),
+            started: crate::rfc3339(now),
+            spec_name: info.spec_name.clone(),
+            spec_hash: hash.clone(),
+            params: serde_json::Value::Object(params).to_string(),
+            options: info.options.to_string(),
+            clock: started,
+        });
+        if !store.catalogued.contains(&hash) {
+            for x in &model.explanations {
+                let situation = &model.situations[x.context.0];
+                store.pending.push(Pending::Catalogue {
+                    spec_hash: hash.clone(),
+                    explanation: x.name.clone(),
+                    context: situation.name.clone(),
+                    description: (x.description.clone())
+                        .or_else(|| situation.description.clone()),
+                    expectable: names(&x.expectable),
+                    unexpectable: names(&x.unexpectable),
+                });
+            }
+            store.catalogued.insert(hash);
         }
-        tx.commit().map_err(e)?;
-        store.catalogued.insert(hash);
         let keys = Keys::new(model, layout);
         Ok(Recorder {
             store,
@@ -530,12 +651,11 @@ impl<'s> Recorder<'s> {
             self.event(frame, e)?;
         }
         if !self.store.pending.is_empty() {
-            // The wall clock is read every 64 frames or 50 ms of drive time: cheap on a
-            // file read at millions of frames a second, and at least once a second at
-            // 20 Hz.
+            // The wall clock is read every 64 frames or 0.5 s of drive time: rarely on
+            // a file read at millions of frames a second, twice a second live.
             self.since_check += 1;
             let t = self.t_last.unwrap_or(0.0);
-            if self.since_check >= 64 || t - self.last_check_t >= 0.05 {
+            if self.since_check >= 64 || t - self.last_check_t >= 0.5 {
                 self.since_check = 0;
                 self.last_check_t = t;
                 if self.store.last_flush.elapsed() >= FLUSH_EVERY {
@@ -581,10 +701,9 @@ impl<'s> Recorder<'s> {
                 };
                 let at = self.at(t);
                 let drive = self.drive;
-                let spec = self.spec_name.clone();
                 let policy = self.policy;
                 let local = self.store.local();
-                let occ = self.store.occurrences(&spec, &name, &band)?;
+                let occ = self.store.occurrences(&self.spec_name, &name, &band)?;
                 let before = occ.count;
                 let recurrence = occ.last.as_ref().map(|l| Recurrence {
                     before,
@@ -654,8 +773,7 @@ impl<'s> Recorder<'s> {
                 let opened = pos.map(|i| self.open.remove(i));
                 let kind = e.outcome.unwrap_or(OutcomeKind::None);
                 if let Some(o) = &opened {
-                    let spec = self.spec_name.clone();
-                    let occ = self.store.occurrences(&spec, &name, &o.band)?;
+                    let occ = self.store.occurrences(&self.spec_name, &name, &o.band)?;
                     if let Some(l) = occ.last.as_mut().filter(|l| l.local == Some(o.local)) {
                         l.then = Some((kind, e.manoeuvre.clone()));
                     }

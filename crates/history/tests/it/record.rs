@@ -309,6 +309,8 @@ proptest! {
         let opened = streams.iter().flatten().filter(|e| e.kind == Kind::Uncovered).count();
         prop_assert_eq!(events.rows.iter().filter(|r| r[2] == "uncovered").count(), opened);
         prop_assert_eq!(events.rows.iter().filter(|r| r[2] == "covered").count(), opened);
+        let left = streams.iter().flatten().filter(|e| e.kind == Kind::Leave).count();
+        prop_assert_eq!(events.rows.iter().filter(|r| r[2] == "leave").count(), left);
         drop(store);
         let _ = std::fs::remove_file(&path);
     }
