@@ -12,9 +12,10 @@
 //!   summary with a sentence generated per explanation.
 //! - [`schema`] is the versioned schema; `docs/history.md` documents it.
 //!
-//! Writes go in transactions of at most a second's events (WAL, `synchronous=NORMAL`):
-//! a process killed mid-drive loses at most its last second, and two processes may
-//! write the same file.
+//! A writer thread commits the rows every half second on a connection of its own (WAL,
+//! `synchronous=NORMAL`): SQLite's work stays off the monitor's thread, a process
+//! killed mid-drive loses at most its last half second, and two processes may write
+//! the same file.
 
 mod store;
 

@@ -1,7 +1,8 @@
 //! Opening a history, recording a drive into it, and the presentation policy.
 
 use std::collections::HashMap;
-use std::time::{Duration, Instant};
+use std::sync::mpsc;
+use std::time::Duration;
 
 use rusqlite::{params, Connection, OpenFlags};
 use serde_json::json;
@@ -12,8 +13,7 @@ use tscx_monitor::{Event, Kind, OutcomeKind, Presentation, Recurrence};
 use crate::keys::{Bands, Keys};
 use crate::{schema, unix_now, Error};
 
-/// Rows are committed this long after the last commit; with the clock read every 0.5 s
-/// of drive time, no event waits more than a second.
+/// The writer commits at least this often; rows reach it in the step that made them.
 const FLUSH_EVERY: Duration = Duration::from_millis(500);
 
 /// How a recurring explanation is presented: in full the first `full_first` times in a
@@ -152,10 +152,8 @@ pub struct Store {
     conn: Connection,
     path: String,
     pending: Vec<Pending>,
-    last_flush: Instant,
+    writer: Option<Writer>,
     next_local: u64,
-    /// Row ids of this process's rows that later rows refer to.
-    rowids: HashMap<u64, i64>,
     /// By `spec \0 explanation \0 band`: loaded from the file when first asked, then
     /// kept up to date with this process's own occurrences.
     occurrences: HashMap<String, Occurrences>,
@@ -225,9 +223,8 @@ impl Store {
             conn,
             path: path.to_string(),
             pending: Vec::new(),
-            last_flush: Instant::now(),
+            writer: Some(Writer::start(path)?),
             next_local: 0,
-            rowids: HashMap::new(),
             occurrences: HashMap::new(),
             key: String::new(),
             catalogued: Default::default(),
@@ -256,154 +253,47 @@ impl Store {
         self.next_local
     }
 
-    /// Commit every pending row in one transaction.
-    pub fn flush(&mut self) -> Result<(), Error> {
-        self.last_flush = Instant::now();
+    /// Hand the pending rows to the writer, which commits them within half a second.
+    fn hand_over(&mut self) {
         if self.pending.is_empty() {
+            return;
+        }
+        if let Some(w) = &self.writer {
+            if let Ok(mut g) = w.shared.0.lock() {
+                g.rows.append(&mut self.pending);
+            }
+        }
+    }
+
+    /// Commit every pending row now, and report what went wrong with any commit since
+    /// the last flush.
+    pub fn flush(&mut self) -> Result<(), Error> {
+        self.hand_over();
+        let gone = Error::Sqlite {
+            path: self.path.clone(),
+            message: "the history's writer stopped".into(),
+            damaged: false,
+        };
+        let Some(w) = &self.writer else {
             return Ok(());
+        };
+        let (reply, answer) = mpsc::channel();
+        match w.shared.0.lock() {
+            Ok(mut g) => g.waiting.push(reply),
+            Err(_) => return Err(gone),
         }
-        let pending = std::mem::take(&mut self.pending);
-        // A leave or an end whose row is in the same batch goes into that row's insert
-        // instead of an update of its own.
-        let mut ends: HashMap<u64, f64> = HashMap::new();
-        let mut fresh: std::collections::HashSet<u64> = std::collections::HashSet::new();
-        for p in &pending {
-            match p {
-                Pending::Shown { local, .. } | Pending::Uncovered { local, .. } => {
-                    fresh.insert(*local);
-                }
-                Pending::Left { local, t: end } | Pending::Covered { local, end }
-                    if fresh.contains(local) =>
-                {
-                    ends.insert(*local, *end);
-                }
-                _ => {}
-            }
-        }
-        let path = self.path.clone();
-        let e = |e| Error::sqlite(&path, e);
-        let tx = self
-            .conn
-            .transaction_with_behavior(rusqlite::TransactionBehavior::Immediate)
-            .map_err(e)?;
-        for p in &pending {
-            match p {
-                Pending::Drive {
-                    id,
-                    source,
-                    started,
-                    spec_name,
-                    spec_hash,
-                    params,
-                    options,
-                    clock,
-                } => {
-                    tx.prepare_cached("INSERT INTO drive (id, source, started, spec_name, spec_hash, params, options, clock) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)")
-                        .and_then(|mut s| s.execute(params![id, source, started, spec_name, spec_hash, params, options, clock]))
-                        .map_err(e)?;
-                }
-                Pending::Catalogue {
-                    spec_hash,
-                    explanation,
-                    context,
-                    description,
-                    expectable,
-                    unexpectable,
-                } => {
-                    tx.prepare_cached("INSERT OR REPLACE INTO catalogue (spec_hash, explanation, context, description, expectable, unexpectable) VALUES (?1, ?2, ?3, ?4, ?5, ?6)")
-                        .and_then(|mut s| s.execute(params![spec_hash, explanation, context, description, expectable, unexpectable]))
-                        .map_err(e)?;
-                }
-                Pending::Shown {
-                    local,
-                    drive,
-                    explanation,
-                    context,
-                    entered,
-                    binding,
-                    key_values,
-                    band,
-                    presentation,
-                    at,
-                } => {
-                    let left = ends.get(local);
-                    tx.prepare_cached("INSERT INTO shown (drive, explanation, context, entered, binding, key_values, band, presentation, at, left) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)")
-                        .and_then(|mut s| s.execute(params![drive, explanation, context, entered, binding, key_values, band, presentation.name(), at, left]))
-                        .map_err(e)?;
-                    self.rowids.insert(*local, tx.last_insert_rowid());
-                }
-                Pending::Left { local, .. } if ends.contains_key(local) => {}
-                Pending::Left { local, t } => {
-                    if let Some(id) = self.rowids.get(local) {
-                        tx.prepare_cached("UPDATE shown SET left = ?1 WHERE id = ?2")
-                            .and_then(|mut s| s.execute(params![t, id]))
-                            .map_err(e)?;
-                    }
-                }
-                Pending::Outcome {
-                    drive,
-                    shown,
-                    explanation,
-                    t,
-                    manoeuvre,
-                    kind,
-                    lead_time,
-                    onset,
-                    certain,
-                } => {
-                    let shown = shown.and_then(|l| self.rowids.get(&l).copied());
-                    tx.prepare_cached("INSERT INTO outcome (drive, shown, explanation, t, manoeuvre, kind, lead_time, onset, certain) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)")
-                        .and_then(|mut s| s.execute(params![drive, shown, explanation, t, manoeuvre, kind.name(), lead_time, onset, certain]))
-                        .map_err(e)?;
-                }
-                Pending::Uncovered {
-                    local,
-                    drive,
-                    start,
-                    unknown,
-                } => {
-                    let end = ends.get(local);
-                    tx.prepare_cached(
-                        "INSERT INTO uncovered (drive, start, unknown, end) VALUES (?1, ?2, ?3, ?4)",
-                    )
-                    .and_then(|mut s| s.execute(params![drive, start, unknown, end]))
-                    .map_err(e)?;
-                    if end.is_none() {
-                        self.rowids.insert(*local, tx.last_insert_rowid());
-                    }
-                }
-                Pending::Covered { local, .. } if ends.contains_key(local) => {}
-                Pending::Covered { local, end } => {
-                    if let Some(id) = self.rowids.remove(local) {
-                        tx.prepare_cached("UPDATE uncovered SET end = ?1 WHERE id = ?2")
-                            .and_then(|mut s| s.execute(params![end, id]))
-                            .map_err(e)?;
-                    }
-                }
-                Pending::Progress {
-                    drive,
-                    frames,
-                    t_first,
-                    t_last,
-                    finished,
-                } => {
-                    tx.prepare_cached("UPDATE drive SET frames = ?1, t_first = ?2, t_last = ?3, finished = ?4 WHERE id = ?5")
-                        .and_then(|mut s| s.execute(params![*frames as i64, t_first, t_last, finished, drive]))
-                        .map_err(e)?;
-                }
-            }
-        }
-        tx.commit().map_err(e)
+        w.shared.1.notify_one();
+        answer.recv().map_err(|_| gone)?
     }
 
     /// The next drive number: taken from a block reserved in the file's sequence, so that
     /// two processes never number a drive alike and a drive costs no transaction of its
-    /// own. Blocks grow from 1 to 64, so that a process that records one drive leaves
+    /// own. Blocks grow from 1 to 1,024, so that a process that records one drive leaves
     /// no gap.
     fn drive_id(&mut self) -> Result<i64, Error> {
         if self.ids.0 >= self.ids.1 {
             let n = self.block;
-            self.block = (self.block * 2).min(64);
+            self.block = (self.block * 2).min(1024);
             let path = self.path.clone();
             let e = |e| Error::sqlite(&path, e);
             let tx = self
@@ -483,6 +373,225 @@ impl Store {
     }
 }
 
+/// What the monitor's thread leaves for the writer.
+#[derive(Default)]
+struct Shared {
+    rows: Vec<Pending>,
+    /// Flushes waiting for their commit.
+    waiting: Vec<mpsc::Sender<Result<(), Error>>>,
+    stop: bool,
+}
+
+/// The thread that commits rows on a connection of its own, so that SQLite's work stays
+/// off the monitor's thread. The monitor appends rows under a lock and never wakes it:
+/// the writer wakes every half second, or at once for a flush.
+struct Writer {
+    shared: std::sync::Arc<(std::sync::Mutex<Shared>, std::sync::Condvar)>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Writer {
+    fn start(path: &str) -> Result<Writer, Error> {
+        let flags = OpenFlags::SQLITE_OPEN_READ_WRITE | OpenFlags::SQLITE_OPEN_NO_MUTEX;
+        let mut conn =
+            Connection::open_with_flags(path, flags).map_err(|e| Error::sqlite(path, e))?;
+        configure(&conn, path)?;
+        let shared: std::sync::Arc<(std::sync::Mutex<Shared>, std::sync::Condvar)> =
+            Default::default();
+        let theirs = shared.clone();
+        let file = path.to_string();
+        let thread = std::thread::Builder::new()
+            .name("tscx-history".into())
+            .spawn(move || {
+                let mut rowids: HashMap<u64, i64> = HashMap::new();
+                let mut failed: Option<Error> = None;
+                let (lock, wake) = &*theirs;
+                loop {
+                    let (rows, waiting, stop) = {
+                        let Ok(mut g) = lock.lock() else { return };
+                        if g.waiting.is_empty() && !g.stop {
+                            g = match wake.wait_timeout(g, FLUSH_EVERY) {
+                                Ok((g, _)) => g,
+                                Err(_) => return,
+                            };
+                        }
+                        (
+                            std::mem::take(&mut g.rows),
+                            std::mem::take(&mut g.waiting),
+                            g.stop,
+                        )
+                    };
+                    if !rows.is_empty() {
+                        if let Err(e) = commit(&mut conn, &file, &mut rowids, rows) {
+                            failed.get_or_insert(e);
+                        }
+                    }
+                    // What went wrong since the last flush goes to this one.
+                    for w in waiting {
+                        let _ = w.send(failed.take().map_or(Ok(()), Err));
+                    }
+                    if stop {
+                        return;
+                    }
+                }
+            })
+            .map_err(|e| Error::Sqlite {
+                path: path.to_string(),
+                message: format!("cannot start the history's writer: {e}"),
+                damaged: false,
+            })?;
+        Ok(Writer {
+            shared,
+            thread: Some(thread),
+        })
+    }
+}
+
+/// Commit rows in one transaction: `rowids` maps this process's row numbers to the
+/// file's, for the rows that later rows update or refer to.
+fn commit(
+    conn: &mut Connection,
+    path: &str,
+    rowids: &mut HashMap<u64, i64>,
+    pending: Vec<Pending>,
+) -> Result<(), Error> {
+    // A leave or an end whose row is in the same batch goes into that row's insert
+    // instead of an update of its own.
+    let mut ends: HashMap<u64, f64> = HashMap::new();
+    let mut fresh: std::collections::HashSet<u64> = std::collections::HashSet::new();
+    let mut last_progress: HashMap<i64, usize> = HashMap::new();
+    for (i, p) in pending.iter().enumerate() {
+        match p {
+            Pending::Progress { drive, .. } => {
+                last_progress.insert(*drive, i);
+            }
+            Pending::Shown { local, .. } | Pending::Uncovered { local, .. } => {
+                fresh.insert(*local);
+            }
+            Pending::Left { local, t: end } | Pending::Covered { local, end }
+                if fresh.contains(local) =>
+            {
+                ends.insert(*local, *end);
+            }
+            _ => {}
+        }
+    }
+    let e = |e| Error::sqlite(path, e);
+    let tx = conn
+        .transaction_with_behavior(rusqlite::TransactionBehavior::Immediate)
+        .map_err(e)?;
+    for (i, p) in pending.iter().enumerate() {
+        match p {
+            // Only a drive's last progress in the batch is written.
+            Pending::Progress { drive, .. } if last_progress.get(drive) != Some(&i) => {}
+            Pending::Drive {
+                id,
+                source,
+                started,
+                spec_name,
+                spec_hash,
+                params,
+                options,
+                clock,
+            } => {
+                tx.prepare_cached("INSERT INTO drive (id, source, started, spec_name, spec_hash, params, options, clock) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)")
+                        .and_then(|mut s| s.execute(params![id, source, started, spec_name, spec_hash, params, options, clock]))
+                        .map_err(e)?;
+            }
+            Pending::Catalogue {
+                spec_hash,
+                explanation,
+                context,
+                description,
+                expectable,
+                unexpectable,
+            } => {
+                tx.prepare_cached("INSERT OR REPLACE INTO catalogue (spec_hash, explanation, context, description, expectable, unexpectable) VALUES (?1, ?2, ?3, ?4, ?5, ?6)")
+                        .and_then(|mut s| s.execute(params![spec_hash, explanation, context, description, expectable, unexpectable]))
+                        .map_err(e)?;
+            }
+            Pending::Shown {
+                local,
+                drive,
+                explanation,
+                context,
+                entered,
+                binding,
+                key_values,
+                band,
+                presentation,
+                at,
+            } => {
+                let left = ends.get(local);
+                tx.prepare_cached("INSERT INTO shown (drive, explanation, context, entered, binding, key_values, band, presentation, at, left) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)")
+                        .and_then(|mut s| s.execute(params![drive, explanation, context, entered, binding, key_values, band, presentation.name(), at, left]))
+                        .map_err(e)?;
+                rowids.insert(*local, tx.last_insert_rowid());
+            }
+            Pending::Left { local, .. } if ends.contains_key(local) => {}
+            Pending::Left { local, t } => {
+                if let Some(id) = rowids.get(local) {
+                    tx.prepare_cached("UPDATE shown SET left = ?1 WHERE id = ?2")
+                        .and_then(|mut s| s.execute(params![t, id]))
+                        .map_err(e)?;
+                }
+            }
+            Pending::Outcome {
+                drive,
+                shown,
+                explanation,
+                t,
+                manoeuvre,
+                kind,
+                lead_time,
+                onset,
+                certain,
+            } => {
+                let shown = shown.and_then(|l| rowids.get(&l).copied());
+                tx.prepare_cached("INSERT INTO outcome (drive, shown, explanation, t, manoeuvre, kind, lead_time, onset, certain) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)")
+                        .and_then(|mut s| s.execute(params![drive, shown, explanation, t, manoeuvre, kind.name(), lead_time, onset, certain]))
+                        .map_err(e)?;
+            }
+            Pending::Uncovered {
+                local,
+                drive,
+                start,
+                unknown,
+            } => {
+                let end = ends.get(local);
+                tx.prepare_cached(
+                    "INSERT INTO uncovered (drive, start, unknown, end) VALUES (?1, ?2, ?3, ?4)",
+                )
+                .and_then(|mut s| s.execute(params![drive, start, unknown, end]))
+                .map_err(e)?;
+                if end.is_none() {
+                    rowids.insert(*local, tx.last_insert_rowid());
+                }
+            }
+            Pending::Covered { local, .. } if ends.contains_key(local) => {}
+            Pending::Covered { local, end } => {
+                if let Some(id) = rowids.remove(local) {
+                    tx.prepare_cached("UPDATE uncovered SET end = ?1 WHERE id = ?2")
+                        .and_then(|mut s| s.execute(params![end, id]))
+                        .map_err(e)?;
+                }
+            }
+            Pending::Progress {
+                drive,
+                frames,
+                t_first,
+                t_last,
+                finished,
+            } => {
+                tx.prepare_cached("UPDATE drive SET frames = ?1, t_first = ?2, t_last = ?3, finished = ?4 WHERE id = ?5")
+                        .and_then(|mut s| s.execute(params![*frames as i64, t_first, t_last, finished, drive]))
+                        .map_err(e)?;
+            }
+        }
+    }
+    tx.commit().map_err(e)
+}
+
 pub(crate) fn outcome_kind(s: &str) -> Option<OutcomeKind> {
     match s {
         "expectable" => Some(OutcomeKind::Expectable),
@@ -518,7 +627,6 @@ pub struct Recorder<'s> {
     t_first: Option<f64>,
     t_last: Option<f64>,
     since_check: u32,
-    last_check_t: f64,
     finished: bool,
 }
 
@@ -595,8 +703,7 @@ impl<'s> Recorder<'s> {
                     spec_hash: hash.clone(),
                     explanation: x.name.clone(),
                     context: situation.name.clone(),
-                    description: (x.description.clone())
-                        .or_else(|| situation.description.clone()),
+                    description: (x.description.clone()).or_else(|| situation.description.clone()),
                     expectable: names(&x.expectable),
                     unexpectable: names(&x.unexpectable),
                 });
@@ -621,7 +728,6 @@ impl<'s> Recorder<'s> {
             t_first: None,
             t_last: None,
             since_check: 0,
-            last_check_t: f64::NEG_INFINITY,
             finished: false,
         })
     }
@@ -650,19 +756,13 @@ impl<'s> Recorder<'s> {
         for e in events.iter_mut() {
             self.event(frame, e)?;
         }
-        if !self.store.pending.is_empty() {
-            // The wall clock is read every 64 frames or 0.5 s of drive time: rarely on
-            // a file read at millions of frames a second, twice a second live.
-            self.since_check += 1;
-            let t = self.t_last.unwrap_or(0.0);
-            if self.since_check >= 64 || t - self.last_check_t >= 0.5 {
-                self.since_check = 0;
-                self.last_check_t = t;
-                if self.store.last_flush.elapsed() >= FLUSH_EVERY {
-                    self.progress(None);
-                    self.store.flush()?;
-                }
-            }
+        // A step's rows go to the writer at once (appended under a lock it does not
+        // wait for); the drive's progress with them, and otherwise every 64 frames.
+        self.since_check += 1;
+        if !self.store.pending.is_empty() || self.since_check >= 64 {
+            self.since_check = 0;
+            self.progress(None);
+            self.store.hand_over();
         }
         Ok(())
     }
@@ -821,9 +921,7 @@ impl<'s> Recorder<'s> {
             self.close_uncovered(t);
         }
         self.progress(Some(crate::rfc3339(unix_now())));
-        if self.store.last_flush.elapsed() >= FLUSH_EVERY {
-            self.store.flush()?;
-        }
+        self.store.hand_over();
         Ok(self.drive)
     }
 }
@@ -850,6 +948,15 @@ impl Drop for Store {
     /// to ([`Store::close`] reports it).
     fn drop(&mut self) {
         let _ = self.flush();
+        if let Some(mut w) = self.writer.take() {
+            if let Ok(mut g) = w.shared.0.lock() {
+                g.stop = true;
+            }
+            w.shared.1.notify_one();
+            if let Some(t) = w.thread.take() {
+                let _ = t.join();
+            }
+        }
     }
 }
 

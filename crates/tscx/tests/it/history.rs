@@ -184,8 +184,9 @@ fn a_drive_killed_mid_way_keeps_all_but_its_last_second() {
     let drives: Vec<Value> = serde_json::from_str(&drives).expect("JSON");
     assert_eq!(drives.len(), 1);
     assert_eq!(drives[0]["finished"], false, "{drives:?}");
+    // The frame count goes to the writer with each step's events, or every 64 frames.
     assert!(
-        drives[0]["frames"].as_i64().is_some_and(|n| n >= 340),
+        drives[0]["frames"].as_i64().is_some_and(|n| n >= 300),
         "{drives:?}"
     );
 }
