@@ -737,6 +737,18 @@ impl<'s> Recorder<'s> {
         self.drive
     }
 
+    /// For a drive whose frames were monitored elsewhere (a batch's workers): its frame
+    /// count and time span, set before its steps are recorded and again after them.
+    pub fn set_extent(&mut self, frames: u64, t_first: Option<f64>, t_last: Option<f64>) {
+        self.frames = frames;
+        if t_first.is_some() {
+            self.t_first = t_first;
+        }
+        if t_last.is_some() {
+            self.t_last = t_last;
+        }
+    }
+
     /// The occurrence clock: the drive's start on the wall clock plus its time.
     fn at(&self, t: f64) -> f64 {
         self.started + (t - self.t_first.unwrap_or(t)).max(0.0)

@@ -107,6 +107,10 @@ pub struct Common {
     pub discovery: Option<String>,
     pub idle: Option<f64>,
     pub wait: Option<f64>,
+    /// `--jobs`: threads of `tscx batch`.
+    pub jobs: Option<usize>,
+    /// `--map` given again (`tscx batch`: one for CSV files, one for bags).
+    pub more_maps: Vec<String>,
     /// `--history`: the explanation history to record into.
     pub history: Option<String>,
     /// `--band` entries, as written.

@@ -91,6 +91,7 @@ pub const OPTIONS: &[Opt] = &[
     opt("report", Some("FILE.html"), "report.html", "also write the drive report"),
     opt("png", None, "", "PNG beside every SVG"),
     opt("margins", None, "", "report, for each pair of contexts and for each context against no context, the smallest measurement error that can confuse them, with a witness pair of frames"),
+    opt("jobs", Some("N"), "2", "drives monitored at once (default: the machine's cores)"),
     opt("history", Some("FILE.sqlite"), "history.sqlite", "record the drive into an explanation history (created when missing); enter events then carry their recurrence and presentation"),
     opt("band", Some("[EXPLANATION:]KEY=WIDTH|off"), "distance.ego.other=10", "with --history: the band width of a key value (SI units) that makes two situations similar; off leaves the key out (defaults: distances 10 m, speeds 5 m/s; repeatable)"),
     opt("full-first", Some("N"), "2", "with --history: show an explanation in full the first N times in a similar situation, then short (default 1)"),
@@ -183,6 +184,12 @@ pub const COMMANDS: &[Command] = &[
         synopsis: "report SPEC --input TRACE [--map MAPPING.toml] --out report.html [--plot SIGNALS]",
         about: "A self-contained HTML drive report: the paper's evaluation figure, events, outcomes with lead times, uncovered stretches, statistics and the pictures shown.",
         options: &["param", "input", "map", "input-format", "out", "plot", "horizon", "debounce", "hysteresis", "max-gap", "rate", "error", "enter-on", "look-ahead", "motion", "history", "band", "full-first", "suppress-within"],
+    },
+    Command {
+        name: "batch",
+        synopsis: "batch SPEC INPUT... --out EVENTS.parquet [--map MAPPING.toml]... [--jobs N]\n          [--history FILE.sqlite] [--horizon S] [--debounce S] [--hysteresis M] [--max-gap S]\n          [--rate HZ] [--param NAME=VALUE]...",
+        about: "Monitor many drives in parallel (docs/fleet.md): INPUT is a file, a directory (walked) or a glob pattern of JSON Lines, CSV, .mcap bags and rosbag2 directories, mixed. CSV files are read through a CSV mapping and bags through a ROS 2 mapping (give --map for each kind). Writes one Parquet row per event to EVENTS.parquet and one per drive to EVENTS.drives.parquet, in input order whatever --jobs is; shows progress; a drive that fails is reported with its reason and the others go on. Exit 0, or 3 when some drives failed.",
+        options: &["param", "map", "out", "jobs", "history", "band", "full-first", "suppress-within", "horizon", "debounce", "hysteresis", "max-gap", "rate"],
     },
     Command {
         name: "history",
@@ -587,7 +594,26 @@ pub fn parse(args: Vec<OsString>) -> Result<Parsed, Error> {
                 c.format_given = true;
             }
             Long("input") | Short('i') => c.input = Some(parser.value()?.string()?),
-            Long("map") => c.map = Some(parser.value()?.string()?),
+            Long("map") => {
+                let v = parser.value()?.string()?;
+                match (&c.map, cmd.as_str()) {
+                    (None, _) => c.map = Some(v),
+                    (Some(_), "batch") => c.more_maps.push(v),
+                    (Some(first), _) => {
+                        return Err(format!(
+                            "--map is given twice (`{first}`, `{v}`): one mapping reads one input"
+                        )
+                        .into())
+                    }
+                }
+            }
+            Long("jobs") => {
+                let n: usize = whole(&mut parser, "--jobs", "a whole number of threads")?;
+                if n == 0 {
+                    return Err("--jobs takes at least 1".to_string().into());
+                }
+                c.jobs = Some(n);
+            }
             Long("input-format") => c.input_format = Some(parser.value()?.string()?),
             Long("events") => c.events = Some(parser.value()?.string()?),
             Long("every-frame") => c.every_frame = true,
@@ -672,6 +698,7 @@ pub fn parse(args: Vec<OsString>) -> Result<Parsed, Error> {
                 c.rest.push(v.string()?)
             }
             Value(v) if cmd == "history" && c.rest.len() < 3 => c.rest.push(v.string()?),
+            Value(v) if cmd == "batch" => c.rest.push(v.string()?),
             other => return Err(other.unexpected().into()),
         }
     }
@@ -730,6 +757,7 @@ pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
         "explain" => crate::pictures::explain(&c),
         "report" => crate::pictures::report(&c),
         "history" => crate::history::run(&c),
+        "batch" => crate::batch::run(&c),
         "library" => crate::library::run(&c),
         "help" => {
             let text = match c.rest.first() {

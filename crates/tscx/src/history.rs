@@ -107,6 +107,17 @@ impl History {
         )?)
     }
 
+    /// Start recording a drive from `source` (a batch's file).
+    pub fn recorder_for(
+        &mut self,
+        model: &Model,
+        layout: &tscx_monitor::Layout,
+        source: &str,
+    ) -> Result<Recorder<'_>, Error> {
+        self.info.source = source.to_string();
+        self.recorder(model, layout)
+    }
+
     /// Commit and close.
     pub fn close(self) -> Result<(), Error> {
         Ok(self.store.close()?)

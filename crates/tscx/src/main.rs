@@ -47,6 +47,7 @@ macro_rules! eprintln {
 
 mod analysis;
 mod args;
+mod batch;
 mod cli;
 mod demo;
 mod formulas;

@@ -4,6 +4,7 @@ mod common;
 
 mod analysis;
 mod architecture;
+mod batch;
 mod cli;
 mod demo;
 mod history;

@@ -1,0 +1,248 @@
+//! Monitoring many drives in parallel, with results in input order.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use rayon::prelude::*;
+use tscx_model::layout::SlotFrame;
+use tscx_model::Model;
+use tscx_monitor::{Event, Kind, Monitor, Options};
+use tscx_source::{Read, Source};
+
+use crate::inputs::{Input, InputKind};
+
+/// The mappings of a batch: one for CSV inputs, one for bags (JSON Lines need none).
+#[derive(Clone, Debug, Default)]
+pub struct Maps {
+    /// How CSV columns become attributes.
+    pub csv: Option<String>,
+    /// How ROS 2 topics become attributes.
+    pub ros2: Option<String>,
+}
+
+/// One drive's result.
+#[derive(Clone, Debug)]
+pub struct Drive {
+    /// Its place among the inputs, from 0.
+    pub index: usize,
+    /// What was read.
+    pub input: Input,
+    /// Frames monitored.
+    pub frames: u64,
+    /// Lines or messages that were no frame.
+    pub bad_frames: u64,
+    /// The first and last time stamps.
+    pub t_first: Option<f64>,
+    /// The last time stamp.
+    pub t_last: Option<f64>,
+    /// The share of the drive's time no context held (⊥).
+    pub uncovered_share: f64,
+    /// Its events, in order.
+    pub events: Vec<Event>,
+    /// Why it failed (it may have events up to the failure), `None` if it did not.
+    pub error: Option<String>,
+    /// Warnings of its source (a mapped topic that never appears).
+    pub warnings: Vec<String>,
+    /// With [`Batch::keep_frames`]: for each step that had events, the frame it was made
+    /// on (`None` for a line that was no frame) and how many events it had; an
+    /// explanation history needs the frame at each entry.
+    pub steps: Vec<(Option<SlotFrame>, usize)>,
+}
+
+/// Counters that the workers advance while a batch runs, for a progress display.
+#[derive(Debug, Default)]
+pub struct Progress {
+    /// Drives finished.
+    pub done: AtomicU64,
+    /// Drives failed.
+    pub failed: AtomicU64,
+    /// Frames monitored.
+    pub frames: AtomicU64,
+}
+
+/// A batch: the model and how to monitor and read each drive.
+pub struct Batch<'m> {
+    /// The spec's model.
+    pub model: &'m Model,
+    /// The monitor's options.
+    pub options: Options,
+    /// The mappings.
+    pub maps: Maps,
+    /// Frames cut at this rate from ROS 2 data instead of the mapping's clock.
+    pub rate: Option<f64>,
+    /// Keep the frames an explanation history needs ([`Drive::steps`]).
+    pub keep_frames: bool,
+    /// Advanced as drives finish.
+    pub progress: Progress,
+}
+
+impl Batch<'_> {
+    /// Monitor one drive.
+    pub fn monitor(&self, index: usize, input: &Input) -> Drive {
+        let mut d = Drive {
+            index,
+            input: input.clone(),
+            frames: 0,
+            bad_frames: 0,
+            t_first: None,
+            t_last: None,
+            uncovered_share: 0.0,
+            events: Vec::new(),
+            error: None,
+            warnings: Vec::new(),
+            steps: Vec::new(),
+        };
+        self.read(&mut d);
+        self.progress.done.fetch_add(1, Ordering::Relaxed);
+        if d.error.is_some() {
+            self.progress.failed.fetch_add(1, Ordering::Relaxed);
+        }
+        d
+    }
+
+    fn read(&self, d: &mut Drive) {
+        let mut monitor = match Monitor::new(self.model, self.options.clone()) {
+            Ok(m) => m,
+            Err(e) => {
+                d.error = Some(e.to_string());
+                return;
+            }
+        };
+        let path = d.input.path.to_string_lossy().into_owned();
+        let (map, format) = match d.input.kind {
+            InputKind::Jsonl => (None, Some("jsonl")),
+            InputKind::Csv => (self.maps.csv.clone(), Some("csv")),
+            InputKind::Bag => (self.maps.ros2.clone(), None),
+        };
+        if map.is_none() && d.input.kind != InputKind::Jsonl {
+            d.error = Some(format!(
+                "a {} input is read through a mapping: give --map {}",
+                d.input.kind.name(),
+                match d.input.kind {
+                    InputKind::Csv => "MAPPING.toml (a CSV mapping)",
+                    _ => "MAPPING.toml (a ROS 2 mapping with [topics])",
+                }
+            ));
+            return;
+        }
+        let options = tscx_source::Options {
+            input: Some(path),
+            format: format.map(str::to_string),
+            map,
+            rate: self.rate,
+            live: None,
+        };
+        let layout = monitor.layout().clone();
+        let mut src = match Source::open(&options, self.model, &layout) {
+            Ok(s) => s,
+            Err(e) => {
+                d.error = Some(e.to_string());
+                return;
+            }
+        };
+        let mut frame = SlotFrame::default();
+        let mut events = Vec::new();
+        let mut since_progress = 0u64;
+        loop {
+            events.clear();
+            let stepped = match src.next(&layout, &mut frame) {
+                Err(e) => {
+                    d.error = Some(e.to_string());
+                    break;
+                }
+                Ok(Read::End) => break,
+                Ok(Read::Warning(w)) => {
+                    d.warnings.push(w);
+                    continue;
+                }
+                Ok(Read::Frame { line }) => {
+                    monitor.step(&frame, &mut events);
+                    // A frame the monitor refuses (time going backwards) is named by its line.
+                    match events.first_mut().filter(|e| e.kind == Kind::BadFrame) {
+                        Some(e) => {
+                            if let Some(line) = line {
+                                e.frame = line;
+                            }
+                            false
+                        }
+                        None => true,
+                    }
+                }
+                Ok(Read::Bad {
+                    number,
+                    t,
+                    field,
+                    message,
+                }) => {
+                    monitor.bad_frame(t, &field, &message, &mut events);
+                    if let (Some(e), Some(n)) = (events.last_mut(), number) {
+                        e.frame = n;
+                    }
+                    false
+                }
+            };
+            since_progress += 1;
+            if since_progress == 4096 {
+                self.progress
+                    .frames
+                    .fetch_add(since_progress, Ordering::Relaxed);
+                since_progress = 0;
+            }
+            if !events.is_empty() {
+                if self.keep_frames {
+                    d.steps.push((stepped.then(|| frame.clone()), events.len()));
+                }
+                d.events.append(&mut events);
+            }
+        }
+        self.progress
+            .frames
+            .fetch_add(since_progress, Ordering::Relaxed);
+        events.clear();
+        monitor.finish(&mut events);
+        if self.keep_frames && !events.is_empty() {
+            d.steps.push((None, events.len()));
+        }
+        d.events.append(&mut events);
+        let stats = tscx_monitor::uncertain::Monitoring::statistics(&monitor);
+        d.frames = stats.frames;
+        d.bad_frames = stats.bad_frames;
+        d.t_first = stats.first_t;
+        d.t_last = stats.last_t;
+        d.uncovered_share = stats.uncovered_share();
+    }
+
+    /// Monitor `inputs` on `jobs` threads, `chunk` drives at a time, and give each
+    /// result to `each` in input order. The results do not depend on `jobs`; at most a
+    /// chunk of results is held at once.
+    pub fn run<E>(
+        &self,
+        inputs: &[Input],
+        jobs: usize,
+        chunk: usize,
+        mut each: impl FnMut(Drive) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(jobs.max(1))
+            .thread_name(|i| format!("tscx-batch-{i}"))
+            .build();
+        let mut base = 0;
+        for part in inputs.chunks(chunk.max(1)) {
+            let results: Vec<Drive> = match &pool {
+                Ok(pool) => pool.install(|| {
+                    (part.par_iter().enumerate())
+                        .map(|(i, input)| self.monitor(base + i, input))
+                        .collect()
+                }),
+                // Without threads (none can be started here), one after another.
+                Err(_) => (part.iter().enumerate())
+                    .map(|(i, input)| self.monitor(base + i, input))
+                    .collect(),
+            };
+            base += part.len();
+            for d in results {
+                each(d)?;
+            }
+        }
+        Ok(())
+    }
+}

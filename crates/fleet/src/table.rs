@@ -1,0 +1,409 @@
+//! The batch's output as Parquet, through the Arrow crates: the events table (a row per
+//! event) and the drives table (a row per drive). `docs/fleet.md` documents the columns.
+
+use std::fs::File;
+use std::sync::Arc;
+
+use arrow_array::builder::{
+    BooleanBuilder, Float64Builder, Int64Builder, MapBuilder, StringBuilder, UInt32Builder,
+    UInt64Builder,
+};
+use arrow_array::{ArrayRef, RecordBatch};
+use arrow_schema::{DataType, Field, Schema, SchemaRef};
+use parquet::arrow::ArrowWriter;
+use parquet::basic::{Compression, ZstdLevel};
+use parquet::file::properties::WriterProperties;
+use tscx_monitor::Event;
+
+use crate::run::Drive;
+
+/// Rows buffered before a record batch is written.
+const BATCH_ROWS: usize = 65_536;
+
+/// Why a table cannot be written.
+#[derive(Debug)]
+pub struct TableError {
+    /// The file.
+    pub path: String,
+    /// Why.
+    pub message: String,
+}
+
+impl std::fmt::Display for TableError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.path, self.message)
+    }
+}
+
+impl std::error::Error for TableError {}
+
+fn map_field() -> DataType {
+    // As arrow's MapBuilder writes it: entries of non-null keys and nullable values.
+    DataType::Map(
+        Arc::new(Field::new(
+            "entries",
+            DataType::Struct(
+                vec![
+                    Field::new("keys", DataType::Utf8, false),
+                    Field::new("values", DataType::Utf8, true),
+                ]
+                .into(),
+            ),
+            false,
+        )),
+        false,
+    )
+}
+
+/// The events table's schema.
+pub fn event_schema() -> SchemaRef {
+    let s = |n: &str| Field::new(n, DataType::Utf8, true);
+    let f = |n: &str| Field::new(n, DataType::Float64, true);
+    Arc::new(Schema::new(vec![
+        Field::new("drive", DataType::UInt32, false),
+        Field::new("path", DataType::Utf8, false),
+        Field::new("frame", DataType::UInt64, false),
+        f("t"),
+        Field::new("event", DataType::Utf8, false),
+        s("explanation"),
+        s("context"),
+        Field::new("binding", map_field(), false),
+        Field::new("others", DataType::UInt32, false),
+        s("manoeuvre"),
+        s("kind"),
+        f("lead_time"),
+        f("onset"),
+        f("match_start"),
+        Field::new("certain", DataType::Boolean, true),
+        f("predicted_in"),
+        s("presentation"),
+        Field::new("recurrence_before", DataType::UInt64, true),
+        Field::new("recurrence_last_drive", DataType::Int64, true),
+        f("recurrence_ago"),
+        s("field"),
+        s("message"),
+    ]))
+}
+
+/// The drives table's schema.
+pub fn drive_schema() -> SchemaRef {
+    Arc::new(Schema::new(vec![
+        Field::new("drive", DataType::UInt32, false),
+        Field::new("path", DataType::Utf8, false),
+        Field::new("format", DataType::Utf8, false),
+        Field::new("frames", DataType::UInt64, false),
+        Field::new("duration", DataType::Float64, true),
+        Field::new("bad_frames", DataType::UInt64, false),
+        Field::new("uncovered_share", DataType::Float64, false),
+        Field::new("events", DataType::UInt64, false),
+        Field::new("failed", DataType::Boolean, false),
+        Field::new("error", DataType::Utf8, true),
+    ]))
+}
+
+struct EventColumns {
+    drive: UInt32Builder,
+    path: StringBuilder,
+    frame: UInt64Builder,
+    t: Float64Builder,
+    event: StringBuilder,
+    explanation: StringBuilder,
+    context: StringBuilder,
+    binding: MapBuilder<StringBuilder, StringBuilder>,
+    others: UInt32Builder,
+    manoeuvre: StringBuilder,
+    kind: StringBuilder,
+    lead_time: Float64Builder,
+    onset: Float64Builder,
+    match_start: Float64Builder,
+    certain: BooleanBuilder,
+    predicted_in: Float64Builder,
+    presentation: StringBuilder,
+    before: UInt64Builder,
+    last_drive: Int64Builder,
+    ago: Float64Builder,
+    field: StringBuilder,
+    message: StringBuilder,
+    rows: usize,
+}
+
+impl EventColumns {
+    fn new() -> EventColumns {
+        EventColumns {
+            drive: UInt32Builder::new(),
+            path: StringBuilder::new(),
+            frame: UInt64Builder::new(),
+            t: Float64Builder::new(),
+            event: StringBuilder::new(),
+            explanation: StringBuilder::new(),
+            context: StringBuilder::new(),
+            binding: MapBuilder::new(None, StringBuilder::new(), StringBuilder::new()),
+            others: UInt32Builder::new(),
+            manoeuvre: StringBuilder::new(),
+            kind: StringBuilder::new(),
+            lead_time: Float64Builder::new(),
+            onset: Float64Builder::new(),
+            match_start: Float64Builder::new(),
+            certain: BooleanBuilder::new(),
+            predicted_in: Float64Builder::new(),
+            presentation: StringBuilder::new(),
+            before: UInt64Builder::new(),
+            last_drive: Int64Builder::new(),
+            ago: Float64Builder::new(),
+            field: StringBuilder::new(),
+            message: StringBuilder::new(),
+            rows: 0,
+        }
+    }
+
+    fn push(&mut self, drive: u32, path: &str, e: &Event) -> Result<(), String> {
+        let r = |x: Option<f64>| x.map(tscx_monitor::event::round);
+        self.drive.append_value(drive);
+        self.path.append_value(path);
+        self.frame.append_value(e.frame);
+        self.t.append_option(r(e.t));
+        self.event.append_value(e.kind.name());
+        self.explanation.append_option(e.explanation.as_deref());
+        self.context.append_option(e.context.as_deref());
+        for (role, object) in &e.binding {
+            self.binding.keys().append_value(role);
+            self.binding.values().append_value(object);
+        }
+        self.binding.append(true).map_err(|e| e.to_string())?;
+        self.others.append_value(e.others);
+        self.manoeuvre.append_option(e.manoeuvre.as_deref());
+        self.kind.append_option(match e.kind {
+            tscx_monitor::Kind::Outcome => e.outcome.map(|k| k.name()),
+            tscx_monitor::Kind::Predict | tscx_monitor::Kind::Withdraw => e.predicted_by,
+            _ => None,
+        });
+        self.lead_time.append_option(r(e.lead_time));
+        self.onset.append_option(r(e.onset));
+        self.match_start.append_option(r(e.match_start));
+        self.certain.append_option(e.certain);
+        self.predicted_in.append_option(r(e.predicted_in));
+        self.presentation
+            .append_option(e.presentation.map(|p| p.name()));
+        let rec = e.recurrence.as_deref();
+        self.before.append_option(rec.map(|x| x.before));
+        self.last_drive.append_option(rec.map(|x| x.last_drive));
+        self.ago
+            .append_option(rec.map(|x| tscx_monitor::event::round(x.ago)));
+        self.field
+            .append_option(e.field.as_deref().filter(|f| !f.is_empty()));
+        self.message.append_option(e.message.as_deref());
+        self.rows += 1;
+        Ok(())
+    }
+
+    fn finish(&mut self, schema: &SchemaRef) -> Result<RecordBatch, String> {
+        self.rows = 0;
+        let columns: Vec<ArrayRef> = vec![
+            Arc::new(self.drive.finish()),
+            Arc::new(self.path.finish()),
+            Arc::new(self.frame.finish()),
+            Arc::new(self.t.finish()),
+            Arc::new(self.event.finish()),
+            Arc::new(self.explanation.finish()),
+            Arc::new(self.context.finish()),
+            Arc::new(self.binding.finish()),
+            Arc::new(self.others.finish()),
+            Arc::new(self.manoeuvre.finish()),
+            Arc::new(self.kind.finish()),
+            Arc::new(self.lead_time.finish()),
+            Arc::new(self.onset.finish()),
+            Arc::new(self.match_start.finish()),
+            Arc::new(self.certain.finish()),
+            Arc::new(self.predicted_in.finish()),
+            Arc::new(self.presentation.finish()),
+            Arc::new(self.before.finish()),
+            Arc::new(self.last_drive.finish()),
+            Arc::new(self.ago.finish()),
+            Arc::new(self.field.finish()),
+            Arc::new(self.message.finish()),
+        ];
+        RecordBatch::try_new(schema.clone(), columns).map_err(|e| e.to_string())
+    }
+}
+
+/// One row of the drives table.
+struct DriveRow {
+    drive: u32,
+    path: String,
+    format: &'static str,
+    frames: u64,
+    duration: Option<f64>,
+    bad_frames: u64,
+    uncovered_share: f64,
+    events: u64,
+    error: Option<String>,
+}
+
+/// The two tables being written.
+pub struct Tables {
+    events_path: String,
+    drives_path: String,
+    events: ArrowWriter<File>,
+    drives: ArrowWriter<File>,
+    event_schema: SchemaRef,
+    drive_schema: SchemaRef,
+    columns: EventColumns,
+    drive_rows: Vec<DriveRow>,
+}
+
+/// Where the drives table of an events table goes: `events.parquet` → `events.drives.parquet`.
+pub fn drives_path(events: &str) -> String {
+    match events.strip_suffix(".parquet") {
+        Some(stem) => format!("{stem}.drives.parquet"),
+        None => format!("{events}.drives.parquet"),
+    }
+}
+
+fn writer(path: &str, schema: &SchemaRef) -> Result<ArrowWriter<File>, TableError> {
+    let err = |m: String| TableError {
+        path: path.to_string(),
+        message: m,
+    };
+    let file = File::create(path).map_err(|e| err(format!("cannot write: {e}")))?;
+    let props = WriterProperties::builder()
+        .set_compression(Compression::ZSTD(ZstdLevel::default()))
+        .set_created_by(format!("tscx {}", env!("CARGO_PKG_VERSION")))
+        .build();
+    ArrowWriter::try_new(file, schema.clone(), Some(props)).map_err(|e| err(e.to_string()))
+}
+
+impl Tables {
+    /// Create the events table at `path` and the drives table beside it.
+    pub fn create(path: &str) -> Result<Tables, TableError> {
+        let event_schema = event_schema();
+        let drive_schema = drive_schema();
+        let drives_path = drives_path(path);
+        Ok(Tables {
+            events: writer(path, &event_schema)?,
+            drives: writer(&drives_path, &drive_schema)?,
+            events_path: path.to_string(),
+            drives_path,
+            event_schema,
+            drive_schema,
+            columns: EventColumns::new(),
+            drive_rows: Vec::new(),
+        })
+    }
+
+    /// The drives table's path.
+    pub fn drives_path(&self) -> &str {
+        &self.drives_path
+    }
+
+    fn err(&self, path: &str, m: impl std::fmt::Display) -> TableError {
+        TableError {
+            path: path.to_string(),
+            message: m.to_string(),
+        }
+    }
+
+    /// Add a drive: its events and its row.
+    pub fn push(&mut self, d: &Drive) -> Result<(), TableError> {
+        let path = d.input.path.to_string_lossy();
+        let index = d.index as u32;
+        for e in &d.events {
+            self.columns
+                .push(index, &path, e)
+                .map_err(|m| self.err(&self.events_path, m))?;
+            if self.columns.rows >= BATCH_ROWS {
+                self.write_events()?;
+            }
+        }
+        self.drive_rows.push(DriveRow {
+            drive: index,
+            path: path.into_owned(),
+            format: d.input.kind.name(),
+            frames: d.frames,
+            duration: match (d.t_first, d.t_last) {
+                (Some(a), Some(b)) => Some(tscx_monitor::event::round(b - a)),
+                _ => None,
+            },
+            bad_frames: d.bad_frames,
+            uncovered_share: d.uncovered_share,
+            events: d.events.len() as u64,
+            error: d.error.clone(),
+        });
+        if self.drive_rows.len() >= BATCH_ROWS {
+            self.write_drives()?;
+        }
+        Ok(())
+    }
+
+    fn write_events(&mut self) -> Result<(), TableError> {
+        let batch = self
+            .columns
+            .finish(&self.event_schema)
+            .map_err(|m| self.err(&self.events_path, m))?;
+        self.events
+            .write(&batch)
+            .map_err(|e| self.err(&self.events_path, e))
+    }
+
+    fn write_drives(&mut self) -> Result<(), TableError> {
+        let rows = std::mem::take(&mut self.drive_rows);
+        let mut drive = UInt32Builder::new();
+        let mut path = StringBuilder::new();
+        let mut format = StringBuilder::new();
+        let mut frames = UInt64Builder::new();
+        let mut duration = Float64Builder::new();
+        let mut bad = UInt64Builder::new();
+        let mut uncovered = Float64Builder::new();
+        let mut events = UInt64Builder::new();
+        let mut failed = BooleanBuilder::new();
+        let mut error = StringBuilder::new();
+        for r in &rows {
+            drive.append_value(r.drive);
+            path.append_value(&r.path);
+            format.append_value(r.format);
+            frames.append_value(r.frames);
+            duration.append_option(r.duration);
+            bad.append_value(r.bad_frames);
+            uncovered.append_value(r.uncovered_share);
+            events.append_value(r.events);
+            failed.append_value(r.error.is_some());
+            error.append_option(r.error.as_deref());
+        }
+        let columns: Vec<ArrayRef> = vec![
+            Arc::new(drive.finish()),
+            Arc::new(path.finish()),
+            Arc::new(format.finish()),
+            Arc::new(frames.finish()),
+            Arc::new(duration.finish()),
+            Arc::new(bad.finish()),
+            Arc::new(uncovered.finish()),
+            Arc::new(events.finish()),
+            Arc::new(failed.finish()),
+            Arc::new(error.finish()),
+        ];
+        let batch = RecordBatch::try_new(self.drive_schema.clone(), columns)
+            .map_err(|e| self.err(&self.drives_path, e))?;
+        self.drives
+            .write(&batch)
+            .map_err(|e| self.err(&self.drives_path, e))
+    }
+
+    /// Write what is buffered and close both files.
+    pub fn close(mut self) -> Result<(), TableError> {
+        if self.columns.rows > 0 {
+            self.write_events()?;
+        }
+        if !self.drive_rows.is_empty() {
+            self.write_drives()?;
+        }
+        let (ep, dp) = (self.events_path.clone(), self.drives_path.clone());
+        self.events.close().map_err(|e| TableError {
+            path: ep,
+            message: e.to_string(),
+        })?;
+        self.drives.close().map_err(|e| TableError {
+            path: dp,
+            message: e.to_string(),
+        })?;
+        Ok(())
+    }
+}

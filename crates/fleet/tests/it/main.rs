@@ -1,0 +1,309 @@
+//! Batches of simulated drives as JSON Lines, CSV and bags: the Parquet tables read back
+//! equal the monitor's own event streams, do not depend on the number of jobs, and
+//! survive broken files; inputs are discovered from directories and patterns.
+#![allow(missing_docs)]
+
+use std::fs::File;
+use std::path::{Path, PathBuf};
+
+use arrow_array::{Array, RecordBatch, StringArray, UInt32Array};
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use tscx_fleet::table::{drives_path, Tables};
+use tscx_fleet::{discover, Batch, InputKind, Maps};
+use tscx_model::{load, Model, SourceFile};
+use tscx_monitor::{Event, Monitor, Options, SlotFrame};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("tscx-fleet-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("a directory");
+    d
+}
+
+fn model() -> Model {
+    let m = tscx_library::model("overtaking").expect("the case study");
+    load(&SourceFile::new(m.path, m.spec))
+        .model
+        .expect("checks")
+}
+
+/// Simulated drives: `n` JSON Lines files (scenarios and seeds in turn), a CSV and a bag.
+fn fleet(d: &Path, n: usize) {
+    let scenarios = ["overtaking", "abort", "overtake-right", "blocked", "noisy"];
+    for i in 0..n {
+        let s = tscx_sim::Scenario::builtin(scenarios[i % scenarios.len()]).expect("built in");
+        let mut out = Vec::new();
+        for f in tscx_sim::run(&s, Some(i as u64)) {
+            tscx_io::write::write_jsonl(&mut out, &f).expect("written");
+        }
+        std::fs::write(d.join(format!("drive-{i:02}.jsonl")), out).expect("written");
+    }
+    let frames = tscx_sim::run(
+        &tscx_sim::Scenario::builtin("abort").expect("built in"),
+        None,
+    );
+    let mut csv = Vec::new();
+    let w = tscx_io::write::CsvWriter::new(&frames[0], &mut csv).expect("a header");
+    for f in &frames {
+        w.write(&mut csv, f).expect("a row");
+    }
+    std::fs::create_dir_all(d.join("csv")).expect("a directory");
+    std::fs::write(d.join("csv/abort.csv"), csv).expect("written");
+    std::fs::create_dir_all(d.join("bags")).expect("a directory");
+    tscx_ros2::write_carla_bag(&d.join("bags/overtaking.mcap"), frames_of("overtaking"))
+        .expect("a bag");
+}
+
+fn frames_of(s: &str) -> Vec<tscx_model::frame::Frame> {
+    tscx_sim::run(&tscx_sim::Scenario::builtin(s).expect("built in"), None)
+}
+
+fn maps() -> Maps {
+    Maps {
+        csv: Some(root().join("examples/simulated.toml").display().to_string()),
+        ros2: Some(root().join("examples/carla.toml").display().to_string()),
+    }
+}
+
+fn batch(model: &Model) -> Batch<'_> {
+    Batch {
+        model,
+        options: Options::default(),
+        maps: maps(),
+        rate: None,
+        keep_frames: false,
+        progress: Default::default(),
+    }
+}
+
+fn run_to(model: &Model, d: &Path, jobs: usize, out: &Path) -> Vec<tscx_fleet::Drive> {
+    let (inputs, unused) = discover(&[d.display().to_string()]);
+    assert!(unused.is_empty(), "{unused:?}");
+    let b = batch(model);
+    let mut tables = Tables::create(&out.display().to_string()).expect("tables");
+    let mut drives = Vec::new();
+    b.run(&inputs, jobs, 4, |dr| -> Result<(), String> {
+        tables.push(&dr).map_err(|e| e.to_string())?;
+        drives.push(dr);
+        Ok(())
+    })
+    .expect("the batch runs");
+    tables.close().expect("closed");
+    drives
+}
+
+fn read(path: &Path) -> Vec<RecordBatch> {
+    let f = File::open(path).expect("a table");
+    ParquetRecordBatchReaderBuilder::try_new(f)
+        .expect("Parquet")
+        .build()
+        .expect("a reader")
+        .map(|b| b.expect("a batch"))
+        .collect()
+}
+
+/// The monitor's own stream of one JSON Lines file.
+fn direct(model: &Model, path: &Path) -> Vec<Event> {
+    let mut m = Monitor::new(model, Options::default()).expect("compiles");
+    let layout = m.layout().clone();
+    let text = std::fs::read_to_string(path).expect("frames");
+    let mut dec = tscx_io::Decoder::default();
+    let mut sf = SlotFrame::default();
+    let mut out = Vec::new();
+    for line in text.lines() {
+        dec.decode(&layout, line, &mut sf).expect("a frame");
+        m.step(&sf, &mut out);
+    }
+    m.finish(&mut out);
+    out
+}
+
+#[test]
+fn the_tables_hold_every_drive_and_every_event_whatever_the_jobs() {
+    let model = model();
+    let d = dir("jobs");
+    fleet(&d, 12);
+    let one = run_to(&model, &d, 1, &d.join("one.parquet"));
+    let three = run_to(&model, &d, 3, &d.join("three.parquet"));
+    assert_eq!(one.len(), 14, "12 JSON Lines, a CSV and a bag");
+    assert!(
+        one.iter().all(|x| x.error.is_none()),
+        "{:?}",
+        one.iter().map(|x| &x.error).collect::<Vec<_>>()
+    );
+    let kinds: Vec<InputKind> = one.iter().map(|x| x.input.kind).collect();
+    assert!(kinds.contains(&InputKind::Csv) && kinds.contains(&InputKind::Bag));
+    let events = |v: &[tscx_fleet::Drive]| v.iter().map(|x| x.events.clone()).collect::<Vec<_>>();
+    assert_eq!(events(&one), events(&three));
+    // The same rows, in the same order, from one job and from three.
+    let (a, b) = (read(&d.join("one.parquet")), read(&d.join("three.parquet")));
+    assert_eq!(a, b);
+    assert_eq!(
+        read(Path::new(&drives_path(
+            &d.join("one.parquet").display().to_string()
+        ))),
+        read(Path::new(&drives_path(
+            &d.join("three.parquet").display().to_string()
+        )))
+    );
+    // Row for row the monitor's own streams.
+    let rows: usize = a.iter().map(RecordBatch::num_rows).sum();
+    assert_eq!(rows, one.iter().map(|x| x.events.len()).sum::<usize>());
+    let col = |b: &RecordBatch, n: &str| b.column_by_name(n).expect("a column").clone();
+    for x in one.iter().filter(|x| x.input.kind == InputKind::Jsonl) {
+        assert_eq!(
+            x.events,
+            direct(&model, &x.input.path),
+            "{}",
+            x.input.path.display()
+        );
+    }
+    // The table's rows are the drives' events, in input order.
+    let events: Vec<String> = a
+        .iter()
+        .flat_map(|b| {
+            let c = col(b, "event");
+            let s = c
+                .as_any()
+                .downcast_ref::<StringArray>()
+                .expect("strings")
+                .clone();
+            (0..s.len())
+                .map(move |i| s.value(i).to_string())
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let drives: Vec<u32> = a
+        .iter()
+        .flat_map(|b| {
+            let c = col(b, "drive");
+            let s = c
+                .as_any()
+                .downcast_ref::<UInt32Array>()
+                .expect("u32")
+                .clone();
+            (0..s.len()).map(move |i| s.value(i)).collect::<Vec<_>>()
+        })
+        .collect();
+    let mut at = 0;
+    for x in &one {
+        for e in &x.events {
+            assert_eq!(events[at], e.kind.name());
+            assert_eq!(drives[at] as usize, x.index);
+            at += 1;
+        }
+    }
+    // The CSV and the bag of the abort and the overtaking give their outcomes.
+    let csv = one
+        .iter()
+        .find(|x| x.input.kind == InputKind::Csv)
+        .expect("the CSV");
+    assert!(csv
+        .events
+        .iter()
+        .any(|e| e.manoeuvre.as_deref() == Some("change_abort")));
+    let bag = one
+        .iter()
+        .find(|x| x.input.kind == InputKind::Bag)
+        .expect("the bag");
+    assert_eq!(bag.frames, 681);
+}
+
+#[test]
+fn broken_drives_are_reported_and_the_others_go_on() {
+    let model = model();
+    let d = dir("broken");
+    fleet(&d, 2);
+    std::fs::write(d.join("garbage.jsonl"), "{\"t\": 0, oops\n").expect("written");
+    let bag = std::fs::read(d.join("bags/overtaking.mcap")).expect("a bag");
+    std::fs::write(d.join("bags/cut.mcap"), &bag[..bag.len() / 3]).expect("written");
+    let (inputs, _) = discover(&[d.display().to_string()]);
+    let mut b = batch(&model);
+    b.maps.csv = None;
+    let mut got = Vec::new();
+    b.run(&inputs, 2, 3, |x| -> Result<(), ()> {
+        got.push(x);
+        Ok(())
+    })
+    .expect("runs");
+    let by = |name: &str| {
+        got.iter()
+            .find(|x| x.input.path.ends_with(name))
+            .expect(name)
+    };
+    assert!(by("cut.mcap")
+        .error
+        .as_deref()
+        .is_some_and(|e| e.contains("cut.mcap")));
+    assert!(by("abort.csv")
+        .error
+        .as_deref()
+        .is_some_and(|e| e.contains("--map")));
+    let garbage = by("garbage.jsonl");
+    assert!(garbage.error.is_none());
+    assert_eq!(garbage.bad_frames, 1);
+    assert!(by("drive-00.jsonl").error.is_none() && by("drive-00.jsonl").frames > 600);
+    assert!(by("overtaking.mcap").error.is_none());
+    assert_eq!(
+        b.progress.failed.load(std::sync::atomic::Ordering::Relaxed),
+        2
+    );
+    assert_eq!(
+        b.progress.done.load(std::sync::atomic::Ordering::Relaxed),
+        got.len() as u64
+    );
+}
+
+#[test]
+fn inputs_come_from_files_directories_and_patterns_in_a_stable_order() {
+    let d = dir("discover");
+    for f in [
+        "b.jsonl",
+        "a.jsonl",
+        "notes.txt",
+        "sub/c.csv",
+        "sub/deeper/d.mcap",
+    ] {
+        let p = d.join(f);
+        std::fs::create_dir_all(p.parent().expect("a parent")).expect("dirs");
+        std::fs::write(p, "").expect("written");
+    }
+    // A rosbag2 directory is one drive.
+    std::fs::create_dir_all(d.join("bag2")).expect("dirs");
+    std::fs::write(
+        d.join("bag2/metadata.yaml"),
+        "rosbag2_bagfile_information: {}\n",
+    )
+    .expect("written");
+    std::fs::write(d.join("bag2/bag2_0.mcap"), "").expect("written");
+    let s = |p: &str| d.join(p).display().to_string();
+    let (inputs, unused) = discover(&[s(""), s("*.jsonl"), s("missing.jsonl"), s("*.nothing")]);
+    let names: Vec<String> = inputs
+        .iter()
+        .map(|i| {
+            i.path
+                .strip_prefix(&d)
+                .expect("inside")
+                .display()
+                .to_string()
+        })
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "a.jsonl",
+            "b.jsonl",
+            "bag2",
+            "sub/c.csv",
+            "sub/deeper/d.mcap"
+        ]
+    );
+    assert_eq!(inputs[2].kind, InputKind::Bag);
+    assert_eq!(unused.len(), 2, "{unused:?}");
+    assert!(unused[0].why.contains("no such file"));
+    assert!(unused[1].why.contains("matches no recording"));
+}
