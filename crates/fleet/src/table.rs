@@ -17,8 +17,10 @@ use tscx_monitor::Event;
 
 use crate::run::Drive;
 
-/// Rows buffered before a record batch is written.
+/// Rows buffered before a record batch (and a row group) of events is written.
 const BATCH_ROWS: usize = 65_536;
+/// The same for drives.
+const DRIVE_ROWS: usize = 8_192;
 
 /// Why a table cannot be written.
 #[derive(Debug)]
@@ -267,6 +269,8 @@ fn writer(path: &str, schema: &SchemaRef) -> Result<ArrowWriter<File>, TableErro
     let file = File::create(path).map_err(|e| err(format!("cannot write: {e}")))?;
     let props = WriterProperties::builder()
         .set_compression(Compression::ZSTD(ZstdLevel::default()))
+        // Row groups of a batch each, so that memory does not grow with the drives.
+        .set_max_row_group_size(BATCH_ROWS)
         .set_created_by(format!("tscx {}", env!("CARGO_PKG_VERSION")))
         .build();
     ArrowWriter::try_new(file, schema.clone(), Some(props)).map_err(|e| err(e.to_string()))
@@ -328,7 +332,7 @@ impl Tables {
             events: d.events.len() as u64,
             error: d.error.clone(),
         });
-        if self.drive_rows.len() >= BATCH_ROWS {
+        if self.drive_rows.len() >= DRIVE_ROWS {
             self.write_drives()?;
         }
         Ok(())
@@ -384,6 +388,7 @@ impl Tables {
             .map_err(|e| self.err(&self.drives_path, e))?;
         self.drives
             .write(&batch)
+            .and_then(|()| self.drives.flush())
             .map_err(|e| self.err(&self.drives_path, e))
     }
 

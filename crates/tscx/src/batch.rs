@@ -12,6 +12,9 @@ use tscx_monitor::{Kind, OutcomeKind};
 use crate::args::{spec_path, Common, Error, EXIT_OK, EXIT_SPEC};
 use crate::spec::{self, Loaded};
 
+/// How many unexpectable outcomes and failed drives the summary lists by name.
+const SHOWN: usize = 20;
+
 /// Some drives failed; the others were monitored.
 pub const EXIT_FAILED_DRIVES: u8 = 3;
 
@@ -22,7 +25,9 @@ struct Totals {
     failed: Vec<(String, String)>,
     frames: u64,
     events: [u64; Kind::ALL.len()],
+    /// The first [`SHOWN`] unexpectable outcomes, and how many there were.
     unexpectable: Vec<(String, Option<f64>, String, String)>,
+    unexpectable_count: usize,
     entered: std::collections::BTreeSet<String>,
 }
 
@@ -45,6 +50,10 @@ impl Totals {
                     }
                 }
                 Kind::Outcome if e.outcome == Some(OutcomeKind::Unexpectable) => {
+                    self.unexpectable_count += 1;
+                    if self.unexpectable.len() >= SHOWN {
+                        continue;
+                    }
                     self.unexpectable.push((
                         path.clone(),
                         e.t,
@@ -244,13 +253,19 @@ fn print_summary(model: &tscx_model::Model, t: &Totals, wall: f64, out: &str, dr
         .map(|(k, n)| format!("{} {n}", k.name()))
         .collect();
     println!("  {}", counts.join(", "));
-    if t.unexpectable.is_empty() {
+    if t.unexpectable_count == 0 {
         println!("  no unexpectable outcome");
     } else {
-        println!("  unexpectable outcomes:");
-        for (path, time, e, m) in &t.unexpectable {
+        println!("  unexpectable outcomes: {}", t.unexpectable_count);
+        for (path, time, e, m) in t.unexpectable.iter().take(SHOWN) {
             let time = time.map_or("?".into(), |x| format!("{x:.2} s"));
             println!("    {path} at {time}: {e}: {m}");
+        }
+        if t.unexpectable_count > SHOWN {
+            println!(
+                "    … and {} more (the events table has every one: kind = 'unexpectable')",
+                t.unexpectable_count - SHOWN
+            );
         }
     }
     let never: Vec<&str> = (model.explanations.iter())
@@ -262,7 +277,13 @@ fn print_summary(model: &tscx_model::Model, t: &Totals, wall: f64, out: &str, dr
     } else {
         println!("  never entered: {}", never.join(", "));
     }
-    for (path, why) in &t.failed {
+    for (path, why) in t.failed.iter().take(SHOWN) {
         println!("  failed: {path}: {why}");
+    }
+    if t.failed.len() > SHOWN {
+        println!(
+            "  … and {} more failed (the drives table has every one: failed = true)",
+            t.failed.len() - SHOWN
+        );
     }
 }
