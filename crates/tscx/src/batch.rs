@@ -278,7 +278,11 @@ fn print_summary(model: &tscx_model::Model, t: &Totals, wall: f64, out: &str, dr
         println!("  never entered: {}", never.join(", "));
     }
     for (path, why) in t.failed.iter().take(SHOWN) {
-        println!("  failed: {path}: {why}");
+        // Most reasons name their file already.
+        match why.starts_with(path.as_str()) {
+            true => println!("  failed: {why}"),
+            false => println!("  failed: {path}: {why}"),
+        }
     }
     if t.failed.len() > SHOWN {
         println!(

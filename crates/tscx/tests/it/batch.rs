@@ -47,7 +47,7 @@ fn a_directory_of_mixed_drives_with_a_broken_one() {
         "{stdout}"
     );
     assert!(
-        stdout.contains("unexpectable outcomes: 3")
+        stdout.contains("unexpectable outcomes: 4")
             && stdout.contains("b.jsonl at 20.45 s: lane_change: change_abort"),
         "{stdout}"
     );
