@@ -412,3 +412,26 @@ impl Tables {
         Ok(())
     }
 }
+
+/// One drive's events as a Parquet file in memory, in the events table's schema: what
+/// the Python package hands pyarrow.
+pub fn event_parquet(d: &Drive) -> Result<Vec<u8>, TableError> {
+    let err = |m: String| TableError {
+        path: d.input.path.display().to_string(),
+        message: m,
+    };
+    let schema = event_schema();
+    let props = WriterProperties::builder()
+        .set_created_by(format!("tscx {}", env!("CARGO_PKG_VERSION")))
+        .build();
+    let mut w = ArrowWriter::try_new(Vec::new(), schema.clone(), Some(props))
+        .map_err(|e| err(e.to_string()))?;
+    let mut columns = EventColumns::new();
+    let path = d.input.path.to_string_lossy();
+    for e in &d.events {
+        columns.push(d.index as u32, &path, e).map_err(err)?;
+    }
+    let batch = columns.finish(&schema).map_err(err)?;
+    w.write(&batch).map_err(|e| err(e.to_string()))?;
+    w.into_inner().map_err(|e| err(e.to_string()))
+}
