@@ -53,7 +53,7 @@ def test_the_events_table_is_the_monitor_streams_row_for_row(fleet: Path, tmp_pa
     assert r.returncode == 0, r.stdout + r.stderr
     table = pq.read_table(out)
     assert table.schema.field("t").type == pa.float64()
-    assert table.schema.field("drive").type == pa.uint32()
+    assert table.schema.field("drive").type == pa.int32()
     assert pa.types.is_map(table.schema.field("binding").type)
     rows = table.to_pylist()
     drives = pq.read_table(tmp_path / "events.drives.parquet").to_pylist()

@@ -5,8 +5,7 @@ use std::fs::File;
 use std::sync::Arc;
 
 use arrow_array::builder::{
-    BooleanBuilder, Float64Builder, Int64Builder, MapBuilder, StringBuilder, UInt32Builder,
-    UInt64Builder,
+    BooleanBuilder, Float64Builder, Int32Builder, Int64Builder, MapBuilder, StringBuilder,
 };
 use arrow_array::{ArrayRef, RecordBatch};
 use arrow_schema::{DataType, Field, Schema, SchemaRef};
@@ -62,15 +61,15 @@ pub fn event_schema() -> SchemaRef {
     let s = |n: &str| Field::new(n, DataType::Utf8, true);
     let f = |n: &str| Field::new(n, DataType::Float64, true);
     Arc::new(Schema::new(vec![
-        Field::new("drive", DataType::UInt32, false),
+        Field::new("drive", DataType::Int32, false),
         Field::new("path", DataType::Utf8, false),
-        Field::new("frame", DataType::UInt64, false),
+        Field::new("frame", DataType::Int64, false),
         f("t"),
         Field::new("event", DataType::Utf8, false),
         s("explanation"),
         s("context"),
         Field::new("binding", map_field(), false),
-        Field::new("others", DataType::UInt32, false),
+        Field::new("others", DataType::Int32, false),
         s("manoeuvre"),
         s("kind"),
         f("lead_time"),
@@ -79,7 +78,7 @@ pub fn event_schema() -> SchemaRef {
         Field::new("certain", DataType::Boolean, true),
         f("predicted_in"),
         s("presentation"),
-        Field::new("recurrence_before", DataType::UInt64, true),
+        Field::new("recurrence_before", DataType::Int64, true),
         Field::new("recurrence_last_drive", DataType::Int64, true),
         f("recurrence_ago"),
         s("field"),
@@ -90,29 +89,34 @@ pub fn event_schema() -> SchemaRef {
 /// The drives table's schema.
 pub fn drive_schema() -> SchemaRef {
     Arc::new(Schema::new(vec![
-        Field::new("drive", DataType::UInt32, false),
+        Field::new("drive", DataType::Int32, false),
         Field::new("path", DataType::Utf8, false),
         Field::new("format", DataType::Utf8, false),
-        Field::new("frames", DataType::UInt64, false),
+        Field::new("frames", DataType::Int64, false),
         Field::new("duration", DataType::Float64, true),
-        Field::new("bad_frames", DataType::UInt64, false),
+        Field::new("bad_frames", DataType::Int64, false),
         Field::new("uncovered_share", DataType::Float64, false),
-        Field::new("events", DataType::UInt64, false),
+        Field::new("events", DataType::Int64, false),
         Field::new("failed", DataType::Boolean, false),
         Field::new("error", DataType::Utf8, true),
     ]))
 }
 
+/// Counts as Parquet's signed 64-bit integers (Spark reads unsigned ones as decimals).
+fn clamp(n: u64) -> i64 {
+    i64::try_from(n).unwrap_or(i64::MAX)
+}
+
 struct EventColumns {
-    drive: UInt32Builder,
+    drive: Int32Builder,
     path: StringBuilder,
-    frame: UInt64Builder,
+    frame: Int64Builder,
     t: Float64Builder,
     event: StringBuilder,
     explanation: StringBuilder,
     context: StringBuilder,
     binding: MapBuilder<StringBuilder, StringBuilder>,
-    others: UInt32Builder,
+    others: Int32Builder,
     manoeuvre: StringBuilder,
     kind: StringBuilder,
     lead_time: Float64Builder,
@@ -121,7 +125,7 @@ struct EventColumns {
     certain: BooleanBuilder,
     predicted_in: Float64Builder,
     presentation: StringBuilder,
-    before: UInt64Builder,
+    before: Int64Builder,
     last_drive: Int64Builder,
     ago: Float64Builder,
     field: StringBuilder,
@@ -132,15 +136,15 @@ struct EventColumns {
 impl EventColumns {
     fn new() -> EventColumns {
         EventColumns {
-            drive: UInt32Builder::new(),
+            drive: Int32Builder::new(),
             path: StringBuilder::new(),
-            frame: UInt64Builder::new(),
+            frame: Int64Builder::new(),
             t: Float64Builder::new(),
             event: StringBuilder::new(),
             explanation: StringBuilder::new(),
             context: StringBuilder::new(),
             binding: MapBuilder::new(None, StringBuilder::new(), StringBuilder::new()),
-            others: UInt32Builder::new(),
+            others: Int32Builder::new(),
             manoeuvre: StringBuilder::new(),
             kind: StringBuilder::new(),
             lead_time: Float64Builder::new(),
@@ -149,7 +153,7 @@ impl EventColumns {
             certain: BooleanBuilder::new(),
             predicted_in: Float64Builder::new(),
             presentation: StringBuilder::new(),
-            before: UInt64Builder::new(),
+            before: Int64Builder::new(),
             last_drive: Int64Builder::new(),
             ago: Float64Builder::new(),
             field: StringBuilder::new(),
@@ -158,11 +162,11 @@ impl EventColumns {
         }
     }
 
-    fn push(&mut self, drive: u32, path: &str, e: &Event) -> Result<(), String> {
+    fn push(&mut self, drive: i32, path: &str, e: &Event) -> Result<(), String> {
         let r = |x: Option<f64>| x.map(tscx_monitor::event::round);
         self.drive.append_value(drive);
         self.path.append_value(path);
-        self.frame.append_value(e.frame);
+        self.frame.append_value(clamp(e.frame));
         self.t.append_option(r(e.t));
         self.event.append_value(e.kind.name());
         self.explanation.append_option(e.explanation.as_deref());
@@ -172,7 +176,7 @@ impl EventColumns {
             self.binding.values().append_value(object);
         }
         self.binding.append(true).map_err(|e| e.to_string())?;
-        self.others.append_value(e.others);
+        self.others.append_value(i32::try_from(e.others).unwrap_or(i32::MAX));
         self.manoeuvre.append_option(e.manoeuvre.as_deref());
         self.kind.append_option(match e.kind {
             tscx_monitor::Kind::Outcome => e.outcome.map(|k| k.name()),
@@ -187,7 +191,7 @@ impl EventColumns {
         self.presentation
             .append_option(e.presentation.map(|p| p.name()));
         let rec = e.recurrence.as_deref();
-        self.before.append_option(rec.map(|x| x.before));
+        self.before.append_option(rec.map(|x| clamp(x.before)));
         self.last_drive.append_option(rec.map(|x| x.last_drive));
         self.ago
             .append_option(rec.map(|x| tscx_monitor::event::round(x.ago)));
@@ -230,7 +234,7 @@ impl EventColumns {
 
 /// One row of the drives table.
 struct DriveRow {
-    drive: u32,
+    drive: i32,
     path: String,
     format: &'static str,
     frames: u64,
@@ -309,7 +313,7 @@ impl Tables {
     /// Add a drive: its events and its row.
     pub fn push(&mut self, d: &Drive) -> Result<(), TableError> {
         let path = d.input.path.to_string_lossy();
-        let index = d.index as u32;
+        let index = i32::try_from(d.index).unwrap_or(i32::MAX);
         for e in &d.events {
             self.columns
                 .push(index, &path, e)
@@ -350,25 +354,25 @@ impl Tables {
 
     fn write_drives(&mut self) -> Result<(), TableError> {
         let rows = std::mem::take(&mut self.drive_rows);
-        let mut drive = UInt32Builder::new();
+        let mut drive = Int32Builder::new();
         let mut path = StringBuilder::new();
         let mut format = StringBuilder::new();
-        let mut frames = UInt64Builder::new();
+        let mut frames = Int64Builder::new();
         let mut duration = Float64Builder::new();
-        let mut bad = UInt64Builder::new();
+        let mut bad = Int64Builder::new();
         let mut uncovered = Float64Builder::new();
-        let mut events = UInt64Builder::new();
+        let mut events = Int64Builder::new();
         let mut failed = BooleanBuilder::new();
         let mut error = StringBuilder::new();
         for r in &rows {
             drive.append_value(r.drive);
             path.append_value(&r.path);
             format.append_value(r.format);
-            frames.append_value(r.frames);
+            frames.append_value(clamp(r.frames));
             duration.append_option(r.duration);
-            bad.append_value(r.bad_frames);
+            bad.append_value(clamp(r.bad_frames));
             uncovered.append_value(r.uncovered_share);
-            events.append_value(r.events);
+            events.append_value(clamp(r.events));
             failed.append_value(r.error.is_some());
             error.append_option(r.error.as_deref());
         }
@@ -429,7 +433,9 @@ pub fn event_parquet(d: &Drive) -> Result<Vec<u8>, TableError> {
     let mut columns = EventColumns::new();
     let path = d.input.path.to_string_lossy();
     for e in &d.events {
-        columns.push(d.index as u32, &path, e).map_err(err)?;
+        columns
+            .push(i32::try_from(d.index).unwrap_or(i32::MAX), &path, e)
+            .map_err(err)?;
     }
     let batch = columns.finish(&schema).map_err(err)?;
     w.write(&batch).map_err(|e| err(e.to_string()))?;

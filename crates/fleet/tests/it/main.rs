@@ -6,7 +6,7 @@
 use std::fs::File;
 use std::path::{Path, PathBuf};
 
-use arrow_array::{Array, RecordBatch, StringArray, UInt32Array};
+use arrow_array::{Array, RecordBatch, StringArray, Int32Array};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use tscx_fleet::table::{drives_path, Tables};
 use tscx_fleet::{discover, Batch, InputKind, Maps};
@@ -177,13 +177,13 @@ fn the_tables_hold_every_drive_and_every_event_whatever_the_jobs() {
                 .collect::<Vec<_>>()
         })
         .collect();
-    let drives: Vec<u32> = a
+    let drives: Vec<i32> = a
         .iter()
         .flat_map(|b| {
             let c = col(b, "drive");
             let s = c
                 .as_any()
-                .downcast_ref::<UInt32Array>()
+                .downcast_ref::<Int32Array>()
                 .expect("u32")
                 .clone();
             (0..s.len()).map(move |i| s.value(i)).collect::<Vec<_>>()
