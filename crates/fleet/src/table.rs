@@ -176,7 +176,8 @@ impl EventColumns {
             self.binding.values().append_value(object);
         }
         self.binding.append(true).map_err(|e| e.to_string())?;
-        self.others.append_value(i32::try_from(e.others).unwrap_or(i32::MAX));
+        self.others
+            .append_value(i32::try_from(e.others).unwrap_or(i32::MAX));
         self.manoeuvre.append_option(e.manoeuvre.as_deref());
         self.kind.append_option(match e.kind {
             tscx_monitor::Kind::Outcome => e.outcome.map(|k| k.name()),

@@ -144,80 +144,82 @@ fn or_list(xs: &[&str]) -> String {
     }
 }
 
-fn list_json(s: &str) -> Vec<String> {
-    serde_json::from_str::<Vec<String>>(s).unwrap_or_default()
+/// Add the names of a JSON list that `to` lacks.
+fn add_all(to: &mut Vec<String>, json: &str) {
+    for m in serde_json::from_str::<Vec<String>>(json).unwrap_or_default() {
+        if !to.contains(&m) {
+            to.push(m);
+        }
+    }
+}
+
+/// Run a query and give each row to `f`.
+fn each(
+    store: &Store,
+    sql: &str,
+    mut f: impl FnMut(&rusqlite::Row<'_>) -> rusqlite::Result<()>,
+) -> Result<(), Error> {
+    let e = |x| store.err(x);
+    let mut st = store.conn().prepare(sql).map_err(e)?;
+    let mut rows = st.query([]).map_err(e)?;
+    while let Some(r) = rows.next().map_err(e)? {
+        f(r).map_err(e)?;
+    }
+    Ok(())
+}
+
+/// The summary of the row's spec (column 0) and explanation (column 1), new if need be.
+fn entry<'a>(
+    by: &'a mut BTreeMap<(String, String), Summary>,
+    r: &rusqlite::Row<'_>,
+) -> rusqlite::Result<&'a mut Summary> {
+    let (spec, explanation): (String, String) = (r.get(0)?, r.get(1)?);
+    Ok(by
+        .entry((spec.clone(), explanation.clone()))
+        .or_insert_with(|| Summary {
+            spec,
+            explanation,
+            context: String::new(),
+            description: None,
+            occurrences: 0,
+            expectable: 0,
+            unexpectable: 0,
+            none: 0,
+            manoeuvres: Vec::new(),
+            f_e: Vec::new(),
+            f_v: Vec::new(),
+            lead_times: Vec::new(),
+        }))
 }
 
 /// The summary of every explanation of every spec the history has seen, sorted by spec
 /// and explanation; explanations of the catalogue that never occurred are included.
 pub fn summary(store: &mut Store) -> Result<Vec<Summary>, Error> {
     store.flush()?;
-    let c = store.conn();
-    let e = |x| store.err(x);
+    let store: &Store = store;
     let mut by: BTreeMap<(String, String), Summary> = BTreeMap::new();
-    let blank = |spec: &str, expl: &str| Summary {
-        spec: spec.to_string(),
-        explanation: expl.to_string(),
-        context: String::new(),
-        description: None,
-        occurrences: 0,
-        expectable: 0,
-        unexpectable: 0,
-        none: 0,
-        manoeuvres: Vec::new(),
-        f_e: Vec::new(),
-        f_v: Vec::new(),
-        lead_times: Vec::new(),
-    };
     // The catalogue of every version of each spec; the newest version's words win.
-    let mut st = c
-        .prepare("SELECT d.spec_name, k.explanation, k.context, k.description, k.expectable, k.unexpectable FROM catalogue k JOIN (SELECT spec_name, spec_hash, max(id) AS newest FROM drive GROUP BY spec_name, spec_hash) d ON d.spec_hash = k.spec_hash ORDER BY d.newest")
-        .map_err(e)?;
-    let mut rows = st.query([]).map_err(e)?;
-    while let Some(r) = rows.next().map_err(e)? {
-        let (spec, expl): (String, String) = (r.get(0).map_err(e)?, r.get(1).map_err(e)?);
-        let s = by
-            .entry((spec.clone(), expl.clone()))
-            .or_insert_with(|| blank(&spec, &expl));
-        s.context = r.get(2).map_err(e)?;
-        s.description = r.get(3).map_err(e)?;
-        for m in list_json(&r.get::<_, String>(4).map_err(e)?) {
-            if !s.f_e.contains(&m) {
-                s.f_e.push(m);
-            }
-        }
-        for m in list_json(&r.get::<_, String>(5).map_err(e)?) {
-            if !s.f_v.contains(&m) {
-                s.f_v.push(m);
-            }
-        }
-    }
-    let mut st = c
-        .prepare("SELECT d.spec_name, s.explanation, min(s.context), count(*) FROM shown s JOIN drive d ON d.id = s.drive GROUP BY d.spec_name, s.explanation")
-        .map_err(e)?;
-    let mut rows = st.query([]).map_err(e)?;
-    while let Some(r) = rows.next().map_err(e)? {
-        let (spec, expl): (String, String) = (r.get(0).map_err(e)?, r.get(1).map_err(e)?);
-        let s = by
-            .entry((spec.clone(), expl.clone()))
-            .or_insert_with(|| blank(&spec, &expl));
+    each(store, "SELECT d.spec_name, k.explanation, k.context, k.description, k.expectable, k.unexpectable FROM catalogue k JOIN (SELECT spec_name, spec_hash, max(id) AS newest FROM drive GROUP BY spec_name, spec_hash) d ON d.spec_hash = k.spec_hash ORDER BY d.newest", |r| {
+        let s = entry(&mut by, r)?;
+        s.context = r.get(2)?;
+        s.description = r.get(3)?;
+        add_all(&mut s.f_e, &r.get::<_, String>(4)?);
+        add_all(&mut s.f_v, &r.get::<_, String>(5)?);
+        Ok(())
+    })?;
+    each(store, "SELECT d.spec_name, s.explanation, min(s.context), count(*) FROM shown s JOIN drive d ON d.id = s.drive GROUP BY d.spec_name, s.explanation", |r| {
+        let s = entry(&mut by, r)?;
         if s.context.is_empty() {
-            s.context = r.get(2).map_err(e)?;
+            s.context = r.get(2)?;
         }
-        s.occurrences = r.get::<_, i64>(3).map_err(e)?.max(0) as u64;
-    }
-    let mut st = c
-        .prepare("SELECT d.spec_name, o.explanation, o.kind, o.manoeuvre, count(*) FROM outcome o JOIN drive d ON d.id = o.drive GROUP BY d.spec_name, o.explanation, o.kind, o.manoeuvre")
-        .map_err(e)?;
-    let mut rows = st.query([]).map_err(e)?;
-    while let Some(r) = rows.next().map_err(e)? {
-        let (spec, expl): (String, String) = (r.get(0).map_err(e)?, r.get(1).map_err(e)?);
-        let kind: String = r.get(2).map_err(e)?;
-        let manoeuvre: Option<String> = r.get(3).map_err(e)?;
-        let n = r.get::<_, i64>(4).map_err(e)?.max(0) as u64;
-        let s = by
-            .entry((spec.clone(), expl.clone()))
-            .or_insert_with(|| blank(&spec, &expl));
+        s.occurrences = r.get::<_, i64>(3)?.max(0) as u64;
+        Ok(())
+    })?;
+    each(store, "SELECT d.spec_name, o.explanation, o.kind, o.manoeuvre, count(*) FROM outcome o JOIN drive d ON d.id = o.drive GROUP BY d.spec_name, o.explanation, o.kind, o.manoeuvre", |r| {
+        let kind: String = r.get(2)?;
+        let manoeuvre: Option<String> = r.get(3)?;
+        let n = r.get::<_, i64>(4)?.max(0) as u64;
+        let s = entry(&mut by, r)?;
         match kind.as_str() {
             "expectable" => s.expectable += n,
             "unexpectable" => s.unexpectable += n,
@@ -226,18 +228,13 @@ pub fn summary(store: &mut Store) -> Result<Vec<Summary>, Error> {
         if let Some(m) = manoeuvre {
             s.manoeuvres.push((m, kind, n));
         }
-    }
-    let mut st = c
-        .prepare("SELECT d.spec_name, o.explanation, o.lead_time FROM outcome o JOIN drive d ON d.id = o.drive WHERE o.lead_time IS NOT NULL ORDER BY o.lead_time")
-        .map_err(e)?;
-    let mut rows = st.query([]).map_err(e)?;
-    while let Some(r) = rows.next().map_err(e)? {
-        let (spec, expl): (String, String) = (r.get(0).map_err(e)?, r.get(1).map_err(e)?);
-        let lt: f64 = r.get(2).map_err(e)?;
-        if let Some(s) = by.get_mut(&(spec, expl)) {
-            s.lead_times.push(lt);
-        }
-    }
+        Ok(())
+    })?;
+    each(store, "SELECT d.spec_name, o.explanation, o.lead_time FROM outcome o JOIN drive d ON d.id = o.drive WHERE o.lead_time IS NOT NULL ORDER BY o.lead_time", |r| {
+        let lt: f64 = r.get(2)?;
+        entry(&mut by, r)?.lead_times.push(lt);
+        Ok(())
+    })?;
     let mut out: Vec<Summary> = by.into_values().collect();
     for s in &mut out {
         s.manoeuvres

@@ -6,7 +6,7 @@
 use std::fs::File;
 use std::path::{Path, PathBuf};
 
-use arrow_array::{Array, RecordBatch, StringArray, Int32Array};
+use arrow_array::{Array, Int32Array, RecordBatch, StringArray};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use tscx_fleet::table::{drives_path, Tables};
 use tscx_fleet::{discover, Batch, InputKind, Maps};
