@@ -145,7 +145,7 @@ pub const COMMANDS: &[Command] = &[
     Command {
         name: "monitor",
         synopsis: "monitor SPEC --input FILE|- [--map MAPPING.toml] [--input-format jsonl|csv]\n             [--format jsonl|text] [--events FILE] [--every-frame] [--horizon S]\n             [--debounce S] [--hysteresis M] [--max-gap S] [--stats] [--rate HZ]
-             [--param NAME=VALUE]... [--error [OBJECT.]ATTR=BOUND]... [--enter-on definite|possible]\n             [--look-ahead S [--motion cv|ca|road]]\n     monitor SPEC --ros2 --map MAPPING.toml [--domain N] [--discovery localhost|network] [--idle S]",
+             [--param NAME=VALUE]... [--error [OBJECT.]ATTR=BOUND]... [--enter-on definite|possible]\n             [--look-ahead S [--motion cv|ca|road]]\n             [--history FILE.sqlite [--band [EXPLANATION:]KEY=WIDTH]... [--full-first N] [--suppress-within S]]\n     monitor SPEC --ros2 --map MAPPING.toml [--domain N] [--discovery localhost|network] [--idle S]",
         about: "Recognise contexts in a stream of frames; print enter, leave, rebind, uncovered, uncovered_unknown, covered, outcome (expectable, unexpectable, none, with onset and lead time), unknown, invalid_frame and bad_frame events (docs/events.md). JSON Lines frames by default; a .csv input is read through --map, and so is a ROS 2 bag (.mcap or a rosbag2 directory; examples/carla.toml for the CARLA bridge). With --ros2 the frames come from live ROS 2 topics, and every event goes out on /tscx/events (std_msgs/String, the event's JSON).",
         options: MONITOR_OPTIONS,
     },
@@ -163,7 +163,7 @@ pub const COMMANDS: &[Command] = &[
     },
     Command {
         name: "demo",
-        synopsis: "demo [--scenario NAME] [--spec FILE] [--port 8080] [--bind ADDR] [--speed 1.0]\n          [--headless] [--report FILE.html] [--debounce S] [--hysteresis M]\n          [--error [OBJECT.]ATTR=BOUND]... [--enter-on definite|possible] [--look-ahead S]\n     demo --input FILE [--map MAPPING.toml] [--spec FILE]",
+        synopsis: "demo [--scenario NAME] [--spec FILE] [--port 8080] [--bind ADDR] [--speed 1.0]\n          [--headless] [--report FILE.html] [--debounce S] [--hysteresis M]\n          [--error [OBJECT.]ATTR=BOUND]... [--enter-on definite|possible] [--look-ahead S]\n          [--history FILE.sqlite [--band [EXPLANATION:]KEY=WIDTH]... [--full-first N] [--suppress-within S]]\n     demo --input FILE [--map MAPPING.toml] [--spec FILE] [--history FILE.sqlite]\n     demo --ros2 --map MAPPING.toml [--spec FILE] [--domain N] [--discovery localhost|network] [--idle S]",
         about: "Simulate at real time × speed, monitor every frame, and serve a live page with the explanations as they appear (http://127.0.0.1:8080/). --headless runs as fast as possible without a server and prints the event summary. --input replays a recording (JSON Lines, CSV or a ROS 2 bag, through --map) on the page, with a scrubber, and with the map's real lanes when the mapping names one.",
         options: &["param", "scenario", "spec", "port", "bind", "speed", "headless", "horizon", "debounce", "hysteresis", "max-gap", "report", "seed", "duration", "rate", "ros2", "map", "domain", "discovery", "idle", "input", "input-format", "error", "enter-on", "look-ahead", "motion", "history", "band", "full-first", "suppress-within"],
     },
@@ -181,7 +181,7 @@ pub const COMMANDS: &[Command] = &[
     },
     Command {
         name: "report",
-        synopsis: "report SPEC --input TRACE [--map MAPPING.toml] --out report.html [--plot SIGNALS]",
+        synopsis: "report SPEC --input TRACE [--map MAPPING.toml] --out report.html [--plot SIGNALS]\n           [--history FILE.sqlite [--band [EXPLANATION:]KEY=WIDTH]... [--full-first N] [--suppress-within S]]",
         about: "A self-contained HTML drive report: the paper's evaluation figure, events, outcomes with lead times, uncovered stretches, statistics and the pictures shown.",
         options: &["param", "input", "map", "input-format", "out", "plot", "horizon", "debounce", "hysteresis", "max-gap", "rate", "error", "enter-on", "look-ahead", "motion", "history", "band", "full-first", "suppress-within"],
     },
