@@ -149,7 +149,8 @@ function showExplanation() {
   unexp.classList.add("frame-red");
   e.expectable.forEach((m) => el1.appendChild(manoeuvreItem(m)));
   e.unexpectable.forEach((m) => el2.appendChild(manoeuvreItem(m)));
-  const lines = ["In words: " + e.context.text + ".", "", e.context.name + " = " + e.context.formula.join("\n     ")];
+  // One blank line between the parts: they are joined with it.
+  const lines = ["In words: " + e.context.text + ".", e.context.name + " = " + e.context.formula.join("\n     ")];
   for (const [kind, list] of [["F_E", e.expectable], ["F_V", e.unexpectable]]) {
     for (const m of list) lines.push(kind + " " + m.name + " = " + m.formula.join("\n     "));
   }
