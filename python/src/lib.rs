@@ -98,15 +98,7 @@ impl Monitor {
         // A mapping that reads as a ROS 2 mapping serves bags; any other, CSV files.
         let mut maps = Maps::default();
         if let Some(path) = map {
-            let text = std::fs::read_to_string(&path)
-                .map_err(|e| fail(format!("cannot read `{path}`: {e}")))?;
-            let ros2 = text.contains("[topics")
-                && tscx_ros2::RosMapping::parse(&path, &text, &model).is_ok();
-            if ros2 {
-                maps.ros2 = Some(path);
-            } else {
-                maps.csv = Some(path);
-            }
+            maps.add(&path, &model).map_err(fail)?;
         }
         Ok(Monitor {
             model,

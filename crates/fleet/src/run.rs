@@ -19,6 +19,27 @@ pub struct Maps {
     pub ros2: Option<String>,
 }
 
+impl Maps {
+    /// Add a mapping file where it belongs: one that reads as a ROS 2 mapping (it has
+    /// `[topics]`) serves bags, any other CSV files. A second mapping of a kind is
+    /// refused with the first one's name.
+    pub fn add(&mut self, path: &str, model: &Model) -> Result<(), String> {
+        let text =
+            std::fs::read_to_string(path).map_err(|e| format!("cannot read `{path}`: {e}"))?;
+        let ros2 =
+            text.contains("[topics") && tscx_ros2::RosMapping::parse(path, &text, model).is_ok();
+        let slot = if ros2 { &mut self.ros2 } else { &mut self.csv };
+        if let Some(other) = slot {
+            return Err(format!(
+                "--map {path}: a {} mapping is given already (`{other}`); give one for CSV files and one for bags",
+                if ros2 { "ROS 2" } else { "CSV" }
+            ));
+        }
+        *slot = Some(path.to_string());
+        Ok(())
+    }
+}
+
 /// One drive's result.
 #[derive(Clone, Debug)]
 pub struct Drive {

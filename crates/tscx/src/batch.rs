@@ -67,24 +67,11 @@ impl Totals {
     }
 }
 
-/// Sort `--map` files into the CSV mapping and the ROS 2 mapping: a mapping that reads
-/// as a ROS 2 mapping (it has `[topics]`) serves bags, the other CSV files.
+/// Sort `--map` files into the CSV mapping and the ROS 2 mapping.
 fn maps(c: &Common, model: &tscx_model::Model) -> Result<Maps, Error> {
     let mut m = Maps::default();
     for path in c.map.iter().chain(&c.more_maps) {
-        let text =
-            std::fs::read_to_string(path).map_err(|e| format!("cannot read `{path}`: {e}"))?;
-        let ros2 =
-            text.contains("[topics") && tscx_ros2::RosMapping::parse(path, &text, model).is_ok();
-        let slot = if ros2 { &mut m.ros2 } else { &mut m.csv };
-        if let Some(other) = slot {
-            return Err(format!(
-                "--map {path}: a {} mapping is given already (`{other}`); give one for CSV files and one for bags",
-                if ros2 { "ROS 2" } else { "CSV" }
-            )
-            .into());
-        }
-        *slot = Some(path.clone());
+        m.add(path, model)?;
     }
     Ok(m)
 }
