@@ -397,7 +397,7 @@ impl SlotFrame {
             let i = self.push_object(layout, &o.id, class)?;
             let cl = &layout.classes[class.0];
             for (name, v) in &o.attrs {
-                let Some(&nid) = layout.names.get(name) else {
+                let Some(nid) = layout.name_id(name) else {
                     continue;
                 };
                 let Some(a) = cl.attr_by_name_id(nid) else {

@@ -134,9 +134,16 @@ pub struct BagReader {
     offset: u64,
     /// The byte range of the last read: the record the reader was given.
     last_read: (u64, u64),
+    /// Counts the changes of `channels`: what a channel id means holds while it stays.
+    generation: u64,
 }
 
 impl BagReader {
+    /// Changes whenever `channels` does (a channel record, the next file).
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+
     /// Open a bag: a `.mcap` file, or a rosbag2 directory of them.
     pub fn open(path: &Path) -> Result<BagReader, BagError> {
         let mut files = files(path)?;
@@ -149,6 +156,7 @@ impl BagReader {
             names: BTreeMap::new(),
             offset: 0,
             last_read: (0, 0),
+            generation: 0,
         };
         r.next_file()?;
         Ok(r)
@@ -166,6 +174,7 @@ impl BagReader {
         })?;
         // Channel and schema ids are per file.
         self.channels.clear();
+        self.generation += 1;
         self.schemas.clear();
         self.offset = 0;
         self.last_read = (0, 0);
@@ -183,6 +192,25 @@ impl BagReader {
 
     /// The next message of any channel, or `None` at the end of the last file.
     pub fn next_message(&mut self) -> Result<Option<Message>, BagError> {
+        let mut data = Vec::new();
+        Ok(self
+            .next_message_into(&mut data)?
+            .map(|(channel, log_time)| Message {
+                channel,
+                log_time,
+                data,
+            }))
+    }
+
+    /// The same into a buffer that is reused: the message's channel and log time, its
+    /// payload in `buf`.
+    pub fn next_message_into(&mut self, buf: &mut Vec<u8>) -> Result<Option<(u16, u64)>, BagError> {
+        buf.clear();
+        self.append_next_message(buf)
+    }
+
+    /// The same, the payload appended to `buf`.
+    fn append_next_message(&mut self, buf: &mut Vec<u8>) -> Result<Option<(u16, u64)>, BagError> {
         loop {
             let Some((name, file, reader)) = &mut self.current else {
                 return Ok(None);
@@ -211,6 +239,25 @@ impl BagReader {
                     self.offset += n as u64;
                 }
                 LinearReadEvent::Record { opcode, data } => {
+                    // Messages are most records: their 22-byte header (channel, sequence,
+                    // log time, publish time) is read here rather than through the
+                    // general record parser.
+                    if opcode == mcap::records::op::MESSAGE {
+                        let Some(head) = data.get(..22) else {
+                            return Err(err(
+                                format!(
+                                    "a damaged record: a message record of {} bytes",
+                                    data.len()
+                                ),
+                                self.offset,
+                            ));
+                        };
+                        let channel = u16::from_le_bytes([head[0], head[1]]);
+                        let mut t = [0u8; 8];
+                        t.copy_from_slice(&head[6..14]);
+                        buf.extend_from_slice(&data[22..]);
+                        return Ok(Some((channel, u64::from_le_bytes(t))));
+                    }
                     let record = mcap::parse_record(opcode, data)
                         .map_err(|e| err(format!("a damaged record: {e}"), self.offset))?;
                     match record {
@@ -245,6 +292,7 @@ impl BagReader {
                                     c.message_encoding
                                 ))
                             };
+                            self.generation += 1;
                             self.channels.insert(
                                 c.id,
                                 Channel {
@@ -255,11 +303,8 @@ impl BagReader {
                             );
                         }
                         Record::Message { header, data } => {
-                            return Ok(Some(Message {
-                                channel: header.channel_id,
-                                log_time: header.log_time,
-                                data: data.into_owned(),
-                            }));
+                            buf.extend_from_slice(&data);
+                            return Ok(Some((header.channel_id, header.log_time)));
                         }
                         Record::Metadata(m) if m.name == "tscx.names" => {
                             self.names.extend(m.metadata);
@@ -367,5 +412,180 @@ impl BagWriter {
     pub fn finish(mut self) -> Result<(), BagError> {
         let r = self.inner.finish().map(|_| ());
         r.map_err(|e| self.err(e))
+    }
+}
+
+/// The messages of a bag, read ahead on a thread of their own: reading the file,
+/// decompressing its chunks and checking their CRCs overlap with decoding and
+/// monitoring. Order, errors and channel records come through as the plain reader gives
+/// them, and at most a few batches are buffered, so memory stays bounded.
+pub struct Prefetch {
+    rx: std::sync::mpsc::Receiver<Batch>,
+    batch: Batch,
+    next: usize,
+    /// The channels of the current file as of the last message returned.
+    pub channels: Arc<HashMap<u16, Channel>>,
+    /// `tscx.names` metadata as of the last message returned.
+    pub names: Arc<BTreeMap<String, String>>,
+    generation: u64,
+    done: bool,
+}
+
+/// A message read ahead: its channel, log time and payload.
+pub type Next<'a> = (u16, u64, &'a [u8]);
+
+/// Messages read ahead, with their payloads in one buffer.
+#[derive(Default)]
+struct Batch {
+    entries: Vec<Entry>,
+    data: Vec<u8>,
+}
+
+enum Entry {
+    /// A message: channel, log time, and where its payload is in the batch's data.
+    Message(u16, u64, std::ops::Range<usize>),
+    /// The channels or names changed before the next message.
+    Table(
+        u64,
+        Arc<HashMap<u16, Channel>>,
+        Arc<BTreeMap<String, String>>,
+    ),
+    /// The reader stopped here.
+    Error(BagError),
+}
+
+/// Messages per batch, and payload bytes, before it is handed over.
+const BATCH_MESSAGES: usize = 2048;
+const BATCH_BYTES: usize = 1 << 20;
+
+impl Prefetch {
+    /// Read `reader`'s messages ahead on a new thread.
+    pub fn spawn(mut reader: BagReader) -> Result<Prefetch, BagError> {
+        let (tx, rx) = std::sync::mpsc::sync_channel::<Batch>(2);
+        let file = reader
+            .current
+            .as_ref()
+            .map(|(n, _, _)| n.clone())
+            .unwrap_or_default();
+        std::thread::Builder::new()
+            .name("bag reader".into())
+            .spawn(move || {
+                let mut generation = u64::MAX;
+                let mut names_len = usize::MAX;
+                loop {
+                    let mut b = Batch::default();
+                    let mut end = false;
+                    while b.entries.len() < BATCH_MESSAGES && b.data.len() < BATCH_BYTES {
+                        let start = b.data.len();
+                        match reader.append_next_message(&mut b.data) {
+                            Ok(Some((ch, t))) => {
+                                if reader.generation != generation
+                                    || reader.names.len() != names_len
+                                {
+                                    generation = reader.generation;
+                                    names_len = reader.names.len();
+                                    b.entries.push(Entry::Table(
+                                        generation,
+                                        Arc::new(reader.channels.clone()),
+                                        Arc::new(reader.names.clone()),
+                                    ));
+                                }
+                                b.entries.push(Entry::Message(ch, t, start..b.data.len()));
+                            }
+                            Ok(None) => {
+                                // The channels of the last file, for what the bag carried.
+                                b.entries.push(Entry::Table(
+                                    reader.generation,
+                                    Arc::new(reader.channels.clone()),
+                                    Arc::new(reader.names.clone()),
+                                ));
+                                end = true;
+                                break;
+                            }
+                            Err(e) => {
+                                b.entries.push(Entry::Error(e));
+                                end = true;
+                                break;
+                            }
+                        }
+                    }
+                    // A dropped receiver (the drive was abandoned) ends the thread.
+                    if tx.send(b).is_err() || end {
+                        return;
+                    }
+                }
+            })
+            .map_err(|e| BagError {
+                file,
+                message: format!("cannot start the reading thread: {e}"),
+            })?;
+        Ok(Prefetch {
+            rx,
+            batch: Batch::default(),
+            next: 0,
+            channels: Arc::new(HashMap::new()),
+            names: Arc::new(BTreeMap::new()),
+            generation: 0,
+            done: false,
+        })
+    }
+
+    /// Changes whenever `channels` does.
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+
+    /// The payload of the message `next_message` returned last.
+    pub fn payload(&self) -> &[u8] {
+        match self
+            .next
+            .checked_sub(1)
+            .and_then(|i| self.batch.entries.get(i))
+        {
+            Some(Entry::Message(_, _, r)) => self.batch.data.get(r.clone()).unwrap_or(&[]),
+            _ => &[],
+        }
+    }
+
+    /// The next message: its channel, log time and payload; `None` at the end.
+    pub fn next_message(&mut self) -> Result<Option<Next<'_>>, BagError> {
+        loop {
+            if self.next == self.batch.entries.len() {
+                if self.done {
+                    return Ok(None);
+                }
+                match self.rx.recv() {
+                    Ok(b) => {
+                        self.batch = b;
+                        self.next = 0;
+                    }
+                    Err(_) => {
+                        self.done = true;
+                        return Ok(None);
+                    }
+                }
+                continue;
+            }
+            let i = self.next;
+            self.next += 1;
+            match &mut self.batch.entries[i] {
+                Entry::Message(ch, t, range) => {
+                    let (ch, t, range) = (*ch, *t, range.clone());
+                    return Ok(Some((ch, t, &self.batch.data[range])));
+                }
+                Entry::Table(g, channels, names) => {
+                    self.generation = *g;
+                    self.channels = channels.clone();
+                    self.names = names.clone();
+                }
+                Entry::Error(e) => {
+                    let e = e.clone();
+                    self.done = true;
+                    self.batch.entries.clear();
+                    self.next = 0;
+                    return Err(e);
+                }
+            }
+        }
     }
 }

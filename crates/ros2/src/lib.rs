@@ -1,7 +1,8 @@
 //! ROS 2 data for the monitor, with no ROS installation: rosbag2 MCAP bags read in
 //! bounded memory (a bare `.mcap` or a rosbag2 directory), CDR messages decoded through
 //! the `ros2msg` schemas the bag stores, topics and fields mapped onto the spec's object
-//! model (`mapping`), and frames assembled at a fixed rate or on a trigger topic
+//! model (`mapping`) and read through decoding plans compiled from the mapping's field
+//! paths (`plan`), and frames assembled at a fixed rate or on a trigger topic
 //! (`assemble`). It also writes bags of the CARLA bridge's topics (`carla`), so that the
 //! simulator's runs are sample bags.
 
@@ -11,6 +12,7 @@ pub mod carla;
 #[cfg(feature = "live")]
 pub mod live;
 pub mod mapping;
+pub mod plan;
 pub mod schema;
 pub mod serde_cdr;
 

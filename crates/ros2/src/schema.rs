@@ -5,7 +5,7 @@
 use std::collections::{BTreeMap, HashMap};
 
 use re_cdr::{BigEndian, CdrReader, CdrWriter, LittleEndian};
-use re_ros_msg::deserialize::primitive_array::PrimitiveArray;
+pub use re_ros_msg::deserialize::primitive_array::PrimitiveArray;
 pub use re_ros_msg::deserialize::Value;
 use re_ros_msg::deserialize::{decode_message, TypeResolver};
 use re_ros_msg::message_spec::{
@@ -414,7 +414,8 @@ fn complex_name(scope: &MessageSpecification, c: &ComplexType) -> String {
     }
 }
 
-fn is_enum_like(s: &MessageSpecification) -> bool {
+/// A type of constants only: an enumeration, one octet on the wire.
+pub(crate) fn is_enum_like(s: &MessageSpecification) -> bool {
     s.fields.is_empty() && !s.constants.is_empty()
 }
 

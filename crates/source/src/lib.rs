@@ -300,7 +300,7 @@ impl Source {
         layout: &Layout,
         frame: &mut SlotFrame,
     ) -> Result<Read, SourceError> {
-        let (item, count, last) = match &mut self.kind {
+        let (item, count, last, bag) = match &mut self.kind {
             Kind::Lines(input) => {
                 return Ok(match input.next(layout, frame)? {
                     Next::End => Read::End,
@@ -324,13 +324,21 @@ impl Source {
                 source,
                 count,
                 last,
-            } => (source.next_item().map_err(SourceError::Bag)?, count, last),
+            } => {
+                let item = source.next_item().map_err(SourceError::Bag)?;
+                (item, count, last, Some(&mut **source))
+            }
             #[cfg(feature = "live")]
             Kind::Live {
                 source,
                 count,
                 last,
-            } => (source.next_item().map_err(SourceError::Live)?, count, last),
+            } => (
+                source.next_item().map_err(SourceError::Live)?,
+                count,
+                last,
+                None,
+            ),
         };
         let Some(item) = item else {
             return Ok(Read::End);
@@ -348,7 +356,10 @@ impl Source {
                         message: e.to_string(),
                     },
                 };
-                *last = Some(f);
+                // The frame before is written over by the bag's next one.
+                if let (Some(old), Some(bag)) = (last.replace(f), bag) {
+                    bag.recycle(old);
+                }
                 read
             }
             tscx_ros2::Item::Bad { t, field, message } => {
