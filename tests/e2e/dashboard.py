@@ -30,7 +30,7 @@ import base64, contextlib, json, os, shutil, socket, subprocess, sys, tempfile, 
 
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
                  "--disable-background-networking", "--disable-component-update",
-                 "--disable-sync", "--window-size=1440,1000"]
+                 "--disable-sync"]
 
 
 def free_port():
@@ -56,9 +56,13 @@ def main():
     at_sea(tscx, f"{root}-colreg{ext}")
     hedged(tscx, f"{root}-possible{ext}")
     recurring(tscx, f"{root}-recurring{ext}")
+    for size in [(1280, 720), (1400, 900)]:
+        for lang in ["en", "de"]:
+            passenger(tscx, root, ext, size, lang)
+    announced(tscx, f"{root}-passenger-abort{ext}")
 
 
-def session_for(demo_port, driver_port, profile):
+def session_for(demo_port, driver_port, profile, view="engineer", size=(1440, 1000)):
     base = f"http://127.0.0.1:{driver_port}"
     for _ in range(100):
         try:
@@ -69,11 +73,15 @@ def session_for(demo_port, driver_port, profile):
     caps = {"capabilities": {"alwaysMatch": {
         "browserName": "chrome",
         "goog:chromeOptions": {"binary": shutil.which("chromium") or "/usr/bin/chromium",
-                               "args": CHROMIUM_ARGS + [f"--user-data-dir={profile}"]},
+                               "args": CHROMIUM_ARGS + [f"--window-size={size[0]},{size[1]}",
+                                                        f"--user-data-dir={profile}"]},
         "goog:loggingPrefs": {"browser": "ALL"},
     }}}
     session = call(base, "POST", "/session", caps)["value"]["sessionId"]
-    call(base, "POST", f"/session/{session}/url", {"url": f"http://127.0.0.1:{demo_port}/"})
+    if size != (1440, 1000):
+        # The viewport, not the window: the page must fit the screen it is shown on.
+        call(base, "POST", f"/session/{session}/window/rect", {"width": size[0], "height": size[1]})
+    call(base, "POST", f"/session/{session}/url", {"url": f"http://127.0.0.1:{demo_port}/?view={view}"})
     return base, session
 
 
@@ -113,7 +121,7 @@ class Page:
 
 
 @contextlib.contextmanager
-def page(tscx, args, first):
+def page(tscx, args, first, view="engineer", size=(1440, 1000)):
     """`tscx demo ARGS --port P` and a browser on its page; `first` must be in the demo's
     first line of output (`{port}` is replaced by the port)."""
     demo_port, driver_port = free_port(), free_port()
@@ -127,7 +135,7 @@ def page(tscx, args, first):
     try:
         line = demo.stdout.readline()
         assert first.replace("{port}", str(demo_port)) in line, line
-        base, session = session_for(demo_port, driver_port, profile)
+        base, session = session_for(demo_port, driver_port, profile, view, size)
         yield Page(base, session)
     finally:
         if session:
@@ -255,6 +263,92 @@ def recurring(tscx, shot):
         p.console()
         print(f"dashboard, history: \"{seen[3]}\" in the short form; screenshot {shot} ({n} bytes); "
               "always in full brings the pictures back; no console errors")
+
+
+# What the passenger view reports of itself on each sample: its state, explanation,
+# drive time, the boxes of its three parts, the viewport, and its text.
+PASSENGER = ("const r = document.getElementById('passenger'), st = window.tscx.state;"
+             "const box = (id) => { const b = document.getElementById(id).getBoundingClientRect();"
+             " return [b.left, b.top, b.right, b.bottom]; };"
+             "return [r.dataset.state, r.dataset.explanation, st.now,"
+             " [box('p-situation'), box('p-will'), box('p-wont')], [innerWidth, innerHeight],"
+             " r.innerText, document.getElementById('p-sentence').textContent,"
+             " !document.getElementById('p-alert').hidden, st.frame ? st.frame.t : null];")
+
+# Words a passenger must not see: the spec's role and object ids, line anchors, context
+# names, identifiers, ⊥.
+FORBIDDEN = ["ego", "yR", "yM", "yL", "S1", "S2", "C3", "C4", "⊥", "safe_dist", "lca_range"]
+
+
+def passenger_text_ok(text):
+    words = set(text.replace("\n", " ").replace(".", " ").replace(",", " ").split())
+    bad = [w for w in FORBIDDEN if w in words or (w == "⊥" and w in text)]
+    ids = [w for w in words if "_" in w]
+    return bad + ids
+
+
+def passenger(tscx, root, ext, size, lang):
+    """The passenger's view of the nominal drive at one screen size and language: every
+    part above the fold, never blank, no ids; a screenshot of every phase."""
+    w, h = size
+    with page(tscx, ["--speed", "2", "--lang", lang], "http://127.0.0.1:{port}/",
+              view="passenger", size=size) as p:
+        shots, phases, blank, outside, leaks = [], [], [], [], []
+        deadline = time.time() + 40
+        last = None
+        while time.time() < deadline:
+            v = p.run(PASSENGER)
+            state, name, now, boxes, (vw, vh), text, sentence, _, ft = v
+            if ft is not None and ft > 29:
+                break
+            if ft is not None and (state == "waiting" or not sentence.strip()):
+                blank.append((now, state))
+            if state in ("explaining", "in-progress"):
+                for b in boxes:
+                    if b[0] < 0 or b[1] < 0 or b[2] > vw + 0.5 or b[3] > vh + 0.5:
+                        outside.append((now, name, b, (vw, vh)))
+            bad = passenger_text_ok(text)
+            if bad:
+                leaks.append((now, bad))
+            key = (state, name)
+            if key != last and state != "waiting":
+                last = key
+                phases.append(key)
+                time.sleep(0.4)  # let the pictures settle for the screenshot
+                shot = f"{root}-passenger-{w}x{h}-{lang}-{len(phases):02}-{state}-{name or 'none'}{ext}"
+                p.screenshot(shot)
+                shots.append(shot)
+            time.sleep(0.1)
+        p.console()
+        names = [n for s, n in phases if s == "explaining"]
+        assert names == ["approaching", "closing_gap", "lane_change", "overtaking"], phases
+        assert ("driving-on", "") in phases or ("in-progress", "overtaking") in phases, phases
+        assert not blank, f"blank between contexts at {blank[:3]}"
+        assert not outside, f"parts below the fold at {w}x{h}: {outside[:3]}"
+        assert not leaks, f"ids in the passenger's text: {leaks[:3]}"
+        print(f"dashboard, passenger view {w}x{h} ({lang}): {' → '.join(f'{s} {n}' for s, n in phases)}; "
+              f"situation, will and will not inside the viewport, never blank, no ids; "
+              f"{len(shots)} screenshots ({os.path.basename(shots[0])} …)")
+
+
+def announced(tscx, shot):
+    """The abort scenario: the unexpectable outcome is announced at once, in red, in words."""
+    with page(tscx, ["--speed", "1", "--scenario", "abort"], "http://127.0.0.1:{port}/",
+              view="passenger", size=(1280, 720)) as p:
+        probe = ("const st = window.tscx.state;"
+                 "const u = st.outcomes.find((o) => o.kind === 'unexpectable');"
+                 "return [u ? u.t : null, st.now, !document.getElementById('p-alert').hidden,"
+                 " document.getElementById('p-alert').textContent];")
+        seen = p.wait(probe, lambda v: v[0] is not None, 60, 0.05)
+        assert seen[0] is not None, f"no unexpectable outcome in the abort scenario: {seen}"
+        assert seen[2], f"the outcome at {seen[0]:.2f} s is not announced (page at {seen[1]:.2f} s): {seen}"
+        assert seen[1] - seen[0] <= 0.5, f"announced {seen[1] - seen[0]:.2f} s after the outcome"
+        assert seen[3].startswith("Unexpected: our car did not"), seen[3]
+        p.run("window.tscx.pause();")
+        n = p.screenshot(shot)
+        p.console()
+        print(f"dashboard, abort: unexpectable outcome at {seen[0]:.2f} s announced by {seen[1]:.2f} s: "
+              f"\"{seen[3]}\"; screenshot {shot} ({n} bytes)")
 
 
 def simulated(tscx, shot):

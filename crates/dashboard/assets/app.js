@@ -32,7 +32,158 @@ const state = {
   pending: [],
   forms: {},          // explanation -> {form, recurrence}: how an explanation history presents it
   alwaysFull: new URLSearchParams(location.search).get("full") === "1",
+  view: new URLSearchParams(location.search).get("view"),  // passenger | engineer
+  words: {},          // explanation -> the passenger's words under its latest binding
+  lastShown: null,    // the explanation entered last
+  awaiting: {},       // explanation -> its outcome is not known yet
+  alert: null,        // {text, t}: an unexpectable outcome announced
+  sound: false,       // the page may play sound (after a click)
 };
+
+// The passenger's view in the page's language; at sea the car is a ship.
+const UI = {
+  en: {
+    now: "Right now", will: "What our car will do next", wont: "What it will not do", or: "or",
+    waiting: "Waiting for the drive to start…",
+    doing: "Our car is doing what it announced:",
+    drivingOn: "Our car is driving on. Nothing needs explaining right now.",
+    nothing: "Nothing to announce.",
+    probably: "Probably: ",
+    legend: [["green", "what our car will do"], ["blue", "one of these"], ["red", "what it will not do"]],
+    engineer: "engineer view", passenger: "passenger view",
+  },
+  de: {
+    now: "Gerade", will: "Was unser Auto als Nächstes tut", wont: "Was es nicht tun wird", or: "oder",
+    waiting: "Warten auf den Start der Fahrt …",
+    doing: "Unser Auto tut, was es angekündigt hat:",
+    drivingOn: "Unser Auto fährt weiter. Gerade gibt es nichts zu erklären.",
+    nothing: "Nichts anzukündigen.",
+    probably: "Wahrscheinlich: ",
+    legend: [["green", "was unser Auto tun wird"], ["blue", "eines davon"], ["red", "was es nicht tun wird"]],
+    engineer: "Ansicht für Fachleute", passenger: "Ansicht für Mitfahrende",
+  },
+};
+
+function ui() {
+  const lang = (state.spec && state.spec.lang) || "en";
+  const t = UI[lang] || UI.en;
+  if (!(state.spec && state.spec.sea)) return t;
+  const ship = (x) => (typeof x === "string"
+    ? x.replace("our car", "our ship").replace("Our car", "Our ship").replace("unser Auto", "unser Schiff").replace("Unser Auto", "Unser Schiff")
+    : x);
+  return Object.fromEntries(Object.entries(t).map(([k, v]) => [k, Array.isArray(v) ? v.map((p) => p.map(ship)) : ship(v)]));
+}
+
+function setView(v) {
+  state.view = v;
+  document.body.classList.toggle("view-passenger", v === "passenger");
+  document.body.classList.toggle("view-engineer", v !== "passenger");
+  const b = document.getElementById("view");
+  if (b) b.textContent = v === "passenger" ? ui().engineer : ui().passenger;
+  const url = new URL(location.href);
+  url.searchParams.set("view", v);
+  history.replaceState(null, "", url);
+  showPassenger();
+}
+
+// Speech: the server's recording (espeak-ng) where there is one, else the browser's
+// voice; and the alarm before an unexpectable outcome is announced.
+function play(url) {
+  return new Promise((resolve) => {
+    const a = new Audio(url);
+    a.onended = resolve; a.onerror = resolve;
+    a.play().catch(resolve);
+  });
+}
+
+async function say(text, audio) {
+  if (!state.sound || !text) return;
+  if (audio && state.spec.voice === "espeak-ng") {
+    // The recording is made while the page shows the words: wait for it a little.
+    for (let i = 0; i < 30; i++) {
+      const r = await fetch(audio, { method: "HEAD" }).catch(() => null);
+      if (r && r.ok) return play(audio);
+      await new Promise((ok) => setTimeout(ok, 100));
+    }
+  }
+  if (window.speechSynthesis) {
+    const u = new SpeechSynthesisUtterance(text);
+    u.lang = (state.spec && state.spec.lang) || "en";
+    window.speechSynthesis.speak(u);
+  }
+}
+
+function passengerItem(m, caption) {
+  const d = el("div", { class: "p-item" });
+  const pic = el("div", { class: "p-pic" });
+  pic.innerHTML = m.goal_svg || "";
+  d.appendChild(pic);
+  d.appendChild(el("div", { class: "p-caption" }, caption));
+  return d;
+}
+
+// What a passenger sees: the explanation that applies; between contexts the last one
+// with its manoeuvre in progress until its outcome is known; then "driving on". Never
+// blank.
+function showPassenger() {
+  const root = document.getElementById("passenger");
+  if (!root || !state.spec) return;
+  const T = ui();
+  document.getElementById("p-now-label").textContent = T.now;
+  document.getElementById("p-will-label").textContent = T.will;
+  document.getElementById("p-wont-label").textContent = T.wont;
+  const legend = document.getElementById("p-legend");
+  if (!legend.childElementCount) {
+    for (const [c, text] of T.legend) {
+      const span = el("span");
+      const swatch = el("i");
+      swatch.style.borderColor = `var(--${c})`;
+      span.append(swatch, document.createTextNode(text));
+      legend.appendChild(span);
+    }
+  }
+  const possible = (state.frame && state.frame.possible) || [];
+  const hedged = state.active.length === 0 && possible.length > 0;
+  let name = hedged ? possible[0] : state.active[state.active.length - 1];
+  let mode = name ? "explaining" : null;
+  if (!name && state.lastShown && state.awaiting[state.lastShown]) {
+    name = state.lastShown;
+    mode = "in-progress";
+  }
+  if (!mode) mode = state.frame || state.lastSeq > 0 ? "driving-on" : "waiting";
+  root.dataset.state = mode;
+  root.dataset.explanation = name || "";
+  const e = name && state.byName[name];
+  const w = e && (state.words[name] || e.words);
+  const sentence = document.getElementById("p-sentence");
+  const pic = document.getElementById("p-picture");
+  const willList = document.getElementById("p-will-list");
+  const wontList = document.getElementById("p-wont-list");
+  const willBox = document.getElementById("p-will");
+  willList.replaceChildren();
+  wontList.replaceChildren();
+  willBox.classList.remove("green", "blue");
+  if (!e || !w) {
+    sentence.textContent = mode === "waiting" ? T.waiting : T.drivingOn;
+    pic.replaceChildren();
+    willList.appendChild(el("div", { class: "p-progress" }, T.nothing));
+    wontList.appendChild(el("div", { class: "p-progress" }, T.nothing));
+  } else {
+    sentence.textContent = mode === "in-progress" ? T.doing : (hedged ? T.probably : "") + w.situation;
+    pic.innerHTML = e.context.passenger_svg || "";
+    willBox.classList.add(e.expectable.length > 1 ? "blue" : "green");
+    e.expectable.forEach((m, i) => {
+      if (i > 0) willList.appendChild(el("div", { class: "p-or" }, T.or));
+      willList.appendChild(passengerItem(m, w.will[i] || m.name));
+    });
+    e.unexpectable.forEach((m, i) => wontList.appendChild(passengerItem(m, w.will_not[i] || m.name)));
+  }
+  const alert = document.getElementById("p-alert");
+  // An unexpectable outcome stays announced for 8 s of the drive.
+  const on = state.alert && state.now - state.alert.t < 8;
+  alert.hidden = !on;
+  if (on) alert.textContent = state.alert.text;
+}
 
 // Freeze the view to talk about it; the drive and the monitor go on, and the view
 // catches up when it resumes.
@@ -174,6 +325,10 @@ function onEvent(ev, live) {
       delete state.predictions[ev.explanation];
       break;
     case "enter":
+      if (ev.words) state.words[ev.explanation] = ev.words;
+      state.lastShown = ev.explanation;
+      state.awaiting[ev.explanation] = true;
+      if (live && ev.words) say(ev.words.spoken, ev.words.audio);
       delete state.predictions[ev.explanation];
       state.active = state.active.filter((n) => n !== ev.explanation).concat([ev.explanation]);
       state.bindings[ev.explanation] = ev.binding || {};
@@ -194,15 +349,22 @@ function onEvent(ev, live) {
       break;
     case "rebind":
       state.bindings[ev.explanation] = ev.binding || {};
+      if (ev.words) state.words[ev.explanation] = ev.words;
       break;
     case "outcome":
       state.outcomes.push(ev);
+      state.awaiting[ev.explanation] = false;
+      if (ev.kind === "unexpectable" && ev.announcement) {
+        state.alert = { text: ev.announcement, t };
+        if (live) play("/alarm.wav").then(() => say(ev.announcement, ev.audio));
+      }
       addOutcome(ev);
       break;
     default:
       break;
   }
   if (live || ev.event === "enter" || ev.event === "leave") showExplanation();
+  if (live || ev.event === "outcome") showPassenger();
 }
 
 function addOutcome(ev) {
@@ -219,6 +381,10 @@ function addOutcome(ev) {
 
 function reset() {
   state.forms = {};
+  state.words = {};
+  state.lastShown = null;
+  state.awaiting = {};
+  state.alert = null;
   state.lastSeq = 0;
   state.active = [];
   state.bands = [];
@@ -229,6 +395,7 @@ function reset() {
   state.predicted = [];
   document.getElementById("outcomes").replaceChildren();
   showExplanation();
+  showPassenger();
 }
 
 // What is coming up: the contexts predicted to hold soon, with a countdown where
@@ -531,6 +698,14 @@ async function start() {
     for (const el of document.querySelectorAll(".label, h2")) el.textContent = el.textContent.replace("the car", "our ship").replace("The car", "Our ship");
   }
   for (const e of spec.explanations) state.byName[e.name] = e;
+  document.documentElement.lang = spec.lang || "en";
+  setView(state.view || spec.view || "passenger");
+  document.getElementById("view").addEventListener("click", () => setView(state.view === "passenger" ? "engineer" : "passenger"));
+  const sound = document.getElementById("sound");
+  if (spec.speak || spec.voice) {
+    sound.hidden = false;
+    sound.addEventListener("click", () => { state.sound = !state.sound; sound.textContent = state.sound ? "sound off" : "sound on"; });
+  }
   document.getElementById("scenario").textContent = spec.scenario ? `${spec.replay ? "replay" : "scenario"}: ${spec.scenario.name}` : "";
   // A recording can be scrubbed: the replay starts over at the time chosen.
   const scrub = document.getElementById("scrub");
@@ -557,6 +732,7 @@ async function start() {
       state.syncing = false;
       for (const ev of state.pending.splice(0)) onEvent(ev, true);
       showExplanation();
+      showPassenger();
     }
   };
   source.onerror = () => { link.textContent = "reconnecting…"; link.classList.add("off"); };
@@ -573,6 +749,7 @@ async function start() {
       document.getElementById("scrub").value = String(state.now - state.spec.replay.t0);
     }
     document.getElementById("clock").textContent = `t = ${state.now.toFixed(1)} s`;
+    if (state.alert || document.getElementById("passenger").dataset.state === "waiting") showPassenger();
   });
   source.addEventListener("tscx", (m) => {
     if (state.paused) return;

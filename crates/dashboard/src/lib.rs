@@ -56,7 +56,13 @@ struct State {
     seq: u64,
     /// A time a page asked the replay to jump to (`/api/seek?t=…`), not yet taken.
     seek: Option<f64>,
+    /// Files made while the drive runs (spoken explanations): path, type, bytes; the
+    /// oldest go first beyond [`ASSETS`].
+    assets: VecDeque<(String, &'static str, Arc<[u8]>)>,
 }
+
+/// At most this many assets are kept.
+const ASSETS: usize = 128;
 
 /// Where the simulation publishes; cheap to clone.
 #[derive(Clone, Default)]
@@ -122,6 +128,32 @@ impl Hub {
     }
 
     /// The time a page asked to jump to, once: the replay takes it and starts over there.
+    /// Serve `bytes` at `path` from now on.
+    pub fn put_asset(&self, path: &str, content_type: &'static str, bytes: Vec<u8>) {
+        if let Ok(mut s) = self.state.lock() {
+            s.assets.retain(|(p, _, _)| p != path);
+            if s.assets.len() == ASSETS {
+                s.assets.pop_front();
+            }
+            s.assets
+                .push_back((path.to_string(), content_type, Arc::from(bytes)));
+        }
+    }
+
+    /// Whether an asset is served at `path`.
+    pub fn has_asset(&self, path: &str) -> bool {
+        self.asset(path).is_some()
+    }
+
+    fn asset(&self, path: &str) -> Option<(&'static str, Arc<[u8]>)> {
+        let s = self.state.lock().ok()?;
+        s.assets
+            .iter()
+            .find(|(p, _, _)| p == path)
+            .map(|(_, t, b)| (*t, b.clone()))
+    }
+
+    /// Take the time a page asked to jump to.
     pub fn take_seek(&self) -> Option<f64> {
         self.state.lock().ok().and_then(|mut s| s.seek.take())
     }
@@ -412,7 +444,10 @@ fn handle(mut stream: TcpStream, head: &str, hub: &Hub, hosts: &Hosts) -> std::i
         ),
         "/events" if body => stream_events(stream, hub),
         "/events" => respond(&mut stream, "200 OK", "text/event-stream", b""),
-        _ => respond(&mut stream, "404 Not Found", "text/plain", b"not found\n"),
+        p => match hub.asset(p) {
+            Some((ty, bytes)) => respond(&mut stream, "200 OK", ty, &bytes),
+            None => respond(&mut stream, "404 Not Found", "text/plain", b"not found\n"),
+        },
     }
 }
 

@@ -121,6 +121,14 @@ pub struct Common {
     pub kind: Option<String>,
     /// Further positional arguments after SPEC (e.g. the name for `explain`).
     pub rest: Vec<String>,
+    /// `--for`: whose words.
+    pub audience: Option<tscx_words::Audience>,
+    /// `--lang`: their language.
+    pub lang: Option<tscx_words::Lang>,
+    /// `demo --speak`: speak each explanation shown.
+    pub speak: bool,
+    /// `explain --speak FILE.wav`: where to write the utterance.
+    pub speak_to: Option<String>,
 }
 
 impl Common {

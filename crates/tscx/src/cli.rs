@@ -98,6 +98,9 @@ pub const OPTIONS: &[Opt] = &[
     opt("suppress-within", Some("S"), "60", "with --history: do not show an explanation again that repeats within S seconds (default 30)"),
     opt("explanation", Some("NAME"), "overtake", "only this explanation's events"),
     opt("kind", Some("expectable|unexpectable|none"), "unexpectable", "only outcomes of this kind"),
+    opt("for", Some("passenger|engineer|assessor"), "passenger", "whose words: plain sentences for a passenger, role names and parameters for an engineer, each clause with its formula for an assessor"),
+    opt("lang", Some("en|de"), "de", "the language of the words: English or German"),
+    opt("speak", Some("[FILE.wav]"), "phase1.wav", "explain: write the spoken explanation to FILE.wav (espeak-ng); demo: speak each new explanation, and sound an alarm on an unexpectable outcome"),
     opt("plot", Some("SIGNALS"), "distance,ego.v", "the report's figure: distance and ID.ATTR[.x|.y], comma-separated"),
 ];
 
@@ -128,6 +131,9 @@ const MONITOR_OPTIONS: &[&str] = &[
     "full-first",
     "suppress-within",
 ];
+
+/// The commands whose `--speak` names a WAV file to write; on the others it is a switch.
+pub const SPEAK_TO_FILE: &[&str] = &["explain"];
 
 pub const COMMANDS: &[Command] = &[
     Command {
@@ -163,9 +169,9 @@ pub const COMMANDS: &[Command] = &[
     },
     Command {
         name: "demo",
-        synopsis: "demo [--scenario NAME] [--spec FILE] [--port 8080] [--bind ADDR] [--speed 1.0]\n          [--headless] [--report FILE.html] [--debounce S] [--hysteresis M]\n          [--error [OBJECT.]ATTR=BOUND]... [--enter-on definite|possible] [--look-ahead S]\n          [--history FILE.sqlite [--band [EXPLANATION:]KEY=WIDTH]... [--full-first N] [--suppress-within S]]\n     demo --input FILE [--map MAPPING.toml] [--spec FILE] [--history FILE.sqlite]\n     demo --ros2 --map MAPPING.toml [--spec FILE] [--domain N] [--discovery localhost|network] [--idle S]",
+        synopsis: "demo [--scenario NAME] [--spec FILE] [--port 8080] [--bind ADDR] [--speed 1.0]\n          [--headless] [--report FILE.html] [--debounce S] [--hysteresis M]\n          [--error [OBJECT.]ATTR=BOUND]... [--enter-on definite|possible] [--look-ahead S]\n          [--history FILE.sqlite [--band [EXPLANATION:]KEY=WIDTH]... [--full-first N] [--suppress-within S]]\n          [--for passenger|engineer] [--lang en|de] [--speak]\n     demo --input FILE [--map MAPPING.toml] [--spec FILE] [--history FILE.sqlite]\n     demo --ros2 --map MAPPING.toml [--spec FILE] [--domain N] [--discovery localhost|network] [--idle S]",
         about: "Simulate at real time × speed, monitor every frame, and serve a live page with the explanations as they appear (http://127.0.0.1:8080/). --headless runs as fast as possible without a server and prints the event summary. --input replays a recording (JSON Lines, CSV or a ROS 2 bag, through --map) on the page, with a scrubber, and with the map's real lanes when the mapping names one.",
-        options: &["param", "scenario", "spec", "port", "bind", "speed", "headless", "horizon", "debounce", "hysteresis", "max-gap", "report", "seed", "duration", "rate", "ros2", "map", "domain", "discovery", "idle", "input", "input-format", "error", "enter-on", "look-ahead", "motion", "history", "band", "full-first", "suppress-within"],
+        options: &["param", "scenario", "spec", "port", "bind", "speed", "headless", "horizon", "debounce", "hysteresis", "max-gap", "report", "seed", "duration", "rate", "ros2", "map", "domain", "discovery", "idle", "input", "input-format", "error", "enter-on", "look-ahead", "motion", "history", "band", "full-first", "suppress-within", "for", "lang", "speak"],
     },
     Command {
         name: "render",
@@ -175,9 +181,9 @@ pub const COMMANDS: &[Command] = &[
     },
     Command {
         name: "explain",
-        synopsis: "explain SPEC NAME [--param NAME=VALUE]...",
-        about: "An explanation, manoeuvre, situation or node as text, with its formula.",
-        options: &["param"],
+        synopsis: "explain SPEC NAME [--for passenger|engineer|assessor] [--lang en|de] [--speak FILE.wav]\n            [--param NAME=VALUE]...",
+        about: "An explanation, manoeuvre, situation or node in words generated from the model: plain sentences for a passenger (\"our car will indicate left and change to the left lane\"), role names and parameters with their values for an engineer (the default), each clause with its formula for an assessor; in English or German. --speak writes the spoken form as a WAV file through espeak-ng.",
+        options: &["param", "for", "lang", "speak"],
     },
     Command {
         name: "report",
@@ -659,6 +665,23 @@ pub fn parse(args: Vec<OsString>) -> Result<Parsed, Error> {
                 c.suppress_within = Some(seconds(&mut parser, "--suppress-within")?)
             }
             Long("explanation") => c.explanation = Some(parser.value()?.string()?),
+            Long("for") => {
+                let v = parser.value()?.string()?;
+                c.audience = Some(tscx_words::Audience::parse(&v).ok_or_else(|| {
+                    format!("--for takes passenger, engineer or assessor, not `{v}`")
+                })?);
+            }
+            Long("lang") => {
+                let v = parser.value()?.string()?;
+                c.lang = Some(
+                    tscx_words::Lang::parse(&v)
+                        .ok_or_else(|| format!("--lang takes en or de, not `{v}`"))?,
+                );
+            }
+            Long("speak") if SPEAK_TO_FILE.contains(&cmd.as_str()) => {
+                c.speak_to = Some(parser.value()?.string()?)
+            }
+            Long("speak") => c.speak = true,
             Long("kind") => {
                 let v = parser.value()?.string()?;
                 if !matches!(v.as_str(), "expectable" | "unexpectable" | "none") {
@@ -791,7 +814,11 @@ mod tests {
         a.iter().map(OsString::from).collect()
     }
 
-    fn given(o: &Opt) -> Vec<&'static str> {
+    fn given(o: &Opt, command: &str) -> Vec<&'static str> {
+        // `--speak` takes a file only where it writes one.
+        if o.long == "speak" && !SPEAK_TO_FILE.contains(&command) {
+            return vec!["--speak"];
+        }
         match o.value {
             Some(_) => vec![
                 Box::leak(format!("--{}", o.long).into_boxed_str()),
@@ -806,7 +833,7 @@ mod tests {
         for c in COMMANDS {
             for o in OPTIONS {
                 let mut a = vec![c.name];
-                a.extend(given(o));
+                a.extend(given(o, c.name));
                 let r = parse(args(&a));
                 if c.options.contains(&o.long) {
                     assert!(

@@ -18,15 +18,33 @@ use crate::spec::{self, Loaded};
 
 /// What the page needs of the spec: every explanation with its context and manoeuvres, as
 /// formulas and as text.
-pub fn spec_json(model: &Model, scenario: &Scenario) -> serde_json::Value {
+pub fn spec_json(
+    model: &Model,
+    scenario: &Scenario,
+    words: PageWords,
+    view: &str,
+) -> serde_json::Value {
+    let names = tscx_words::Names::passenger(model);
     let manoeuvre = |m: &tscx_model::ManoeuvreId| {
         let man = &model.manoeuvres[m.0];
+        let mut nodes = Vec::new();
+        man.chart.nodes(&mut nodes);
+        // The passenger sees where the manoeuvre ends: its last node.
+        let goal = nodes.last().map(|n| {
+            passenger_svg(
+                model,
+                &names,
+                words.lang,
+                &tscx_render::node(model, *n).document(),
+            )
+        });
         json!({
             "name": man.name,
             "description": man.description,
             "formula": model.chart_to_lines(&man.chart),
             "text": model.chart_text(&man.chart),
             "svg": tscx_render::chart(model, &man.chart).document(),
+            "goal_svg": goal,
         })
     };
     let explanations: Vec<serde_json::Value> = model
@@ -43,12 +61,18 @@ pub fn spec_json(model: &Model, scenario: &Scenario) -> serde_json::Value {
                     "formula": model.node_to_lines(s.node),
                     "text": model.node_text(s.node),
                     "svg": tscx_render::node(model, s.node).document(),
+                    "passenger_svg": passenger_svg(model, &names, words.lang, &tscx_render::node(model, s.node).document()),
                 },
                 "expectable": e.expectable.iter().map(manoeuvre).collect::<Vec<_>>(),
                 "unexpectable": e.unexpectable.iter().map(manoeuvre).collect::<Vec<_>>(),
             })
         })
         .collect();
+    let mut explanations = explanations;
+    for (i, v) in explanations.iter_mut().enumerate() {
+        let (_, x) = passenger_words(model, words.lang, i, &[]);
+        v["words"] = words_json(&x);
+    }
     let colours: serde_json::Map<String, serde_json::Value> = model
         .roles
         .iter()
@@ -79,7 +103,267 @@ pub fn spec_json(model: &Model, scenario: &Scenario) -> serde_json::Value {
         "roads": roads,
         "sea": sea,
         "explanations": explanations,
+        "lang": words.lang.code(),
+        "view": view,
+        "speak": words.speak,
     })
+}
+
+/// How the page words explanations: the language, and whether it speaks them.
+#[derive(Clone, Copy)]
+pub struct PageWords {
+    pub lang: tscx_words::Lang,
+    pub speak: bool,
+}
+
+/// The page's view: the passenger's, unless the words are for an engineer or assessor.
+fn page_view(c: &Common) -> &'static str {
+    match c.audience {
+        Some(tscx_words::Audience::Engineer | tscx_words::Audience::Assessor) => "engineer",
+        _ => "passenger",
+    }
+}
+
+impl PageWords {
+    fn of(c: &Common) -> PageWords {
+        PageWords {
+            lang: c.lang.unwrap_or(tscx_words::Lang::En),
+            speak: c.speak && crate::speech::available(),
+        }
+    }
+}
+
+/// One explanation shown and spoken: when its utterance ends at real time (`--speed 1`),
+/// and when the manoeuvre it announced began.
+pub struct Heard {
+    pub explanation: String,
+    pub shown: f64,
+    pub ends: f64,
+    /// The onset of the manoeuvre that followed; `None` when there was none or the
+    /// context already implied it.
+    pub began: Option<f64>,
+}
+
+/// Every explanation entered, with its utterance timed by espeak-ng.
+pub fn heard(
+    model: &Model,
+    lang: tscx_words::Lang,
+    all: &[tscx_monitor::Event],
+) -> Result<Vec<Heard>, String> {
+    use tscx_monitor::event::Kind;
+    let mut out = Vec::new();
+    for (k, e) in all.iter().enumerate() {
+        let (Kind::Enter, Some(name), Some(t)) = (e.kind, e.explanation.as_deref(), e.t) else {
+            continue;
+        };
+        let Some(i) = model.explanations.iter().position(|x| x.name == name) else {
+            continue;
+        };
+        let (_, x) = passenger_words(model, lang, i, &e.binding);
+        let wav = crate::speech::wav_bytes(&x.spoken, lang)?;
+        let d = crate::speech::duration(&wav).ok_or("espeak-ng wrote no readable WAV file")?;
+        let began = all[k + 1..]
+            .iter()
+            .find(|o| o.kind == Kind::Outcome && o.explanation.as_deref() == Some(name))
+            .and_then(|o| o.onset);
+        out.push(Heard {
+            explanation: name.to_string(),
+            shown: t,
+            ends: t + d,
+            began,
+        });
+    }
+    Ok(out)
+}
+
+fn spoken_timing(
+    out: &mut impl Write,
+    model: &Model,
+    lang: tscx_words::Lang,
+    all: &[tscx_monitor::Event],
+) -> Result<(), Error> {
+    if !crate::speech::available() {
+        writeln!(
+            out,
+            "\nspoken explanations: espeak-ng is not installed, so they are not timed"
+        )?;
+        return Ok(());
+    }
+    writeln!(out, "\nspoken explanations (espeak-ng, at real time):")?;
+    for h in heard(model, lang, all).map_err(Error::from)? {
+        let verdict = match h.began {
+            Some(b) if h.ends <= b => format!("manoeuvre began {b:.1} s: heard before it"),
+            Some(b) => format!("manoeuvre began {b:.1} s: NOT heard before it"),
+            None => "no manoeuvre onset followed".to_string(),
+        };
+        writeln!(
+            out,
+            "  {:<16} shown {:>5.1} s, utterance ends {:>5.1} s, {verdict}",
+            h.explanation, h.shown, h.ends
+        )?;
+    }
+    Ok(())
+}
+
+/// A TSC picture for a passenger: without node names, line anchors and the clauses
+/// listed under it, its objects labelled as people call them ("our car").
+fn passenger_svg(
+    model: &Model,
+    names: &tscx_words::Names,
+    lang: tscx_words::Lang,
+    svg: &str,
+) -> String {
+    let mut out = String::with_capacity(svg.len());
+    let mut rest = svg;
+    while let Some(i) = rest.find("<text") {
+        out.push_str(&rest[..i]);
+        let Some(end) = rest[i..].find("</text>").map(|e| i + e + "</text>".len()) else {
+            rest = &rest[i..];
+            break;
+        };
+        let el = &rest[i..end];
+        let dropped = ["node-name", "anchor-name", "clause", "name\""]
+            .iter()
+            .any(|c| el.contains(&format!("class=\"{c}")));
+        if !dropped {
+            let label = el
+                .rsplit_once('>')
+                .map(|(a, _)| a)
+                .and_then(|a| a.rsplit_once('>'))
+                .map(|(_, t)| t.trim_end_matches("</text"));
+            let role = label.and_then(|l| model.roles.iter().position(|r| r.name == l));
+            match (role, el.contains("font-weight=\"bold\"")) {
+                (Some(r), true) => {
+                    let n = match names.get(tscx_model::RoleId(r)) {
+                        // Short enough for the car's outline.
+                        tscx_words::Name::Person { own: true, .. } => match lang {
+                            tscx_words::Lang::En => "we".to_string(),
+                            tscx_words::Lang::De => "wir".to_string(),
+                        },
+                        tscx_words::Name::Person { noun, .. } => match lang {
+                            tscx_words::Lang::En => noun.en.clone(),
+                            tscx_words::Lang::De => noun.de.clone(),
+                        },
+                        tscx_words::Name::Role(r) => r.clone(),
+                    };
+                    let open = &el[..el.find('>').map_or(0, |k| k + 1)];
+                    out.push_str(open);
+                    out.push_str(&n);
+                    out.push_str("</text>");
+                }
+                // A distance bound as written names its parameter: the value instead.
+                _ if el.contains("class=\"distance-label\"") => {
+                    let mut e = el.to_string();
+                    for p in &model.params {
+                        let v = tscx_model::formula::fmt_num(p.value);
+                        let unit = p.unit.as_deref().unwrap_or("");
+                        e = replace_word(&e, &p.name, format!("{v} {unit}").trim_end());
+                    }
+                    out.push_str(&e);
+                }
+                _ => out.push_str(el),
+            }
+        }
+        rest = &rest[end..];
+    }
+    out.push_str(rest);
+    out
+}
+
+/// `text` with every whole-word `word` replaced.
+fn replace_word(text: &str, word: &str, by: &str) -> String {
+    let ident = |c: char| c.is_alphanumeric() || c == '_';
+    let mut out = String::new();
+    let mut from = 0;
+    while let Some(i) = text[from..].find(word).map(|i| i + from) {
+        let end = i + word.len();
+        out.push_str(&text[from..i]);
+        if !text[..i].ends_with(ident) && !text[end..].starts_with(ident) {
+            out.push_str(by);
+        } else {
+            out.push_str(word);
+        }
+        from = end;
+    }
+    out.push_str(&text[from..]);
+    out
+}
+
+/// A passenger's words for an explanation under a binding: objects whose ids are words
+/// people use ("van") are called so.
+fn passenger_words<'m>(
+    model: &'m Model,
+    lang: tscx_words::Lang,
+    index: usize,
+    binding: &[(String, String)],
+) -> (tscx_words::Words<'m>, tscx_words::Explained) {
+    let mut names = tscx_words::Names::passenger(model);
+    for (role, id) in binding {
+        if let Some(r) = model.roles.iter().position(|x| &x.name == role) {
+            names.label_if_known(tscx_model::RoleId(r), id);
+        }
+    }
+    let w = tscx_words::Words::new(model, lang, tscx_words::Audience::Passenger).with_names(names);
+    let x = w.explanation(index);
+    (w, x)
+}
+
+fn words_json(x: &tscx_words::Explained) -> serde_json::Value {
+    json!({
+        "situation": x.situation,
+        "will": x.will,
+        "will_not": x.will_not,
+        "spoken": x.spoken,
+    })
+}
+
+/// An event as the page gets it: `enter` and `rebind` carry the passenger's words under
+/// the binding, an unexpectable outcome the announcement; with `--speak`, the page is
+/// told where each utterance's audio will be.
+fn page_event(model: &Model, words: PageWords, hub: &Hub, e: &tscx_monitor::Event) -> String {
+    use tscx_monitor::event::Kind;
+    let mut v = e.to_json();
+    let index = (e.explanation.as_deref())
+        .and_then(|n| model.explanations.iter().position(|x| x.name == n));
+    if let Some(i) = index {
+        match e.kind {
+            Kind::Enter | Kind::Rebind => {
+                let (_, x) = passenger_words(model, words.lang, i, &e.binding);
+                v["words"] = words_json(&x);
+                if words.speak {
+                    v["words"]["audio"] = json!(speech_asset(hub, &x.spoken, words.lang));
+                }
+            }
+            Kind::Outcome if e.outcome == Some(tscx_monitor::event::OutcomeKind::Unexpectable) => {
+                let (w, _) = passenger_words(model, words.lang, i, &e.binding);
+                let said = w.announcement(i, e.manoeuvre.as_deref().unwrap_or(""));
+                if words.speak {
+                    v["audio"] = json!(speech_asset(hub, &said, words.lang));
+                }
+                v["announcement"] = json!(said);
+            }
+            _ => {}
+        }
+    }
+    v.to_string()
+}
+
+/// Render an utterance with espeak-ng on a thread of its own and put it on the page's
+/// server; its path, which answers 404 until it is ready.
+fn speech_asset(hub: &Hub, text: &str, lang: tscx_words::Lang) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes().chain(lang.code().bytes()) {
+        h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+    }
+    let path = format!("/speech/{h:016x}.wav");
+    if !hub.has_asset(&path) {
+        let (hub, text, p) = (hub.clone(), text.to_string(), path.clone());
+        std::thread::spawn(move || match crate::speech::wav_bytes(&text, lang) {
+            Ok(bytes) => hub.put_asset(&p, "audio/wav", bytes),
+            Err(e) => eprintln!("tscx demo: {e}"),
+        });
+    }
+    path
 }
 
 /// A frame for the page with the explanations that possibly (not certainly) hold on it
@@ -133,7 +417,17 @@ fn serve_page(c: &Common, spec: serde_json::Value) -> Result<(Hub, String), Erro
         format!("cannot listen on {addr}:{port}: {e}; choose another port with --port")
     })?;
     let local = listener.local_addr().map_err(|e| e.to_string())?;
+    let mut spec = spec;
+    if c.speak {
+        // Spoken on the server where espeak-ng is installed, by the browser otherwise.
+        let server_voice = crate::speech::available();
+        spec["voice"] = json!(if server_voice { "espeak-ng" } else { "browser" });
+        if !server_voice {
+            eprintln!("tscx demo: espeak-ng is not installed; the page speaks through the browser's speech synthesis (install espeak-ng for offline speech: apt install espeak-ng)");
+        }
+    }
     let hub = Hub::new(spec.to_string());
+    hub.put_asset("/alarm.wav", "audio/wav", crate::speech::alarm());
     let server = hub.clone();
     // A name given to --bind is one more the page may be asked for by.
     let hosts = tscx_dashboard::Hosts {
@@ -324,7 +618,7 @@ fn replay(
         }
         return Ok(EXIT_OK);
     }
-    let mut spec = spec_json(model, &scenario);
+    let mut spec = spec_json(model, &scenario, PageWords::of(c), page_view(c));
     spec["replay"] = json!({"t0": t0, "t1": t1});
     let (hub, url) = serve_page(c, spec)?;
     writeln!(
@@ -373,7 +667,7 @@ fn replay(
                 if i >= from {
                     print_event(&mut stdout, e, color)?;
                 }
-                hub.event(&e.to_json().to_string());
+                hub.event(&page_event(model, PageWords::of(c), &hub, e));
             }
             // From the time asked for on: a frame before it would show the page a
             // moment earlier than the scrubber says.
@@ -393,7 +687,7 @@ fn replay(
         }
         for e in &events {
             print_event(&mut stdout, e, color)?;
-            hub.event(&e.to_json().to_string());
+            hub.event(&page_event(model, PageWords::of(c), &hub, e));
         }
         if let Some(d) = drive.take() {
             d.finish()?;
@@ -487,7 +781,10 @@ pub fn run(c: &Common) -> Result<u8, Error> {
     if c.headless {
         return headless(&model, &scenario, c, new_monitor()?, color, history);
     }
-    let (hub, url) = serve_page(c, spec_json(&model, &scenario))?;
+    let (hub, url) = serve_page(
+        c,
+        spec_json(&model, &scenario, PageWords::of(c), page_view(c)),
+    )?;
     writeln!(
         stdout,
         "tscx demo: open {url}  (scenario `{}`, {speed}× real time; Ctrl-C ends)",
@@ -530,7 +827,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
             }
             for e in &events {
                 print_event(&mut stdout, e, color)?;
-                hub.event(&e.to_json().to_string());
+                hub.event(&page_event(&model, PageWords::of(c), &hub, e));
             }
             if rec.is_some() {
                 all.extend(events.iter().cloned());
@@ -544,7 +841,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         }
         for e in &events {
             print_event(&mut stdout, e, color)?;
-            hub.event(&e.to_json().to_string());
+            hub.event(&page_event(&model, PageWords::of(c), &hub, e));
         }
         if let Some(d) = drive.take() {
             d.finish()?;
@@ -590,7 +887,7 @@ fn live(
         }
         for e in &events {
             print_event(&mut stdout, e, color)?;
-            hub.event(&e.to_json().to_string());
+            hub.event(&page_event(model, PageWords::of(c), hub, e));
         }
         crate::monitor::publish(&src, &events)?;
         if let Some(f) = src.last_frame() {
@@ -604,7 +901,7 @@ fn live(
     }
     for e in &events {
         print_event(&mut stdout, e, color)?;
-        hub.event(&e.to_json().to_string());
+        hub.event(&page_event(model, PageWords::of(c), hub, e));
     }
     crate::monitor::publish(&src, &events)?;
     if let Some(d) = drive.take() {
@@ -676,6 +973,9 @@ fn headless(
         print_event(&mut out, e, color)?;
     }
     let wall = started.elapsed().as_secs_f64();
+    if c.speak {
+        spoken_timing(&mut out, model, PageWords::of(c).lang, &all)?;
+    }
     writeln!(
         out,
         "\nsummary of scenario `{}` ({} frames, {:.1} s simulated in {:.3} s):",

@@ -58,6 +58,7 @@ mod monitor;
 mod pictures;
 mod simulate;
 mod spec;
+mod speech;
 
 use std::process::ExitCode;
 

@@ -64,79 +64,96 @@ pub fn explain(c: &Common) -> Result<u8, Error> {
     let name = c.rest.first().ok_or_else(|| {
         "explain needs the NAME of an explanation, manoeuvre, situation or node".to_string()
     })?;
-    let mut out = std::io::stdout().lock();
-    if let Some(e) = m.explanations.iter().find(|e| &e.name == name) {
-        let s = &m.situations[e.context.0];
-        writeln!(
-            out,
-            "{} — {}",
-            e.name,
-            e.description.as_deref().unwrap_or("")
-        )?;
-        writeln!(out, "\nWhen {}.", m.node_text(s.node))?;
-        for (what, set) in [
-            ("Expectable", &e.expectable),
-            ("Unexpectable", &e.unexpectable),
-        ] {
-            writeln!(out, "\n{what}:")?;
-            for id in set.iter() {
-                let man = &m.manoeuvres[id.0];
-                writeln!(
-                    out,
-                    "  {} ({}): {}.",
-                    man.description.as_deref().unwrap_or(&man.name),
-                    man.name,
-                    m.chart_text(&man.chart)
-                )?;
+    let audience = c.audience.unwrap_or(tscx_words::Audience::Engineer);
+    let lang = c.lang.unwrap_or(tscx_words::Lang::En);
+    let words = tscx_words::Words::new(&m, lang, audience);
+    let formulas = audience != tscx_words::Audience::Passenger;
+    // What is printed, and what is spoken.
+    let (lines, spoken): (Vec<String>, String) =
+        if let Some(i) = m.explanations.iter().position(|e| &e.name == name) {
+            let e = &m.explanations[i];
+            let x = words.explanation(i);
+            let mut lines = Vec::new();
+            if formulas {
+                lines.push(format!(
+                    "{} — {}",
+                    e.name,
+                    e.description.as_deref().unwrap_or("")
+                ));
+                lines.push(String::new());
             }
-        }
-        writeln!(
-            out,
-            "\n{} = {}",
-            s.name,
-            m.node_to_lines(s.node).join("\n     ")
-        )?;
-        return Ok(EXIT_OK);
+            lines.extend(x.sentences.iter().cloned());
+            if formulas {
+                let s = &m.situations[e.context.0];
+                lines.push(String::new());
+                lines.push(format!(
+                    "{} = {}",
+                    s.name,
+                    m.node_to_lines(s.node).join("\n     ")
+                ));
+            }
+            (lines, x.spoken)
+        } else if let Some(mi) = m.manoeuvres.iter().position(|x| &x.name == name) {
+            let man = &m.manoeuvres[mi];
+            let said = words.sentence(&words.chart_sentence(&man.chart));
+            let mut lines = vec![said.clone()];
+            if formulas {
+                lines.push(format!(
+                    "{} = {}",
+                    man.name,
+                    m.chart_to_lines(&man.chart).join("\n     ")
+                ));
+            }
+            (lines, said)
+        } else {
+            let node = (m.situations.iter().position(|s| &s.name == name))
+                .map(|s| (m.situations[s].node, Some(tscx_model::SituationId(s))))
+                .or_else(|| {
+                    (m.nodes.iter().position(|n| n.name.as_deref() == Some(name)))
+                        .map(|n| (tscx_model::NodeId(n), None))
+                });
+            let Some((n, situation)) = node else {
+                let mut names: Vec<&str> = m.explanations.iter().map(|e| e.name.as_str()).collect();
+                names.extend(m.manoeuvres.iter().map(|x| x.name.as_str()));
+                names.extend(m.situations.iter().map(|x| x.name.as_str()));
+                names.extend(m.nodes.iter().filter_map(|x| x.name.as_deref()));
+                return Err(format!(
+                    "`{name}` names nothing in the spec: {}",
+                    tscx_reporting::suggestion("name", name, names.iter().copied())
+                )
+                .into());
+            };
+            let said = match situation {
+                Some(s) => words.context(s),
+                None => {
+                    let parts = words.node_clauses(n);
+                    let and = if lang == tscx_words::Lang::En {
+                        "and"
+                    } else {
+                        "und"
+                    };
+                    let joined = match parts.len() {
+                        0 => String::new(),
+                        1 => parts[0].clone(),
+                        k => format!("{} {and} {}", parts[..k - 1].join(", "), parts[k - 1]),
+                    };
+                    words.sentence(&joined)
+                }
+            };
+            let mut lines = vec![said.clone()];
+            if formulas {
+                lines.push(format!("{name} = {}", m.node_to_lines(n).join("\n     ")));
+            }
+            (lines, said)
+        };
+    if let Some(wav) = &c.speak_to {
+        crate::speech::to_wav(&spoken, lang, std::path::Path::new(wav)).map_err(Error::from)?;
     }
-    if let Some(man) = m.manoeuvres.iter().find(|x| &x.name == name) {
-        writeln!(
-            out,
-            "{}: {}.",
-            man.description.as_deref().unwrap_or(&man.name),
-            m.chart_text(&man.chart)
-        )?;
-        writeln!(
-            out,
-            "{} = {}",
-            man.name,
-            m.chart_to_lines(&man.chart).join("\n     ")
-        )?;
-        return Ok(EXIT_OK);
+    let mut out = std::io::stdout().lock();
+    for l in lines {
+        writeln!(out, "{l}")?;
     }
-    let node = m
-        .situations
-        .iter()
-        .find(|s| &s.name == name)
-        .map(|s| s.node)
-        .or_else(|| {
-            m.nodes
-                .iter()
-                .position(|n| n.name.as_deref() == Some(name))
-                .map(tscx_model::NodeId)
-        });
-    if let Some(n) = node {
-        writeln!(out, "{}.", m.node_text(n))?;
-        writeln!(out, "{name} = {}", m.node_to_lines(n).join("\n     "))?;
-        return Ok(EXIT_OK);
-    }
-    let mut names: Vec<&str> = m.explanations.iter().map(|e| e.name.as_str()).collect();
-    names.extend(m.manoeuvres.iter().map(|x| x.name.as_str()));
-    names.extend(m.situations.iter().map(|x| x.name.as_str()));
-    Err(format!(
-        "`{name}` names nothing in the spec: {}",
-        tscx_reporting::suggestion("name", name, names.iter().copied())
-    )
-    .into())
+    Ok(EXIT_OK)
 }
 
 /// A recorder of the signals of `--plot` for a drive report.

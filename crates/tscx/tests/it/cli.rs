@@ -204,21 +204,94 @@ fn render_writes_every_picture_and_a_gallery() {
 }
 
 #[test]
-fn explain_prints_the_text_form_and_the_formula() {
+fn explain_prints_the_words_and_the_formula() {
+    // The engineer's words (the default): role names, parameters with their values, and
+    // the formula.
     let (code, out, _) = tscx(&["explain", "examples/overtaking.tsc", "closing_gap"]);
     assert_eq!(code, 0);
-    assert!(out.contains("When ego drives in the right lane, other drives in the right lane, ego is at most 25 m behind other"), "{out}");
+    assert!(out.contains("The context is S2: ego is in the right lane, other is in the right lane, ego is at most 25 m behind other"), "{out}");
+    assert!(out.contains("within lca_range (50 m) of ego"), "{out}");
     assert!(
-        out.contains("Unexpectable:\n  overtake on the right"),
+        out.contains("The manoeuvre close_pass_right is unexpectable: "),
         "{out}"
     );
     assert!(out.contains("S2 = ego.pos.y > lane.yR"), "{out}");
     let (code, out, _) = tscx(&["explain", "examples/overtaking.tsc", "change_abort"]);
     assert_eq!(code, 0);
-    assert!(out.starts_with("abort the lane change, slow down and fall back behind the other car: first ego drives in the right or the left lane"), "{out}");
+    assert!(
+        out.starts_with("First it holds that ego is in the right lane or the left lane"),
+        "{out}"
+    );
+    // A passenger's words, in German: no role names, no formula.
+    let (code, out, _) = tscx(&[
+        "explain",
+        "examples/overtaking.tsc",
+        "closing_gap",
+        "--for",
+        "passenger",
+        "--lang",
+        "de",
+    ]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("Unser Auto wird links blinken und auf die linke Spur wechseln."),
+        "{out}"
+    );
+    assert!(!out.contains("ego") && !out.contains(" = "), "{out}");
+    // The assessor's cite the formula of each clause.
+    let (code, out, _) = tscx(&[
+        "explain",
+        "examples/overtaking.tsc",
+        "closing_gap",
+        "--for",
+        "assessor",
+    ]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("Ego is at most 25 m behind other (formula: ego.pos.x + 25 ≥ other.pos.x)."),
+        "{out}"
+    );
     let (code, _, err) = tscx(&["explain", "examples/overtaking.tsc", "clsing_gap"]);
     assert_eq!(code, 2);
     assert!(err.contains("did you mean `closing_gap`?"), "{err}");
+    let (code, _, err) = tscx(&[
+        "explain",
+        "examples/overtaking.tsc",
+        "closing_gap",
+        "--lang",
+        "fr",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--lang takes en or de, not `fr`"), "{err}");
+}
+
+#[test]
+fn explain_speaks_into_a_wav_file_with_espeak_ng() {
+    let has = std::process::Command::new("espeak-ng")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !has {
+        eprintln!("espeak-ng is not installed: the spoken form is not checked here");
+        return;
+    }
+    let wav = std::env::temp_dir().join(format!("tscx-explain-{}.wav", std::process::id()));
+    let (code, _, err) = tscx(&[
+        "explain",
+        "examples/overtaking.tsc",
+        "approaching",
+        "--for",
+        "passenger",
+        "--speak",
+        wav.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let bytes = std::fs::read(&wav).unwrap();
+    assert_eq!(&bytes[..4], b"RIFF");
+    assert_eq!(&bytes[8..12], b"WAVE");
+    // Seconds of speech, not a stub: at 22 050 Hz, 16 bits, well over a second.
+    assert!(bytes.len() > 22_050 * 2, "{} bytes", bytes.len());
+    let _ = std::fs::remove_file(&wav);
 }
 
 #[test]
@@ -448,4 +521,31 @@ fn the_library_lists_its_models_and_each_is_a_builtin_spec() {
     let (code, _, err) = tscx(&["check", "builtin:cutin"]);
     assert_eq!(code, 2);
     assert!(err.contains("did you mean `cut-in`?"), "{err}");
+}
+
+#[test]
+fn every_spoken_explanation_of_the_nominal_drive_ends_before_its_manoeuvre() {
+    let has = std::process::Command::new("espeak-ng")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !has {
+        eprintln!("espeak-ng is not installed: the utterances are not timed here");
+        return;
+    }
+    for lang in ["en", "de"] {
+        let (code, out, err) = tscx(&["demo", "--headless", "--speak", "--lang", lang]);
+        assert_eq!(code, 0, "{err}");
+        let timed: Vec<&str> = out
+            .lines()
+            .filter(|l| l.contains("utterance ends"))
+            .collect();
+        assert_eq!(timed.len(), 4, "{out}");
+        for l in timed {
+            assert!(
+                l.ends_with("heard before it") && !l.contains("NOT"),
+                "{lang}: {l}"
+            );
+        }
+    }
 }
