@@ -60,6 +60,7 @@ def main():
         for lang in ["en", "de"]:
             passenger(tscx, root, ext, size, lang)
     announced(tscx, f"{root}-passenger-abort{ext}")
+    road_labels(tscx)
 
 
 def session_for(demo_port, driver_port, profile, view="engineer", size=(1440, 1000)):
@@ -275,6 +276,25 @@ PASSENGER = ("const r = document.getElementById('passenger'), st = window.tscx.s
              " r.innerText, document.getElementById('p-sentence').textContent,"
              " !document.getElementById('p-alert').hidden, st.frame ? st.frame.t : null];")
 
+# Text boxes that overlap: the road view's labels (their boxes, as the page placed them)
+# and the text of every picture on the page, picture by picture.
+OVERLAPS = ("const hit = (a, b) => a.x < b.x + b.w - 0.5 && b.x < a.x + a.w - 0.5 && a.y < b.y + b.h - 0.5 && b.y < a.y + a.h - 0.5;"
+            "const pairs = (boxes) => { const out = []; for (let i = 0; i < boxes.length; i++)"
+            " for (let j = i + 1; j < boxes.length; j++) if (hit(boxes[i], boxes[j])) out.push([boxes[i].text, boxes[j].text]); return out; };"
+            "const road = pairs(window.tscx.labels || []);"
+            "const pics = [];"
+            "for (const svg of document.querySelectorAll(SCOPE + ' svg')) {"
+            " if (!svg.getBoundingClientRect().width) continue;"
+            " const boxes = [...svg.querySelectorAll('text')].filter((t) => t.textContent.trim()).map((t) => {"
+            "  const b = t.getBBox(); return { x: b.x, y: b.y, w: b.width, h: b.height, text: t.textContent }; });"
+            " pics.push(...pairs(boxes)); }"
+            "return [road, pics];")
+
+
+def overlaps(p, scope):
+    return p.run(OVERLAPS.replace("SCOPE", repr(scope)))
+
+
 # Words a passenger must not see: the spec's role and object ids, line anchors, context
 # names, identifiers, ⊥.
 FORBIDDEN = ["ego", "yR", "yM", "yL", "S1", "S2", "C3", "C4", "⊥", "safe_dist", "lca_range"]
@@ -293,7 +313,7 @@ def passenger(tscx, root, ext, size, lang):
     w, h = size
     with page(tscx, ["--speed", "2", "--lang", lang], "http://127.0.0.1:{port}/",
               view="passenger", size=size) as p:
-        shots, phases, blank, outside, leaks = [], [], [], [], []
+        shots, phases, blank, outside, leaks, crowded = [], [], [], [], [], []
         deadline = time.time() + 40
         last = None
         while time.time() < deadline:
@@ -310,6 +330,9 @@ def passenger(tscx, root, ext, size, lang):
             bad = passenger_text_ok(text)
             if bad:
                 leaks.append((now, bad))
+            _, pics = overlaps(p, "#passenger")
+            if pics:
+                crowded.append((now, name, pics[:3]))
             key = (state, name)
             if key != last and state != "waiting":
                 last = key
@@ -326,6 +349,7 @@ def passenger(tscx, root, ext, size, lang):
         assert not blank, f"blank between contexts at {blank[:3]}"
         assert not outside, f"parts below the fold at {w}x{h}: {outside[:3]}"
         assert not leaks, f"ids in the passenger's text: {leaks[:3]}"
+        assert not crowded, f"text labels overlap in the passenger's pictures: {crowded[:3]}"
         print(f"dashboard, passenger view {w}x{h} ({lang}): {' → '.join(f'{s} {n}' for s, n in phases)}; "
               f"situation, will and will not inside the viewport, never blank, no ids; "
               f"{len(shots)} screenshots ({os.path.basename(shots[0])} …)")
@@ -349,6 +373,33 @@ def announced(tscx, shot):
         p.console()
         print(f"dashboard, abort: unexpectable outcome at {seen[0]:.2f} s announced by {seen[1]:.2f} s: "
               f"\"{seen[3]}\"; screenshot {shot} ({n} bytes)")
+
+
+def road_labels(tscx):
+    """Over the whole nominal drive, the road view's labels (speeds, the distance) never
+    overlap and never leave the canvas."""
+    with page(tscx, ["--speed", "4"], "http://127.0.0.1:{port}/") as p:
+        probe = ("const c = document.getElementById('road'), st = window.tscx.state;"
+                 "return [st.frame ? st.frame.t : null, c.width, (window.tscx.labels || []).map((l) => [l.x, l.w, l.text])];")
+        crowded, outside, samples = [], [], 0
+        deadline = time.time() + 30
+        while time.time() < deadline:
+            t, width, labels = p.run(probe)
+            if t is not None and t > 29:
+                break
+            road, _ = overlaps(p, "#road-none")
+            samples += 1
+            if road:
+                crowded.append((t, road))
+            for x, w, text in labels:
+                if x < 0 or x + w > width:
+                    outside.append((t, text))
+            time.sleep(0.1)
+        p.console()
+        assert samples > 20, samples
+        assert not crowded, f"road labels overlap: {crowded[:3]}"
+        assert not outside, f"road labels leave the canvas: {outside[:3]}"
+        print(f"dashboard, road view: {samples} samples over the drive, no two labels overlap, none leaves the canvas")
 
 
 def simulated(tscx, shot):

@@ -257,8 +257,11 @@ function showExplanation() {
     now.classList.remove("short", "suppressed");
     document.getElementById("recurrence").hidden = true;
     now.classList.add("uncovered");
-    document.getElementById("title").textContent = state.frame ? "No explanation applies (⊥)" : "Waiting for the drive to start…";
-    document.getElementById("context-text").textContent = state.frame
+    // Once the drive has begun (a frame, or events from the history after a resume), the
+    // page never says it is waiting.
+    const begun = state.frame || state.lastSeq > 0;
+    document.getElementById("title").textContent = begun ? "No explanation applies (⊥)" : "Waiting for the drive to start…";
+    document.getElementById("context-text").textContent = begun
       ? "This situation is not covered by the explanation model: it is logged for the designers."
       : "";
     document.getElementById("formulas").textContent = "";
@@ -570,12 +573,38 @@ function drawCars(ctx, f, sx, sy, at) {
     ctx.strokeStyle = "#ffffff"; ctx.setLineDash([4, 4]); ctx.lineWidth = 1.5;
     ctx.beginPath(); ctx.moveTo(pe[0], pe[1]); ctx.lineTo(po[0], po[1]); ctx.stroke();
     ctx.setLineDash([]);
-    ctx.fillStyle = "#ffffff"; ctx.font = "bold 16px system-ui, sans-serif";
-    // Along the road: the road frame's x, whatever the curve.
-    ctx.fillText(`${Math.abs(o.x - ego.x).toFixed(1)} m`, (pe[0] + po[0]) / 2 - 20, (pe[1] + po[1]) / 2 - 8);
   }
+  // Labels go where no other label is, inside the canvas, on a dark pill so that lane
+  // lines do not strike through them; the page keeps their boxes (window.tscx.labels).
+  const W = ctx.canvas.width, H = ctx.canvas.height;
+  const placed = [];
+  const label = (text, x, y, font, alternatives) => {
+    ctx.font = font;
+    const w = ctx.measureText(text).width + 10, h = 20;
+    for (const [dx, dy] of [[0, 0]].concat(alternatives || [])) {
+      const bx = Math.min(Math.max(2, x + dx - 5), W - w - 2), by = Math.min(Math.max(2, y + dy - 15), H - h - 2);
+      const free = placed.every((p) => bx + w <= p.x || p.x + p.w <= bx || by + h <= p.y || p.y + p.h <= by);
+      if (free) {
+        ctx.fillStyle = "rgba(24, 32, 46, .72)";
+        roundRect(ctx, bx, by, w, h, 6); ctx.fill();
+        ctx.fillStyle = "#ffffff";
+        ctx.fillText(text, bx + 5, by + 15);
+        placed.push({ x: bx, y: by, w, h, text });
+        return;
+      }
+    }
+    // No free place: the last alternative, still inside the canvas.
+    const [dx, dy] = (alternatives || [[0, 0]]).slice(-1)[0];
+    const bx = Math.min(Math.max(2, x + dx - 5), W - w - 2), by = Math.min(Math.max(2, y + dy - 15), H - h - 2);
+    ctx.fillStyle = "rgba(24, 32, 46, .72)";
+    roundRect(ctx, bx, by, w, h, 6); ctx.fill();
+    ctx.fillStyle = "#ffffff";
+    ctx.fillText(text, bx + 5, by + 15);
+    placed.push({ x: bx, y: by, w, h, text });
+  };
   const blink = Math.floor(f.t * 3) % 2 === 0;
   const roles = state.spec ? state.spec.colours : {};
+  const speedLabels = [];
   for (const c of f.objects) {
     const p = at(c);
     if (!p) continue;
@@ -601,9 +630,18 @@ function drawCars(ctx, f, sx, sy, at) {
       ctx.fillStyle = "#2f6fdf";
       ctx.beginPath(); ctx.arc(cx - L * 0.1, cy, Math.min(8, Wd / 3), 0, 2 * Math.PI); ctx.fill();
     }
-    ctx.fillStyle = "#ffffff"; ctx.font = "bold 15px system-ui, sans-serif";
-    ctx.fillText(`${c.id}  ${(c.v * 3.6).toFixed(0)} km/h`, cx - L / 2, cy + Wd / 2 + 18);
+    speedLabels.push([`${c.id}  ${(c.v * 3.6).toFixed(0)} km/h`, cx - L / 2, cy + Wd / 2 + 18, Wd]);
   }
+  // Speeds below each car (or above it, where that is taken), then the distance.
+  for (const [text, x, y, wd] of speedLabels) {
+    label(text, x, y, "bold 15px system-ui, sans-serif", [[0, -(wd + 40)], [60, 0], [-60, 0], [0, 24]]);
+  }
+  if (o && pe && po) {
+    // Along the road: the road frame's x, whatever the curve.
+    label(`${Math.abs(o.x - ego.x).toFixed(1)} m`, (pe[0] + po[0]) / 2 - 20, (pe[1] + po[1]) / 2 - 8,
+      "bold 16px system-ui, sans-serif", [[0, -24], [0, 26], [0, -48], [0, 50]]);
+  }
+  window.tscx.labels = placed;
 }
 
 function roundRect(ctx, x, y, w, h, r) {

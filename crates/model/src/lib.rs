@@ -397,6 +397,30 @@ pub struct Model {
     pub domain: Option<NodeId>,
     /// The spec declares that no two contexts overlap.
     pub wellformed: bool,
+    /// How roles and manoeuvres are said to a passenger, where the spec says so.
+    pub phrases: Vec<Phrase>,
+}
+
+/// What a `phrase` is for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PhraseFor {
+    /// A role: how the passenger names its object ("the van").
+    Role(RoleId),
+    /// A manoeuvre: what the car does, as an infinitive phrase ("overtake on the right").
+    Manoeuvre(ManoeuvreId),
+}
+
+/// `phrase NAME "English" de "Deutsch"`: words that replace the generated ones.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Phrase {
+    /// What it is for.
+    pub target: PhraseFor,
+    /// The English words.
+    pub en: String,
+    /// The German words; a role's begin with their article (der, die, das).
+    pub de: Option<String>,
+    /// Where it is declared.
+    pub span: Span,
 }
 
 /// The result of loading a spec: the model when there was no error, and every diagnostic.

@@ -94,6 +94,18 @@ pub enum Item {
     Domain(NodeBody),
     /// `wellformed`: the spec declares that no two contexts overlap.
     WellFormed(Span),
+    /// `phrase other "the van" de "der Transporter"`: how a role or a manoeuvre is said
+    /// to a passenger, overriding the generated words.
+    Phrase {
+        /// The role or manoeuvre.
+        name: Ident,
+        /// The English words.
+        en: Ident,
+        /// The German words.
+        de: Option<Ident>,
+        /// Where the item is written.
+        span: Span,
+    },
 }
 
 /// A class declaration.

@@ -25,6 +25,7 @@ const ITEM_KEYWORDS: &[&str] = &[
     "explanation",
     "domain",
     "wellformed",
+    "phrase",
 ];
 
 /// Words that cannot name anything: they steer the grammar.
@@ -40,6 +41,7 @@ pub const RESERVED: &[&str] = &[
     "explanation",
     "domain",
     "wellformed",
+    "phrase",
     "invariant",
     "function",
     "context",
@@ -343,9 +345,28 @@ impl Parser {
                 self.node_body().map(Item::Domain)
             }
             "wellformed" => Ok(Item::WellFormed(self.bump())),
+            "phrase" => {
+                self.bump();
+                let name = self.ident("the role or manoeuvre the phrase is for")?;
+                let en = self.string("the English words, in quotes")?;
+                let mut de = None;
+                let mut end = en.span;
+                if matches!(self.tok(), Tok::Ident(w) if w == "de") {
+                    self.bump();
+                    let d = self.string("the German words, in quotes")?;
+                    end = d.span;
+                    de = Some(d);
+                }
+                Ok(Item::Phrase {
+                    span: start.to(end),
+                    name,
+                    en,
+                    de,
+                })
+            }
             _ => {
                 self.error_here(
-                    "an item (`class`, `ego`, `role`, `param`, `symbols`, `situation`, `node`, `manoeuvre`, `explanation`, `domain`)",
+                    "an item (`class`, `ego`, `role`, `param`, `symbols`, `situation`, `node`, `manoeuvre`, `explanation`, `domain`, `phrase`)",
                 );
                 Err(())
             }
@@ -553,6 +574,20 @@ impl Parser {
         }
         self.bump();
         Ok(entries)
+    }
+
+    /// A quoted string, as an identifier carrying its text and span.
+    fn string(&mut self, what: &str) -> PResult<Ident> {
+        match self.tok().clone() {
+            Tok::Str(s) => {
+                let span = self.bump();
+                Ok(Ident { name: s, span })
+            }
+            _ => {
+                self.error_here(what);
+                Err(())
+            }
+        }
     }
 
     fn colour(&mut self) -> PResult<Ident> {

@@ -187,9 +187,9 @@ pub const COMMANDS: &[Command] = &[
     },
     Command {
         name: "report",
-        synopsis: "report SPEC --input TRACE [--map MAPPING.toml] --out report.html [--plot SIGNALS]\n           [--history FILE.sqlite [--band [EXPLANATION:]KEY=WIDTH]... [--full-first N] [--suppress-within S]]",
+        synopsis: "report SPEC --input TRACE [--map MAPPING.toml] --out report.html [--plot SIGNALS]\n           [--history FILE.sqlite [--band [EXPLANATION:]KEY=WIDTH]... [--full-first N] [--suppress-within S]]\n           [--for passenger|engineer|assessor] [--lang en|de] [--speak]",
         about: "A self-contained HTML drive report: the paper's evaluation figure, events, outcomes with lead times, uncovered stretches, statistics and the pictures shown.",
-        options: &["param", "input", "map", "input-format", "out", "plot", "horizon", "debounce", "hysteresis", "max-gap", "rate", "error", "enter-on", "look-ahead", "motion", "history", "band", "full-first", "suppress-within"],
+        options: &["param", "input", "map", "input-format", "out", "plot", "horizon", "debounce", "hysteresis", "max-gap", "rate", "error", "enter-on", "look-ahead", "motion", "history", "band", "full-first", "suppress-within", "for", "lang", "speak"],
     },
     Command {
         name: "batch",

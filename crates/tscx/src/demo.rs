@@ -24,7 +24,7 @@ pub fn spec_json(
     words: PageWords,
     view: &str,
 ) -> serde_json::Value {
-    let names = tscx_words::Names::passenger(model);
+    let names = tscx_words::Names::passenger(model).with_phrases(model);
     let manoeuvre = |m: &tscx_model::ManoeuvreId| {
         let man = &model.manoeuvres[m.0];
         let mut nodes = Vec::new();
@@ -244,6 +244,13 @@ fn passenger_svg(
                             tscx_words::Lang::En => noun.en.clone(),
                             tscx_words::Lang::De => noun.de.clone(),
                         },
+                        tscx_words::Name::Said { en, de, .. } => match (lang, de) {
+                            (tscx_words::Lang::En, _) => en.trim_start_matches("the ").to_string(),
+                            (tscx_words::Lang::De, Some((_, rest))) => rest.clone(),
+                            (tscx_words::Lang::De, None) => {
+                                en.trim_start_matches("the ").to_string()
+                            }
+                        },
                         tscx_words::Name::Role(r) => r.clone(),
                     };
                     let open = &el[..el.find('>').map_or(0, |k| k + 1)];
@@ -291,13 +298,13 @@ fn replace_word(text: &str, word: &str, by: &str) -> String {
 
 /// A passenger's words for an explanation under a binding: objects whose ids are words
 /// people use ("van") are called so.
-fn passenger_words<'m>(
+pub fn passenger_words<'m>(
     model: &'m Model,
     lang: tscx_words::Lang,
     index: usize,
     binding: &[(String, String)],
 ) -> (tscx_words::Words<'m>, tscx_words::Explained) {
-    let mut names = tscx_words::Names::passenger(model);
+    let mut names = tscx_words::Names::passenger(model).with_phrases(model);
     for (role, id) in binding {
         if let Some(r) = model.roles.iter().position(|x| &x.name == role) {
             names.label_if_known(tscx_model::RoleId(r), id);
@@ -849,13 +856,17 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         drop(drive);
         if let (Some(r), Some(path)) = (&rec, &c.report) {
             all.extend(events.iter().cloned());
-            let html = r.html(
+            let mut html = r.html(
                 &model,
                 format!("tscx demo, scenario `{}`", scenario.name),
                 &all,
                 monitor.statistics(),
                 None,
             );
+            if c.speak || c.lang.is_some() || c.audience.is_some() {
+                let words = crate::pictures::words_section(&model, c, &all)?;
+                html = tscx_render::report::with_section(&html, &words);
+            }
             crate::pictures::write(path, &html)?;
             writeln!(stdout, "report of the drive: {path}")?;
         }
@@ -960,13 +971,17 @@ fn headless(
         h.close()?;
     }
     if let (Some(r), Some(path)) = (&rec, &c.report) {
-        let html = r.html(
+        let mut html = r.html(
             model,
             format!("tscx demo --headless, scenario `{}`", scenario.name),
             &all,
             monitor.statistics(),
             None,
         );
+        if c.speak || c.lang.is_some() || c.audience.is_some() {
+            let words = crate::pictures::words_section(model, c, &all)?;
+            html = tscx_render::report::with_section(&html, &words);
+        }
         crate::pictures::write(path, &html)?;
     }
     for e in &all {

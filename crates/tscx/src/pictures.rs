@@ -239,6 +239,10 @@ pub fn report(c: &Common) -> Result<u8, Error> {
         let section = crate::history::report_section(h, &model)?;
         html = tscx_render::report::with_section(&html, &section);
     }
+    if c.audience.is_some() || c.lang.is_some() || c.speak {
+        let section = words_section(&model, c, &all)?;
+        html = tscx_render::report::with_section(&html, &section);
+    }
     write(out_path, &html)?;
     println!(
         "{out_path}: {} frames, {} events",
@@ -246,6 +250,91 @@ pub fn report(c: &Common) -> Result<u8, Error> {
         all.len()
     );
     Ok(EXIT_OK)
+}
+
+/// What was said to whom: every explanation shown, in the words of `--for` (a
+/// passenger's by default) and `--lang`; with `--speak`, when its utterance ended, when
+/// the manoeuvre it announced began, and whether it was heard before.
+pub fn words_section(
+    model: &tscx_model::Model,
+    c: &Common,
+    all: &[tscx_monitor::Event],
+) -> Result<String, Error> {
+    use std::fmt::Write as _;
+    let lang = c.lang.unwrap_or(tscx_words::Lang::En);
+    let audience = c.audience.unwrap_or(tscx_words::Audience::Passenger);
+    let esc = |s: &str| {
+        s.replace('&', "&amp;")
+            .replace('<', "&lt;")
+            .replace('>', "&gt;")
+    };
+    let timed = if c.speak && crate::speech::available() {
+        Some(crate::demo::heard(model, lang, all).map_err(Error::from)?)
+    } else {
+        None
+    };
+    let mut h = String::from("<section class=\"words\" id=\"words\"><h2>What was said</h2>\n");
+    if c.speak && timed.is_none() {
+        h.push_str(
+            "<p class=\"muted\">espeak-ng is not installed: the utterances are not timed.</p>\n",
+        );
+    }
+    h.push_str("<table><tr><th>shown at</th><th>explanation</th><th>in words</th>");
+    if timed.is_some() {
+        h.push_str("<th>utterance ended</th><th>manoeuvre began</th><th>heard before it</th>");
+    }
+    h.push_str("</tr>\n");
+    let mut k = 0;
+    for e in all
+        .iter()
+        .filter(|e| e.kind == tscx_monitor::event::Kind::Enter)
+    {
+        let (Some(name), Some(t)) = (e.explanation.as_deref(), e.t) else {
+            continue;
+        };
+        let Some(i) = model.explanations.iter().position(|x| x.name == name) else {
+            continue;
+        };
+        let text = match audience {
+            tscx_words::Audience::Passenger => {
+                let (_, x) = crate::demo::passenger_words(model, lang, i, &e.binding);
+                x.sentences.join(" ")
+            }
+            a => tscx_words::Words::new(model, lang, a)
+                .explanation(i)
+                .sentences
+                .join(" "),
+        };
+        let _ = write!(
+            h,
+            "<tr><td>{t:.2} s</td><td>{}</td><td>{}</td>",
+            esc(name),
+            esc(&text)
+        );
+        if let Some(rows) = &timed {
+            if let Some(r) = rows.get(k) {
+                let (began, before) = match r.began {
+                    Some(b) if r.ends <= b => {
+                        (format!("{b:.2} s"), "<span class=\"expectable\">yes</span>")
+                    }
+                    Some(b) => (
+                        format!("{b:.2} s"),
+                        "<span class=\"unexpectable\">no</span>",
+                    ),
+                    None => ("no onset".to_string(), "–"),
+                };
+                let _ = write!(
+                    h,
+                    "<td>{:.2} s</td><td>{began}</td><td>{before}</td>",
+                    r.ends
+                );
+            }
+        }
+        h.push_str("</tr>\n");
+        k += 1;
+    }
+    h.push_str("</table></section>\n");
+    Ok(h)
 }
 
 /// The drive on its map, as SVG: the outer edges and lane lines of every road near ego's

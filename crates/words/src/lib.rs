@@ -274,7 +274,7 @@ impl<'m> Words<'m> {
     pub fn explanation(&self, index: usize) -> Explained {
         let e = &self.model.explanations[index];
         let ctx = self.model.situations[e.context.0].node;
-        let act = |m: &tscx_model::ManoeuvreId| self.act(ctx, &self.model.manoeuvres[m.0].chart);
+        let act = |m: &tscx_model::ManoeuvreId| self.manoeuvre_act(ctx, *m);
         let will: Vec<String> = e.expectable.iter().map(act).collect();
         let will_not: Vec<String> = e.unexpectable.iter().map(act).collect();
         let situation = self.context(e.context);
@@ -381,6 +381,24 @@ impl<'m> Words<'m> {
         }
     }
 
+    /// What a manoeuvre has the car do, as an infinitive phrase: the spec's `phrase` for
+    /// it in this language (for a passenger), or the words generated from its nodes.
+    pub fn manoeuvre_act(&self, ctx: NodeId, m: tscx_model::ManoeuvreId) -> String {
+        if self.audience == Audience::Passenger {
+            let said = self
+                .model
+                .phrases
+                .iter()
+                .find(|p| p.target == tscx_model::PhraseFor::Manoeuvre(m));
+            match (said, self.lang) {
+                (Some(p), Lang::En) => return p.en.clone(),
+                (Some(p), Lang::De) if p.de.is_some() => return p.de.clone().unwrap_or_default(),
+                _ => {}
+            }
+        }
+        self.act(ctx, &self.model.manoeuvres[m.0].chart)
+    }
+
     /// "Our car will … or …." and "It will not …."
     fn will_sentences(
         &self,
@@ -405,12 +423,23 @@ impl<'m> Words<'m> {
                     Lang::De => format!("nicht {w}"),
                 })
                 .collect();
+            let pronoun = |g: names::Gender| match g {
+                names::Gender::M => "er".to_string(),
+                names::Gender::F => "sie".to_string(),
+                names::Gender::N => "es".to_string(),
+            };
             let it = match (self.lang, self.names.get(tscx_model::RoleId(0))) {
                 (Lang::En, _) => "it".to_string(),
-                (Lang::De, Name::Person { noun, .. }) => match noun.gender {
-                    names::Gender::M => "er".into(),
-                    names::Gender::F => "sie".into(),
-                    names::Gender::N => "es".into(),
+                (Lang::De, Name::Person { noun, .. }) => pronoun(noun.gender),
+                (
+                    Lang::De,
+                    Name::Said {
+                        de: Some((g, _)), ..
+                    },
+                ) => pronoun(*g),
+                (Lang::De, Name::Said { fallback, .. }) => match &**fallback {
+                    Name::Person { noun, .. } => pronoun(noun.gender),
+                    _ => "es".to_string(),
                 },
                 (Lang::De, Name::Role(r)) => r.clone(),
             };

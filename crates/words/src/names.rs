@@ -177,6 +177,17 @@ pub enum Name {
         /// "other", "oncoming": English, German stem.
         adjective: Option<(String, String)>,
     },
+    /// As the spec's `phrase` says: the English words, and the German ones (their
+    /// gender from the article, the words after it); without German words, German
+    /// speaks of it as `fallback` does.
+    Said {
+        /// "the van".
+        en: String,
+        /// (Gender::M, "Transporter") for "der Transporter".
+        de: Option<(Gender, String)>,
+        /// The generated name, for a language the phrase does not give.
+        fallback: Box<Name>,
+    },
 }
 
 impl Name {
@@ -184,6 +195,28 @@ impl Name {
     pub fn form(&self, lang: Lang, case: Case) -> String {
         match self {
             Name::Role(r) => r.clone(),
+            Name::Said { en, .. } if lang == Lang::En => en.clone(),
+            Name::Said {
+                de: Some((g, rest)),
+                ..
+            } => {
+                let det = match (g, case) {
+                    (Gender::M, Case::Nom) => "der",
+                    (Gender::M, Case::Acc) => "den",
+                    (Gender::F, Case::Dat | Case::Gen) => "der",
+                    (Gender::F, _) => "die",
+                    (Gender::N, Case::Nom | Case::Acc) => "das",
+                    (_, Case::Dat) => "dem",
+                    (_, Case::Gen) => "des",
+                };
+                let noun = Noun {
+                    en: String::new(),
+                    de: rest.clone(),
+                    gender: *g,
+                };
+                format!("{det} {}", genitive(&noun, case))
+            }
+            Name::Said { fallback, .. } => fallback.form(lang, case),
             Name::Person {
                 noun,
                 own,
@@ -293,10 +326,34 @@ impl Names {
         Names { roles }
     }
 
+    /// The spec's phrases for roles in place of the generated names.
+    pub fn with_phrases(mut self, model: &Model) -> Names {
+        for p in &model.phrases {
+            if let tscx_model::PhraseFor::Role(r) = p.target {
+                let de = p.de.as_deref().and_then(|d| {
+                    let (article, rest) = d.split_once(' ')?;
+                    let g = match article {
+                        "der" => Gender::M,
+                        "die" => Gender::F,
+                        _ => Gender::N,
+                    };
+                    Some((g, rest.trim().to_string()))
+                });
+                let fallback = Box::new(self.roles[r.0].clone());
+                self.roles[r.0] = Name::Said {
+                    en: p.en.clone(),
+                    de,
+                    fallback,
+                };
+            }
+        }
+        self
+    }
+
     /// Names for an audience.
     pub fn for_audience(model: &Model, audience: crate::Audience) -> Names {
         match audience {
-            crate::Audience::Passenger => Names::passenger(model),
+            crate::Audience::Passenger => Names::passenger(model).with_phrases(model),
             _ => Names::roles(model),
         }
     }
@@ -327,7 +384,9 @@ impl Names {
             .to_lowercase();
         let key = key.trim_end_matches(|c: char| c.is_ascii_digit());
         let known = NOUNS.iter().any(|(keys, ..)| keys.contains(&key));
-        if known && role.0 != 0 {
+        // What the spec says wins over what an id suggests.
+        let said = matches!(self.roles.get(role.0), Some(Name::Said { .. }));
+        if known && role.0 != 0 && !said {
             self.label(role, id);
         }
         known

@@ -348,3 +348,58 @@ fn the_case_study_reads_as_a_passenger_would_say_it() {
         ass.sentences
     );
 }
+
+#[test]
+fn a_spec_s_phrases_replace_the_generated_words() {
+    let text = format!(
+        "{}\nphrase other \"the van\" de \"der Transporter\"\n",
+        include_str!("../../../examples/overtaking.tsc")
+    );
+    let model = tscx_model::load(&SourceFile::new("o.tsc", text))
+        .model
+        .expect("checks");
+    let i = model
+        .explanations
+        .iter()
+        .position(|e| e.name == "closing_gap")
+        .expect("phase 2");
+    let en = Words::new(&model, Lang::En, Audience::Passenger).explanation(i);
+    // The manoeuvre's phrase (in examples/overtaking.tsc), and the role's.
+    assert_eq!(en.will_not, vec!["Overtake on the right".to_string()]);
+    assert!(
+        en.sentences
+            .iter()
+            .any(|s| s == "It will not overtake on the right."),
+        "{:?}",
+        en.sentences
+    );
+    let lc = model
+        .explanations
+        .iter()
+        .position(|e| e.name == "lane_change")
+        .expect("phase 3");
+    let en = Words::new(&model, Lang::En, Audience::Passenger).explanation(lc);
+    assert_eq!(
+        en.will,
+        vec!["Move into the left lane and pass the van".to_string()]
+    );
+    let de = Words::new(&model, Lang::De, Audience::Passenger).explanation(i);
+    assert!(
+        de.situation.contains("25 m hinter dem Transporter"),
+        "{}",
+        de.situation
+    );
+    assert!(
+        de.situation.contains("schneller als der Transporter"),
+        "{}",
+        de.situation
+    );
+    assert_eq!(de.will_not, vec!["Rechts überholen".to_string()]);
+    // An engineer keeps the spec's names.
+    let eng = Words::new(&model, Lang::En, Audience::Engineer).explanation(i);
+    assert!(
+        eng.sentences[0].contains("ego is at most 25 m behind other"),
+        "{:?}",
+        eng.sentences
+    );
+}

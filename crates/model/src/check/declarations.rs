@@ -220,6 +220,68 @@ impl<'a> Checker<'a> {
         self.model.symbols.role_colours = vec![None; self.model.roles.len()];
     }
 
+    /// `phrase NAME "…" de "…"`: NAME is a role or a manoeuvre; a role's German words
+    /// begin with their article, which gives the noun's gender.
+    pub(super) fn phrases(&mut self, file: &ast::SpecFile) {
+        for item in &file.items {
+            let ast::Item::Phrase { name, en, de, span } = item else {
+                continue;
+            };
+            let target = match (
+                self.model.role(&name.name),
+                self.model.manoeuvre(&name.name),
+            ) {
+                (Some(r), _) => PhraseFor::Role(r),
+                (None, Some(m)) => PhraseFor::Manoeuvre(m),
+                (None, None) => {
+                    let known: Vec<String> = (self.model.roles.iter().map(|r| r.name.clone()))
+                        .chain(self.model.manoeuvres.iter().map(|m| m.name.clone()))
+                        .collect();
+                    self.err(unknown(
+                        "unknown-name",
+                        name.span,
+                        "role or manoeuvre",
+                        &name.name,
+                        known.iter().map(String::as_str),
+                    ));
+                    continue;
+                }
+            };
+            if self.model.phrases.iter().any(|p| p.target == target) {
+                self.err(Diagnostic::error(
+                    "duplicate",
+                    name.span,
+                    format!("`{}` has a phrase already", name.name),
+                ));
+                continue;
+            }
+            if en.name.trim().is_empty() {
+                self.err(Diagnostic::error("empty", en.span, "a phrase needs words"));
+                continue;
+            }
+            if let (PhraseFor::Role(_), Some(d)) = (target, de) {
+                let article = d.name.split_whitespace().next().unwrap_or("");
+                if !["der", "die", "das"].contains(&article) {
+                    self.err(
+                        Diagnostic::error(
+                            "phrase-article",
+                            d.span,
+                            format!("the German words for role `{}` begin with `{article}`, not with their article", name.name),
+                        )
+                        .with_help("begin with der, die or das (`de \"der Transporter\"`): the article gives the noun's gender"),
+                    );
+                    continue;
+                }
+            }
+            self.model.phrases.push(Phrase {
+                target,
+                en: en.name.clone(),
+                de: de.as_ref().map(|d| d.name.clone()),
+                span: *span,
+            });
+        }
+    }
+
     pub(super) fn params(&mut self, file: &ast::SpecFile) {
         // By name, so that a spec of many thousand parameters is checked in linear time.
         let mut seen: std::collections::HashMap<&str, Span> = std::collections::HashMap::new();

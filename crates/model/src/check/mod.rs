@@ -32,6 +32,7 @@ pub fn check(file: &ast::SpecFile) -> (Model, Vec<Diagnostic>) {
             explanations: Vec::new(),
             domain: None,
             wellformed: false,
+            phrases: Vec::new(),
         },
         poisoned: Vec::new(),
         charts: HashMap::new(),
@@ -98,6 +99,7 @@ impl<'a> Checker<'a> {
         self.named_nodes(file);
         self.manoeuvres();
         self.explanations(file);
+        self.phrases(file);
         for item in &file.items {
             match item {
                 ast::Item::Domain(body) => {
