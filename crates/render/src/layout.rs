@@ -101,8 +101,15 @@ impl NodeLayout {
             .iter()
             .any(|e| matches!(e.kind, ElementKind::Nowhere(_)));
         let x0 = PAD + 70.0;
+        // A velocity relation is written beside its car's arrow: the column is wide enough
+        // for "not faster" to end before the next car's somewhere-box.
+        let worded = n
+            .elements
+            .iter()
+            .any(|e| matches!(e.kind, ElementKind::Speed { .. }));
+        let slot = if worded { SLOT + 30.0 } else { SLOT };
         let width =
-            (x0 + order.len().max(1) as f64 * SLOT + if has_nowhere { SLOT } else { 0.0 } + PAD)
+            (x0 + order.len().max(1) as f64 * slot + if has_nowhere { SLOT } else { 0.0 } + PAD)
                 .max(380.0);
         // Distance lines stack above the road, 16 px apart: the road moves down for each
         // one beyond the first, so that none is cut off at the top.
@@ -119,7 +126,7 @@ impl NodeLayout {
         let line_y = |k: i64| top + (n_lines - 1 - k) as f64 * LANE_H;
         for p in &mut placed {
             let i = order.iter().position(|r| *r == p.role).unwrap_or(0);
-            p.x = x0 + i as f64 * SLOT + SLOT / 2.0;
+            p.x = x0 + i as f64 * slot + slot / 2.0;
             p.y = (line_y(p.band.0) + line_y(p.band.1)) / 2.0;
         }
         let road_bottom = line_y(0) + if shoulder { LANE_H * 0.9 } else { 0.0 };

@@ -227,7 +227,14 @@ fn velocities(s: &mut Svg, n: &Node, l: &NodeLayout) {
             s.arrow((x, p.y), (x + len, p.y), INK, "velocity");
             if let Some(label) = label {
                 let style = Text::new(10.0, INK);
-                s.text((x + 2.0, p.y - 5.0), label, style, "velocity-label");
+                // Outside a somewhere-box's dashed border, so that the border does not
+                // strike through the word.
+                let lx = if p.boxed {
+                    p.x + CAR_L / 2.0 + 15.0
+                } else {
+                    x + 2.0
+                };
+                s.text((lx, p.y - 5.0), label, style, "velocity-label");
             }
         }
     }

@@ -39,6 +39,9 @@ pub struct Drive<'a> {
     pub stats: &'a Stats,
     /// The drive on its map (an SVG), when the positions came through one.
     pub plan: Option<String>,
+    /// The lane lines across the road (their y), drawn in the lateral panel (the panel
+    /// whose title begins with "lateral").
+    pub lanes: Vec<(String, f64)>,
 }
 
 const BANDS: [&str; 6] = [
@@ -98,7 +101,9 @@ pub fn uncovered(events: &[Event], end: f64) -> Vec<(f64, f64)> {
 /// context labelled with its explanation, a dashed line where a monitor first recognises
 /// its context.
 pub fn figure(model: &Model, d: &Drive) -> String {
-    let (w, panel_h, left, top) = (1000.0, 170.0, 64.0, 34.0);
+    // Two rows of band labels above the panels; each panel's title and legend in the gap
+    // above it, so that no data line crosses them.
+    let (w, panel_h, left, top) = (1000.0, 170.0, 64.0, 62.0);
     let t0 = d
         .series
         .iter()
@@ -123,6 +128,9 @@ pub fn figure(model: &Model, d: &Drive) -> String {
     s.open_group("evaluation-figure", &[]);
     let names: Vec<&str> = model.explanations.iter().map(|e| e.name.as_str()).collect();
     let bottom = top + n as f64 * (panel_h + 26.0) - 26.0;
+    // Where each row of band labels is taken up to: a label goes on the first row it
+    // fits, shortened with "…" when it fits on neither.
+    let mut rows = [f64::NEG_INFINITY; 2];
     for (name, a, b) in bands(d.events, t1) {
         let colour = BANDS[names.iter().position(|x| *x == name).unwrap_or(0) % BANDS.len()];
         s.open_group("band", &[("data-explanation", &name)]);
@@ -131,12 +139,43 @@ pub fn figure(model: &Model, d: &Drive) -> String {
             Paint::fill(colour).opacity(0.28),
             "band-area",
         );
-        s.text(
-            ((x(a) + x(b)) / 2.0, top - 8.0),
-            &name,
-            Text::new(12.0, INK).middle(),
-            "band-label",
-        );
+        let centre = (x(a) + x(b)) / 2.0;
+        let width = |t: &str| 7.0 * t.chars().count() as f64;
+        let mut label = name.clone();
+        let mut row = rows
+            .iter()
+            .position(|&r| centre - width(&label) / 2.0 > r + 6.0);
+        if row.is_none() {
+            // On the freer row, as much of the name as fits.
+            let k = if rows[0] <= rows[1] { 0 } else { 1 };
+            let room = ((x(b) - x(a)).max(14.0) / 7.0) as usize;
+            label = if name.chars().count() > room {
+                name.chars()
+                    .take(room.saturating_sub(1).max(1))
+                    .collect::<String>()
+                    + "…"
+            } else {
+                name.clone()
+            };
+            let left_edge = rows[k] + 6.0 + width(&label) / 2.0;
+            row = Some(k);
+            let c = centre.max(left_edge);
+            rows[k] = c + width(&label) / 2.0;
+            s.text(
+                (c, top - 36.0 + 16.0 * k as f64),
+                &label,
+                Text::new(12.0, INK).middle(),
+                "band-label",
+            );
+        } else if let Some(k) = row {
+            rows[k] = centre + width(&label) / 2.0;
+            s.text(
+                (centre, top - 36.0 + 16.0 * k as f64),
+                &label,
+                Text::new(12.0, INK).middle(),
+                "band-label",
+            );
+        }
         s.close_group();
     }
     for (a, b) in uncovered(d.events, t1) {
@@ -180,6 +219,12 @@ pub fn figure(model: &Model, d: &Drive) -> String {
         if !lo.is_finite() {
             (lo, hi) = (0.0, 1.0);
         }
+        // The lateral panel spans the road: its lane lines are drawn in it.
+        if title.starts_with("lateral") {
+            for (_, v) in &d.lanes {
+                (lo, hi) = (lo.min(*v), hi.max(*v));
+            }
+        }
         if hi - lo < 1e-9 {
             hi = lo + 1.0;
         }
@@ -215,12 +260,32 @@ pub fn figure(model: &Model, d: &Drive) -> String {
             v += step;
         }
         s.text(
-            (left + 6.0, py + 14.0),
+            (left, py - 6.0),
             title,
             Text::new(12.0, SLATE),
             "panel-title",
         );
-        let mut legend_x = w - 30.0;
+        // The lateral panel: the road's lane lines, dashed, named at the right.
+        if title.starts_with("lateral") {
+            for (name, v) in &d.lanes {
+                if *v < lo || *v > hi {
+                    continue;
+                }
+                s.line(
+                    (left, y(*v)),
+                    (w - 20.0, y(*v)),
+                    Stroke::new(SLATE, 1.0).dash("6,4"),
+                    "lane-line",
+                );
+                s.text(
+                    (w - 16.0, y(*v) + 4.0),
+                    name,
+                    Text::new(10.0, SLATE),
+                    "lane-label",
+                );
+            }
+        }
+        let mut legend_x = w - 20.0;
         for (k, ser) in d.series.iter().enumerate().filter(|(_, s)| s.panel == p) {
             let c = LINES[k % LINES.len()];
             let mut path = String::new();
@@ -241,12 +306,35 @@ pub fn figure(model: &Model, d: &Drive) -> String {
             }
             s.path(&path, c, "series");
             s.text(
-                (legend_x, py + 14.0),
+                (legend_x, py - 6.0),
                 &ser.name,
                 Text::new(12.0, c).end(),
                 "legend",
             );
             legend_x -= 12.0 + 7.0 * ser.name.chars().count() as f64;
+        }
+    }
+    // Each outcome where it happened, on the top edge: green expectable, red
+    // unexpectable, grey none.
+    let mut outcomes: Vec<&Event> = d
+        .events
+        .iter()
+        .filter(|e| e.kind == Kind::Outcome)
+        .collect();
+    // The unexpectable on top of the others.
+    outcomes.sort_by_key(|e| match e.outcome {
+        Some(tscx_monitor::OutcomeKind::Unexpectable) => 2,
+        Some(tscx_monitor::OutcomeKind::Expectable) => 1,
+        _ => 0,
+    });
+    for e in outcomes {
+        if let Some(t) = e.t {
+            let fill = match e.outcome {
+                Some(tscx_monitor::OutcomeKind::Expectable) => GREEN,
+                Some(tscx_monitor::OutcomeKind::Unexpectable) => RED,
+                _ => MUTED,
+            };
+            s.circle((x(t), top), 5.5, fill, WHITE, "outcome");
         }
     }
     let ay = bottom + 26.0;
@@ -530,6 +618,9 @@ type Sample = (f64, Vec<(String, f64, f64)>, Vec<f64>);
 pub struct Recorder {
     wanted: Vec<(Signal, usize, String)>,
     samples: Vec<Sample>,
+    /// The first frame's scalar attributes of objects without a position (the road's
+    /// lane lines among them).
+    fixed: Vec<(String, String, f64)>,
     layout: Layout,
     plot_given: bool,
 }
@@ -541,6 +632,7 @@ impl Recorder {
         Ok(Recorder {
             wanted: signals(plot)?,
             samples: Vec::new(),
+            fixed: Vec::new(),
             layout: layout.clone(),
             plot_given: plot.is_some(),
         })
@@ -558,6 +650,20 @@ impl Recorder {
 
     /// Record the plotted values of one frame.
     pub fn record(&mut self, frame: &SlotFrame) {
+        if self.samples.is_empty() {
+            for (i, o) in frame.objects.iter().enumerate() {
+                let cl = &self.layout.classes[o.class.0];
+                if cl.attr_name.iter().any(|n| n == "pos") {
+                    continue;
+                }
+                for (a, name) in cl.attr_name.iter().enumerate() {
+                    let v = frame.slot(i, cl.attr_slot[a]);
+                    if v.is_finite() {
+                        self.fixed.push((cl.name.clone(), name.clone(), v));
+                    }
+                }
+            }
+        }
         let mut pos = Vec::new();
         for (i, o) in frame.objects.iter().enumerate() {
             let cl = &self.layout.classes[o.class.0];
@@ -648,6 +754,18 @@ impl Recorder {
                 points,
             });
         }
+        // The lane lines of the spec's road classes.
+        let lanes = (self.fixed.iter())
+            .filter(|(class, attr, _)| {
+                model.classes.iter().any(|c| {
+                    &c.name == class
+                        && c.lanes
+                            .iter()
+                            .any(|l| c.attrs[l.lo.0].name == *attr || c.attrs[l.hi.0].name == *attr)
+                })
+            })
+            .map(|(_, attr, v)| (attr.clone(), *v))
+            .collect();
         let drive = Drive {
             title,
             series,
@@ -655,6 +773,7 @@ impl Recorder {
             events: all,
             stats,
             plan,
+            lanes,
         };
         html(model, &drive)
     }

@@ -184,6 +184,7 @@ fn the_report_of_the_nominal_drive_has_the_four_bands_in_order() {
         events: &events,
         stats: &mon.stats,
         plan: None,
+        lanes: Vec::new(),
     };
     let html = tscx_render::report::html(&m, &drive);
     // Self-contained: no script, no stylesheet or image fetched from anywhere.
