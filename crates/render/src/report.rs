@@ -275,7 +275,7 @@ pub fn figure(model: &Model, d: &Drive) -> String {
                     (left, y(*v)),
                     (w - 20.0, y(*v)),
                     Stroke::new(SLATE, 1.0).dash("6,4"),
-                    "lane-line",
+                    "lateral-lane",
                 );
                 s.text(
                     (w - 16.0, y(*v) + 4.0),
