@@ -341,6 +341,15 @@ def passenger(tscx, root, ext, size, lang):
                 shot = f"{root}-passenger-{w}x{h}-{lang}-{len(phases):02}-{state}-{name or 'none'}{ext}"
                 p.screenshot(shot)
                 shots.append(shot)
+                if (w, lang) == (1280, "en"):
+                    # The engineer's view of the same moment, one click away.
+                    p.run("document.getElementById('view').click();")
+                    time.sleep(0.2)
+                    eng = f"{root}-engineer-{w}x{h}-{len(phases):02}-{state}-{name or 'none'}{ext}"
+                    p.screenshot(eng)
+                    shots.append(eng)
+                    assert p.run("return document.body.classList.contains('view-engineer');")
+                    p.run("document.getElementById('view').click();")
             time.sleep(0.1)
         p.console()
         names = [n for s, n in phases if s == "explaining"]
