@@ -30,6 +30,15 @@ pub fn chart(model: &Model, c: &Chart) -> Picture {
                     );
                 }
                 s.embed(x, (h - p.height) / 2.0, &p.svg);
+                // An inline node has no name: it is called by its place in the sequence,
+                // where a named node's name stands.
+                if let Chart::Node(n) = &parts[i] {
+                    if model.nodes[n.0].name.is_none() {
+                        let at = (x + p.width - PAD, (h + p.height) / 2.0 - 9.0);
+                        let step = format!("step {} of {}", i + 1, parts.len());
+                        s.text(at, &step, Text::new(12.0, MUTED).end(), "node-name");
+                    }
+                }
                 x += p.width + gap;
             }
             s.close_group();
