@@ -4,26 +4,19 @@ row for row. Needs ray[data] and a tscx binary (TSCX) to simulate and batch.
 """
 from __future__ import annotations
 
-import os
 import re
 import subprocess
 from pathlib import Path
-from typing import Any, Dict, List
+from typing import Any, Dict
 
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
+from drives import by_drive, simulate, tscx_bin
 
 ray = pytest.importorskip("ray")
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def tscx_bin() -> str:
-    b = os.environ.get("TSCX")
-    if not b:
-        pytest.skip("set TSCX to a tscx binary")
-    return b
 
 
 def docs_example() -> str:
@@ -37,24 +30,9 @@ def docs_example() -> str:
     return "\n".join(lines[:-1])
 
 
-def by_drive(rows: List[Dict[str, Any]]) -> Dict[int, List[Dict[str, Any]]]:
-    out: Dict[int, List[Dict[str, Any]]] = {}
-    for r in rows:
-        r = dict(r)
-        r["binding"] = sorted(r.get("binding") or [])
-        out.setdefault(r["drive"], []).append(r)
-    return out
-
-
 def test_ray_example_gives_exactly_the_batch_events(tmp_path: Path) -> None:
     binary = tscx_bin()
-    scenarios = ["overtaking", "abort", "overtake-right", "blocked", "noisy"]
-    paths = []
-    for i in range(10):
-        p = tmp_path / f"drive-{i:02}.jsonl"
-        subprocess.run([binary, "simulate", "--scenario", scenarios[i % 5], "--seed", str(i), "--out", str(p)],
-                       check=True, capture_output=True)
-        paths.append(str(p))
+    paths = simulate(binary, tmp_path, 10)
     out = tmp_path / "batch.parquet"
     subprocess.run([binary, "batch", "builtin:overtaking", *paths, "--out", str(out)], check=True,
                    capture_output=True)

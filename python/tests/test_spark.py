@@ -4,33 +4,16 @@ row. Needs pyspark, Java 17 and a tscx binary (TSCX) to simulate and batch.
 """
 from __future__ import annotations
 
-import os
 import subprocess
 from pathlib import Path
-from typing import Any, Dict, List
 
 import pytest
+from drives import by_drive, simulate, tscx_bin
 
 pyspark = pytest.importorskip("pyspark")
 
 ROOT = Path(__file__).resolve().parents[2]
 SPEC = str(ROOT / "examples" / "overtaking.tsc")
-
-
-def tscx_bin() -> str:
-    b = os.environ.get("TSCX")
-    if not b:
-        pytest.skip("set TSCX to a tscx binary")
-    return b
-
-
-def by_drive(rows: List[Dict[str, Any]]) -> Dict[int, List[Dict[str, Any]]]:
-    out: Dict[int, List[Dict[str, Any]]] = {}
-    for r in rows:
-        r = dict(r)
-        r["binding"] = sorted((r.get("binding") or {}).items())
-        out.setdefault(r["drive"], []).append(r)
-    return out
 
 
 def test_spark_gives_exactly_the_batch_events(tmp_path: Path) -> None:
@@ -39,13 +22,7 @@ def test_spark_gives_exactly_the_batch_events(tmp_path: Path) -> None:
     import tscx.spark
 
     binary = tscx_bin()
-    scenarios = ["overtaking", "abort", "overtake-right", "blocked", "noisy"]
-    paths = []
-    for i in range(20):
-        p = tmp_path / f"drive-{i:02}.jsonl"
-        subprocess.run([binary, "simulate", "--scenario", scenarios[i % 5], "--seed", str(i), "--out", str(p)],
-                       check=True, capture_output=True)
-        paths.append(str(p))
+    paths = simulate(binary, tmp_path, 20)
     out = tmp_path / "batch.parquet"
     subprocess.run([binary, "batch", SPEC, *paths, "--out", str(out)], check=True, capture_output=True)
     # Local mode on the loopback interface only.

@@ -141,41 +141,34 @@ pub fn figure(model: &Model, d: &Drive) -> String {
         );
         let centre = (x(a) + x(b)) / 2.0;
         let width = |t: &str| 7.0 * t.chars().count() as f64;
-        let mut label = name.clone();
-        let mut row = rows
+        let (k, label, at) = match rows
             .iter()
-            .position(|&r| centre - width(&label) / 2.0 > r + 6.0);
-        if row.is_none() {
-            // On the freer row, as much of the name as fits.
-            let k = if rows[0] <= rows[1] { 0 } else { 1 };
-            let room = ((x(b) - x(a)).max(14.0) / 7.0) as usize;
-            label = if name.chars().count() > room {
-                name.chars()
-                    .take(room.saturating_sub(1).max(1))
-                    .collect::<String>()
-                    + "…"
-            } else {
-                name.clone()
-            };
-            let left_edge = rows[k] + 6.0 + width(&label) / 2.0;
-            row = Some(k);
-            let c = centre.max(left_edge);
-            rows[k] = c + width(&label) / 2.0;
-            s.text(
-                (c, top - 36.0 + 16.0 * k as f64),
-                &label,
-                Text::new(12.0, INK).middle(),
-                "band-label",
-            );
-        } else if let Some(k) = row {
-            rows[k] = centre + width(&label) / 2.0;
-            s.text(
-                (centre, top - 36.0 + 16.0 * k as f64),
-                &label,
-                Text::new(12.0, INK).middle(),
-                "band-label",
-            );
-        }
+            .position(|&r| centre - width(&name) / 2.0 > r + 6.0)
+        {
+            Some(k) => (k, name.clone(), centre),
+            None => {
+                // On the freer row, as much of the name as fits in its band.
+                let k = if rows[0] <= rows[1] { 0 } else { 1 };
+                let room = ((x(b) - x(a)).max(14.0) / 7.0) as usize;
+                let label = if name.chars().count() > room {
+                    name.chars()
+                        .take(room.saturating_sub(1).max(1))
+                        .collect::<String>()
+                        + "…"
+                } else {
+                    name.clone()
+                };
+                let at = centre.max(rows[k] + 6.0 + width(&label) / 2.0);
+                (k, label, at)
+            }
+        };
+        rows[k] = at + width(&label) / 2.0;
+        s.text(
+            (at, top - 36.0 + 16.0 * k as f64),
+            &label,
+            Text::new(12.0, INK).middle(),
+            "band-label",
+        );
         s.close_group();
     }
     for (a, b) in uncovered(d.events, t1) {

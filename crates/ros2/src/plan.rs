@@ -322,6 +322,16 @@ impl<'s> Compiler<'s> {
         }
     }
 
+    fn resolve(
+        &self,
+        scope: &MessageSpecification,
+        c: &re_ros_msg::message_spec::ComplexType,
+    ) -> Result<&'s MessageSpecification, NoPlan> {
+        self.schema
+            .resolve_type(scope, c)
+            .ok_or_else(|| NoPlan(format!("unknown type {c:?}")))
+    }
+
     fn flush(&mut self) {
         if self.pending > 0 {
             self.ops.push(Op::Skip(self.pending));
@@ -414,10 +424,7 @@ impl<'s> Compiler<'s> {
                 Ok(())
             }
             Type::Complex(c) => {
-                let inner = self
-                    .schema
-                    .resolve_type(scope, c)
-                    .ok_or_else(|| NoPlan(format!("unknown type {c:?}")))?;
+                let inner = self.resolve(scope, c)?;
                 if is_enum_like(inner) {
                     // An enumeration: one octet, as the tree decoder reads it.
                     self.primitive(Prim::U8, slot);
@@ -544,10 +551,7 @@ impl<'s> Compiler<'s> {
         };
         match elem {
             Type::Complex(c) => {
-                let inner = self
-                    .schema
-                    .resolve_type(scope, c)
-                    .ok_or_else(|| NoPlan(format!("unknown type {c:?}")))?;
+                let inner = self.resolve(scope, c)?;
                 if is_enum_like(inner) {
                     self.primitive(Prim::U8, None);
                     Ok(())
@@ -574,10 +578,7 @@ impl<'s> Compiler<'s> {
         Ok(match ty {
             Type::BuiltIn(b) => Prim::of(b).map(|p| (p, 1)),
             Type::Complex(c) => {
-                let inner = self
-                    .schema
-                    .resolve_type(scope, c)
-                    .ok_or_else(|| NoPlan(format!("unknown type {c:?}")))?;
+                let inner = self.resolve(scope, c)?;
                 if is_enum_like(inner) {
                     return Ok(Some((Prim::U8, 1)));
                 }

@@ -253,7 +253,8 @@ struct TypeSer<'a> {
     value: &'a Value,
 }
 
-fn prim_values(a: &PrimitiveArray) -> Vec<Value> {
+/// The elements of a primitive array, as values.
+pub fn prim_values(a: &PrimitiveArray) -> Vec<Value> {
     match a {
         PrimitiveArray::Bool(v) => v.iter().map(|x| Value::Bool(*x)).collect(),
         PrimitiveArray::I8(v) => v.iter().map(|x| Value::I8(*x)).collect(),

@@ -158,8 +158,11 @@ fn fill(schema: &Schema, v: &mut Value, path: &str, rng: &mut Rng) {
             }
         }
         Value::PrimitiveArray(a) => {
-            let n = primitives(a).len();
-            let like = primitives(a).first().cloned().unwrap_or(Value::U8(0));
+            let n = tscx_ros2::serde_cdr::prim_values(a).len();
+            let like = tscx_ros2::serde_cdr::prim_values(a)
+                .first()
+                .cloned()
+                .unwrap_or(Value::U8(0));
             *v = Value::Array((0..n).map(|_| random_scalar(&like, rng)).collect());
         }
         Value::PrimitiveSeq(a) => {
@@ -172,24 +175,6 @@ fn fill(schema: &Schema, v: &mut Value, path: &str, rng: &mut Rng) {
             );
         }
         scalar => *scalar = random_scalar(scalar, rng),
-    }
-}
-
-/// The elements of a primitive array, as values.
-fn primitives(a: &PrimitiveArray) -> Vec<Value> {
-    match a {
-        PrimitiveArray::Bool(v) => v.iter().map(|x| Value::Bool(*x)).collect(),
-        PrimitiveArray::I8(v) => v.iter().map(|x| Value::I8(*x)).collect(),
-        PrimitiveArray::U8(v) => v.iter().map(|x| Value::U8(*x)).collect(),
-        PrimitiveArray::I16(v) => v.iter().map(|x| Value::I16(*x)).collect(),
-        PrimitiveArray::U16(v) => v.iter().map(|x| Value::U16(*x)).collect(),
-        PrimitiveArray::I32(v) => v.iter().map(|x| Value::I32(*x)).collect(),
-        PrimitiveArray::U32(v) => v.iter().map(|x| Value::U32(*x)).collect(),
-        PrimitiveArray::I64(v) => v.iter().map(|x| Value::I64(*x)).collect(),
-        PrimitiveArray::U64(v) => v.iter().map(|x| Value::U64(*x)).collect(),
-        PrimitiveArray::F32(v) => v.iter().map(|x| Value::F32(*x)).collect(),
-        PrimitiveArray::F64(v) => v.iter().map(|x| Value::F64(*x)).collect(),
-        PrimitiveArray::String(v) => v.iter().map(|x| Value::String(x.clone())).collect(),
     }
 }
 

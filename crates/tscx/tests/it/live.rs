@@ -202,9 +202,17 @@ fn the_demo_page_shows_live_topics() {
         .lines()
         .map(|l| serde_json::from_str(l).expect("event"))
         .collect();
+    // The page's events carry the passenger's words besides the monitor's fields.
+    let words = events
+        .iter()
+        .filter(|e| e["event"] == "enter")
+        .all(|e| e["words"]["will"].is_array());
+    assert!(words, "every enter event on the page carries its words");
     let strip = |mut e: serde_json::Value| {
         if let Some(o) = e.as_object_mut() {
-            o.remove("seq");
+            for page_only in ["seq", "words", "announcement", "audio"] {
+                o.remove(page_only);
+            }
         }
         e
     };
