@@ -51,6 +51,7 @@ const UI = {
     probably: "Probably: ",
     legend: [["green", "what our car will do"], ["blue", "one of these"], ["red", "what it will not do"]],
     engineer: "engineer view", passenger: "passenger view",
+    full: "always in full", pause: "pause", resume: "resume", soundOn: "sound on", soundOff: "sound off",
   },
   de: {
     now: "Gerade", will: "Was unser Auto als Nächstes tut", wont: "Was es nicht tun wird", or: "oder",
@@ -61,6 +62,7 @@ const UI = {
     probably: "Wahrscheinlich: ",
     legend: [["green", "was unser Auto tun wird"], ["blue", "eines davon"], ["red", "was es nicht tun wird"]],
     engineer: "Ansicht für Fachleute", passenger: "Ansicht für Mitfahrende",
+    full: "immer vollständig", pause: "Pause", resume: "weiter", soundOn: "Ton an", soundOff: "Ton aus",
   },
 };
 
@@ -190,7 +192,7 @@ function showPassenger() {
 function setPaused(p) {
   state.paused = p;
   const b = document.getElementById("pause");
-  if (b) b.textContent = p ? "resume" : "pause";
+  if (b) b.textContent = p ? ui().resume : ui().pause;
   if (!p) location.reload();
 }
 window.tscx = { pause: () => setPaused(true), resume: () => setPaused(false), state, roadLines: (f) => roadLines(f) };
@@ -737,12 +739,17 @@ async function start() {
   }
   for (const e of spec.explanations) state.byName[e.name] = e;
   document.documentElement.lang = spec.lang || "en";
+  // The header's controls in the page's language.
+  document.getElementById("pause").textContent = ui().pause;
+  const fullLabel = document.querySelector("label.full");
+  if (fullLabel) fullLabel.lastChild.textContent = " " + ui().full;
   setView(state.view || spec.view || "passenger");
   document.getElementById("view").addEventListener("click", () => setView(state.view === "passenger" ? "engineer" : "passenger"));
   const sound = document.getElementById("sound");
   if (spec.speak || spec.voice) {
     sound.hidden = false;
-    sound.addEventListener("click", () => { state.sound = !state.sound; sound.textContent = state.sound ? "sound off" : "sound on"; });
+    sound.textContent = ui().soundOn;
+    sound.addEventListener("click", () => { state.sound = !state.sound; sound.textContent = state.sound ? ui().soundOff : ui().soundOn; });
   }
   document.getElementById("scenario").textContent = spec.scenario ? `${spec.replay ? "replay" : "scenario"}: ${spec.scenario.name}` : "";
   // A recording can be scrubbed: the replay starts over at the time chosen.

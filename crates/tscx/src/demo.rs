@@ -222,9 +222,16 @@ fn passenger_svg(
             break;
         };
         let el = &rest[i..end];
-        let dropped = ["node-name", "anchor-name", "clause", "name\""]
-            .iter()
-            .any(|c| el.contains(&format!("class=\"{c}")));
+        // The relations' words go too: the arrows' lengths show them, the captions say them.
+        let dropped = [
+            "node-name",
+            "anchor-name",
+            "clause",
+            "name\"",
+            "velocity-label",
+        ]
+        .iter()
+        .any(|c| el.contains(&format!("class=\"{c}")));
         if !dropped {
             let label = el
                 .rsplit_once('>')
@@ -254,9 +261,30 @@ fn passenger_svg(
                         tscx_words::Name::Role(r) => r.clone(),
                     };
                     let open = &el[..el.find('>').map_or(0, |k| k + 1)];
-                    out.push_str(open);
+                    out.push_str(&larger(open));
                     out.push_str(&n);
                     out.push_str("</text>");
+                }
+                // "no car within 50 m" in the page's language.
+                _ if el.contains("class=\"nowhere-label\"") && lang == tscx_words::Lang::De => {
+                    let mut e = el.to_string();
+                    for c in &model.classes {
+                        let n = tscx_words::names::noun(&c.name);
+                        let kein = if n.gender == tscx_words::names::Gender::F {
+                            "keine"
+                        } else {
+                            "kein"
+                        };
+                        e = e.replace(
+                            &format!(">no {} within ", c.name.to_lowercase()),
+                            &format!(">{kein} {} im Umkreis von ", n.de),
+                        );
+                        e = e.replace(
+                            &format!(">no {}<", c.name.to_lowercase()),
+                            &format!(">{kein} {}<", n.de),
+                        );
+                    }
+                    out.push_str(&larger(&e));
                 }
                 // A distance bound as written names its parameter: the value instead.
                 _ if el.contains("class=\"distance-label\"") => {
@@ -266,15 +294,36 @@ fn passenger_svg(
                         let unit = p.unit.as_deref().unwrap_or("");
                         e = replace_word(&e, &p.name, format!("{v} {unit}").trim_end());
                     }
-                    out.push_str(&e);
+                    out.push_str(&larger(&e));
                 }
-                _ => out.push_str(el),
+                _ => out.push_str(&larger(el)),
             }
         }
         rest = &rest[end..];
     }
     out.push_str(rest);
     out
+}
+
+/// A picture's text 1.4 times as large: a passenger's pictures are shown small, and
+/// their words must stay readable (at least 9 px on a 1280×720 screen).
+fn larger(el: &str) -> String {
+    let Some(i) = el.find("font-size=\"") else {
+        return el.to_string();
+    };
+    let start = i + "font-size=\"".len();
+    let Some(len) = el[start..].find('"') else {
+        return el.to_string();
+    };
+    match el[start..start + len].parse::<f64>() {
+        Ok(v) => format!(
+            "{}{}{}",
+            &el[..start],
+            tscx_model::formula::fmt_num(v * 1.4),
+            &el[start + len..]
+        ),
+        Err(_) => el.to_string(),
+    }
 }
 
 /// `text` with every whole-word `word` replaced.
