@@ -408,6 +408,8 @@ pub enum PhraseFor {
     Role(RoleId),
     /// A manoeuvre: what the car does, as an infinitive phrase ("overtake on the right").
     Manoeuvre(ManoeuvreId),
+    /// A context: the situation in one sentence.
+    Situation(SituationId),
 }
 
 /// `phrase NAME "English" de "Deutsch"`: words that replace the generated ones.

@@ -255,6 +255,17 @@ impl<'m> Words<'m> {
     /// has one, its clauses otherwise.
     pub fn context(&self, s: SituationId) -> String {
         let sit = &self.model.situations[s.0];
+        if self.audience == Audience::Passenger {
+            let said = (self.model.phrases.iter())
+                .find(|p| p.target == tscx_model::PhraseFor::Situation(s));
+            match (said, self.lang) {
+                (Some(p), Lang::En) => return self.sentence(&self.described(&p.en)),
+                (Some(p), Lang::De) if p.de.is_some() => {
+                    return self.sentence(p.de.as_deref().unwrap_or_default())
+                }
+                _ => {}
+            }
+        }
         match (&sit.description, self.lang, self.audience) {
             (Some(d), Lang::En, Audience::Passenger) => {
                 let d = self.described(d);

@@ -319,11 +319,18 @@ fn the_case_study_reads_as_a_passenger_would_say_it() {
     );
     let de = Words::new(&model, Lang::De, Audience::Passenger).explanation(approaching);
     assert_eq!(de.will[0], "Links blinken und auf die linke Spur wechseln");
+    // The spec's German phrase for the context; without it, the clauses in words.
     assert!(
         de.situation
-            .starts_with("Unser Auto und das andere Auto fahren auf der rechten Spur"),
+            .starts_with("Unser Auto nähert sich einem langsameren Auto"),
         "{}",
         de.situation
+    );
+    let generated = tscx_words::Words::new(&model, Lang::De, Audience::Engineer)
+        .context(model.explanations[approaching].context);
+    assert!(
+        generated.contains("fährt auf der rechten Spur, other fährt auf der rechten Spur"),
+        "{generated}"
     );
     assert_eq!(de.spoken, "Links blinken und auf die linke Spur wechseln.");
     assert!(
@@ -384,15 +391,20 @@ fn a_spec_s_phrases_replace_the_generated_words() {
         vec!["Move into the left lane and pass the van".to_string()]
     );
     let de = Words::new(&model, Lang::De, Audience::Passenger).explanation(i);
-    assert!(
-        de.situation.contains("25 m hinter dem Transporter"),
-        "{}",
-        de.situation
+    let de_lc = Words::new(&model, Lang::De, Audience::Passenger).explanation(lc);
+    assert_eq!(
+        de_lc.will,
+        vec!["Auf die linke Spur fahren und den Transporter überholen".to_string()]
     );
+    // The role's German phrase in the dative and the nominative, where the clauses are said.
+    let w = Words::new(&model, Lang::De, Audience::Passenger);
+    let clauses = w
+        .node_clauses(model.situations[model.explanations[i].context.0].node)
+        .join("; ");
+    assert!(clauses.contains("25 m hinter dem Transporter"), "{clauses}");
     assert!(
-        de.situation.contains("schneller als der Transporter"),
-        "{}",
-        de.situation
+        clauses.contains("schneller als der Transporter"),
+        "{clauses}"
     );
     assert_eq!(de.will_not, vec!["Rechts überholen".to_string()]);
     // An engineer keeps the spec's names.

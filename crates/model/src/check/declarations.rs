@@ -220,7 +220,7 @@ impl<'a> Checker<'a> {
         self.model.symbols.role_colours = vec![None; self.model.roles.len()];
     }
 
-    /// `phrase NAME "…" de "…"`: NAME is a role or a manoeuvre; a role's German words
+    /// `phrase NAME "…" de "…"`: NAME is a role, a manoeuvre or a situation; a role's German words
     /// begin with their article, which gives the noun's gender.
     pub(super) fn phrases(&mut self, file: &ast::SpecFile) {
         for item in &file.items {
@@ -230,17 +230,20 @@ impl<'a> Checker<'a> {
             let target = match (
                 self.model.role(&name.name),
                 self.model.manoeuvre(&name.name),
+                self.model.situation(&name.name),
             ) {
-                (Some(r), _) => PhraseFor::Role(r),
-                (None, Some(m)) => PhraseFor::Manoeuvre(m),
-                (None, None) => {
+                (Some(r), _, _) => PhraseFor::Role(r),
+                (None, Some(m), _) => PhraseFor::Manoeuvre(m),
+                (None, None, Some(s)) => PhraseFor::Situation(s),
+                (None, None, None) => {
                     let known: Vec<String> = (self.model.roles.iter().map(|r| r.name.clone()))
                         .chain(self.model.manoeuvres.iter().map(|m| m.name.clone()))
+                        .chain(self.model.situations.iter().map(|m| m.name.clone()))
                         .collect();
                     self.err(unknown(
                         "unknown-name",
                         name.span,
-                        "role or manoeuvre",
+                        "role, manoeuvre or situation",
                         &name.name,
                         known.iter().map(String::as_str),
                     ));
