@@ -45,6 +45,9 @@ fn default_ego() -> String {
 #[serde(deny_unknown_fields)]
 struct ObjectSpec {
     class: String,
+    /// How a passenger calls the object ("van"), for the words of explanations.
+    #[serde(default)]
+    label: Option<String>,
     #[serde(default)]
     stale_after: Option<f64>,
     #[serde(default)]
@@ -152,6 +155,8 @@ pub struct Mapping {
     pub map: Option<crate::road::MapSpec>,
     /// The `[own_ship]` table, if the positions are latitudes and longitudes.
     pub own_ship: Option<crate::ship::OwnShipSpec>,
+    /// Object id → how a passenger calls it (`label = "van"`).
+    pub labels: BTreeMap<String, String>,
 }
 
 /// A mapping's error bound as the command line writes it: a number (SI units) or a
@@ -460,6 +465,9 @@ impl Mapping {
                 constants,
             });
         }
+        let labels = (spec.objects.iter())
+            .filter_map(|(id, o)| o.label.clone().map(|l| (id.clone(), l)))
+            .collect();
         Ok(Mapping {
             file: file.to_string(),
             time: spec.time,
@@ -470,6 +478,7 @@ impl Mapping {
             default_stale,
             map: spec.map,
             own_ship: spec.own_ship,
+            labels,
         })
     }
 }

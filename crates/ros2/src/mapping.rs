@@ -56,6 +56,9 @@ struct TransformSpec {
 #[serde(deny_unknown_fields)]
 struct ObjSpec {
     class: String,
+    /// How a passenger calls the object ("van").
+    #[serde(default)]
+    label: Option<String>,
     #[serde(default)]
     attributes: BTreeMap<String, SourceSpec>,
     #[serde(default)]
@@ -72,6 +75,9 @@ struct ArraySpec {
     id: String,
     class: String,
     id_prefix: Option<String>,
+    /// How a passenger calls each element's object ("truck").
+    #[serde(default)]
+    label: Option<String>,
     #[serde(default)]
     names: BTreeMap<String, String>,
     #[serde(default)]
@@ -198,6 +204,8 @@ pub struct Object {
     pub sources: Vec<(String, Source)>,
     /// Attributes the data lacks, the same in every frame.
     pub constants: Vec<(String, tscx_model::frame::Value)>,
+    /// How a passenger calls it (`label = "van"`).
+    pub label: Option<String>,
 }
 
 /// Objects from the elements of an array field (the bridge's ObjectArray).
@@ -219,6 +227,8 @@ pub struct Array {
     pub names: BTreeMap<String, String>,
     /// How each attribute is read from an element.
     pub sources: Vec<Source>,
+    /// How a passenger calls its objects (`label = "truck"`).
+    pub label: Option<String>,
 }
 
 /// How frames are cut from the message stream.
@@ -470,6 +480,7 @@ impl RosMapping {
                 class: o.class.clone(),
                 sources,
                 constants,
+                label: o.label.clone(),
             });
         }
         let mut arrays = Vec::new();
@@ -495,6 +506,7 @@ impl RosMapping {
                 class: a.class.clone(),
                 names: a.names.clone(),
                 sources,
+                label: a.label.clone(),
             });
         }
         if !objects.iter().any(|o| o.id == spec.ego) {
@@ -532,6 +544,17 @@ impl RosMapping {
             types,
             map: spec.map,
         })
+    }
+
+    /// How a passenger calls an object of the frames, where the mapping says so: an
+    /// object's `label`, or its array's for an element's object.
+    pub fn label_of(&self, id: &str) -> Option<&str> {
+        if let Some(o) = self.objects.iter().find(|o| o.id == id) {
+            return o.label.as_deref();
+        }
+        (self.arrays.iter())
+            .find(|a| id.starts_with(&a.id_prefix) || a.names.values().any(|n| n == id))
+            .and_then(|a| a.label.as_deref())
     }
 
     /// Every topic the mapping reads.

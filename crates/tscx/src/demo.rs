@@ -21,7 +21,7 @@ use crate::spec::{self, Loaded};
 pub fn spec_json(
     model: &Model,
     scenario: &Scenario,
-    words: PageWords,
+    words: &PageWords,
     view: &str,
 ) -> serde_json::Value {
     let names = tscx_words::Names::passenger(model).with_phrases(model);
@@ -70,7 +70,7 @@ pub fn spec_json(
         .collect();
     let mut explanations = explanations;
     for (i, v) in explanations.iter_mut().enumerate() {
-        let (_, x) = passenger_words(model, words.lang, i, &[]);
+        let (_, x) = passenger_words(model, words.lang, &words.labels, i, &[]);
         v["words"] = words_json(&x);
     }
     let colours: serde_json::Map<String, serde_json::Value> = model
@@ -109,11 +109,54 @@ pub fn spec_json(
     })
 }
 
-/// How the page words explanations: the language, and whether it speaks them.
-#[derive(Clone, Copy)]
+/// How the page words explanations: the language, whether it speaks them, and what the
+/// mapping calls objects.
+#[derive(Clone)]
 pub struct PageWords {
     pub lang: tscx_words::Lang,
     pub speak: bool,
+    pub labels: std::sync::Arc<Labels>,
+}
+
+/// How a passenger calls an object, where the mapping of the data says so (`label`).
+#[derive(Default)]
+pub enum Labels {
+    /// No mapping, or none that names any.
+    #[default]
+    None,
+    /// A CSV mapping's objects.
+    Csv(std::collections::BTreeMap<String, String>),
+    /// A ROS 2 mapping's objects and arrays.
+    Ros(Box<tscx_ros2::RosMapping>),
+}
+
+impl Labels {
+    /// The labels of `--map`, if it gives any. A mapping that does not parse gives none:
+    /// reading the data reports why.
+    pub fn of(c: &Common, model: &Model) -> Labels {
+        let Some(path) = c.map.as_deref() else {
+            return Labels::None;
+        };
+        let Ok(text) = std::fs::read_to_string(path) else {
+            return Labels::None;
+        };
+        if let Ok(m) = tscx_ros2::RosMapping::parse(path, &text, model) {
+            return Labels::Ros(Box::new(m));
+        }
+        let layout = tscx_monitor::Layout::new(model);
+        match tscx_io::Mapping::parse(path, &text, &layout) {
+            Ok(m) => Labels::Csv(m.labels),
+            Err(_) => Labels::None,
+        }
+    }
+
+    fn get(&self, id: &str) -> Option<&str> {
+        match self {
+            Labels::None => None,
+            Labels::Csv(m) => m.get(id).map(String::as_str),
+            Labels::Ros(m) => m.label_of(id),
+        }
+    }
 }
 
 /// The page's view: the passenger's, unless the words are for an engineer or assessor.
@@ -125,10 +168,11 @@ fn page_view(c: &Common) -> &'static str {
 }
 
 impl PageWords {
-    fn of(c: &Common) -> PageWords {
+    pub fn of(c: &Common, model: &Model) -> PageWords {
         PageWords {
             lang: c.lang.unwrap_or(tscx_words::Lang::En),
             speak: c.speak && crate::speech::available(),
+            labels: std::sync::Arc::new(Labels::of(c, model)),
         }
     }
 }
@@ -148,6 +192,7 @@ pub struct Heard {
 pub fn heard(
     model: &Model,
     lang: tscx_words::Lang,
+    labels: &Labels,
     all: &[tscx_monitor::Event],
 ) -> Result<Vec<Heard>, String> {
     use tscx_monitor::event::Kind;
@@ -159,7 +204,7 @@ pub fn heard(
         let Some(i) = model.explanations.iter().position(|x| x.name == name) else {
             continue;
         };
-        let (_, x) = passenger_words(model, lang, i, &e.binding);
+        let (_, x) = passenger_words(model, lang, labels, i, &e.binding);
         let wav = crate::speech::wav_bytes(&x.spoken, lang)?;
         let d = crate::speech::duration(&wav).ok_or("espeak-ng wrote no readable WAV file")?;
         let began = all[k + 1..]
@@ -190,7 +235,7 @@ fn spoken_timing(
         return Ok(());
     }
     writeln!(out, "\nspoken explanations (espeak-ng, at real time):")?;
-    for h in heard(model, lang, all).map_err(Error::from)? {
+    for h in heard(model, lang, &Labels::None, all).map_err(Error::from)? {
         let verdict = match h.began {
             Some(b) if h.ends <= b => format!("manoeuvre began {b:.1} s: heard before it"),
             Some(b) => format!("manoeuvre began {b:.1} s: NOT heard before it"),
@@ -350,13 +395,20 @@ fn replace_word(text: &str, word: &str, by: &str) -> String {
 pub fn passenger_words<'m>(
     model: &'m Model,
     lang: tscx_words::Lang,
+    labels: &Labels,
     index: usize,
     binding: &[(String, String)],
 ) -> (tscx_words::Words<'m>, tscx_words::Explained) {
     let mut names = tscx_words::Names::passenger(model).with_phrases(model);
     for (role, id) in binding {
         if let Some(r) = model.roles.iter().position(|x| &x.name == role) {
-            names.label_if_known(tscx_model::RoleId(r), id);
+            // The mapping's label, else the id where it is a word people use.
+            match labels.get(id) {
+                Some(l) => names.label(tscx_model::RoleId(r), l),
+                None => {
+                    names.label_if_known(tscx_model::RoleId(r), id);
+                }
+            }
         }
     }
     let w = tscx_words::Words::new(model, lang, tscx_words::Audience::Passenger).with_names(names);
@@ -376,7 +428,7 @@ fn words_json(x: &tscx_words::Explained) -> serde_json::Value {
 /// An event as the page gets it: `enter` and `rebind` carry the passenger's words under
 /// the binding, an unexpectable outcome the announcement; with `--speak`, the page is
 /// told where each utterance's audio will be.
-fn page_event(model: &Model, words: PageWords, hub: &Hub, e: &tscx_monitor::Event) -> String {
+fn page_event(model: &Model, words: &PageWords, hub: &Hub, e: &tscx_monitor::Event) -> String {
     use tscx_monitor::event::Kind;
     let mut v = e.to_json();
     let index = (e.explanation.as_deref())
@@ -384,14 +436,14 @@ fn page_event(model: &Model, words: PageWords, hub: &Hub, e: &tscx_monitor::Even
     if let Some(i) = index {
         match e.kind {
             Kind::Enter | Kind::Rebind => {
-                let (_, x) = passenger_words(model, words.lang, i, &e.binding);
+                let (_, x) = passenger_words(model, words.lang, &words.labels, i, &e.binding);
                 v["words"] = words_json(&x);
                 if words.speak {
                     v["words"]["audio"] = json!(speech_asset(hub, &x.spoken, words.lang));
                 }
             }
             Kind::Outcome if e.outcome == Some(tscx_monitor::event::OutcomeKind::Unexpectable) => {
-                let (w, _) = passenger_words(model, words.lang, i, &e.binding);
+                let (w, _) = passenger_words(model, words.lang, &words.labels, i, &e.binding);
                 let said = w.announcement(i, e.manoeuvre.as_deref().unwrap_or(""));
                 if words.speak {
                     v["audio"] = json!(speech_asset(hub, &said, words.lang));
@@ -674,7 +726,8 @@ fn replay(
         }
         return Ok(EXIT_OK);
     }
-    let mut spec = spec_json(model, &scenario, PageWords::of(c), page_view(c));
+    let words = PageWords::of(c, model);
+    let mut spec = spec_json(model, &scenario, &words, page_view(c));
     spec["replay"] = json!({"t0": t0, "t1": t1});
     let (hub, url) = serve_page(c, spec)?;
     writeln!(
@@ -723,7 +776,7 @@ fn replay(
                 if i >= from {
                     print_event(&mut stdout, e, color)?;
                 }
-                hub.event(&page_event(model, PageWords::of(c), &hub, e));
+                hub.event(&page_event(model, &words, &hub, e));
             }
             // From the time asked for on: a frame before it would show the page a
             // moment earlier than the scrubber says.
@@ -743,7 +796,7 @@ fn replay(
         }
         for e in &events {
             print_event(&mut stdout, e, color)?;
-            hub.event(&page_event(model, PageWords::of(c), &hub, e));
+            hub.event(&page_event(model, &words, &hub, e));
         }
         if let Some(d) = drive.take() {
             d.finish()?;
@@ -837,10 +890,8 @@ pub fn run(c: &Common) -> Result<u8, Error> {
     if c.headless {
         return headless(&model, &scenario, c, new_monitor()?, color, history);
     }
-    let (hub, url) = serve_page(
-        c,
-        spec_json(&model, &scenario, PageWords::of(c), page_view(c)),
-    )?;
+    let words = PageWords::of(c, &model);
+    let (hub, url) = serve_page(c, spec_json(&model, &scenario, &words, page_view(c)))?;
     writeln!(
         stdout,
         "tscx demo: open {url}  (scenario `{}`, {speed}× real time; Ctrl-C ends)",
@@ -883,7 +934,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
             }
             for e in &events {
                 print_event(&mut stdout, e, color)?;
-                hub.event(&page_event(&model, PageWords::of(c), &hub, e));
+                hub.event(&page_event(&model, &words, &hub, e));
             }
             if rec.is_some() {
                 all.extend(events.iter().cloned());
@@ -897,7 +948,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         }
         for e in &events {
             print_event(&mut stdout, e, color)?;
-            hub.event(&page_event(&model, PageWords::of(c), &hub, e));
+            hub.event(&page_event(&model, &words, &hub, e));
         }
         if let Some(d) = drive.take() {
             d.finish()?;
@@ -934,6 +985,7 @@ fn live(
     mut history: Option<crate::history::History>,
 ) -> Result<u8, Error> {
     let mut src = crate::monitor::open_input(c, model, monitor.layout())?;
+    let words = PageWords::of(c, model);
     let mut stdout = std::io::stdout();
     hub.reset(&json!({"round": 1}).to_string());
     let layout = monitor.layout().clone();
@@ -947,7 +999,7 @@ fn live(
         }
         for e in &events {
             print_event(&mut stdout, e, color)?;
-            hub.event(&page_event(model, PageWords::of(c), hub, e));
+            hub.event(&page_event(model, &words, hub, e));
         }
         crate::monitor::publish(&src, &events)?;
         if let Some(f) = src.last_frame() {
@@ -961,7 +1013,7 @@ fn live(
     }
     for e in &events {
         print_event(&mut stdout, e, color)?;
-        hub.event(&page_event(model, PageWords::of(c), hub, e));
+        hub.event(&page_event(model, &words, hub, e));
     }
     crate::monitor::publish(&src, &events)?;
     if let Some(d) = drive.take() {
@@ -1038,7 +1090,12 @@ fn headless(
     }
     let wall = started.elapsed().as_secs_f64();
     if c.speak {
-        spoken_timing(&mut out, model, PageWords::of(c).lang, &all)?;
+        spoken_timing(
+            &mut out,
+            model,
+            c.lang.unwrap_or(tscx_words::Lang::En),
+            &all,
+        )?;
     }
     writeln!(
         out,

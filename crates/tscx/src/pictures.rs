@@ -263,13 +263,14 @@ pub fn words_section(
     use std::fmt::Write as _;
     let lang = c.lang.unwrap_or(tscx_words::Lang::En);
     let audience = c.audience.unwrap_or(tscx_words::Audience::Passenger);
+    let labels = crate::demo::Labels::of(c, model);
     let esc = |s: &str| {
         s.replace('&', "&amp;")
             .replace('<', "&lt;")
             .replace('>', "&gt;")
     };
     let timed = if c.speak && crate::speech::available() {
-        Some(crate::demo::heard(model, lang, all).map_err(Error::from)?)
+        Some(crate::demo::heard(model, lang, &labels, all).map_err(Error::from)?)
     } else {
         None
     };
@@ -297,7 +298,7 @@ pub fn words_section(
         };
         let text = match audience {
             tscx_words::Audience::Passenger => {
-                let (_, x) = crate::demo::passenger_words(model, lang, i, &e.binding);
+                let (_, x) = crate::demo::passenger_words(model, lang, &labels, i, &e.binding);
                 x.sentences.join(" ")
             }
             a => tscx_words::Words::new(model, lang, a)

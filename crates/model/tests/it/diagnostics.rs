@@ -611,3 +611,38 @@ fn a_misspelt_unit_after_a_number_is_an_unknown_unit() {
     let (_, ds) = diags(&situation("ego.v > 20 m/s and other.v > 1 m/s"));
     assert!(ds.iter().all(|d| d.0 == "unused"), "{ds:#?}");
 }
+
+#[test]
+fn phrases_name_a_role_manoeuvre_or_situation_and_give_words() {
+    one(
+        "phrase othr \"the van\"\n",
+        "unknown-name",
+        "unknown role, manoeuvre or situation `othr`",
+        "othr",
+        "did you mean `other`?",
+    );
+    one(
+        "phrase other \"the van\" de \"Transporter\"\n",
+        "phrase-article",
+        "the German words for role `other` begin with `Transporter`, not with their article",
+        "\"Transporter\"",
+        "begin with der, die or das",
+    );
+    one(
+        "phrase go \"  \"\n",
+        "empty",
+        "a phrase needs words",
+        "\"  \"",
+        "",
+    );
+    one(
+        "phrase go \"change lanes\"\nphrase go \"move over\"\n",
+        "duplicate",
+        "`go` has a phrase already",
+        "go",
+        "",
+    );
+    // A role's German words with their article, and a manoeuvre's, are taken.
+    let (_, ds) = diags("phrase other \"the van\" de \"der Transporter\"\nphrase go \"move over\" de \"rüberfahren\"\n");
+    assert!(ds.iter().all(|d| d.0 == "unused"), "{ds:#?}");
+}

@@ -549,3 +549,46 @@ fn every_spoken_explanation_of_the_nominal_drive_ends_before_its_manoeuvre() {
         }
     }
 }
+
+#[test]
+fn a_mapping_s_label_names_the_object_for_a_passenger() {
+    // The simulator's CSV, read through a mapping that labels the other car a truck.
+    let dir = std::env::temp_dir().join(format!("tscx-label-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("drive.csv");
+    let (code, _, err) = tscx(&[
+        "simulate",
+        "--scenario",
+        "overtaking",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text =
+        std::fs::read_to_string(crate::common::root().join("examples/simulated.toml")).unwrap();
+    let labelled = text.replace("[objects.van]\n", "[objects.van]\nlabel = \"truck\"\n");
+    assert_ne!(text, labelled, "the mapping has an object `van`");
+    let map = dir.join("labelled.toml");
+    std::fs::write(&map, labelled).unwrap();
+    let out = dir.join("report.html");
+    let (code, _, err) = tscx(&[
+        "report",
+        "examples/overtaking.tsc",
+        "--input",
+        csv.to_str().unwrap(),
+        "--map",
+        map.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--for",
+        "passenger",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let html = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        html.contains("pass the truck"),
+        "the label names the van a truck"
+    );
+    assert!(!html.contains("pass the van"), "{html}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
