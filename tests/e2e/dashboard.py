@@ -377,6 +377,8 @@ def announced(tscx, shot):
         assert seen[2], f"the outcome at {seen[0]:.2f} s is not announced (page at {seen[1]:.2f} s): {seen}"
         assert seen[1] - seen[0] <= 0.5, f"announced {seen[1] - seen[0]:.2f} s after the outcome"
         assert seen[3].startswith("Unexpected: our car did not"), seen[3]
+        # The spec's phrase for the manoeuvre it did (examples/overtaking.tsc).
+        assert "It chose to abort the lane change" in seen[3], seen[3]
         p.run("window.tscx.pause();")
         n = p.screenshot(shot)
         p.console()

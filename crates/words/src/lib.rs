@@ -363,14 +363,11 @@ impl<'m> Words<'m> {
     pub fn announcement(&self, index: usize, manoeuvre: &str) -> String {
         let e = &self.model.explanations[index];
         let ctx = self.model.situations[e.context.0].node;
-        let act = |m: &tscx_model::ManoeuvreId| self.act(ctx, &self.model.manoeuvres[m.0].chart);
+        let act = |m: &tscx_model::ManoeuvreId| self.manoeuvre_act(ctx, *m);
         let will: Vec<String> = e.expectable.iter().map(act).collect();
-        let done = (self
-            .model
-            .manoeuvres
-            .iter()
-            .position(|m| m.name == manoeuvre))
-        .map(|i| self.act(ctx, &self.model.manoeuvres[i].chart));
+        let done = (self.model.manoeuvres.iter())
+            .position(|m| m.name == manoeuvre)
+            .map(|i| self.manoeuvre_act(ctx, tscx_model::ManoeuvreId(i)));
         let me = self
             .names
             .get(tscx_model::RoleId(0))
