@@ -47,6 +47,18 @@ const VERBS_EN: &[&str] = &[
 ];
 /// What the spoken form starts with: what the car will do, as an instruction.
 const ACTIONS: &[&str] = &[
+    "vor",
+    "an",
+    "in",
+    "dicht",
+    "beschleunigen",
+    "drehen",
+    "nach",
+    "kurs",
+    "pull",
+    "let",
+    "swerve",
+    "speed",
     "indicate",
     "change",
     "move",
@@ -88,6 +100,7 @@ const ACTIONS: &[&str] = &[
 ];
 
 const VERBS_DE: &[&str] = &[
+    " kommt ", " kreuzt ", " holt ", " folgt ", " nähert ", " wechselt ", " überholt ", " will ",
     " ist ",
     " sind ",
     " wird ",
