@@ -115,10 +115,10 @@ async function say(text, audio) {
   }
 }
 
-function passengerItem(m, caption) {
+function passengerItem(m, caption, svg) {
   const d = el("div", { class: "p-item" });
   const pic = el("div", { class: "p-pic" });
-  pic.innerHTML = m.goal_svg || "";
+  pic.innerHTML = svg || m.goal_svg || "";
   d.appendChild(pic);
   d.appendChild(el("div", { class: "p-caption" }, caption));
   return d;
@@ -172,13 +172,16 @@ function showPassenger() {
     wontList.appendChild(el("div", { class: "p-progress" }, T.nothing));
   } else {
     sentence.textContent = mode === "in-progress" ? T.doing : (hedged ? T.probably : "") + w.situation;
-    pic.innerHTML = e.context.passenger_svg || "";
+    // Pictures drawn for the binding (the objects named as the words name them) where the
+    // event brought them.
+    const pics = w.pictures || {};
+    pic.innerHTML = pics.context || e.context.passenger_svg || "";
     willBox.classList.add(e.expectable.length > 1 ? "blue" : "green");
     e.expectable.forEach((m, i) => {
       if (i > 0) willList.appendChild(el("div", { class: "p-or" }, T.or));
-      willList.appendChild(passengerItem(m, w.will[i] || m.name));
+      willList.appendChild(passengerItem(m, w.will[i] || m.name, (pics.will || [])[i]));
     });
-    e.unexpectable.forEach((m, i) => wontList.appendChild(passengerItem(m, w.will_not[i] || m.name)));
+    e.unexpectable.forEach((m, i) => wontList.appendChild(passengerItem(m, w.will_not[i] || m.name, (pics.will_not || [])[i])));
   }
   const alert = document.getElementById("p-alert");
   // An unexpectable outcome stays announced for 8 s of the drive.

@@ -306,7 +306,13 @@ fn passenger_svg(
                         tscx_words::Name::Role(r) => r.clone(),
                     };
                     let open = &el[..el.find('>').map_or(0, |k| k + 1)];
-                    out.push_str(&larger(open));
+                    // A name longer than the car's outline holds goes under the car, in ink.
+                    let open = if n.chars().count() > 4 {
+                        under_the_car(open)
+                    } else {
+                        open.to_string()
+                    };
+                    out.push_str(&larger(&open));
                     out.push_str(&n);
                     out.push_str("</text>");
                 }
@@ -348,6 +354,25 @@ fn passenger_svg(
     }
     out.push_str(rest);
     out
+}
+
+/// A car's label moved from inside the car to under it, dark on the road's grey.
+fn under_the_car(open: &str) -> String {
+    let mut e = open.replace("fill=\"#ffffff\"", "fill=\"#1d2330\"");
+    if let Some(i) = e.find(" y=\"") {
+        let start = i + " y=\"".len();
+        if let Some(len) = e[start..].find('"') {
+            if let Ok(y) = e[start..start + len].parse::<f64>() {
+                e = format!(
+                    "{}{}{}",
+                    &e[..start],
+                    tscx_model::formula::fmt_num(y + 24.0),
+                    &e[start + len..]
+                );
+            }
+        }
+    }
+    e
 }
 
 /// A picture's text 1.4 times as large: a passenger's pictures are shown small, and
@@ -392,17 +417,12 @@ fn replace_word(text: &str, word: &str, by: &str) -> String {
 
 /// A passenger's words for an explanation under a binding: objects whose ids are words
 /// people use ("van") are called so.
-pub fn passenger_words<'m>(
-    model: &'m Model,
-    lang: tscx_words::Lang,
-    labels: &Labels,
-    index: usize,
-    binding: &[(String, String)],
-) -> (tscx_words::Words<'m>, tscx_words::Explained) {
+/// A passenger's names for the roles under a binding: the mapping's label, else the id
+/// where it is a word people use ("van"), else the class.
+fn names_for(model: &Model, labels: &Labels, binding: &[(String, String)]) -> tscx_words::Names {
     let mut names = tscx_words::Names::passenger(model).with_phrases(model);
     for (role, id) in binding {
         if let Some(r) = model.roles.iter().position(|x| &x.name == role) {
-            // The mapping's label, else the id where it is a word people use.
             match labels.get(id) {
                 Some(l) => names.label(tscx_model::RoleId(r), l),
                 None => {
@@ -411,9 +431,47 @@ pub fn passenger_words<'m>(
             }
         }
     }
+    names
+}
+
+/// A passenger's words for an explanation under a binding.
+pub fn passenger_words<'m>(
+    model: &'m Model,
+    lang: tscx_words::Lang,
+    labels: &Labels,
+    index: usize,
+    binding: &[(String, String)],
+) -> (tscx_words::Words<'m>, tscx_words::Explained) {
+    let names = names_for(model, labels, binding);
     let w = tscx_words::Words::new(model, lang, tscx_words::Audience::Passenger).with_names(names);
     let x = w.explanation(index);
     (w, x)
+}
+
+/// The passenger's pictures of an explanation under a binding: the context, and where
+/// each manoeuvre ends, with the objects named as the words name them.
+fn passenger_pictures(
+    model: &Model,
+    lang: tscx_words::Lang,
+    labels: &Labels,
+    index: usize,
+    binding: &[(String, String)],
+) -> serde_json::Value {
+    let names = names_for(model, labels, binding);
+    let e = &model.explanations[index];
+    let node = |n: tscx_model::NodeId| {
+        passenger_svg(model, &names, lang, &tscx_render::node(model, n).document())
+    };
+    let goal = |m: &tscx_model::ManoeuvreId| {
+        let mut nodes = Vec::new();
+        model.manoeuvres[m.0].chart.nodes(&mut nodes);
+        nodes.last().map(|n| node(*n))
+    };
+    json!({
+        "context": node(model.situations[e.context.0].node),
+        "will": e.expectable.iter().map(goal).collect::<Vec<_>>(),
+        "will_not": e.unexpectable.iter().map(goal).collect::<Vec<_>>(),
+    })
 }
 
 fn words_json(x: &tscx_words::Explained) -> serde_json::Value {
@@ -438,6 +496,8 @@ fn page_event(model: &Model, words: &PageWords, hub: &Hub, e: &tscx_monitor::Eve
             Kind::Enter | Kind::Rebind => {
                 let (_, x) = passenger_words(model, words.lang, &words.labels, i, &e.binding);
                 v["words"] = words_json(&x);
+                v["words"]["pictures"] =
+                    passenger_pictures(model, words.lang, &words.labels, i, &e.binding);
                 if words.speak {
                     v["words"]["audio"] = json!(speech_asset(hub, &x.spoken, words.lang));
                 }

@@ -100,7 +100,14 @@ const ACTIONS: &[&str] = &[
 ];
 
 const VERBS_DE: &[&str] = &[
-    " kommt ", " kreuzt ", " holt ", " folgt ", " nähert ", " wechselt ", " überholt ", " will ",
+    " kommt ",
+    " kreuzt ",
+    " holt ",
+    " folgt ",
+    " nähert ",
+    " wechselt ",
+    " überholt ",
+    " will ",
     " ist ",
     " sind ",
     " wird ",
