@@ -17,6 +17,13 @@ pub fn chart(model: &Model, c: &Chart) -> Picture {
             let pics: Vec<Picture> = parts.iter().map(|p| chart(model, p)).collect();
             let gap = 44.0;
             let h = pics.iter().map(|p| p.height).fold(0.0, f64::max);
+            // Nodes side by side share the tallest one's height, their tops aligned.
+            let pics: Vec<Picture> = (parts.iter().zip(pics))
+                .map(|(c, p)| match c {
+                    Chart::Node(n) if p.height < h => crate::node::node_at_least(model, *n, h),
+                    _ => p,
+                })
+                .collect();
             let mut s = Svg::default();
             s.open_group("seq", &[]);
             let mut x = 0.0;

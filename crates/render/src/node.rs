@@ -30,8 +30,15 @@ const DISTANCE_LEAD: Stroke = Stroke::new(MUTED, 1.0).dash("2,3");
 
 /// Draw one node (a spatial view).
 pub fn node(model: &Model, id: NodeId) -> Picture {
+    node_at_least(model, id, 0.0)
+}
+
+/// A node's picture at least `height` tall: the nodes of a sequence share one height, so
+/// that their roads line up.
+pub fn node_at_least(model: &Model, id: NodeId, height: f64) -> Picture {
     let n = &model.nodes[id.0];
-    let l = NodeLayout::new(model, n);
+    let mut l = NodeLayout::new(model, n);
+    l.height = l.height.max(height);
     let mut s = Svg::default();
     s.open_group("node", &[("data-node", n.name.as_deref().unwrap_or(""))]);
     frame(&mut s, n, &l);
