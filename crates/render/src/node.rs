@@ -241,7 +241,11 @@ fn velocities(s: &mut Svg, n: &Node, l: &NodeLayout) {
                 } else {
                     x + 2.0
                 };
-                s.text((lx, p.y - 5.0), label, style, "velocity-label");
+                // Just above the arrow, unless a lane line runs along it (a car between
+                // two lanes): then higher, clear of the line.
+                let on_line = (0..l.n_lines).any(|k| (l.line_y(k) - p.y).abs() < 10.0);
+                let ly = if on_line { p.y - 16.0 } else { p.y - 5.0 };
+                s.text((lx, ly), label, style, "velocity-label");
             }
         }
     }
