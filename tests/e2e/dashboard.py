@@ -61,6 +61,7 @@ def main():
             passenger(tscx, root, ext, size, lang)
     announced(tscx, f"{root}-passenger-abort{ext}")
     road_labels(tscx)
+    library_views(tscx, root, ext)
 
 
 def session_for(demo_port, driver_port, profile, view="engineer", size=(1440, 1000)):
@@ -384,6 +385,53 @@ def announced(tscx, shot):
         p.console()
         print(f"dashboard, abort: unexpectable outcome at {seen[0]:.2f} s announced by {seen[1]:.2f} s: "
               f"\"{seen[3]}\"; screenshot {shot} ({n} bytes)")
+
+
+# The library's models, each on one of its scenarios: (spec, scenario, ids of the spec).
+LIBRARY = [
+    ("builtin:cut-in", "cut-in", ["ego"]),
+    ("builtin:rural-overtaking", "rural-pull-out", ["ego", "oncoming_car"]),
+    ("builtin:crossing", "crossing-drive", ["ego", "walker", "x0", "x1"]),
+    ("builtin:merge", "merge-let-in", ["ego"]),
+    ("builtin:rescue-lane", "rescue-lane", ["ego", "ev", "yC"]),
+    ("builtin:colreg", "colreg-head-on", ["ego"]),
+]
+
+
+def library_views(tscx, root, ext):
+    """Every model of the library on a 1280×720 screen, in the passenger's view: each
+    explanation shown inside the viewport, never blank, no ids; a screenshot of each."""
+    for spec, scenario, ids in LIBRARY:
+        with page(tscx, ["--speed", "8", "--spec", spec, "--scenario", scenario], "http://127.0.0.1:{port}/",
+                  view="passenger", size=(1280, 720)) as p:
+            seen, blank, outside, leaks = [], [], [], []
+            deadline = time.time() + 25
+            while time.time() < deadline:
+                state, name, now, boxes, (vw, vh), text, sentence, _, ft = p.run(PASSENGER)
+                if ft is not None and (state == "waiting" or not sentence.strip()):
+                    blank.append((now, state))
+                if state == "explaining":
+                    for b in boxes:
+                        if b[0] < 0 or b[1] < 0 or b[2] > vw + 0.5 or b[3] > vh + 0.5:
+                            outside.append((now, name, b))
+                    if name not in seen:
+                        seen.append(name)
+                        time.sleep(0.3)
+                        p.screenshot(f"{root}-passenger-{scenario}-{name}{ext}")
+                words = set(text.replace("\n", " ").replace(".", " ").replace(",", " ").split())
+                bad = [w for w in ids if w in words] + [w for w in words if "_" in w] + (["⊥"] if "⊥" in text else [])
+                if bad:
+                    leaks.append((now, bad))
+                if seen and state == "driving-on":
+                    break
+                time.sleep(0.1)
+            p.console()
+            assert seen, f"{spec} on {scenario}: no explanation shown"
+            assert not blank, f"{spec}: blank at {blank[:3]}"
+            assert not outside, f"{spec}: below the fold: {outside[:3]}"
+            assert not leaks, f"{spec}: ids in the passenger's text: {leaks[:3]}"
+            print(f"dashboard, passenger view of {spec} ({scenario}) at 1280x720: {', '.join(seen)} shown "
+                  f"inside the viewport, never blank, no ids")
 
 
 def road_labels(tscx):
