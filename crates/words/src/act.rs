@@ -130,26 +130,7 @@ impl Words<'_> {
     }
 
     fn lane_or(&self, from: &str, to: &str, case: Case) -> String {
-        let one = |l: &str| -> String {
-            let de = match l {
-                "right" => Some("recht"),
-                "left" => Some("link"),
-                "middle" | "centre" | "center" => Some("mittler"),
-                _ => None,
-            };
-            match (self.lang, de, case) {
-                (Lang::En, _, _) => format!("the {l} lane"),
-                (Lang::De, Some(a), Case::Acc) => format!("die {a}e Spur"),
-                (Lang::De, Some(a), _) => format!("der {a}en Spur"),
-                (Lang::De, None, Case::Acc) => format!("die Spur „{l}“"),
-                (Lang::De, None, _) => format!("der Spur „{l}“"),
-            }
-        };
-        if from == to {
-            one(from)
-        } else {
-            format!("{} {} {}", one(from), self.or(), one(to))
-        }
+        self.lanes(from, to, case)
     }
 
     /// One clause of ours as an action, given the context's clauses.

@@ -110,7 +110,7 @@ impl Words<'_> {
         }
     }
 
-    fn lanes(&self, from: &str, to: &str, case: Case) -> String {
+    pub(crate) fn lanes(&self, from: &str, to: &str, case: Case) -> String {
         if from == to {
             self.lane(from, case)
         } else {
