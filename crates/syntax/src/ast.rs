@@ -263,6 +263,18 @@ pub enum OrderRel {
     NotAhead,
 }
 
+impl OrderRel {
+    /// The relation with its sides swapped: `a behind b` iff `b ahead of a`.
+    pub fn flip(self) -> OrderRel {
+        match self {
+            OrderRel::Behind => OrderRel::Ahead,
+            OrderRel::Ahead => OrderRel::Behind,
+            OrderRel::NotBehind => OrderRel::NotAhead,
+            OrderRel::NotAhead => OrderRel::NotBehind,
+        }
+    }
+}
+
 /// How one object's speed relates to another's.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SpeedRel {
@@ -274,6 +286,18 @@ pub enum SpeedRel {
     NotFaster,
     /// `not slower than`.
     NotSlower,
+}
+
+impl SpeedRel {
+    /// The relation with its sides swapped: `a faster than b` iff `b slower than a`.
+    pub fn flip(self) -> SpeedRel {
+        match self {
+            SpeedRel::Faster => SpeedRel::Slower,
+            SpeedRel::Slower => SpeedRel::Faster,
+            SpeedRel::NotFaster => SpeedRel::NotSlower,
+            SpeedRel::NotSlower => SpeedRel::NotFaster,
+        }
+    }
 }
 
 /// One element of a node.

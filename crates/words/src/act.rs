@@ -98,9 +98,9 @@ impl Words<'_> {
                 {
                     if *object == EGO {
                         acts.push(match self.lang {
-                            Lang::En => format!("stay in {}", self.lane_or(from, to, Case::Dat)),
+                            Lang::En => format!("stay in {}", self.lanes(from, to, Case::Dat)),
                             Lang::De => {
-                                format!("auf {} bleiben", self.lane_or(from, to, Case::Dat))
+                                format!("auf {} bleiben", self.lanes(from, to, Case::Dat))
                             }
                         });
                     }
@@ -129,10 +129,6 @@ impl Words<'_> {
         s
     }
 
-    fn lane_or(&self, from: &str, to: &str, case: Case) -> String {
-        self.lanes(from, to, case)
-    }
-
     /// One clause of ours as an action, given the context's clauses.
     fn action(&self, e: &Element, ctx: &[Element]) -> Option<String> {
         let en = self.lang == Lang::En;
@@ -146,7 +142,7 @@ impl Words<'_> {
                     } if *object == EGO => Some((from.clone(), to.clone())),
                     _ => None,
                 });
-                let target = self.lane_or(from, to, Case::Acc);
+                let target = self.lanes(from, to, Case::Acc);
                 let within = |l: &str| before.as_ref().is_some_and(|(f, t)| f == l || t == l);
                 // A range that takes in where the car was is no move yet.
                 if from != to
@@ -158,38 +154,18 @@ impl Words<'_> {
                 }
                 match (en, from == to && within(from)) {
                     (true, true) => {
-                        format!("move into {}", self.lane_or(from, to, Case::Acc))
+                        format!("move into {}", self.lanes(from, to, Case::Acc))
                     }
                     (true, false) => format!("change to {target}"),
                     (false, true) => format!("auf {target} fahren"),
                     (false, false) => format!("auf {target} wechseln"),
                 }
             }
-            ElementKind::Order { a, rel, b } => {
-                // Said from our side: "x behind ego" is "ego ahead of x".
-                let (other, rel) = if *a == EGO {
-                    (*b, *rel)
-                } else {
-                    (
-                        *a,
-                        match rel {
-                            OrderRel::Behind => OrderRel::Ahead,
-                            OrderRel::Ahead => OrderRel::Behind,
-                            OrderRel::NotBehind => OrderRel::NotAhead,
-                            OrderRel::NotAhead => OrderRel::NotBehind,
-                        },
-                    )
-                };
+            ElementKind::Order { .. } => {
+                let (other, rel) = order_of_ours(e)?;
                 // What the context says of us and the other: only a change is an action.
-                let was_ahead = ctx.iter().any(|c| match &c.kind {
-                    ElementKind::Order { a, rel, b } if *a == EGO && *b == other => {
-                        matches!(rel, OrderRel::Ahead | OrderRel::NotBehind)
-                    }
-                    ElementKind::Order { a, rel, b } if *b == EGO && *a == other => {
-                        matches!(rel, OrderRel::Behind | OrderRel::NotAhead)
-                    }
-                    _ => false,
-                });
+                let was_ahead = (ctx.iter().filter_map(order_of_ours))
+                    .any(|(o, r)| o == other && matches!(r, OrderRel::Ahead | OrderRel::NotBehind));
                 let behind_now = matches!(rel, OrderRel::Behind | OrderRel::NotAhead);
                 if behind_now != was_ahead {
                     return None;
@@ -215,38 +191,17 @@ impl Words<'_> {
                     }
                 }
             }
-            ElementKind::Speed { a, rel, b } => {
-                let (other, rel) = if *a == EGO {
-                    (*b, *rel)
-                } else {
-                    (
-                        *a,
-                        match rel {
-                            SpeedRel::Faster => SpeedRel::Slower,
-                            SpeedRel::Slower => SpeedRel::Faster,
-                            SpeedRel::NotFaster => SpeedRel::NotSlower,
-                            SpeedRel::NotSlower => SpeedRel::NotFaster,
-                        },
-                    )
-                };
+            ElementKind::Speed { .. } => {
+                let (other, rel) = speed_of_ours(e)?;
                 let o = self.n(other, Case::Nom);
                 let od = self.n(other, Case::Dat);
-                let was_faster = ctx.iter().any(|c| match &c.kind {
-                    ElementKind::Speed { a, rel, b } if *a == EGO && *b == other => {
-                        matches!(rel, SpeedRel::Faster | SpeedRel::NotSlower)
-                    }
-                    ElementKind::Speed { a, rel, b } if *b == EGO && *a == other => {
-                        matches!(rel, SpeedRel::Slower | SpeedRel::NotFaster)
-                    }
-                    _ => false,
+                // Being faster is kept up unless the context has us slower.
+                let was_slower = (ctx.iter().filter_map(speed_of_ours)).any(|(x, r)| {
+                    x == other && matches!(r, SpeedRel::Slower | SpeedRel::NotFaster)
                 });
-                // Being faster is kept up unless the context says otherwise.
-                if matches!(rel, SpeedRel::Faster | SpeedRel::NotSlower)
-                    && !self.ctx_slower(ctx, other)
-                {
+                if matches!(rel, SpeedRel::Faster | SpeedRel::NotSlower) && !was_slower {
                     return None;
                 }
-                let _ = was_faster;
                 match (self.lang, rel) {
                     (Lang::En, SpeedRel::NotFaster) => format!("slow down to the speed of {o}"),
                     (Lang::En, SpeedRel::Slower) => format!("become slower than {o}"),
@@ -276,7 +231,7 @@ impl Words<'_> {
                         crate::clause::Unit::Metres,
                     ),
                 };
-                let q = self.quantity_pub(*op);
+                let q = self.quantity(*op);
                 let keep = matches!(op, CmpOp::Gt | CmpOp::Ge);
                 match (self.lang, *a == EGO, keep) {
                     (Lang::En, true, true) => {
@@ -302,19 +257,6 @@ impl Words<'_> {
             }
             ElementKind::Attribute | ElementKind::Raw => return self.raw_action(&e.clause),
             _ => return None,
-        })
-    }
-
-    /// Whether the context has us slower than (or not faster than) `other`.
-    fn ctx_slower(&self, ctx: &[Element], other: RoleId) -> bool {
-        ctx.iter().any(|c| match &c.kind {
-            ElementKind::Speed { a, rel, b } if *a == EGO && *b == other => {
-                matches!(rel, SpeedRel::Slower | SpeedRel::NotFaster)
-            }
-            ElementKind::Speed { a, rel, b } if *b == EGO && *a == other => {
-                matches!(rel, SpeedRel::Faster | SpeedRel::NotSlower)
-            }
-            _ => false,
         })
     }
 
@@ -366,23 +308,21 @@ impl Words<'_> {
                     };
                     let k = k.linearize(&self.model.param_values()).constant;
                     let v = self.value(k.abs(), crate::clause::Unit::Turn);
-                    let q = self.quantity_pub(op);
+                    let q = self.quantity(op);
                     return Some(match (en, op, k > 0.0) {
                         (true, CmpOp::Ge | CmpOp::Gt, true) => {
                             format!("turn to starboard at a rate of {q} {v}")
                         }
-                        (true, CmpOp::Le | CmpOp::Lt, false) => format!(
-                            "turn to port at a rate of {} {v}",
-                            self.quantity_pub(op.flip())
-                        ),
+                        (true, CmpOp::Le | CmpOp::Lt, false) => {
+                            format!("turn to port at a rate of {} {v}", self.quantity(op.flip()))
+                        }
                         (true, _, _) => "keep its course".to_string(),
                         (false, CmpOp::Ge | CmpOp::Gt, true) => {
                             format!("mit {q} {v} nach Steuerbord drehen")
                         }
-                        (false, CmpOp::Le | CmpOp::Lt, false) => format!(
-                            "mit {} {v} nach Backbord drehen",
-                            self.quantity_pub(op.flip())
-                        ),
+                        (false, CmpOp::Le | CmpOp::Lt, false) => {
+                            format!("mit {} {v} nach Backbord drehen", self.quantity(op.flip()))
+                        }
                         (false, _, _) => "den Kurs halten".to_string(),
                     });
                 }
@@ -397,7 +337,7 @@ impl Words<'_> {
                         k.linearize(&self.model.param_values()).constant,
                         crate::clause::Unit::Speed,
                     );
-                    let q = self.quantity_pub(op);
+                    let q = self.quantity(op);
                     let slow = matches!(op, CmpOp::Lt | CmpOp::Le);
                     return Some(match (en, slow) {
                         (true, true) => format!("slow down to {q} {v}"),
@@ -423,6 +363,25 @@ impl Words<'_> {
             (Lang::En, _) => format!("drive so that {clause}"),
             (Lang::De, _) => format!("so fahren, dass gilt: {clause}"),
         })
+    }
+}
+
+/// An ordering said from our side: the other object, and how we stand to it ("x behind
+/// ego" is "ego ahead of x"); `None` when we are not in it.
+fn order_of_ours(e: &Element) -> Option<(RoleId, OrderRel)> {
+    match &e.kind {
+        ElementKind::Order { a, rel, b } if *a == EGO => Some((*b, *rel)),
+        ElementKind::Order { a, rel, b } if *b == EGO => Some((*a, rel.flip())),
+        _ => None,
+    }
+}
+
+/// A velocity relation said from our side, as [`order_of_ours`].
+fn speed_of_ours(e: &Element) -> Option<(RoleId, SpeedRel)> {
+    match &e.kind {
+        ElementKind::Speed { a, rel, b } if *a == EGO => Some((*b, *rel)),
+        ElementKind::Speed { a, rel, b } if *b == EGO => Some((*a, rel.flip())),
+        _ => None,
     }
 }
 

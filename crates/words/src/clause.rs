@@ -258,11 +258,7 @@ impl Words<'_> {
     }
 
     /// "at most", "höchstens": how a quantity compares with a bound.
-    pub(crate) fn quantity_pub(&self, op: CmpOp) -> &'static str {
-        self.quantity(op)
-    }
-
-    fn quantity(&self, op: CmpOp) -> &'static str {
+    pub(crate) fn quantity(&self, op: CmpOp) -> &'static str {
         match (self.lang, op) {
             (Lang::En, CmpOp::Le) => "at most",
             (Lang::En, CmpOp::Lt) => "less than",

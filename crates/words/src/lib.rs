@@ -191,7 +191,7 @@ impl<'m> Words<'m> {
                     for j in &same {
                         done[*j] = true;
                     }
-                    let lanes = self.lane_phrase(from, to);
+                    let lanes = self.lanes(from, to, names::Case::Dat);
                     parts.push(match self.lang {
                         Lang::En => format!("{} are in {lanes}", clause::join_list(&who, "and")),
                         Lang::De => {
@@ -212,29 +212,6 @@ impl<'m> Words<'m> {
             });
         }
         clause::join_list(&parts, self.and())
-    }
-
-    fn lane_phrase(&self, from: &str, to: &str) -> String {
-        // The lane words of one In element, without its subject.
-        let e = tscx_model::Element {
-            kind: tscx_model::ElementKind::In {
-                object: tscx_model::RoleId(0),
-                road: tscx_model::RoleId(0),
-                from: from.to_string(),
-                to: to.to_string(),
-            },
-            clause: tscx_model::formula::Formula::Const(true),
-            span: Default::default(),
-        };
-        let full = self.element(&e);
-        let me = self
-            .names
-            .get(tscx_model::RoleId(0))
-            .form(self.lang, names::Case::Nom);
-        let rest = full.trim_start_matches(&me);
-        rest.trim_start_matches(" is in ")
-            .trim_start_matches(" fährt auf ")
-            .to_string()
     }
 
     fn and(&self) -> &'static str {

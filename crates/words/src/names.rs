@@ -148,6 +148,28 @@ pub fn noun(name: &str) -> Noun {
     }
 }
 
+/// The German article of a singular noun: "unser" (`own`) or the definite one.
+fn article(own: bool, g: Gender, case: Case) -> &'static str {
+    match (own, g, case) {
+        (true, Gender::F, Case::Gen) => "unserer",
+        (true, _, Case::Gen) => "unseres",
+        (false, Gender::F, Case::Gen) => "der",
+        (false, _, Case::Gen) => "des",
+        (true, Gender::M, Case::Nom) => "unser",
+        (true, Gender::M, Case::Acc) => "unseren",
+        (true, Gender::F, Case::Dat) => "unserer",
+        (true, Gender::F, _) => "unsere",
+        (true, Gender::N, Case::Nom | Case::Acc) => "unser",
+        (true, _, Case::Dat) => "unserem",
+        (false, Gender::M, Case::Nom) => "der",
+        (false, Gender::M, Case::Acc) => "den",
+        (false, Gender::F, Case::Dat) => "der",
+        (false, Gender::F, _) => "die",
+        (false, Gender::N, Case::Nom | Case::Acc) => "das",
+        (false, _, Case::Dat) => "dem",
+    }
+}
+
 /// A German noun in the genitive singular where the case asks for it.
 fn genitive(n: &Noun, case: Case) -> String {
     if case != Case::Gen || n.gender == Gender::F {
@@ -200,15 +222,7 @@ impl Name {
                 de: Some((g, rest)),
                 ..
             } => {
-                let det = match (g, case) {
-                    (Gender::M, Case::Nom) => "der",
-                    (Gender::M, Case::Acc) => "den",
-                    (Gender::F, Case::Dat | Case::Gen) => "der",
-                    (Gender::F, _) => "die",
-                    (Gender::N, Case::Nom | Case::Acc) => "das",
-                    (_, Case::Dat) => "dem",
-                    (_, Case::Gen) => "des",
-                };
+                let det = article(false, *g, case);
                 let noun = Noun {
                     en: String::new(),
                     de: rest.clone(),
@@ -231,24 +245,7 @@ impl Name {
                 }
                 Lang::De => {
                     let g = noun.gender;
-                    let det = match (own, g, case) {
-                        (true, Gender::F, Case::Gen) => "unserer",
-                        (true, _, Case::Gen) => "unseres",
-                        (false, Gender::F, Case::Gen) => "der",
-                        (false, _, Case::Gen) => "des",
-                        (true, Gender::M, Case::Nom) => "unser",
-                        (true, Gender::M, Case::Acc) => "unseren",
-                        (true, Gender::F, Case::Dat) => "unserer",
-                        (true, Gender::F, _) => "unsere",
-                        (true, Gender::N, Case::Nom | Case::Acc) => "unser",
-                        (true, _, Case::Dat) => "unserem",
-                        (false, Gender::M, Case::Nom) => "der",
-                        (false, Gender::M, Case::Acc) => "den",
-                        (false, Gender::F, Case::Dat) => "der",
-                        (false, Gender::F, _) => "die",
-                        (false, Gender::N, Case::Nom | Case::Acc) => "das",
-                        (false, _, Case::Dat) => "dem",
-                    };
+                    let det = article(*own, g, case);
                     match adjective {
                         Some((_, stem)) => {
                             let ending = match (own, g, case) {
