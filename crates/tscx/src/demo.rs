@@ -519,11 +519,7 @@ fn page_event(model: &Model, words: &PageWords, hub: &Hub, e: &tscx_monitor::Eve
 /// Render an utterance with espeak-ng on a thread of its own and put it on the page's
 /// server; its path, which answers 404 until it is ready.
 fn speech_asset(hub: &Hub, text: &str, lang: tscx_words::Lang) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in text.bytes().chain(lang.code().bytes()) {
-        h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
-    }
-    let path = format!("/speech/{h:016x}.wav");
+    let path = format!("/speech/{}.wav", crate::speech::key(text, lang));
     if !hub.has_asset(&path) {
         let (hub, text, p) = (hub.clone(), text.to_string(), path.clone());
         std::thread::spawn(move || match crate::speech::wav_bytes(&text, lang) {

@@ -264,11 +264,7 @@ pub fn words_section(
     let lang = c.lang.unwrap_or(tscx_words::Lang::En);
     let audience = c.audience.unwrap_or(tscx_words::Audience::Passenger);
     let labels = crate::demo::Labels::of(c, model);
-    let esc = |s: &str| {
-        s.replace('&', "&amp;")
-            .replace('<', "&lt;")
-            .replace('>', "&gt;")
-    };
+    let esc = tscx_render::escape;
     let timed = if c.speak && crate::speech::available() {
         Some(crate::demo::heard(model, lang, &labels, all).map_err(Error::from)?)
     } else {

@@ -39,16 +39,21 @@ pub fn to_wav(text: &str, lang: Lang, path: &Path) -> Result<(), String> {
     Ok(())
 }
 
+/// A name for an utterance: its text and voice hashed (FNV-1a, 64 bits).
+pub fn key(text: &str, lang: Lang) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes().chain(lang.code().bytes()) {
+        h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
 /// The utterance as WAV bytes.
 pub fn wav_bytes(text: &str, lang: Lang) -> Result<Vec<u8>, String> {
     let dir = std::env::temp_dir().join(format!("tscx-speech-{}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| format!("cannot make `{}`: {e}", dir.display()))?;
     // One file per utterance text, so that concurrent requests do not share one.
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in text.bytes().chain(lang.code().bytes()) {
-        h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
-    }
-    let path = dir.join(format!("{h:016x}.wav"));
+    let path = dir.join(format!("{}.wav", key(text, lang)));
     to_wav(text, lang, &path)?;
     let bytes =
         std::fs::read(&path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
