@@ -54,6 +54,9 @@ impl ClassLayout {
     }
 }
 
+/// Up to this many attribute names, `Layout::name_id` scans rather than hashes.
+const SCAN_NAMES: usize = 16;
+
 /// Every class's slots: how a frame is laid out for a model.
 #[derive(Clone, Debug)]
 pub struct Layout {
@@ -122,9 +125,14 @@ impl Layout {
         self.id
     }
 
-    /// The id of an attribute name, if any class has it.
+    /// The id of an attribute name, if any class has it: by a scan of the few names a
+    /// model usually has, by hash beyond them, so that a model of many attributes does
+    /// not pay a scan per attribute of every frame.
     #[inline]
     pub fn name_id(&self, name: &str) -> Option<u16> {
+        if self.name_list.len() > SCAN_NAMES {
+            return self.names.get(name).copied();
+        }
         self.name_list
             .iter()
             .position(|n| n.len() == name.len() && n == name)
