@@ -211,11 +211,16 @@ impl Assembler {
     /// are appended to `out`.
     pub fn message(&mut self, topic: &str, ns: u64, v: Value, out: &mut Vec<Frame>) {
         let ix = self.topic(topic);
-        let fields = match ix.and_then(|i| self.needs.get(i)) {
-            Some(n) => Fields::from_value(n, &v),
-            None => Fields::from_value(&Needs::new(), &v),
-        };
+        let fields = self.tree_fields(ix, &v);
         self.fields(ix, ns, fields, out);
+    }
+
+    /// What a topic (its index) reads of a decoded message tree.
+    fn tree_fields(&self, topic: Option<usize>, v: &Value) -> Fields {
+        match topic.and_then(|i| self.needs.get(i)) {
+            Some(n) => Fields::from_value(n, v),
+            None => Fields::from_value(&Needs::new(), v),
+        }
     }
 
     /// Feed one message of a topic (its index; `None` for one the mapping does not
@@ -713,66 +718,53 @@ impl BagSource {
             }
             self.channel(id)?;
             let data = self.reader.payload();
-            let state = self.channels.get(id as usize).and_then(Option::as_ref);
-            let (topic, schema, planned) = match state.unwrap_or(&Channel::Unknown) {
-                Channel::Unknown => {
-                    let t = self.asm.time(log_time);
-                    self.queue.push_back(Item::Bad {
-                        t: Some(t),
-                        field: String::new(),
-                        message: format!("{}: a message on unknown channel {id}", self.file),
-                    });
-                    continue;
-                }
-                Channel::Ignored => continue,
-                Channel::Read {
-                    topic,
-                    schema,
-                    plan,
-                    ..
-                } => {
-                    let planned = plan.as_ref().map(|p| {
-                        let mut f = self.asm.spare_fields();
-                        p.decode_into(data, &mut f).map(|()| f)
-                    });
-                    (*topic, schema.clone(), planned)
-                }
-            };
+            let (topic, schema, plan, name) =
+                match self.channels.get(id as usize).and_then(Option::as_ref) {
+                    Some(Channel::Read {
+                        topic,
+                        schema,
+                        plan,
+                        name,
+                    }) => (*topic, schema, plan, name),
+                    Some(Channel::Ignored) => continue,
+                    Some(Channel::Unknown) | None => {
+                        let t = self.asm.time(log_time);
+                        self.queue.push_back(Item::Bad {
+                            t: Some(t),
+                            field: String::new(),
+                            message: format!("{}: a message on unknown channel {id}", self.file),
+                        });
+                        continue;
+                    }
+                };
             if let Some(seen) = self.seen.get_mut(topic) {
                 *seen = true;
             }
             if self.asm.bag_names.len() != self.reader.names.len() {
                 self.asm.bag_names = (*self.reader.names).clone();
             }
-            if let Some(Ok(fields)) = planned {
-                self.asm
-                    .fields(Some(topic), log_time, fields, &mut self.frames);
-                self.queue.extend(self.frames.drain(..).map(Item::Frame));
-                continue;
-            }
-            // No plan, or the plan refused the payload: the tree decoder says why.
-            match schema.decode(data) {
-                Ok(v) => {
-                    let fields = match self.asm.needs(topic) {
-                        Some(n) => Fields::from_value(n, &v),
-                        None => Fields::default(),
-                    };
-                    self.asm
-                        .fields(Some(topic), log_time, fields, &mut self.frames);
-                    self.queue.extend(self.frames.drain(..).map(Item::Frame));
-                }
-                Err(e) => {
-                    let name = match self.channels.get(id as usize) {
-                        Some(Some(Channel::Read { name, .. })) => name.clone(),
-                        _ => String::new(),
-                    };
-                    self.queue.push_back(Item::Bad {
-                        t: Some(self.asm.time(log_time)),
-                        field: name,
-                        message: e.to_string(),
-                    })
-                }
-            }
+            let planned = plan.as_ref().and_then(|p| {
+                let mut f = self.asm.spare_fields();
+                p.decode_into(data, &mut f).ok().map(|()| f)
+            });
+            let fields = match planned {
+                Some(f) => f,
+                // No plan, or the plan refused the payload: the tree decoder says why.
+                None => match schema.decode(data) {
+                    Ok(v) => self.asm.tree_fields(Some(topic), &v),
+                    Err(e) => {
+                        self.queue.push_back(Item::Bad {
+                            t: Some(self.asm.time(log_time)),
+                            field: name.clone(),
+                            message: e.to_string(),
+                        });
+                        continue;
+                    }
+                },
+            };
+            self.asm
+                .fields(Some(topic), log_time, fields, &mut self.frames);
+            self.queue.extend(self.frames.drain(..).map(Item::Frame));
         }
     }
 }

@@ -454,6 +454,17 @@ enum Entry {
     Error(BagError),
 }
 
+impl Entry {
+    /// The reader's channels and names as they are now.
+    fn table(reader: &BagReader) -> Entry {
+        Entry::Table(
+            reader.generation,
+            Arc::new(reader.channels.clone()),
+            Arc::new(reader.names.clone()),
+        )
+    }
+}
+
 /// Messages per batch, and payload bytes, before it is handed over.
 const BATCH_MESSAGES: usize = 2048;
 const BATCH_BYTES: usize = 1 << 20;
@@ -484,21 +495,13 @@ impl Prefetch {
                                 {
                                     generation = reader.generation;
                                     names_len = reader.names.len();
-                                    b.entries.push(Entry::Table(
-                                        generation,
-                                        Arc::new(reader.channels.clone()),
-                                        Arc::new(reader.names.clone()),
-                                    ));
+                                    b.entries.push(Entry::table(&reader));
                                 }
                                 b.entries.push(Entry::Message(ch, t, start..b.data.len()));
                             }
                             Ok(None) => {
                                 // The channels of the last file, for what the bag carried.
-                                b.entries.push(Entry::Table(
-                                    reader.generation,
-                                    Arc::new(reader.channels.clone()),
-                                    Arc::new(reader.names.clone()),
-                                ));
+                                b.entries.push(Entry::table(&reader));
                                 end = true;
                                 break;
                             }
