@@ -301,11 +301,22 @@ def overlaps(p, scope):
 FORBIDDEN = ["ego", "yR", "yM", "yL", "S1", "S2", "C3", "C4", "⊥", "safe_dist", "lca_range"]
 
 
-def passenger_text_ok(text):
+def passenger_text_ok(text, forbidden=FORBIDDEN):
+    """The words of `forbidden`, ⊥, and identifiers (with `_`) the text holds."""
     words = set(text.replace("\n", " ").replace(".", " ").replace(",", " ").split())
-    bad = [w for w in FORBIDDEN if w in words or (w == "⊥" and w in text)]
+    bad = [w for w in forbidden if w in words] + (["⊥"] if "⊥" in text else [])
     ids = [w for w in words if "_" in w]
     return bad + ids
+
+
+def blank_or_outside(sample, parts_shown):
+    """Whether a sample of PASSENGER is blank after the drive began, and the boxes of its
+    parts that leave the viewport while it is in one of the states `parts_shown`."""
+    state, _, _, boxes, (vw, vh), _, sentence, _, ft = sample
+    blank = ft is not None and (state == "waiting" or not sentence.strip())
+    outside = [b for b in boxes if state in parts_shown
+               and (b[0] < 0 or b[1] < 0 or b[2] > vw + 0.5 or b[3] > vh + 0.5)]
+    return blank, outside
 
 
 def passenger(tscx, root, ext, size, lang):
@@ -322,12 +333,10 @@ def passenger(tscx, root, ext, size, lang):
             state, name, now, boxes, (vw, vh), text, sentence, _, ft = v
             if ft is not None and ft > 29:
                 break
-            if ft is not None and (state == "waiting" or not sentence.strip()):
+            is_blank, out = blank_or_outside(v, ("explaining", "in-progress"))
+            if is_blank:
                 blank.append((now, state))
-            if state in ("explaining", "in-progress"):
-                for b in boxes:
-                    if b[0] < 0 or b[1] < 0 or b[2] > vw + 0.5 or b[3] > vh + 0.5:
-                        outside.append((now, name, b, (vw, vh)))
+            outside.extend((now, name, b, (vw, vh)) for b in out)
             bad = passenger_text_ok(text)
             if bad:
                 leaks.append((now, bad))
@@ -407,19 +416,18 @@ def library_views(tscx, root, ext):
             seen, blank, outside, leaks = [], [], [], []
             deadline = time.time() + 25
             while time.time() < deadline:
-                state, name, now, boxes, (vw, vh), text, sentence, _, ft = p.run(PASSENGER)
-                if ft is not None and (state == "waiting" or not sentence.strip()):
+                v = p.run(PASSENGER)
+                state, name, now, _, _, text, _, _, _ = v
+                is_blank, out = blank_or_outside(v, ("explaining",))
+                if is_blank:
                     blank.append((now, state))
+                outside.extend((now, name, b) for b in out)
                 if state == "explaining":
-                    for b in boxes:
-                        if b[0] < 0 or b[1] < 0 or b[2] > vw + 0.5 or b[3] > vh + 0.5:
-                            outside.append((now, name, b))
                     if name not in seen:
                         seen.append(name)
                         time.sleep(0.3)
                         p.screenshot(f"{root}-passenger-{scenario}-{name}{ext}")
-                words = set(text.replace("\n", " ").replace(".", " ").replace(",", " ").split())
-                bad = [w for w in ids if w in words] + [w for w in words if "_" in w] + (["⊥"] if "⊥" in text else [])
+                bad = passenger_text_ok(text, ids)
                 if bad:
                     leaks.append((now, bad))
                 if seen and state == "driving-on":
