@@ -171,14 +171,28 @@ pub struct Store {
     spec_hash: Option<(String, String)>,
 }
 
+/// How long a writer waits for another's lock before it gives up.
+const BUSY: Duration = Duration::from_secs(10);
+
 fn configure(conn: &Connection, path: &str) -> Result<(), Error> {
-    conn.busy_timeout(Duration::from_secs(10))
+    conn.busy_timeout(BUSY)
         .map_err(|e| Error::sqlite(path, e))?;
     // WAL: readers and one writer at a time never block each other, and a killed
     // writer leaves its committed transactions intact; NORMAL syncs at checkpoints.
-    let mode: String = conn
-        .query_row("PRAGMA journal_mode=WAL", [], |r| r.get(0))
-        .map_err(|e| Error::sqlite(path, e))?;
+    // Switching a new file to it takes an exclusive lock for which SQLite does not call
+    // the busy handler, so while another process opens the same new file it is retried
+    // here; once one has switched, the mode is the file's and the others find it set.
+    let started = std::time::Instant::now();
+    let mode: String = loop {
+        match conn.query_row("PRAGMA journal_mode=WAL", [], |r| r.get(0)) {
+            Err(rusqlite::Error::SqliteFailure(f, _))
+                if f.code == rusqlite::ErrorCode::DatabaseBusy && started.elapsed() < BUSY =>
+            {
+                std::thread::sleep(Duration::from_millis(2));
+            }
+            other => break other.map_err(|e| Error::sqlite(path, e))?,
+        }
+    };
     if !mode.eq_ignore_ascii_case("wal") {
         return Err(Error::Sqlite {
             path: path.to_string(),

@@ -180,3 +180,26 @@ fn two_writers_on_one_file_keep_every_drive() {
         .expect("checked");
     assert_eq!(ok, "ok");
 }
+
+#[test]
+fn a_new_file_opened_by_many_writers_at_once_is_created_once() {
+    // Switching a new file to write-ahead logging takes an exclusive lock for which
+    // SQLite does not wait: writers that start together must wait for one another.
+    for round in 0..20 {
+        let path = temp("at-once");
+        let start = std::sync::Arc::new(std::sync::Barrier::new(8));
+        let threads: Vec<_> = (0..8)
+            .map(|_| {
+                let (path, start) = (path.clone(), start.clone());
+                std::thread::spawn(move || {
+                    start.wait();
+                    Store::open(&path).map(drop).map_err(|e| e.to_string())
+                })
+            })
+            .collect();
+        for t in threads {
+            let opened = t.join().expect("a writer");
+            assert_eq!(opened, Ok(()), "round {round}");
+        }
+    }
+}
