@@ -516,12 +516,48 @@ fn exact(
     (sat(c.clone()), sat(c.not()))
 }
 
+/// The exact verdict under the monitor's reading of roles: `true` if one binding of
+/// `other` holds in every ground truth in the box, `false` if none holds in any, else
+/// `possible`. With several candidates this is sharper than the solver's verdict over
+/// the whole frame, which is also `true` when every ground truth has some binding but no
+/// one binding serves them all. Only for contexts that name no object but ego and other.
+fn per_binding(
+    model: &Model,
+    frame: &Frame,
+    bound: &dyn Fn(&str, &str) -> f64,
+    context: &str,
+) -> &'static str {
+    let cars: Vec<&tscx_model::frame::Object> =
+        frame.objects.iter().filter(|o| o.class == "Car").collect();
+    let road = frame.objects.iter().find(|o| o.class == "Road").unwrap();
+    let each: Vec<(bool, bool)> = cars[1..]
+        .iter()
+        .map(|other| {
+            let objects = vec![cars[0].clone(), (*other).clone(), road.clone()];
+            let one = Frame {
+                t: frame.t,
+                ego: frame.ego.clone(),
+                objects,
+            };
+            exact(model, &one, bound, context)
+        })
+        .collect();
+    if each.contains(&(true, false)) {
+        "true"
+    } else if each.iter().all(|&b| b == (false, true)) {
+        "false"
+    } else {
+        "possible"
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(150))]
 
-    /// Against the solver: a context whose atoms are exact over the box (one linear form,
-    /// or atoms on disjoint variables) gets exactly the solver's verdict; every other is
-    /// sound (definite only where the solver agrees).
+    /// Against the solver: every verdict is sound (definite only where the solver over the
+    /// whole frame agrees), and a context whose atoms are exact over the box (one linear
+    /// form, or atoms on disjoint variables) gets exactly the solver's verdict binding by
+    /// binding.
     #[test]
     fn possible_verdicts_match_the_solver_where_the_atoms_are_exact(
         cars in proptest::collection::vec((-30.0..30.0f64, -5.0..5.0f64, 0.0..30.0f64, any::<bool>()), 2..4),
@@ -565,13 +601,11 @@ proptest! {
                 (false, true) => "false",
                 _ => "possible",
             };
-            match context.as_str() {
-                "Ahead" | "Blink" => prop_assert_eq!(verdicts[i], want, "{}", context),
-                _ => {
-                    if verdicts[i] != "possible" {
-                        prop_assert_eq!(verdicts[i], want, "{}", context);
-                    }
-                }
+            if verdicts[i] != "possible" {
+                prop_assert_eq!(verdicts[i], want, "{} (sound)", context);
+            }
+            if matches!(context.as_str(), "Ahead" | "Blink") {
+                prop_assert_eq!(verdicts[i], per_binding(&model, &frame, &bound, context), "{}", context);
             }
         }
     }
