@@ -116,9 +116,7 @@ impl NodeLayout {
         let above = (n.elements.iter())
             .filter(|e| match &e.kind {
                 ElementKind::Distance { .. } => true,
-                ElementKind::Raw | ElementKind::Attribute => {
-                    raw_distance(model, &e.clause).is_some()
-                }
+                ElementKind::Raw | ElementKind::Attribute => raw_distance(&e.clause).is_some(),
                 _ => false,
             })
             .count();
@@ -539,8 +537,8 @@ pub(crate) fn role_colour(model: &Model, r: RoleId) -> String {
 pub(crate) fn listed(model: &Model, e: &tscx_model::Element) -> Option<String> {
     match &e.kind {
         ElementKind::Raw | ElementKind::Attribute => match &e.clause {
-            Formula::Bool(_) => None,                              // drawn as a blob
-            _ if raw_distance(model, &e.clause).is_some() => None, // drawn as a distance line
+            Formula::Bool(_) => None,                       // drawn as a blob
+            _ if raw_distance(&e.clause).is_some() => None, // drawn as a distance line
             _ => Some(model.element_text(e)),
         },
         _ => None,
@@ -549,7 +547,7 @@ pub(crate) fn listed(model: &Model, e: &tscx_model::Element) -> Option<String> {
 
 /// A raw clause that is a distance along x between two objects and a bound,
 /// `a.pos.x + d op b.pos.x`: drawn as a distance line from a to b.
-pub(crate) fn raw_distance(model: &Model, f: &Formula) -> Option<(RoleId, RoleId, CmpOp, String)> {
+pub(crate) fn raw_distance(f: &Formula) -> Option<(RoleId, RoleId, CmpOp, &Term)> {
     let Formula::Cmp(l, op, r) = f else {
         return None;
     };
@@ -557,24 +555,13 @@ pub(crate) fn raw_distance(model: &Model, f: &Formula) -> Option<(RoleId, RoleId
         Term::Var(Var::Role(role, fl)) if fl.comp == Comp::X => Some(*role),
         _ => None,
     };
-    let bound = |t: &Term| -> Option<String> {
-        match t {
-            Term::Param(p) => Some(model.params[p.0].name.clone()),
-            Term::Num(n) => Some(format!("{} m", tscx_model::formula::fmt_num(*n))),
-            _ => None,
-        }
-    };
+    // A bound the picture can write: a number or a parameter.
+    let bound = |t: &'_ Term| matches!(t, Term::Param(_) | Term::Num(_));
     // a.x + d op b.x  ⟺  distance(a → b) op' d
     match (l, r) {
-        (Term::Add(a, d), b) => {
-            let (ra, rb, d) = (x(a)?, x(b)?, bound(d)?);
-            Some((ra, rb, op.flip(), d))
-        }
-        (a, Term::Add(b, d)) => {
-            // a.x op b.x + d  ⟺  a.x − b.x op d: distance(b → a) op d
-            let (ra, rb, d) = (x(a)?, x(b)?, bound(d)?);
-            Some((rb, ra, *op, d))
-        }
+        (Term::Add(a, d), b) if bound(d) => Some((x(a)?, x(b)?, op.flip(), &**d)),
+        // a.x op b.x + d  ⟺  a.x − b.x op d: distance(b → a) op d
+        (a, Term::Add(b, d)) if bound(d) => Some((x(b)?, x(a)?, *op, &**d)),
         _ => None,
     }
 }

@@ -24,7 +24,7 @@ pub use chart::chart;
 pub use explanation::{expectable_colour, explanation};
 pub use gallery::{all, gallery};
 pub use next::next_graph;
-pub use node::node;
+pub use node::{node, node_for, Audience, Plain};
 #[cfg(feature = "png")]
 pub use raster::{png, RasterError, Rasterizer};
 pub use style::palette::{BLUE, GREEN, RED};

@@ -6,12 +6,12 @@ use std::collections::BTreeMap;
 
 use tscx_model::ast::SpeedRel;
 use tscx_model::formula::CmpOp;
-use tscx_model::{ElementKind, Model, Node, NodeId, RoleId};
+use tscx_model::{ClassId, ElementKind, Model, Node, NodeId, RoleId};
 
 use crate::layout::*;
 use crate::style::palette::*;
-use crate::style::{Paint, Rect, Stroke, Text};
-use crate::svg::Svg;
+use crate::style::{text_width, Paint, Rect, Stroke, Text};
+use crate::svg::{Label, Svg};
 use crate::{colour, Picture};
 
 const FRAME: Paint = Paint::fill(WHITE)
@@ -28,32 +28,74 @@ const SOMEWHERE_BOX: Paint = Paint::NONE
 const DISTANCE: Stroke = Stroke::new(INK, 1.5);
 const DISTANCE_LEAD: Stroke = Stroke::new(MUTED, 1.0).dash("2,3");
 
+/// Who a node's picture is drawn for.
+#[derive(Clone, Copy, Default)]
+pub enum Audience<'a> {
+    /// An engineer: the spec's names for the roles, the lines and the node, the relation
+    /// words on the velocity arrows, bounds by their parameters' names, and the clauses no
+    /// symbol shows listed under the canvas.
+    #[default]
+    Engineer,
+    /// A passenger: objects named as people name them, bounds by their values, text
+    /// 1.4 times as large (the pictures are shown small), and nothing that the words
+    /// beside the picture say better (names of the node and the lines, relation words,
+    /// clauses).
+    Passenger(&'a dyn Plain),
+}
+
+/// How a passenger's picture names what it shows, in the passenger's language.
+pub trait Plain {
+    /// The word on a role's symbol, short enough for a car: "we", "van".
+    fn object(&self, role: RoleId) -> String;
+    /// The caption of a nowhere-box without objects of `class`, within a distance
+    /// ("50 m") or anywhere: "no car within 50 m".
+    fn nowhere(&self, class: ClassId, within: Option<&str>) -> String;
+}
+
+/// A passenger's picture sets its text this much larger: at least 9 px on a 1280×720
+/// screen.
+const PASSENGER_TEXT: f64 = 1.4;
+/// A passenger's name longer than this goes under the car rather than on it.
+const ON_A_CAR: usize = 4;
+
 /// Draw one node (a spatial view).
 pub fn node(model: &Model, id: NodeId) -> Picture {
-    node_at_least(model, id, 0.0)
+    node_for(model, id, 0.0, Audience::Engineer)
 }
 
 /// A node's picture at least `height` tall: the nodes of a sequence share one height, so
 /// that their roads line up.
 pub fn node_at_least(model: &Model, id: NodeId, height: f64) -> Picture {
+    node_for(model, id, height, Audience::Engineer)
+}
+
+/// A node's picture for an audience, at least `height` tall.
+pub fn node_for(model: &Model, id: NodeId, height: f64, audience: Audience) -> Picture {
     let n = &model.nodes[id.0];
     let mut l = NodeLayout::new(model, n);
     l.height = l.height.max(height);
-    let mut s = Svg::default();
+    let engineer = matches!(audience, Audience::Engineer);
+    let mut s = if engineer {
+        Svg::default()
+    } else {
+        Svg::with_text_scale(PASSENGER_TEXT)
+    };
     s.open_group("node", &[("data-node", n.name.as_deref().unwrap_or(""))]);
-    frame(&mut s, n, &l);
-    road(&mut s, &l);
+    frame(&mut s, n, &l, engineer);
+    road(&mut s, &l, engineer);
     sea(&mut s, &l);
-    nowhere_boxes(&mut s, model, n, &l);
+    nowhere_boxes(&mut s, model, n, &l, audience);
     somewhere_boxes(&mut s, &l);
-    velocities(&mut s, n, &l);
-    distance_lines(&mut s, model, n, &l);
-    symbols(&mut s, model, n, &l);
+    velocities(&mut s, n, &l, engineer);
+    distance_lines(&mut s, model, n, &l, engineer);
+    symbols(&mut s, model, n, &l, audience);
     // What no symbol shows, under the canvas.
-    let mut y = l.road_bottom + 18.0;
-    for line in &l.list {
-        s.text((PAD, y), line, Text::new(12.5, INK), "clause");
-        y += LINE_TEXT;
+    if engineer {
+        let mut y = l.road_bottom + 18.0;
+        for line in &l.list {
+            s.text((PAD, y), line, Text::new(12.5, INK), "clause");
+            y += LINE_TEXT;
+        }
     }
     s.close_group();
     Picture {
@@ -65,14 +107,14 @@ pub fn node_at_least(model: &Model, id: NodeId, height: f64) -> Picture {
 
 /// The invariant node's frame; its name and duration sit in the bottom corners, clear of
 /// distance lines.
-fn frame(s: &mut Svg, n: &Node, l: &NodeLayout) {
+fn frame(s: &mut Svg, n: &Node, l: &NodeLayout, named: bool) {
     let (width, height) = (l.width, l.height);
     s.rect(
         Rect::new(2.0, 2.0, width - 4.0, height - 4.0),
         FRAME,
         "node-frame",
     );
-    if let Some(name) = &n.name {
+    if let Some(name) = n.name.as_ref().filter(|_| named) {
         let at = (width - PAD, height - 9.0);
         s.text(at, name, Text::new(12.0, MUTED).end(), "node-name");
     }
@@ -82,8 +124,9 @@ fn frame(s: &mut Svg, n: &Node, l: &NodeLayout) {
     }
 }
 
-/// The road surface, the shoulder when an object is on it, and the line anchors.
-fn road(s: &mut Svg, l: &NodeLayout) {
+/// The road surface, the shoulder when an object is on it, and the line anchors (named
+/// if `named`).
+fn road(s: &mut Svg, l: &NodeLayout, named: bool) {
     let Some(rd) = &l.road else { return };
     let w = l.width - 2.0 * PAD;
     if l.shoulder {
@@ -104,6 +147,9 @@ fn road(s: &mut Svg, l: &NodeLayout) {
             LINE_ANCHOR
         };
         s.line((PAD, y), (l.width - PAD, y), stroke, "line-anchor");
+        if !named {
+            continue;
+        }
         let name = &rd.names[k as usize];
         s.text(
             (PAD + 4.0, y - 4.0),
@@ -151,7 +197,7 @@ fn sea(s: &mut Svg, l: &NodeLayout) {
 }
 
 /// Nowhere-boxes: the region with a crossed-out symbol and what it excludes.
-fn nowhere_boxes(s: &mut Svg, model: &Model, n: &Node, l: &NodeLayout) {
+fn nowhere_boxes(s: &mut Svg, model: &Model, n: &Node, l: &NodeLayout, audience: Audience) {
     let Some(rd) = &l.road else { return };
     for e in &n.elements {
         let ElementKind::Nowhere(r) = &e.kind else {
@@ -178,9 +224,28 @@ fn nowhere_boxes(s: &mut Svg, model: &Model, n: &Node, l: &NodeLayout) {
             NOWHERE_BOX,
             "nowhere-box",
         );
-        let (cx, cy) = ((bx0 + bx1) / 2.0, (by0 + by1) / 2.0);
+        let within = r.within.as_ref().map(|w| length(model, w));
+        let what = match (audience, within) {
+            (Audience::Passenger(plain), within) => plain.nowhere(r.class, within.as_deref()),
+            (Audience::Engineer, within) => {
+                let class = model.classes[r.class.0].name.to_lowercase();
+                match within {
+                    Some(w) => format!("no {class} within {w}"),
+                    None => format!("no {class}"),
+                }
+            }
+        };
+        // The caption top right, set smaller where it would reach the crossed-out symbol
+        // at the box's left end; the symbol in the middle, or midway left of the caption.
+        let room = bx1 - bx0 - 6.0 - 62.0;
+        let caption = (room / text_width(&what, s.text_scale())).min(11.0);
+        let caption_left = bx1 - 6.0 - text_width(&what, caption * s.text_scale());
+        let cx = ((bx0 + bx1) / 2.0)
+            .min((bx0 + caption_left) / 2.0)
+            .max(bx0 + 28.0);
+        let cy = (by0 + by1) / 2.0;
         let size = (CAR_L * 0.8, CAR_W * 0.8);
-        s.car((cx, cy), size, CROSSED, "", "symbol crossed", "");
+        s.car((cx, cy), size, CROSSED, Label::None, "symbol crossed", "");
         s.line(
             (cx - 24.0, cy - 14.0),
             (cx + 24.0, cy + 14.0),
@@ -193,12 +258,7 @@ fn nowhere_boxes(s: &mut Svg, model: &Model, n: &Node, l: &NodeLayout) {
             CROSS,
             "cross",
         );
-        let class = model.classes[r.class.0].name.to_lowercase();
-        let what = match &r.within {
-            Some(w) => format!("no {class} within {}", length(model, w)),
-            None => format!("no {class}"),
-        };
-        let style = Text::new(11.0, RED).end();
+        let style = Text::new((caption * 10.0).floor() / 10.0, RED).end();
         s.text((bx1 - 6.0, by0 + 13.0), &what, style, "nowhere-label");
     }
 }
@@ -212,8 +272,8 @@ fn somewhere_boxes(s: &mut Svg, l: &NodeLayout) {
 }
 
 /// Velocity relations: arrow lengths show which is faster; the relation is written on the
-/// arrow of the car it speaks of.
-fn velocities(s: &mut Svg, n: &Node, l: &NodeLayout) {
+/// arrow of the car it speaks of (if `worded`).
+fn velocities(s: &mut Svg, n: &Node, l: &NodeLayout, worded: bool) {
     let mut arrows: BTreeMap<RoleId, (f64, Option<&str>)> = BTreeMap::new();
     for e in &n.elements {
         let ElementKind::Speed { a, rel, b } = &e.kind else {
@@ -232,7 +292,7 @@ fn velocities(s: &mut Svg, n: &Node, l: &NodeLayout) {
         if let Some((len, label)) = arrows.get(&p.role) {
             let x = p.x + CAR_L / 2.0 + 3.0;
             s.arrow((x, p.y), (x + len, p.y), INK, "velocity");
-            if let Some(label) = label {
+            if let Some(label) = label.filter(|_| worded) {
                 let style = Text::new(10.0, INK);
                 // Outside a somewhere-box's dashed border, so that the border does not
                 // strike through the word.
@@ -252,16 +312,21 @@ fn velocities(s: &mut Svg, n: &Node, l: &NodeLayout) {
 }
 
 /// Distance lines, stacked above the road: the spatial view's, and raw clauses that say
-/// the same.
-fn distance_lines(s: &mut Svg, model: &Model, n: &Node, l: &NodeLayout) {
+/// the same. Bounds by their parameters' names if `by_name`, else by value.
+fn distance_lines(s: &mut Svg, model: &Model, n: &Node, l: &NodeLayout, by_name: bool) {
     let mut lines: Vec<(RoleId, RoleId, CmpOp, String)> = Vec::new();
+    let bound = |t: &tscx_model::formula::Term| {
+        if by_name {
+            bound_text(model, t)
+        } else {
+            length(model, t)
+        }
+    };
     for e in &n.elements {
         match &e.kind {
-            ElementKind::Distance { a, b, op, bound } => {
-                lines.push((*a, *b, *op, bound_text(model, bound)))
-            }
+            ElementKind::Distance { a, b, op, bound: d } => lines.push((*a, *b, *op, bound(d))),
             ElementKind::Raw | ElementKind::Attribute => {
-                lines.extend(raw_distance(model, &e.clause))
+                lines.extend(raw_distance(&e.clause).map(|(a, b, op, d)| (a, b, op, bound(d))))
             }
             _ => {}
         }
@@ -292,28 +357,36 @@ fn distance_lines(s: &mut Svg, model: &Model, n: &Node, l: &NodeLayout) {
 
 /// The objects' symbols in their role colours, with the blobs of the boolean attributes
 /// the node requires on.
-fn symbols(s: &mut Svg, model: &Model, n: &Node, l: &NodeLayout) {
+fn symbols(s: &mut Svg, model: &Model, n: &Node, l: &NodeLayout, audience: Audience) {
     let blobs = required_on(model, n);
     for p in &l.placed {
         let class = model.roles[p.role.0].class;
         let sym = &model.symbols.classes[class.0];
         let name = &model.roles[p.role.0].name;
+        let said = match audience {
+            Audience::Engineer => name.clone(),
+            Audience::Passenger(plain) => plain.object(p.role),
+        };
+        let label = match audience {
+            Audience::Passenger(_) if said.chars().count() > ON_A_CAR => Label::Under(&said),
+            _ => Label::On(&said),
+        };
         let fill = role_colour(model, p.role);
         let class = format!("symbol {}", sym.shape);
         if sym.shape == "person" {
-            s.person((p.x, p.y), CAR_W, &fill, name, &class, name);
+            s.person((p.x, p.y), CAR_W, &fill, label, &class, name);
         } else if sym.shape == "ship" {
             s.ship(
                 (p.x, p.y),
                 (CAR_L, CAR_W * 0.8),
                 p.heading,
                 &fill,
-                name,
+                label,
                 &class,
                 name,
             );
         } else {
-            s.car((p.x, p.y), (CAR_L, CAR_W), &fill, name, &class, name);
+            s.car((p.x, p.y), (CAR_L, CAR_W), &fill, label, &class, name);
         }
         for (r, attr) in &blobs {
             if *r != p.role {

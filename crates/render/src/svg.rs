@@ -33,12 +33,51 @@ pub fn colour(name: &str) -> &str {
     }
 }
 
-#[derive(Default)]
 pub struct Svg {
     out: String,
+    /// Every text's size is multiplied by this.
+    text_scale: f64,
+}
+
+impl Default for Svg {
+    fn default() -> Svg {
+        Svg {
+            out: String::new(),
+            text_scale: 1.0,
+        }
+    }
+}
+
+/// A symbol's name, and where it is written.
+#[derive(Clone, Copy)]
+pub enum Label<'a> {
+    /// No name.
+    None,
+    /// On a car, set smaller if it is long; beside a person, under a ship.
+    On(&'a str),
+    /// Under a car, in ink: a name longer than the car holds at a larger size.
+    Under(&'a str),
 }
 
 impl Svg {
+    /// A writer whose texts are `k` times their given size.
+    pub fn with_text_scale(k: f64) -> Svg {
+        Svg {
+            text_scale: k,
+            ..Svg::default()
+        }
+    }
+
+    /// The factor every text's size is multiplied by.
+    pub fn text_scale(&self) -> f64 {
+        self.text_scale
+    }
+
+    /// A text size as written: scaled, and short enough to read.
+    fn size(&self, size: f64) -> String {
+        tscx_model::formula::fmt_num((size * self.text_scale * 100.0).round() / 100.0)
+    }
+
     pub fn finish(self) -> String {
         self.out
     }
@@ -128,7 +167,7 @@ impl Svg {
         let _ = writeln!(
             self.out,
             "<text class=\"{class}\" x=\"{x:.1}\" y=\"{y:.1}\" font-size=\"{}\" fill=\"{}\" text-anchor=\"{}\">{}</text>",
-            style.size,
+            self.size(style.size),
             style.fill,
             style.anchor.svg(),
             escape(s)
@@ -157,7 +196,7 @@ impl Svg {
         (cx, cy): (f64, f64),
         w: f64,
         fill: &str,
-        label: &str,
+        label: Label,
         class: &str,
         role: &str,
     ) {
@@ -169,14 +208,9 @@ impl Svg {
             w * 0.5,
             w * 0.22
         );
-        if !label.is_empty() {
-            let _ = write!(
-                self.out,
-                "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"11\" fill=\"{INK}\" text-anchor=\"start\" font-weight=\"bold\">{}</text>",
-                cx + w * 0.45,
-                cy + 4.0,
-                escape(label)
-            );
+        // Beside the person, which holds no text.
+        if let Label::On(name) | Label::Under(name) = label {
+            self.name((cx + w * 0.45, cy + 4.0), name, 11.0, INK, "start");
         }
         self.out.push_str("</g>\n");
     }
@@ -190,7 +224,7 @@ impl Svg {
         (l, w): (f64, f64),
         heading: f64,
         fill: &str,
-        label: &str,
+        label: Label,
         class: &str,
         role: &str,
     ) {
@@ -206,13 +240,8 @@ impl Svg {
         } else {
             self.ship_hull((cx, cy), (h, r), heading, fill, class, role);
         }
-        if !label.is_empty() {
-            let _ = write!(
-                self.out,
-                "<text x=\"{cx:.1}\" y=\"{:.1}\" font-size=\"11\" fill=\"{INK}\" text-anchor=\"middle\" font-weight=\"bold\">{}</text>",
-                cy + r + 24.0,
-                escape(label)
-            );
+        if let Label::On(name) | Label::Under(name) = label {
+            self.name((cx, cy + r + 24.0), name, 11.0, INK, "middle");
         }
         self.out.push_str("</g>\n");
     }
@@ -262,7 +291,7 @@ impl Svg {
         (cx, cy): (f64, f64),
         (l, w): (f64, f64),
         fill: &str,
-        label: &str,
+        label: Label,
         class: &str,
         role: &str,
     ) {
@@ -276,22 +305,42 @@ impl Svg {
             l * 0.18,
             w * 0.72
         );
-        if !label.is_empty() {
-            // A long role name is set smaller so that it stays on its symbol.
-            let chars = label.chars().count() as f64;
-            let size = if chars > 6.0 {
+        // A long name is set smaller so that it stays on its symbol.
+        let size = |name: &str| {
+            let chars = name.chars().count() as f64;
+            if chars > 6.0 {
                 (11.0 * 6.0 / chars * 10.0).round() / 10.0
             } else {
                 11.0
-            };
-            let _ = write!(
-                self.out,
-                "<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"{size}\" fill=\"{WHITE}\" text-anchor=\"middle\" font-weight=\"bold\">{}</text>",
-                cx - l * 0.1,
-                cy + 4.0,
-                escape(label)
-            );
+            }
+        };
+        match label {
+            Label::None => {}
+            Label::On(name) => {
+                self.name((cx - l * 0.1, cy + 4.0), name, size(name), WHITE, "middle")
+            }
+            // Under the car there is room for the whole name; a white halo keeps the lane
+            // line it may sit on from striking through it.
+            Label::Under(name) => {
+                let _ = write!(
+                    self.out,
+                    "<text x=\"{cx:.1}\" y=\"{:.1}\" font-size=\"{}\" fill=\"{INK}\" text-anchor=\"middle\" font-weight=\"bold\" stroke=\"{WHITE}\" stroke-width=\"3\" stroke-linejoin=\"round\" paint-order=\"stroke\">{}</text>",
+                    cy + w / 2.0 + 13.0,
+                    self.size(9.0),
+                    escape(name)
+                );
+            }
         }
         self.out.push_str("</g>\n");
+    }
+
+    /// A symbol's name, in bold.
+    fn name(&mut self, (x, y): (f64, f64), name: &str, size: f64, fill: &str, anchor: &str) {
+        let _ = write!(
+            self.out,
+            "<text x=\"{x:.1}\" y=\"{y:.1}\" font-size=\"{}\" fill=\"{fill}\" text-anchor=\"{anchor}\" font-weight=\"bold\">{}</text>",
+            self.size(size),
+            escape(name)
+        );
     }
 }

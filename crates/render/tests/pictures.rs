@@ -299,3 +299,102 @@ fn ships_stand_round_ego_at_the_bearing_and_on_the_course_their_clauses_allow() 
     assert!(other.0 < ego.0, "{other:?}");
     assert!(other.2 < 22.5 || other.2 > 337.5, "{other:?}");
 }
+
+/// Names a passenger's pictures use in the tests: "we" for ego, a long name for every
+/// other role, and the nowhere-box's caption marked as this namer's.
+struct Plain<'a>(&'a Model);
+
+impl tscx_render::Plain for Plain<'_> {
+    fn object(&self, role: tscx_model::RoleId) -> String {
+        if role.0 == 0 {
+            "we".into()
+        } else {
+            format!("the {} one", self.0.roles[role.0].name)
+        }
+    }
+    fn nowhere(&self, class: tscx_model::ClassId, within: Option<&str>) -> String {
+        format!(
+            "none: {} {}",
+            self.0.classes[class.0].name,
+            within.unwrap_or("-")
+        )
+    }
+}
+
+#[test]
+fn a_passengers_picture_names_objects_plainly_and_leaves_the_models_words_out() {
+    let m = model();
+    let plain = Plain(&m);
+    let params: Vec<&str> = m.params.iter().map(|p| p.name.as_str()).collect();
+    let sizes = |doc: &roxmltree::Document, class: &str| -> Vec<f64> {
+        with_class(doc, class)
+            .iter()
+            .map(|n| n.attribute("font-size").unwrap().parse().unwrap())
+            .collect()
+    };
+    let mut named_by_parameter = 0;
+    for (i, n) in m.nodes.iter().enumerate() {
+        let id = tscx_model::NodeId(i);
+        let engineer = tscx_render::node(&m, id).document();
+        let passenger =
+            tscx_render::node_for(&m, id, 0.0, tscx_render::Audience::Passenger(&plain)).document();
+        let (e, p) = (
+            roxmltree::Document::parse(&engineer).unwrap(),
+            roxmltree::Document::parse(&passenger).unwrap(),
+        );
+        let what = n.name.as_deref().unwrap_or("a node");
+        // The model's own words stay in the engineer's picture.
+        for class in ["node-name", "anchor-name", "clause", "velocity-label"] {
+            assert!(with_class(&p, class).is_empty(), "{what}: {class}");
+        }
+        assert_eq!(
+            with_class(&e, "line-anchor").len(),
+            with_class(&p, "line-anchor").len()
+        );
+        // Bounds by value, the text 1.4 times as large.
+        let (ed, pd) = (
+            with_class(&e, "distance-label"),
+            with_class(&p, "distance-label"),
+        );
+        assert_eq!(ed.len(), pd.len(), "{what}");
+        for (a, b) in ed.iter().zip(&pd) {
+            let (a, b) = (a.text().unwrap(), b.text().unwrap());
+            named_by_parameter += usize::from(params.iter().any(|q| a.contains(q)));
+            assert!(!params.iter().any(|q| b.contains(q)), "{what}: {b}");
+            assert!(b.ends_with(" m"), "{what}: {b}");
+        }
+        let scaled: Vec<f64> = sizes(&e, "distance-label")
+            .iter()
+            .map(|s| s * 1.4)
+            .collect();
+        assert_eq!(sizes(&p, "distance-label"), scaled, "{what}");
+        // The namer's captions on the nowhere-boxes.
+        for c in with_class(&p, "nowhere-label") {
+            assert!(c.text().unwrap().starts_with("none: Car"), "{what}");
+        }
+        // Ego is "we", on its car; a longer name goes under its car, in ink.
+        for s in with_class(&p, "symbol")
+            .into_iter()
+            .filter(|s| s.has_attribute("data-role"))
+        {
+            let Some(label) = s.children().find(|c| c.has_tag_name("text")) else {
+                continue;
+            };
+            let (y, car_y): (f64, f64) = (
+                label.attribute("y").unwrap().parse().unwrap(),
+                s.attribute("data-y").unwrap().parse().unwrap(),
+            );
+            let role = s.attribute("data-role").unwrap();
+            if role == "ego" {
+                assert_eq!(label.text(), Some("we"));
+                assert!(y < car_y + 10.0, "{what}: on the car");
+            } else {
+                assert_eq!(label.text(), Some(format!("the {role} one").as_str()));
+                assert!(y > car_y + 20.0, "{what}: under the car");
+                assert_eq!(label.attribute("fill"), Some("#1d2330"));
+            }
+        }
+    }
+    // The case study names bounds by parameter somewhere, so the check above bites.
+    assert!(named_by_parameter > 0);
+}

@@ -30,14 +30,9 @@ pub fn spec_json(
         let mut nodes = Vec::new();
         man.chart.nodes(&mut nodes);
         // The passenger sees where the manoeuvre ends: its last node.
-        let goal = nodes.last().map(|n| {
-            passenger_svg(
-                model,
-                &names,
-                words.lang,
-                &tscx_render::node(model, *n).document(),
-            )
-        });
+        let goal = nodes
+            .last()
+            .map(|n| passenger_svg(model, &names, words.lang, *n));
         json!({
             "name": man.name,
             "description": man.description,
@@ -61,7 +56,7 @@ pub fn spec_json(
                     "formula": model.node_to_lines(s.node),
                     "text": model.node_text(s.node),
                     "svg": tscx_render::node(model, s.node).document(),
-                    "passenger_svg": passenger_svg(model, &names, words.lang, &tscx_render::node(model, s.node).document()),
+                    "passenger_svg": passenger_svg(model, &names, words.lang, s.node),
                 },
                 "expectable": e.expectable.iter().map(manoeuvre).collect::<Vec<_>>(),
                 "unexpectable": e.unexpectable.iter().map(manoeuvre).collect::<Vec<_>>(),
@@ -250,173 +245,37 @@ fn spoken_timing(
     Ok(())
 }
 
-/// A TSC picture for a passenger: without node names, line anchors and the clauses
-/// listed under it, its objects labelled as people call them ("our car").
+/// A TSC picture for a passenger: objects named as people call them ("we", "van"), in
+/// the passenger's language.
 fn passenger_svg(
     model: &Model,
     names: &tscx_words::Names,
     lang: tscx_words::Lang,
-    svg: &str,
+    node: tscx_model::NodeId,
 ) -> String {
-    let mut out = String::with_capacity(svg.len());
-    let mut rest = svg;
-    while let Some(i) = rest.find("<text") {
-        out.push_str(&rest[..i]);
-        let Some(end) = rest[i..].find("</text>").map(|e| i + e + "</text>".len()) else {
-            rest = &rest[i..];
-            break;
-        };
-        let el = &rest[i..end];
-        // The relations' words go too: the arrows' lengths show them, the captions say them.
-        let dropped = [
-            "node-name",
-            "anchor-name",
-            "clause",
-            "name\"",
-            "velocity-label",
-        ]
-        .iter()
-        .any(|c| el.contains(&format!("class=\"{c}")));
-        if !dropped {
-            let label = el
-                .rsplit_once('>')
-                .map(|(a, _)| a)
-                .and_then(|a| a.rsplit_once('>'))
-                .map(|(_, t)| t.trim_end_matches("</text"));
-            let role = label.and_then(|l| model.roles.iter().position(|r| r.name == l));
-            match (role, el.contains("font-weight=\"bold\"")) {
-                (Some(r), true) => {
-                    let n = match names.get(tscx_model::RoleId(r)) {
-                        // Short enough for the car's outline.
-                        tscx_words::Name::Person { own: true, .. } => match lang {
-                            tscx_words::Lang::En => "we".to_string(),
-                            tscx_words::Lang::De => "wir".to_string(),
-                        },
-                        tscx_words::Name::Person { noun, .. } => match lang {
-                            tscx_words::Lang::En => noun.en.clone(),
-                            tscx_words::Lang::De => noun.de.clone(),
-                        },
-                        tscx_words::Name::Said { en, de, .. } => match (lang, de) {
-                            (tscx_words::Lang::En, _) => en.trim_start_matches("the ").to_string(),
-                            (tscx_words::Lang::De, Some((_, rest))) => rest.clone(),
-                            (tscx_words::Lang::De, None) => {
-                                en.trim_start_matches("the ").to_string()
-                            }
-                        },
-                        tscx_words::Name::Role(r) => r.clone(),
-                    };
-                    let open = &el[..el.find('>').map_or(0, |k| k + 1)];
-                    // A name longer than the car's outline holds goes under the car, in ink.
-                    let open = if n.chars().count() > 4 {
-                        under_the_car(open)
-                    } else {
-                        open.to_string()
-                    };
-                    out.push_str(&larger(&open));
-                    out.push_str(&n);
-                    out.push_str("</text>");
-                }
-                // "no car within 50 m" in the page's language.
-                _ if el.contains("class=\"nowhere-label\"") && lang == tscx_words::Lang::De => {
-                    let mut e = el.to_string();
-                    for c in &model.classes {
-                        let n = tscx_words::names::noun(&c.name);
-                        let kein = if n.gender == tscx_words::names::Gender::F {
-                            "keine"
-                        } else {
-                            "kein"
-                        };
-                        e = e.replace(
-                            &format!(">no {} within ", c.name.to_lowercase()),
-                            &format!(">{kein} {} im Umkreis von ", n.de),
-                        );
-                        e = e.replace(
-                            &format!(">no {}<", c.name.to_lowercase()),
-                            &format!(">{kein} {}<", n.de),
-                        );
-                    }
-                    out.push_str(&larger(&e));
-                }
-                // A distance bound as written names its parameter: the value instead.
-                _ if el.contains("class=\"distance-label\"") => {
-                    let mut e = el.to_string();
-                    for p in &model.params {
-                        let v = tscx_model::formula::fmt_num(p.value);
-                        let unit = p.unit.as_deref().unwrap_or("");
-                        e = replace_word(&e, &p.name, format!("{v} {unit}").trim_end());
-                    }
-                    out.push_str(&larger(&e));
-                }
-                _ => out.push_str(&larger(el)),
-            }
-        }
-        rest = &rest[end..];
+    struct Said<'a> {
+        model: &'a Model,
+        names: &'a tscx_words::Names,
+        lang: tscx_words::Lang,
     }
-    out.push_str(rest);
-    out
-}
-
-/// A car's label moved from inside the car to under it, dark on the road's grey.
-fn under_the_car(open: &str) -> String {
-    let mut e = open.replace("fill=\"#ffffff\"", "fill=\"#1d2330\"");
-    if let Some(i) = e.find(" y=\"") {
-        let start = i + " y=\"".len();
-        if let Some(len) = e[start..].find('"') {
-            if let Ok(y) = e[start..start + len].parse::<f64>() {
-                e = format!(
-                    "{}{}{}",
-                    &e[..start],
-                    tscx_model::formula::fmt_num(y + 24.0),
-                    &e[start + len..]
-                );
+    impl tscx_render::Plain for Said<'_> {
+        fn object(&self, role: tscx_model::RoleId) -> String {
+            self.names.get(role).short(self.lang)
+        }
+        fn nowhere(&self, class: tscx_model::ClassId, within: Option<&str>) -> String {
+            let none = tscx_words::names::noun(&self.model.classes[class.0].name).none(self.lang);
+            match (within, self.lang) {
+                (None, _) => none,
+                (Some(w), tscx_words::Lang::En) => format!("{none} within {w}"),
+                (Some(w), tscx_words::Lang::De) => format!("{none} im Umkreis von {w}"),
             }
         }
     }
-    e
+    let said = Said { model, names, lang };
+    let audience = tscx_render::Audience::Passenger(&said);
+    tscx_render::node_for(model, node, 0.0, audience).document()
 }
 
-/// A picture's text 1.4 times as large: a passenger's pictures are shown small, and
-/// their words must stay readable (at least 9 px on a 1280×720 screen).
-fn larger(el: &str) -> String {
-    let Some(i) = el.find("font-size=\"") else {
-        return el.to_string();
-    };
-    let start = i + "font-size=\"".len();
-    let Some(len) = el[start..].find('"') else {
-        return el.to_string();
-    };
-    match el[start..start + len].parse::<f64>() {
-        Ok(v) => format!(
-            "{}{}{}",
-            &el[..start],
-            tscx_model::formula::fmt_num(v * 1.4),
-            &el[start + len..]
-        ),
-        Err(_) => el.to_string(),
-    }
-}
-
-/// `text` with every whole-word `word` replaced.
-fn replace_word(text: &str, word: &str, by: &str) -> String {
-    let ident = |c: char| c.is_alphanumeric() || c == '_';
-    let mut out = String::new();
-    let mut from = 0;
-    while let Some(i) = text[from..].find(word).map(|i| i + from) {
-        let end = i + word.len();
-        out.push_str(&text[from..i]);
-        if !text[..i].ends_with(ident) && !text[end..].starts_with(ident) {
-            out.push_str(by);
-        } else {
-            out.push_str(word);
-        }
-        from = end;
-    }
-    out.push_str(&text[from..]);
-    out
-}
-
-/// A passenger's words for an explanation under a binding: objects whose ids are words
-/// people use ("van") are called so.
 /// A passenger's names for the roles under a binding: the mapping's label, else the id
 /// where it is a word people use ("van"), else the class.
 fn names_for(model: &Model, labels: &Labels, binding: &[(String, String)]) -> tscx_words::Names {
@@ -459,9 +318,7 @@ fn passenger_pictures(
 ) -> serde_json::Value {
     let names = names_for(model, labels, binding);
     let e = &model.explanations[index];
-    let node = |n: tscx_model::NodeId| {
-        passenger_svg(model, &names, lang, &tscx_render::node(model, n).document())
-    };
+    let node = |n: tscx_model::NodeId| passenger_svg(model, &names, lang, n);
     let goal = |m: &tscx_model::ManoeuvreId| {
         let mut nodes = Vec::new();
         model.manoeuvres[m.0].chart.nodes(&mut nodes);

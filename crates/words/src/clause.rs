@@ -228,29 +228,19 @@ impl Words<'_> {
                 let lanes = self.lanes(&r.lanes.0, &r.lanes.1, Case::Dat);
                 let within = r.within.as_ref().map(|w| self.constant(w, Unit::Metres));
                 let centre = |case| self.name(r.centre, case);
-                if en {
-                    match within {
-                        Some(w) => format!(
-                            "no {} is in {lanes} within {w} of {}",
-                            n.en,
-                            centre(Case::Nom)
-                        ),
-                        None => format!("no {} is in {lanes}", n.en),
+                let none = n.none(self.lang);
+                match (en, within) {
+                    (true, Some(w)) => {
+                        format!("{none} is in {lanes} within {w} of {}", centre(Case::Nom))
                     }
-                } else {
-                    let kein = if n.gender == crate::names::Gender::F {
-                        "keine"
-                    } else {
-                        "kein"
-                    };
-                    match within {
-                        Some(w) => format!(
-                            "im Umkreis von {w} um {} ist {kein} {} auf {lanes}",
-                            centre(Case::Acc),
-                            n.de
-                        ),
-                        None => format!("auf {lanes} ist {kein} {}", n.de),
+                    (true, None) => format!("{none} is in {lanes}"),
+                    (false, Some(w)) => {
+                        format!(
+                            "im Umkreis von {w} um {} ist {none} auf {lanes}",
+                            centre(Case::Acc)
+                        )
                     }
+                    (false, None) => format!("auf {lanes} ist {none}"),
                 }
             }
             ElementKind::Attribute | ElementKind::Raw => self.formula(&e.clause),

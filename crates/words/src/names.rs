@@ -41,6 +41,17 @@ pub struct Noun {
     pub gender: Gender,
 }
 
+impl Noun {
+    /// None of it: "no car", "kein Auto", "keine" for a feminine noun.
+    pub fn none(&self, lang: Lang) -> String {
+        match (lang, self.gender) {
+            (Lang::En, _) => format!("no {}", self.en),
+            (Lang::De, Gender::F) => format!("keine {}", self.de),
+            (Lang::De, _) => format!("kein {}", self.de),
+        }
+    }
+}
+
 /// Nouns people use for the classes and labels of traffic participants.
 const NOUNS: &[(&[&str], &str, &str, Gender)] = &[
     (&["car", "auto", "passengercar"], "car", "Auto", Gender::N),
@@ -213,6 +224,29 @@ pub enum Name {
 }
 
 impl Name {
+    /// The word on the object's symbol in a picture: no article, "we" for our own car.
+    pub fn short(&self, lang: Lang) -> String {
+        match self {
+            Name::Role(r) => r.clone(),
+            Name::Person { own: true, .. } => match lang {
+                Lang::En => "we".into(),
+                Lang::De => "wir".into(),
+            },
+            Name::Person { noun, .. } => match lang {
+                Lang::En => noun.en.clone(),
+                Lang::De => noun.de.clone(),
+            },
+            Name::Said { en, .. } if lang == Lang::En => {
+                en.strip_prefix("the ").unwrap_or(en).to_string()
+            }
+            Name::Said {
+                de: Some((_, rest)),
+                ..
+            } => rest.clone(),
+            Name::Said { fallback, .. } => fallback.short(lang),
+        }
+    }
+
     /// The name in a language and case, with its article.
     pub fn form(&self, lang: Lang, case: Case) -> String {
         match self {
