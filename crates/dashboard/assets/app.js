@@ -45,7 +45,7 @@ const UI = {
   en: {
     now: "Right now", will: "What our car will do next", wont: "What it will not do", or: "or",
     waiting: "Waiting for the drive to start…",
-    doing: "Our car is doing what it announced:",
+    doing: "Our car is doing what it announced.",
     drivingOn: "Our car is driving on. Nothing needs explaining right now.",
     nothing: "Nothing to announce.",
     probably: "Probably: ",
@@ -56,7 +56,7 @@ const UI = {
   de: {
     now: "Gerade", will: "Was unser Auto als Nächstes tut", wont: "Was es nicht tun wird", or: "oder",
     waiting: "Warten auf den Start der Fahrt …",
-    doing: "Unser Auto tut, was es angekündigt hat:",
+    doing: "Unser Auto tut, was es angekündigt hat.",
     drivingOn: "Unser Auto fährt weiter. Gerade gibt es nichts zu erklären.",
     nothing: "Nichts anzukündigen.",
     probably: "Wahrscheinlich: ",

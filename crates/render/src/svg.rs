@@ -305,19 +305,16 @@ impl Svg {
             l * 0.18,
             w * 0.72
         );
-        // A long name is set smaller so that it stays on its symbol.
-        let size = |name: &str| {
-            let chars = name.chars().count() as f64;
-            if chars > 6.0 {
-                (11.0 * 6.0 / chars * 10.0).round() / 10.0
-            } else {
-                11.0
-            }
-        };
         match label {
             Label::None => {}
+            // Centred on the body behind the windscreen, and set small enough to fit there
+            // (bold letters average about 0.62 em).
             Label::On(name) => {
-                self.name((cx - l * 0.1, cy + 4.0), name, size(name), WHITE, "middle")
+                let (x0, x1) = (cx - l / 2.0 + 2.0, cx + l * 0.14 - 2.0);
+                let chars = name.chars().count().max(1) as f64;
+                let fit = (x1 - x0) / (chars * 0.62) / self.text_scale;
+                let size = (fit.min(11.0) * 10.0).floor() / 10.0;
+                self.name(((x0 + x1) / 2.0, cy + 4.0), name, size, WHITE, "middle")
             }
             // Under the car there is room for the whole name; a white halo keeps the lane
             // line it may sit on from striking through it.

@@ -231,14 +231,20 @@ fn spoken_timing(
     }
     writeln!(out, "\nspoken explanations (espeak-ng, at real time):")?;
     for h in heard(model, lang, &Labels::None, all).map_err(Error::from)? {
+        // Hundredths: frames come every 0.05 s, and the margin can be a frame or two.
         let verdict = match h.began {
-            Some(b) if h.ends <= b => format!("manoeuvre began {b:.1} s: heard before it"),
-            Some(b) => format!("manoeuvre began {b:.1} s: NOT heard before it"),
+            Some(b) if h.ends <= b => {
+                format!(
+                    "manoeuvre began {b:.2} s: heard before it, {:.2} s ahead",
+                    b - h.ends
+                )
+            }
+            Some(b) => format!("manoeuvre began {b:.2} s: NOT heard before it"),
             None => "no manoeuvre onset followed".to_string(),
         };
         writeln!(
             out,
-            "  {:<16} shown {:>5.1} s, utterance ends {:>5.1} s, {verdict}",
+            "  {:<16} shown {:>6.2} s, utterance ends {:>6.2} s, {verdict}",
             h.explanation, h.shown, h.ends
         )?;
     }

@@ -74,6 +74,7 @@ const ACTIONS: &[&str] = &[
     "steer",
     "drive",
     "carry",
+    "complete",
     "stop",
     "avoid",
     "not",
@@ -378,10 +379,14 @@ fn the_case_study_reads_as_a_passenger_would_say_it() {
 
 #[test]
 fn a_spec_s_phrases_replace_the_generated_words() {
-    let text = format!(
-        "{}\nphrase other \"the van\" de \"der Transporter\"\n",
-        include_str!("../../../examples/overtaking.tsc")
-    );
+    // Without the case study's own phrase for phase 3's manoeuvre, whose generated words
+    // name the other car.
+    let case_study: String = include_str!("../../../examples/overtaking.tsc")
+        .lines()
+        .filter(|l| !l.starts_with("phrase change_complete "))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let text = format!("{case_study}\nphrase other \"the van\" de \"der Transporter\"\n");
     let model = tscx_model::load(&SourceFile::new("o.tsc", text))
         .model
         .expect("checks");

@@ -543,7 +543,7 @@ fn every_spoken_explanation_of_the_nominal_drive_ends_before_its_manoeuvre() {
         assert_eq!(timed.len(), 4, "{out}");
         for l in timed {
             assert!(
-                l.ends_with("heard before it") && !l.contains("NOT"),
+                l.contains("heard before it") && !l.contains("NOT"),
                 "{lang}: {l}"
             );
         }
