@@ -296,7 +296,7 @@ impl Words<'_> {
             }
             Formula::Cmp(Term::Var(Var::Role(r, fld)), op, k)
             | Formula::Cmp(k, op, Term::Var(Var::Role(r, fld)))
-                if *r == EGO && fld.comp == Comp::Whole && k.is_constant_term() =>
+                if *r == EGO && fld.comp == Comp::Whole && k.is_constant() =>
             {
                 let class = &self.model.classes[self.model.roles[0].class.0];
                 let attr = class.attrs.get(fld.attr.0)?;
@@ -404,22 +404,5 @@ fn about_ego(e: &Element) -> bool {
 fn push_new(v: &mut Vec<String>, s: String) {
     if !v.contains(&s) {
         v.push(s);
-    }
-}
-
-trait ConstantTerm {
-    fn is_constant_term(&self) -> bool;
-}
-
-impl ConstantTerm for Term {
-    fn is_constant_term(&self) -> bool {
-        match self {
-            Term::Num(_) | Term::Param(_) => true,
-            Term::Var(_) => false,
-            Term::Neg(t) => t.is_constant_term(),
-            Term::Add(a, b) | Term::Sub(a, b) | Term::Mul(a, b) | Term::Div(a, b) => {
-                a.is_constant_term() && b.is_constant_term()
-            }
-        }
     }
 }
