@@ -532,7 +532,8 @@ impl<'s> Compiler<'s> {
         }
     }
 
-    /// The body of a group's loop: the element's scalars go to the row's cells.
+    /// The body of a group's loop: the element's scalars go to the row's cells. Only an
+    /// array of messages has a group (`is_message`).
     fn element(
         &mut self,
         scope: &MessageSpecification,
@@ -549,19 +550,11 @@ impl<'s> Compiler<'s> {
                 .collect(),
             groups: HashMap::new(),
         };
-        match elem {
-            Type::Complex(c) => {
-                let inner = self.resolve(scope, c)?;
-                if is_enum_like(inner) {
-                    self.primitive(Prim::U8, None);
-                    Ok(())
-                } else {
-                    self.message(inner, "", &wanted, depth + 1)
-                }
-            }
-            // An array of scalars gives no elements to read paths in.
-            other => self.field(scope, other, "", &Wanted::none(), depth + 1),
-        }
+        let Type::Complex(c) = elem else {
+            return Err(NoPlan(format!("elements of {elem:?} are no messages")));
+        };
+        let inner = self.resolve(scope, c)?;
+        self.message(inner, "", &wanted, depth + 1)
     }
 
     /// When every element is `k` primitives of one width (a point, a pose, a number)
