@@ -210,7 +210,7 @@ impl Svg {
         );
         // Beside the person, which holds no text.
         if let Label::On(name) | Label::Under(name) = label {
-            self.name((cx + w * 0.45, cy + 4.0), name, 11.0, INK, "start");
+            self.name((cx + w * 0.45, cy + 4.0), name, 11.0, INK, "start", false);
         }
         self.out.push_str("</g>\n");
     }
@@ -241,7 +241,7 @@ impl Svg {
             self.ship_hull((cx, cy), (h, r), heading, fill, class, role);
         }
         if let Label::On(name) | Label::Under(name) = label {
-            self.name((cx, cy + r + 24.0), name, 11.0, INK, "middle");
+            self.name((cx, cy + r + 24.0), name, 11.0, INK, "middle", false);
         }
         self.out.push_str("</g>\n");
     }
@@ -314,28 +314,44 @@ impl Svg {
                 let chars = name.chars().count().max(1) as f64;
                 let fit = (x1 - x0) / (chars * 0.62) / self.text_scale;
                 let size = (fit.min(11.0) * 10.0).floor() / 10.0;
-                self.name(((x0 + x1) / 2.0, cy + 4.0), name, size, WHITE, "middle")
+                self.name(
+                    ((x0 + x1) / 2.0, cy + 4.0),
+                    name,
+                    size,
+                    WHITE,
+                    "middle",
+                    false,
+                )
             }
             // Under the car there is room for the whole name; a white halo keeps the lane
             // line it may sit on from striking through it.
             Label::Under(name) => {
-                let _ = write!(
-                    self.out,
-                    "<text x=\"{cx:.1}\" y=\"{:.1}\" font-size=\"{}\" fill=\"{INK}\" text-anchor=\"middle\" font-weight=\"bold\" stroke=\"{WHITE}\" stroke-width=\"3\" stroke-linejoin=\"round\" paint-order=\"stroke\">{}</text>",
-                    cy + w / 2.0 + 13.0,
-                    self.size(9.0),
-                    escape(name)
-                );
+                let at = (cx, cy + w / 2.0 + 13.0);
+                self.name(at, name, 9.0, INK, "middle", true)
             }
         }
         self.out.push_str("</g>\n");
     }
 
-    /// A symbol's name, in bold.
-    fn name(&mut self, (x, y): (f64, f64), name: &str, size: f64, fill: &str, anchor: &str) {
+    /// A symbol's name, in bold; with a white halo (an outline painted under the
+    /// letters) where a line may run through it.
+    fn name(
+        &mut self,
+        (x, y): (f64, f64),
+        name: &str,
+        size: f64,
+        fill: &str,
+        anchor: &str,
+        halo: bool,
+    ) {
+        let halo = if halo {
+            format!(" stroke=\"{WHITE}\" stroke-width=\"3\" stroke-linejoin=\"round\" paint-order=\"stroke\"")
+        } else {
+            String::new()
+        };
         let _ = write!(
             self.out,
-            "<text x=\"{x:.1}\" y=\"{y:.1}\" font-size=\"{}\" fill=\"{fill}\" text-anchor=\"{anchor}\" font-weight=\"bold\">{}</text>",
+            "<text x=\"{x:.1}\" y=\"{y:.1}\" font-size=\"{}\" fill=\"{fill}\" text-anchor=\"{anchor}\" font-weight=\"bold\"{halo}>{}</text>",
             self.size(size),
             escape(name)
         );
