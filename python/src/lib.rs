@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyBytes;
 use tscx_fleet::table::event_parquet;
 use tscx_fleet::{Batch, Input, InputKind, Maps};
-use tscx_model::{Model, SourceFile};
+use tscx_model::Model;
 
 pyo3::create_exception!(_tscx, TscxError, pyo3::exceptions::PyException);
 
@@ -15,38 +15,24 @@ fn fail(message: impl Into<String>) -> PyErr {
     TscxError::new_err(message.into())
 }
 
-/// A spec's text: a file, or `builtin:NAME` of the explanation library.
-fn read(spec: &str) -> PyResult<SourceFile> {
-    if let Some(name) = spec.strip_prefix("builtin:") {
-        return match tscx_library::model(name) {
-            Some(m) => Ok(SourceFile::new(m.path, m.spec)),
-            None => {
-                let names: Vec<&str> = tscx_library::MODELS.iter().map(|m| m.name).collect();
-                Err(fail(format!(
-                    "no built-in spec `{name}`: {}",
-                    tscx_reporting::suggestion("model", name, names.iter().copied())
-                )))
-            }
-        };
+/// A spec or plan that cannot run: every diagnostic as the command line renders it, or
+/// the reason.
+fn failed(e: tscx_plan::PlanError) -> PyErr {
+    match e {
+        tscx_plan::PlanError::Spec { file, diagnostics } => fail(
+            (diagnostics.iter())
+                .map(|d| d.render(&file, false))
+                .collect::<String>(),
+        ),
+        other => fail(other.to_string()),
     }
-    let bytes = std::fs::read(spec).map_err(|e| fail(format!("cannot read `{spec}`: {e}")))?;
-    SourceFile::from_bytes(spec, bytes).map_err(|e| fail(e.to_string()))
 }
 
-/// The checked model, or every diagnostic as the command line renders it.
-fn load(spec: &str, params: &[(String, String)]) -> PyResult<(Model, SourceFile)> {
-    let file = read(spec)?;
-    let checked = tscx_model::load(&file);
-    let Some(mut model) = checked.model else {
-        let text: String = (checked.diagnostics.iter())
-            .map(|d| d.render(&file, false))
-            .collect();
-        return Err(fail(text));
-    };
-    for (k, v) in params {
-        model.set_param(k, v).map_err(|e| fail(e.to_string()))?;
-    }
-    Ok((model, file))
+/// The checked model and the solver's facts of a spec (a `.tsc` file or `builtin:NAME`,
+/// decided with z3) or of a plan that `tscx compile` wrote (no solver asked); or every
+/// diagnostic as the command line renders it.
+fn load(spec: &str, params: &[(String, String)]) -> PyResult<tscx_plan::Runnable> {
+    tscx_plan::open(spec, params, Some(&tscx_analysis::PlanSolver)).map_err(failed)
 }
 
 /// A spec ready to monitor drives.
@@ -70,7 +56,8 @@ impl Monitor {
         hysteresis: Option<f64>,
         max_gap: Option<f64>,
     ) -> PyResult<Monitor> {
-        let (model, _) = load(spec, &params)?;
+        let run = load(spec, &params)?;
+        let model = run.model;
         let d = tscx_monitor::Options::default();
         for (name, v) in [
             ("horizon", horizon),
@@ -92,7 +79,7 @@ impl Monitor {
             hysteresis: hysteresis.unwrap_or(d.hysteresis),
             max_gap: max_gap.unwrap_or(d.max_gap),
             exact: hysteresis.is_some_and(|h| h > 0.0),
-            implied: tscx_analysis::implied(&model, &tscx_analysis::Options::default()),
+            implied: run.facts.implied,
             ..d
         };
         // A mapping that reads as a ROS 2 mapping serves bags; any other, CSV files.
@@ -159,7 +146,7 @@ impl Monitor {
 /// message, place and, for the analysis, its kind and witness.
 #[pyfunction]
 fn check(spec: &str) -> PyResult<String> {
-    let file = read(spec)?;
+    let file = tscx_plan::read_spec(spec).map_err(|e| fail(e.to_string()))?;
     let checked = tscx_model::load(&file);
     let mut out: Vec<serde_json::Value> = (checked.diagnostics.iter())
         .map(|d| {
@@ -180,8 +167,9 @@ fn check(spec: &str) -> PyResult<String> {
 /// Every context and manoeuvre as a formula in the paper's notation, as JSON.
 #[pyfunction]
 fn formulas(spec: &str) -> PyResult<String> {
-    let (model, file) = load(spec, &[])?;
-    Ok(model.formulas_json(&file).to_string())
+    let file = tscx_plan::read_spec(spec).map_err(|e| fail(e.to_string()))?;
+    let run = tscx_plan::check(&file, &[]).map_err(failed)?;
+    Ok(run.model.formulas_json(&file).to_string())
 }
 
 #[pymodule]

@@ -239,3 +239,29 @@ impl Analysis {
         self.findings.iter().any(|f| f.severity == Severity::Error)
     }
 }
+
+/// The solver of a plan's facts ([`tscx_plan::Solver`]): the nodes each context implies
+/// ([`implied`]) and what comes next after each explanation ([`next_contexts`]), decided
+/// with z3 under the default options, for `tscx compile` and for a spec run without a
+/// plan.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PlanSolver;
+
+impl tscx_plan::Solver for PlanSolver {
+    fn facts(&self, model: &tscx_model::Model) -> tscx_plan::Facts {
+        let options = Options::default();
+        let mut next = vec![Vec::new(); model.explanations.len()];
+        for n in next_contexts(model, &options) {
+            let to: &mut Vec<usize> = &mut next[n.explanation];
+            for j in n.next {
+                if !to.contains(&j) {
+                    to.push(j);
+                }
+            }
+        }
+        tscx_plan::Facts {
+            implied: implied(model, &options),
+            next,
+        }
+    }
+}

@@ -5,8 +5,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use rayon::prelude::*;
 use tscx_model::layout::SlotFrame;
 use tscx_model::Model;
-use tscx_monitor::{Event, Kind, Monitor, Options};
-use tscx_source::{Read, Source};
+use tscx_monitor::{Event, Monitor, Options};
+use tscx_pipeline::{Collect, Pipeline, Sink, Step};
+use tscx_source::Source;
 
 use crate::inputs::{Input, InputKind};
 
@@ -69,6 +70,33 @@ pub struct Drive {
     pub steps: Vec<(Option<SlotFrame>, usize)>,
 }
 
+/// Advances the frame counter of a batch's progress every 4,096 steps, not per frame.
+struct Counted<'p> {
+    progress: &'p Progress,
+    since: u64,
+}
+
+impl Counted<'_> {
+    fn flush(&mut self) {
+        self.progress
+            .frames
+            .fetch_add(self.since, Ordering::Relaxed);
+        self.since = 0;
+    }
+}
+
+impl Sink for Counted<'_> {
+    fn step(&mut self, step: &Step<'_>) -> std::io::Result<()> {
+        if !step.end {
+            self.since += 1;
+            if self.since == 4096 {
+                self.flush();
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Counters that the workers advance while a batch runs, for a progress display.
 #[derive(Debug, Default)]
 pub struct Progress {
@@ -121,7 +149,7 @@ impl Batch<'_> {
     }
 
     fn read(&self, d: &mut Drive) {
-        let mut monitor = match Monitor::new(self.model, self.options.clone()) {
+        let monitor = match Monitor::new(self.model, self.options.clone()) {
             Ok(m) => m,
             Err(e) => {
                 d.error = Some(e.to_string());
@@ -160,71 +188,31 @@ impl Batch<'_> {
                 return;
             }
         };
-        let mut frame = SlotFrame::default();
-        let mut events = Vec::new();
-        let mut since_progress = 0u64;
-        loop {
-            events.clear();
-            let stepped = match src.next(&layout, &mut frame) {
-                Err(e) => {
-                    d.error = Some(e.to_string());
-                    break;
-                }
-                Ok(Read::End) => break,
-                Ok(Read::Warning(w)) => {
-                    d.warnings.push(w);
-                    continue;
-                }
-                Ok(Read::Frame { line }) => {
-                    monitor.step(&frame, &mut events);
-                    // A frame the monitor refuses (time going backwards) is named by its line.
-                    match events.first_mut().filter(|e| e.kind == Kind::BadFrame) {
-                        Some(e) => {
-                            if let Some(line) = line {
-                                e.frame = line;
-                            }
-                            false
-                        }
-                        None => true,
-                    }
-                }
-                Ok(Read::Bad {
-                    number,
-                    t,
-                    field,
-                    message,
-                }) => {
-                    monitor.bad_frame(t, &field, &message, &mut events);
-                    if let (Some(e), Some(n)) = (events.last_mut(), number) {
-                        e.frame = n;
-                    }
-                    false
-                }
-            };
-            since_progress += 1;
-            if since_progress == 4096 {
-                self.progress
-                    .frames
-                    .fetch_add(since_progress, Ordering::Relaxed);
-                since_progress = 0;
-            }
-            if !events.is_empty() {
-                if self.keep_frames {
-                    d.steps.push((stepped.then(|| frame.clone()), events.len()));
-                }
-                d.events.append(&mut events);
-            }
+        let mut collect = Collect {
+            frames: self.keep_frames,
+            ..Collect::default()
+        };
+        let mut counted = Counted {
+            progress: &self.progress,
+            since: 0,
+        };
+        let mut drive = Pipeline::new(Box::new(monitor))
+            .sink(&mut collect)
+            .sink(&mut counted);
+        // A drive that fails keeps its events up to the failure, and its stream is
+        // still ended: the outcomes the horizon decides are not lost.
+        if let Err(e) = drive.run(&mut src) {
+            d.error = Some(e.to_string());
         }
-        self.progress
-            .frames
-            .fetch_add(since_progress, Ordering::Relaxed);
-        events.clear();
-        monitor.finish(&mut events);
-        if self.keep_frames && !events.is_empty() {
-            d.steps.push((None, events.len()));
+        if let Err(e) = drive.finish(&mut src) {
+            d.error.get_or_insert(e.to_string());
         }
-        d.events.append(&mut events);
-        let stats = tscx_monitor::uncertain::Monitoring::statistics(&monitor);
+        let monitor = drive.into_monitor();
+        counted.flush();
+        d.events = collect.events;
+        d.steps = collect.steps;
+        d.warnings = collect.warnings;
+        let stats = monitor.statistics();
         d.frames = stats.frames;
         d.bad_frames = stats.bad_frames;
         d.t_first = stats.first_t;

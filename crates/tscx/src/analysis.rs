@@ -8,7 +8,7 @@ use tscx_analysis::{Analysis, Finding, Kind, Options};
 use tscx_model::{Model, SourceFile};
 
 use crate::args::{spec_path, Common, Error, EXIT_OK, EXIT_SPEC};
-use crate::spec::{self, Loaded};
+use crate::spec::{self, Loaded, Need};
 
 fn options(c: &Common) -> Options {
     let mut o = Options {
@@ -80,9 +80,9 @@ pub fn check(c: &Common, json: bool) -> Result<u8, Error> {
     if json {
         return check_json(c, path);
     }
-    let (model, file, diags) = match spec::load(path, &c.params, false)? {
+    let (model, file, diags) = match spec::load(path, &c.params, false, Need::Model)? {
         Loaded::SpecErrors => return Ok(EXIT_SPEC),
-        Loaded::Model(m, f, d) => (m, f, d),
+        Loaded::Run(r) => (r.model, r.file, r.warnings),
     };
     let mut line = format!(
         "{}: ok: {} explanations, {} manoeuvres, {} nodes",

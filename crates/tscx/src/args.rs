@@ -34,6 +34,16 @@ impl From<std::io::Error> for Error {
     }
 }
 
+impl From<tscx_pipeline::Error> for Error {
+    fn from(e: tscx_pipeline::Error) -> Error {
+        match e {
+            tscx_pipeline::Error::Output(e) => Error::Io(e),
+            tscx_pipeline::Error::Source(e) => e.into(),
+            tscx_pipeline::Error::History(e) => e.into(),
+        }
+    }
+}
+
 impl From<lexopt::Error> for Error {
     fn from(e: lexopt::Error) -> Error {
         Error::Usage(e.to_string())
@@ -97,6 +107,7 @@ pub struct Common {
     pub png: bool,
     pub margins: bool,
     pub plot: Option<String>,
+    pub emit: Option<String>,
     pub strict: bool,
     pub emit_smt2: Option<String>,
     pub extra_objects: Option<usize>,

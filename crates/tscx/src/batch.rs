@@ -10,7 +10,7 @@ use tscx_fleet::{discover, Batch, Drive, Maps};
 use tscx_monitor::{Kind, OutcomeKind};
 
 use crate::args::{spec_path, Common, Error, EXIT_OK, EXIT_SPEC};
-use crate::spec::{self, Loaded};
+use crate::spec::{self, Loaded, Need};
 
 /// How many unexpectable outcomes and failed drives the summary lists by name.
 const SHOWN: usize = 20;
@@ -78,9 +78,9 @@ fn maps(c: &Common, model: &tscx_model::Model) -> Result<Maps, Error> {
 
 pub fn run(c: &Common) -> Result<u8, Error> {
     let path = spec_path(c)?;
-    let (model, file) = match spec::load(path, &c.params, true)? {
+    let (model, file, facts) = match spec::load(path, &c.params, true, Need::Run)? {
         Loaded::SpecErrors => return Ok(EXIT_SPEC),
-        Loaded::Model(m, f, _) => (m, f),
+        Loaded::Run(r) => spec::parts(r),
     };
     let out = c
         .out
@@ -108,7 +108,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
     let mut history = crate::history::open(c, &model, &file, path, "batch")?;
     let batch = Batch {
         model: &model,
-        options: crate::monitor::options_for(&model, c),
+        options: crate::monitor::options_for(&facts, c),
         maps: maps(c, &model)?,
         rate: c.rate,
         keep_frames: history.is_some(),

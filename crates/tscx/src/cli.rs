@@ -101,6 +101,7 @@ pub const OPTIONS: &[Opt] = &[
     opt("for", Some("passenger|engineer|assessor"), "passenger", "whose words: plain sentences for a passenger, role names and parameters for an engineer, each clause with its formula for an assessor"),
     opt("lang", Some("en|de"), "de", "the language of the words: English or German"),
     opt("speak", Some("[FILE.wav]"), "phase1.wav", "explain: write the spoken explanation to FILE.wav (espeak-ng); demo: speak each new explanation, and sound an alarm on an unexpectable outcome"),
+    opt("emit", Some("plan"), "plan", "what to compile the spec into: plan, the run time's file (the default)"),
     opt("plot", Some("SIGNALS"), "distance,ego.v", "the report's figure: distance and ID.ATTR[.x|.y], comma-separated"),
 ];
 
@@ -141,6 +142,12 @@ pub const COMMANDS: &[Command] = &[
         synopsis: "check SPEC [--param NAME=VALUE]... [--format text|json] [--strict]\n           [--emit-smt2 DIR] [--extra-objects N] [--overlap-objects N] [--no-analysis]\n           [--margins [--error [OBJECT.]ATTR=BOUND]...]",
         about: "Check a spec: names, types, linearity, explanations; then analyse it with the SMT solver: overlapping contexts, vacuous nodes, sequences that need a jump, ambiguous manoeuvres, situations of the domain no context covers, manoeuvres that cannot start from their context, lanes of unordered width; each with a witness or the clauses that contradict each other. Exit 0 clean or warnings only, 1 errors, 2 usage or I/O error.",
         options: &["param", "format", "strict", "emit-smt2", "extra-objects", "overlap-objects", "no-analysis", "margins", "error"],
+    },
+    Command {
+        name: "compile",
+        synopsis: "compile SPEC --out FILE.tscp [--emit plan] [--param NAME=VALUE]...",
+        about: "Compile a spec once for the run time: its checked model and what the solver decides about it (the nodes each context implies, what comes next after each explanation), in a versioned binary plan. monitor, frames, report, demo and batch take the plan wherever they take a spec, and run it without the solver. A plan is refused when it is damaged, of another tscx version, or its spec has changed since.",
+        options: &["param", "out", "emit"],
     },
     Command {
         name: "formulas",
@@ -656,6 +663,13 @@ pub fn parse(args: Vec<OsString>) -> Result<Parsed, Error> {
             Long("png") => c.png = true,
             Long("margins") => c.margins = true,
             Long("plot") => c.plot = Some(parser.value()?.string()?),
+            Long("emit") => {
+                let v = parser.value()?.string()?;
+                if v != "plan" {
+                    return Err(format!("--emit takes plan, not `{v}`").into());
+                }
+                c.emit = Some(v);
+            }
             Long("history") => c.history = Some(parser.value()?.string()?),
             Long("band") => c.bands.push(parser.value()?.string()?),
             Long("full-first") => {
@@ -773,6 +787,7 @@ pub fn run(args: Vec<OsString>) -> Result<u8, Error> {
         "check" => crate::analysis::check(&c, c.json()),
         "frames" => crate::monitor::frames(&c),
         "formulas" => crate::formulas::formulas(&c),
+        "compile" => crate::compile::run(&c),
         "monitor" => crate::monitor::run(&c),
         "simulate" => crate::simulate::run(&c),
         "demo" => crate::demo::run(&c),

@@ -14,7 +14,7 @@ use tscx_monitor::{Event, Kind, SlotFrame};
 use tscx_sim::{Scenario, Simulation};
 
 use crate::args::{Common, Error, EXIT_OK, EXIT_SPEC};
-use crate::spec::{self, Loaded};
+use crate::spec::{self, Loaded, Need};
 
 /// What the page needs of the spec: every explanation with its context and manoeuvres, as
 /// formulas and as text.
@@ -406,11 +406,6 @@ fn with_possible(mut frame: serde_json::Value, monitor: &dyn Monitoring) -> Stri
 /// A frame for the bird's-eye view: vehicles (objects with a position) and the objects
 /// without one (the road, with its lane lines by name: the page knows each road class's
 /// lines from the spec).
-pub fn frame_json(f: &Frame) -> String {
-    frame_value(f).to_string()
-}
-
-/// [`frame_json`] before it is written out, for the views that add to it.
 fn frame_value(f: &Frame) -> serde_json::Value {
     let mut objects = Vec::new();
     let mut fixed = Vec::new();
@@ -588,6 +583,7 @@ fn replay_frame_json(
 fn replay(
     c: &Common,
     model: &Model,
+    facts: &tscx_plan::Facts,
     file: &tscx_model::SourceFile,
     spec_path: &str,
 ) -> Result<u8, Error> {
@@ -605,41 +601,25 @@ fn replay(
         duration: t1 - t0,
         ..Scenario::parse("overtaking", tscx_sim::BUILTIN[0].1).map_err(|e| e.to_string())?
     };
-    let opts = crate::monitor::options_for(model, c);
-    let new_monitor = || {
-        crate::monitor::new_monitor(model, Some(file), opts.clone())
-            .map_err(|e| Error::Usage(format!("{spec_path}: {e}")))
+    let opts = crate::monitor::options_for(facts, c);
+    let new_monitor = || -> Result<Box<dyn Monitoring>, Error> {
+        let m = crate::monitor::new_monitor(model, Some(file), opts.clone())
+            .map_err(|e| Error::Usage(format!("{spec_path}: {e}")))?;
+        Ok(Box::new(m))
     };
     let color = std::io::stdout().is_terminal();
     let mut stdout = std::io::stdout();
     let mut history =
         crate::history::open(c, model, file, spec_path, &crate::history::source_of(c))?;
     if c.headless {
-        let mut monitor = new_monitor()?;
-        let mut drive = crate::history::recorder(&mut history, model, &layout)?;
-        let mut events = Vec::new();
-        for f in &rec.road {
-            events.clear();
-            monitor.step(f, &mut events);
-            if let Some(d) = drive.as_mut() {
-                d.step(Some(f), &mut events)?;
-            }
-            for e in &events {
-                print_event(&mut stdout, e, color)?;
-            }
-        }
-        events.clear();
-        monitor.finish(&mut events);
-        if let Some(d) = drive.as_mut() {
-            d.step(None, &mut events)?;
-        }
-        for e in &events {
-            print_event(&mut stdout, e, color)?;
-        }
-        if let Some(d) = drive.take() {
-            d.finish()?;
-        }
-        drop(drive);
+        let drive = crate::history::recorder(&mut history, model, &layout)?;
+        let mut frames = tscx_pipeline::Slots(rec.road.iter());
+        let mut pipeline = tscx_pipeline::Pipeline::new(new_monitor()?)
+            .history(drive)
+            .sink(Printer::new(color));
+        pipeline.run(&mut frames)?;
+        pipeline.finish(&mut frames)?;
+        drop(pipeline);
         if let Some(h) = history {
             h.close()?;
         }
@@ -658,15 +638,20 @@ fn replay(
     let mut from = 0usize;
     loop {
         round += 1;
-        let mut monitor = new_monitor()?;
         hub.reset(&json!({"round": round}).to_string());
         // Each replay from the start is a drive of the history; one that starts from a
         // seek is not (it would count the part before the seek twice).
-        let mut drive = match from {
+        let drive = match from {
             0 => crate::history::recorder(&mut history, model, &layout)?,
             _ => None,
         };
-        let mut events = Vec::new();
+        let printer = Printer::new(color);
+        let catching_up = printer.quiet.clone();
+        let mut pipeline = tscx_pipeline::Pipeline::new(new_monitor()?)
+            .history(drive)
+            .sink(printer)
+            .sink(Page::new(model, &words, &hub));
+        let mut frames = tscx_pipeline::Slots(rec.road.iter());
         let (mut start, mut i, mut base) = (Instant::now(), 0usize, t0);
         while i < rec.road.len() {
             if let Some(ts) = hub.take_seek() {
@@ -686,17 +671,8 @@ fn replay(
             } else if i + 1 == from {
                 (start, base) = (Instant::now(), f.t);
             }
-            events.clear();
-            monitor.step(f, &mut events);
-            if let Some(d) = drive.as_mut() {
-                d.step(Some(f), &mut events)?;
-            }
-            for e in &events {
-                if i >= from {
-                    print_event(&mut stdout, e, color)?;
-                }
-                hub.event(&page_event(model, &words, &hub, e));
-            }
+            catching_up.set(i < from);
+            pipeline.step(&mut frames)?;
             // From the time asked for on: a frame before it would show the page a
             // moment earlier than the scrubber says.
             if i >= from {
@@ -708,18 +684,9 @@ fn replay(
             // A drive cut short by a seek keeps what it recorded, without `finished`.
             continue;
         }
-        events.clear();
-        monitor.finish(&mut events);
-        if let Some(d) = drive.as_mut() {
-            d.step(None, &mut events)?;
-        }
-        for e in &events {
-            print_event(&mut stdout, e, color)?;
-            hub.event(&page_event(model, &words, &hub, e));
-        }
-        if let Some(d) = drive.take() {
-            d.finish()?;
-        }
+        catching_up.set(false);
+        pipeline.finish(&mut frames)?;
+        drop(pipeline);
         writeln!(stdout, "— end of the recording; it starts again in 5 s —")?;
         from = 0;
         let wait = Instant::now() + Duration::from_secs_f64(5.0 / speed.max(1.0));
@@ -733,30 +700,6 @@ fn replay(
     }
 }
 
-/// One simulated frame into the monitor (and the report's recorder); whether it was a
-/// frame of the model.
-fn feed(
-    monitor: &mut dyn Monitoring,
-    sf: &mut SlotFrame,
-    frame: &Frame,
-    events: &mut Vec<Event>,
-    rec: Option<&mut tscx_render::report::Recorder>,
-) -> bool {
-    match sf.fill(monitor.layout(), frame) {
-        Ok(()) => {
-            monitor.step_frame(sf, events);
-            if let Some(r) = rec {
-                r.record(sf);
-            }
-            true
-        }
-        Err(e) => {
-            monitor.bad_frame_at(Some(frame.t), "", &e.to_string(), events);
-            false
-        }
-    }
-}
-
 fn print_event(out: &mut impl Write, e: &Event, color: bool) -> std::io::Result<()> {
     writeln!(out, "{}", e.to_text(color))?;
     out.flush()
@@ -764,9 +707,9 @@ fn print_event(out: &mut impl Write, e: &Event, color: bool) -> std::io::Result<
 
 pub fn run(c: &Common) -> Result<u8, Error> {
     let spec_path = c.spec.as_deref().unwrap_or("builtin:overtaking");
-    let (model, file) = match spec::load(spec_path, &c.params, true)? {
+    let (model, file, facts) = match spec::load(spec_path, &c.params, true, Need::Run)? {
         Loaded::SpecErrors => return Ok(EXIT_SPEC),
-        Loaded::Model(m, f, _) => (m, f),
+        Loaded::Run(r) => spec::parts(r),
     };
     if c.input.is_some() {
         if !c.errors.is_empty()
@@ -779,7 +722,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         if c.scenario.is_some() || c.seed.is_some() || c.duration.is_some() {
             return Err("tscx demo --input replays a recording: --scenario, --seed and --duration are for the simulator".to_string().into());
         }
-        return replay(c, &model, &file, spec_path);
+        return replay(c, &model, &facts, &file, spec_path);
     }
     let mut scenario = crate::simulate::scenario(c, "overtaking")?;
     if c.ros2 {
@@ -790,7 +733,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
     if !(speed > 0.0 && speed.is_finite()) {
         return Err(format!("--speed {speed} must be positive").into());
     }
-    let opts = crate::monitor::options_for(&model, c);
+    let opts = crate::monitor::options_for(&facts, c);
     let em = crate::monitor::error_model(c, &model)?;
     if c.ros2 && (c.look_ahead.is_some() || c.motion.is_some()) {
         return Err(String::from("tscx demo --ros2 shows live topics as they are; predict on them with tscx monitor --ros2 --look-ahead …").into());
@@ -807,7 +750,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
     let mut history =
         crate::history::open(c, &model, &file, spec_path, &crate::history::source_of(c))?;
     if c.headless {
-        return headless(&model, &scenario, c, new_monitor()?, color, history);
+        return headless(&model, &facts, &scenario, c, new_monitor()?, color, history);
     }
     let words = PageWords::of(c, &model);
     let (hub, url) = serve_page(c, spec_json(&model, &scenario, &words, page_view(c)))?;
@@ -823,67 +766,51 @@ pub fn run(c: &Common) -> Result<u8, Error> {
     let mut round = 0u64;
     loop {
         round += 1;
-        let mut monitor = new_monitor()?;
-        let mut predictor = crate::monitor::predictor(c, &model, &*monitor)?;
+        let monitor = new_monitor()?;
+        let predictor = crate::monitor::predictor(c, &model, &facts, &*monitor)?;
         let mut sim = Simulation::new(scenario.clone(), c.seed.map(|s| s + round - 1));
         hub.reset(&json!({"round": round}).to_string());
         let layout = monitor.layout().clone();
-        let mut drive = crate::history::recorder(&mut history, &model, &layout)?;
+        let drive = crate::history::recorder(&mut history, &model, &layout)?;
         let start = Instant::now();
-        let mut sf = SlotFrame::default();
-        let mut events = Vec::new();
         // The first drive goes into the report, if one is asked for.
-        let mut rec = match (&c.report, round) {
-            (Some(_), 1) => Some(crate::pictures::recorder(c, monitor.layout())?),
-            _ => None,
+        let mut seen = crate::pictures::Seen {
+            rec: match (&c.report, round) {
+                (Some(_), 1) => Some(crate::pictures::recorder(c, &layout)?),
+                _ => None,
+            },
+            all: Vec::new(),
+            path: Vec::new(),
         };
-        let mut all = Vec::new();
-        while let Some(frame) = sim.next_frame() {
+        // The simulator paced at real time × speed.
+        let mut frames = tscx_pipeline::Frames::new(std::iter::from_fn(|| {
+            let frame = sim.next_frame()?;
             let due = start + Duration::from_secs_f64(frame.t / speed);
             if let Some(wait) = due.checked_duration_since(Instant::now()) {
                 std::thread::sleep(wait);
             }
-            events.clear();
-            let stepped = feed(&mut *monitor, &mut sf, &frame, &mut events, rec.as_mut());
-            if let Some(p) = predictor.as_mut() {
-                p.step(monitor.reporting(), &sf, &mut events);
-            }
-            if let Some(d) = drive.as_mut() {
-                d.step(stepped.then_some(&sf), &mut events)?;
-            }
-            for e in &events {
-                print_event(&mut stdout, e, color)?;
-                hub.event(&page_event(&model, &words, &hub, e));
-            }
-            if rec.is_some() {
-                all.extend(events.iter().cloned());
-            }
-            hub.frame(&with_possible(frame_value(&frame), &*monitor));
-        }
-        events.clear();
-        monitor.finish_stream(&mut events);
-        if let Some(d) = drive.as_mut() {
-            d.step(None, &mut events)?;
-        }
-        for e in &events {
-            print_event(&mut stdout, e, color)?;
-            hub.event(&page_event(&model, &words, &hub, e));
-        }
-        if let Some(d) = drive.take() {
-            d.finish()?;
-        }
-        drop(drive);
-        if let (Some(r), Some(path)) = (&rec, &c.report) {
-            all.extend(events.iter().cloned());
+            Some(frame)
+        }));
+        let mut pipeline = tscx_pipeline::Pipeline::new(monitor)
+            .predictor(predictor)
+            .history(drive)
+            .sink(Printer::new(color))
+            .sink(Page::new(&model, &words, &hub))
+            .sink(&mut seen);
+        pipeline.run(&mut frames)?;
+        pipeline.finish(&mut frames)?;
+        let stats = pipeline.monitor().statistics().clone();
+        drop(pipeline);
+        if let (Some(r), Some(path)) = (&seen.rec, &c.report) {
             let mut html = r.html(
                 &model,
                 format!("tscx demo, scenario `{}`", scenario.name),
-                &all,
-                monitor.statistics(),
+                &seen.all,
+                &stats,
                 None,
             );
             if c.speak || c.lang.is_some() || c.audience.is_some() {
-                let words = crate::pictures::words_section(&model, c, &all)?;
+                let words = crate::pictures::words_section(&model, c, &seen.all)?;
                 html = tscx_render::report::with_section(&html, &words);
             }
             crate::pictures::write(path, &html)?;
@@ -894,51 +821,89 @@ pub fn run(c: &Common) -> Result<u8, Error> {
     }
 }
 
+/// The demo's events on standard output: coloured text on a terminal, JSON otherwise;
+/// nothing while `quiet` (a replay catching up to the time asked for).
+struct Printer {
+    out: std::io::Stdout,
+    color: bool,
+    quiet: std::rc::Rc<std::cell::Cell<bool>>,
+}
+
+impl Printer {
+    fn new(color: bool) -> Printer {
+        Printer {
+            out: std::io::stdout(),
+            color,
+            quiet: Default::default(),
+        }
+    }
+}
+
+impl tscx_pipeline::Sink for Printer {
+    fn step(&mut self, step: &tscx_pipeline::Step<'_>) -> std::io::Result<()> {
+        if !self.quiet.get() {
+            for e in step.events {
+                print_event(&mut self.out, e, self.color)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn warning(&mut self, message: &str) -> std::io::Result<()> {
+        eprintln!("warning: {message}");
+        Ok(())
+    }
+}
+
+/// The page: each event with the passenger's words, and, where the input has frames in
+/// the frame contract (the simulator, live topics), each frame for the bird's-eye view.
+struct Page<'a> {
+    model: &'a Model,
+    words: &'a PageWords,
+    hub: &'a Hub,
+}
+
+impl<'a> Page<'a> {
+    fn new(model: &'a Model, words: &'a PageWords, hub: &'a Hub) -> Page<'a> {
+        Page { model, words, hub }
+    }
+}
+
+impl tscx_pipeline::Sink for Page<'_> {
+    fn step(&mut self, step: &tscx_pipeline::Step<'_>) -> std::io::Result<()> {
+        for e in step.events {
+            self.hub
+                .event(&page_event(self.model, self.words, self.hub, e));
+        }
+        if let Some(raw) = step.raw {
+            self.hub
+                .frame(&with_possible(frame_value(raw), step.monitor));
+        }
+        Ok(())
+    }
+}
+
 /// `tscx demo --ros2`: the page fed by live topics; events also go out on /tscx/events.
 fn live(
     c: &Common,
     model: &Model,
     hub: &Hub,
-    mut monitor: Box<dyn Monitoring>,
+    monitor: Box<dyn Monitoring>,
     color: bool,
     mut history: Option<crate::history::History>,
 ) -> Result<u8, Error> {
     let mut src = crate::monitor::open_input(c, model, monitor.layout())?;
     let words = PageWords::of(c, model);
-    let mut stdout = std::io::stdout();
     hub.reset(&json!({"round": 1}).to_string());
     let layout = monitor.layout().clone();
-    let mut drive = crate::history::recorder(&mut history, model, &layout)?;
-    let (mut sf, mut events) = (SlotFrame::default(), Vec::new());
-    while let Some(stepped) =
-        crate::monitor::next_into(&mut src, &mut *monitor, &mut sf, &mut events)?
-    {
-        if let Some(d) = drive.as_mut() {
-            d.step(stepped.then_some(&sf), &mut events)?;
-        }
-        for e in &events {
-            print_event(&mut stdout, e, color)?;
-            hub.event(&page_event(model, &words, hub, e));
-        }
-        crate::monitor::publish(&src, &events)?;
-        if let Some(f) = src.last_frame() {
-            hub.frame(&frame_json(f));
-        }
-    }
-    events.clear();
-    monitor.finish_stream(&mut events);
-    if let Some(d) = drive.as_mut() {
-        d.step(None, &mut events)?;
-    }
-    for e in &events {
-        print_event(&mut stdout, e, color)?;
-        hub.event(&page_event(model, &words, hub, e));
-    }
-    crate::monitor::publish(&src, &events)?;
-    if let Some(d) = drive.take() {
-        d.finish()?;
-    }
-    drop(drive);
+    let drive = crate::history::recorder(&mut history, model, &layout)?;
+    let mut pipeline = tscx_pipeline::Pipeline::new(monitor)
+        .history(drive)
+        .sink(Printer::new(color))
+        .sink(Page::new(model, &words, hub));
+    pipeline.run(&mut src)?;
+    pipeline.finish(&mut src)?;
+    drop(pipeline);
     if let Some(h) = history {
         h.close()?;
     }
@@ -947,55 +912,47 @@ fn live(
 
 fn headless(
     model: &Model,
+    facts: &tscx_plan::Facts,
     scenario: &Scenario,
     c: &Common,
-    mut monitor: Box<dyn Monitoring>,
+    monitor: Box<dyn Monitoring>,
     color: bool,
     mut history: Option<crate::history::History>,
 ) -> Result<u8, Error> {
     let mut out = std::io::stdout();
     let mut sim = Simulation::new(scenario.clone(), c.seed);
     let layout = monitor.layout().clone();
-    let mut drive = crate::history::recorder(&mut history, model, &layout)?;
-    let mut sf = SlotFrame::default();
-    let mut all = Vec::new();
-    let mut events = Vec::new();
-    let mut rec = match &c.report {
-        Some(_) => Some(crate::pictures::recorder(c, monitor.layout())?),
-        None => None,
+    let drive = crate::history::recorder(&mut history, model, &layout)?;
+    let mut seen = crate::pictures::Seen {
+        rec: match &c.report {
+            Some(_) => Some(crate::pictures::recorder(c, &layout)?),
+            None => None,
+        },
+        all: Vec::new(),
+        path: Vec::new(),
     };
     let started = Instant::now();
-    let mut predictor = crate::monitor::predictor(c, model, &*monitor)?;
-    while let Some(frame) = sim.next_frame() {
-        events.clear();
-        let stepped = feed(&mut *monitor, &mut sf, &frame, &mut events, rec.as_mut());
-        if let Some(p) = predictor.as_mut() {
-            p.step(monitor.reporting(), &sf, &mut events);
-        }
-        if let Some(d) = drive.as_mut() {
-            d.step(stepped.then_some(&sf), &mut events)?;
-        }
-        all.extend(events.iter().cloned());
-    }
-    events.clear();
-    monitor.finish_stream(&mut events);
-    if let Some(d) = drive.as_mut() {
-        d.step(None, &mut events)?;
-    }
-    all.extend(events);
-    if let Some(d) = drive.take() {
-        d.finish()?;
-    }
-    drop(drive);
+    let predictor = crate::monitor::predictor(c, model, facts, &*monitor)?;
+    let mut frames = tscx_pipeline::Frames::new(std::iter::from_fn(|| sim.next_frame()));
+    let mut pipeline = tscx_pipeline::Pipeline::new(monitor)
+        .predictor(predictor)
+        .history(drive)
+        .sink(Printer::new(color))
+        .sink(&mut seen);
+    pipeline.run(&mut frames)?;
+    pipeline.finish(&mut frames)?;
+    let stats = pipeline.monitor().statistics().clone();
+    drop(pipeline);
     if let Some(h) = history {
         h.close()?;
     }
-    if let (Some(r), Some(path)) = (&rec, &c.report) {
+    let all = seen.all;
+    if let (Some(r), Some(path)) = (&seen.rec, &c.report) {
         let mut html = r.html(
             model,
             format!("tscx demo --headless, scenario `{}`", scenario.name),
             &all,
-            monitor.statistics(),
+            &stats,
             None,
         );
         if c.speak || c.lang.is_some() || c.audience.is_some() {
@@ -1003,9 +960,6 @@ fn headless(
             html = tscx_render::report::with_section(&html, &words);
         }
         crate::pictures::write(path, &html)?;
-    }
-    for e in &all {
-        print_event(&mut out, e, color)?;
     }
     let wall = started.elapsed().as_secs_f64();
     if c.speak {
@@ -1019,10 +973,7 @@ fn headless(
     writeln!(
         out,
         "\nsummary of scenario `{}` ({} frames, {:.1} s simulated in {:.3} s):",
-        scenario.name,
-        monitor.statistics().frames,
-        scenario.duration,
-        wall
+        scenario.name, stats.frames, scenario.duration, wall
     )?;
     for e in &model.explanations {
         let entered: Vec<f64> = all
@@ -1063,7 +1014,7 @@ fn headless(
             }
         )?;
     }
-    let uncovered = monitor.statistics().uncovered_share() * 100.0;
+    let uncovered = stats.uncovered_share() * 100.0;
     writeln!(out, "  uncovered (⊥): {uncovered:.1} % of the drive")?;
     if let Some(path) = &c.report {
         writeln!(out, "  report: {path}")?;

@@ -4,13 +4,13 @@
 use std::io::Write;
 
 use crate::args::{spec_path, Common, Error, EXIT_OK, EXIT_SPEC};
-use crate::spec::{self, Loaded};
+use crate::spec::{self, Loaded, Need};
 
 pub fn formulas(c: &Common) -> Result<u8, Error> {
     let path = spec_path(c)?;
-    let (model, file) = match spec::load(path, &c.params, true)? {
+    let (model, file) = match spec::load(path, &c.params, true, Need::Model)? {
         Loaded::SpecErrors => return Ok(EXIT_SPEC),
-        Loaded::Model(m, f, _) => (m, f),
+        Loaded::Run(r) => (r.model, r.file),
     };
     let mut out = std::io::stdout().lock();
     let w = |out: &mut std::io::StdoutLock, s: String| writeln!(out, "{s}");

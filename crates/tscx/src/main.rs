@@ -49,6 +49,7 @@ mod analysis;
 mod args;
 mod batch;
 mod cli;
+mod compile;
 mod demo;
 mod formulas;
 mod history;

@@ -8,7 +8,8 @@ use tscx_monitor::{Event, Monitor, Options, SlotFrame};
 use tscx_source::{Read, Source};
 
 use crate::args::{spec_path, Common, Error, EXIT_OK, EXIT_SPEC};
-use crate::spec::{self, Loaded};
+use crate::spec::{self, Loaded, Need};
+use tscx_plan::Facts;
 
 /// Where events go: a terminal (coloured text) or a JSON Lines consumer.
 pub struct Sink {
@@ -72,12 +73,12 @@ pub fn options(c: &Common) -> Options {
     }
 }
 
-/// The monitor options of the command line, with the nodes each context implies decided
-/// by the solver (a manoeuvre's onset is its first node the context does not imply).
-/// Decided once per command: every monitor of it takes a copy.
-pub fn options_for(model: &tscx_model::Model, c: &Common) -> Options {
+/// The monitor options of the command line, with the nodes each context implies as the
+/// solver decided them for the spec or its plan (a manoeuvre's onset is its first node
+/// the context does not imply). Every monitor of the command takes a copy.
+pub fn options_for(facts: &Facts, c: &Common) -> Options {
     let mut o = options(c);
-    o.implied = tscx_analysis::implied(model, &tscx_analysis::Options::default());
+    o.implied = facts.implied.clone();
     o
 }
 
@@ -155,16 +156,16 @@ pub fn any_monitor(
 
 pub fn run(c: &Common) -> Result<u8, Error> {
     let path = spec_path(c)?;
-    let (model, file) = match spec::load(path, &c.params, true)? {
+    let (model, file, facts) = match spec::load(path, &c.params, true, Need::Run)? {
         Loaded::SpecErrors => return Ok(EXIT_SPEC),
-        Loaded::Model(m, f, _) => (m, f),
+        Loaded::Run(r) => spec::parts(r),
     };
     let em = error_model(c, &model)?;
-    match any_monitor(c, &model, Some(&file), &em, options_for(&model, c)) {
+    match any_monitor(c, &model, Some(&file), &em, options_for(&facts, c)) {
         Ok(m) => {
             let history =
                 crate::history::open(c, &model, &file, path, &crate::history::source_of(c))?;
-            drive(c, &model, m, history)
+            drive(c, &model, &facts, m, history)
         }
         Err(e) => {
             eprintln!("{path}: error: {e}");
@@ -177,6 +178,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
 pub fn predictor(
     c: &Common,
     model: &tscx_model::Model,
+    facts: &Facts,
     monitor: &dyn Monitoring,
 ) -> Result<Option<tscx_monitor::predict::Predictor>, Error> {
     if c.motion.is_some() && c.look_ahead.is_none() {
@@ -196,23 +198,54 @@ pub fn predictor(
         c.motion.unwrap_or_default(),
     )
     .map_err(|e| e.to_string())?
-    .with_next(next_of(model));
+    .with_next(facts.next.clone());
     Ok(Some(p))
 }
 
-/// Per explanation, the explanations its expectable manoeuvres lead into (the
-/// explanation model's "what comes next", decided with the solver).
-pub fn next_of(model: &tscx_model::Model) -> Vec<Vec<usize>> {
-    let mut next = vec![Vec::new(); model.explanations.len()];
-    for n in tscx_analysis::next_contexts(model, &tscx_analysis::Options::default()) {
-        let to: &mut Vec<usize> = &mut next[n.explanation];
-        for j in n.next {
-            if !to.contains(&j) {
-                to.push(j);
+/// The sink of `tscx monitor`: every event as a line, `--every-frame` verdict lines,
+/// `--stats` at the end (on standard error beside text events), the input's warnings on
+/// standard error.
+struct Events {
+    sink: Sink,
+    every_frame: bool,
+    stats: Option<Instant>,
+}
+
+impl tscx_pipeline::Sink for Events {
+    fn step(&mut self, step: &tscx_pipeline::Step<'_>) -> std::io::Result<()> {
+        if let (Some(f), true) = (step.frame, self.every_frame) {
+            self.sink.line(&step.monitor.frame_line(f.t).to_string())?;
+        }
+        for e in step.events {
+            self.sink.event(e)?;
+        }
+        Ok(())
+    }
+
+    fn warning(&mut self, message: &str) -> std::io::Result<()> {
+        eprintln!("warning: {message}");
+        Ok(())
+    }
+
+    fn finish(&mut self, end: &tscx_pipeline::Step<'_>) -> std::io::Result<()> {
+        let Some(started) = self.stats else {
+            return Ok(());
+        };
+        let wall = started.elapsed().as_secs_f64();
+        let stats = end.monitor.statistics();
+        if self.sink.is_text() {
+            eprintln!("{}", stats.to_text(wall));
+            if let Some(p) = end.predictor {
+                eprintln!("{}", p.scores.to_text());
+            }
+        } else {
+            self.sink.line(&stats.to_json(wall).to_string())?;
+            if let Some(p) = end.predictor {
+                self.sink.line(&p.scores.to_json().to_string())?;
             }
         }
+        Ok(())
     }
-    next
 }
 
 /// Monitor the command's input to its end, writing events (and `--every-frame` lines
@@ -220,62 +253,28 @@ pub fn next_of(model: &tscx_model::Model) -> Vec<Vec<usize>> {
 fn drive(
     c: &Common,
     model: &tscx_model::Model,
-    mut monitor: Box<dyn Monitoring>,
+    facts: &Facts,
+    monitor: Box<dyn Monitoring>,
     mut history: Option<crate::history::History>,
 ) -> Result<u8, Error> {
     let mut src = open_input(c, model, monitor.layout())?;
-    let mut sink = Sink::open(c)?;
-    let mut predictor = predictor(c, model, &*monitor)?;
+    let events = Events {
+        sink: Sink::open(c)?,
+        every_frame: c.every_frame,
+        stats: c.stats.then(Instant::now),
+    };
+    let predictor = predictor(c, model, facts, &*monitor)?;
     let layout = monitor.layout().clone();
-    let mut rec = crate::history::recorder(&mut history, model, &layout)?;
-    let started = Instant::now();
-    let mut frame = SlotFrame::default();
-    let mut events = Vec::new();
-    while let Some(stepped) = next_into(&mut src, &mut *monitor, &mut frame, &mut events)? {
-        if let (true, Some(p)) = (stepped, predictor.as_mut()) {
-            p.step(monitor.reporting(), &frame, &mut events);
-        }
-        if let Some(r) = rec.as_mut() {
-            r.step(stepped.then_some(&frame), &mut events)?;
-        }
-        if stepped && c.every_frame {
-            let report = monitor.frame_line(frame.t);
-            sink.line(&report.to_string())?;
-        }
-        for e in &events {
-            sink.event(e)?;
-        }
-        publish(&src, &events)?;
-    }
-    events.clear();
-    monitor.finish_stream(&mut events);
-    if let Some(r) = rec.as_mut() {
-        r.step(None, &mut events)?;
-    }
-    for e in &events {
-        sink.event(e)?;
-    }
-    publish(&src, &events)?;
-    if let Some(r) = rec.take() {
-        r.finish()?;
-    }
-    drop(rec);
+    let rec = crate::history::recorder(&mut history, model, &layout)?;
+    let mut drive = tscx_pipeline::Pipeline::new(monitor)
+        .predictor(predictor)
+        .history(rec)
+        .sink(events);
+    drive.run(&mut src)?;
+    drive.finish(&mut src)?;
+    drop(drive);
     if let Some(h) = history {
         h.close()?;
-    }
-    if c.stats {
-        let wall = started.elapsed().as_secs_f64();
-        if sink.is_text() {
-            eprintln!("{}", monitor.statistics().to_text(wall));
-            if let Some(p) = &predictor {
-                eprintln!("{}", p.scores.to_text());
-            }
-        } else {
-            sink.line(&monitor.statistics().to_json(wall).to_string())?;
-            if let Some(p) = &predictor {
-                sink.line(&p.scores.to_json().to_string())?;
-            }
-        }
     }
     Ok(EXIT_OK)
 }
@@ -284,9 +283,9 @@ fn drive(
 /// mapping and the map; a line that is not a frame is reported on standard error.
 pub fn frames(c: &Common) -> Result<u8, Error> {
     let path = spec_path(c)?;
-    let model = match spec::load(path, &c.params, true)? {
+    let model = match spec::load(path, &c.params, true, Need::Model)? {
         Loaded::SpecErrors => return Ok(EXIT_SPEC),
-        Loaded::Model(m, _, _) => m,
+        Loaded::Run(r) => r.model,
     };
     let layout = tscx_monitor::Layout::new(&model);
     let mut src = open_input(c, &model, &layout)?;
@@ -396,60 +395,4 @@ pub fn next_raw(
             Some(false)
         }
     })
-}
-
-/// Read the next frame into the monitor; its events replace `events`. `None` at the end;
-/// `Some(true)` when a frame was evaluated, `Some(false)` for a bad line or message
-/// (reported with its number).
-pub fn next_into<M: Monitoring + ?Sized>(
-    src: &mut Source,
-    monitor: &mut M,
-    frame: &mut SlotFrame,
-    events: &mut Vec<Event>,
-) -> Result<Option<bool>, Error> {
-    events.clear();
-    Ok(match src.next(monitor.layout(), frame)? {
-        Read::End => None,
-        Read::Frame { line } => {
-            monitor.step_frame(frame, events);
-            // A frame the monitor refuses (time going backwards) is named by its line.
-            match events
-                .first_mut()
-                .filter(|e| e.kind == tscx_monitor::Kind::BadFrame)
-            {
-                Some(e) => {
-                    if let Some(line) = line {
-                        e.frame = line;
-                    }
-                    Some(false)
-                }
-                None => Some(true),
-            }
-        }
-        Read::Bad {
-            number,
-            t,
-            field,
-            message,
-        } => {
-            monitor.bad_frame_at(t, &field, &message, events);
-            if let (Some(e), Some(n)) = (events.last_mut(), number) {
-                e.frame = n;
-            }
-            Some(false)
-        }
-        Read::Warning(message) => {
-            eprintln!("warning: {message}");
-            Some(false)
-        }
-    })
-}
-
-/// Send events on to the ROS 2 graph when the frames come from it.
-pub fn publish(src: &Source, events: &[Event]) -> Result<(), Error> {
-    if src.is_live() {
-        let lines: Vec<String> = events.iter().map(|e| e.to_json().to_string()).collect();
-        src.publish(lines.iter().map(String::as_str))?;
-    }
-    Ok(())
 }

@@ -3,13 +3,13 @@
 use std::io::Write;
 
 use crate::args::{spec_path, Common, Error, EXIT_OK, EXIT_SPEC};
-use crate::spec::{self, Loaded};
+use crate::spec::{self, Loaded, Need};
 
 fn model(c: &Common) -> Result<Option<Box<tscx_model::Model>>, Error> {
     let path = spec_path(c)?;
-    Ok(match spec::load(path, &c.params, true)? {
+    Ok(match spec::load(path, &c.params, true, Need::Model)? {
         Loaded::SpecErrors => None,
-        Loaded::Model(m, _, _) => Some(m),
+        Loaded::Run(r) => Some(Box::new(r.model)),
     })
 }
 
@@ -170,20 +170,49 @@ pub fn write(path: &str, content: &str) -> Result<(), Error> {
     std::fs::write(path, content).map_err(|e| format!("cannot write `{path}`: {e}").into())
 }
 
+/// What the report is made of: every event, each frame for the figure, and ego's
+/// map-frame path when a map places the positions on roads.
+pub struct Seen {
+    /// The figure's recorder, when a report is made.
+    pub rec: Option<tscx_render::report::Recorder>,
+    pub all: Vec<tscx_monitor::Event>,
+    pub path: Vec<(f64, (f64, f64))>,
+}
+
+impl tscx_pipeline::Sink for Seen {
+    fn step(&mut self, step: &tscx_pipeline::Step<'_>) -> std::io::Result<()> {
+        if let Some(f) = step.frame {
+            if let Some(r) = self.rec.as_mut() {
+                r.record(f);
+            }
+            if let Some(road) = step.road {
+                self.path.push((f.t, road.ego_map()));
+            }
+        }
+        self.all.extend_from_slice(step.events);
+        Ok(())
+    }
+
+    fn warning(&mut self, message: &str) -> std::io::Result<()> {
+        eprintln!("warning: {message}");
+        Ok(())
+    }
+}
+
 pub fn report(c: &Common) -> Result<u8, Error> {
     let path = spec_path(c)?;
-    let (model, file) = match spec::load(path, &c.params, true)? {
+    let (model, file, facts) = match spec::load(path, &c.params, true, Need::Run)? {
         Loaded::SpecErrors => return Ok(EXIT_SPEC),
-        Loaded::Model(m, f, _) => (m, f),
+        Loaded::Run(r) => spec::parts(r),
     };
     let out_path = c
         .out
         .as_deref()
         .ok_or_else(|| "report needs --out report.html".to_string())?;
-    let mut opts = crate::monitor::options_for(&model, c);
+    let mut opts = crate::monitor::options_for(&facts, c);
     opts.timing = true;
     let em = crate::monitor::error_model(c, &model)?;
-    let mut monitor = match crate::monitor::any_monitor(c, &model, None, &em, opts) {
+    let monitor = match crate::monitor::any_monitor(c, &model, None, &em, opts) {
         Ok(m) => m,
         Err(e) => {
             eprintln!("error: {e}");
@@ -191,48 +220,37 @@ pub fn report(c: &Common) -> Result<u8, Error> {
         }
     };
     let mut src = crate::monitor::open_input(c, &model, monitor.layout())?;
-    let mut predictor = crate::monitor::predictor(c, &model, &*monitor)?;
+    let predictor = crate::monitor::predictor(c, &model, &facts, &*monitor)?;
     let layout = monitor.layout().clone();
-    let mut rec = recorder(c, &layout)?;
+    let mut seen = Seen {
+        rec: Some(recorder(c, &layout)?),
+        all: Vec::new(),
+        path: Vec::new(),
+    };
     let mut history = crate::history::open(c, &model, &file, path, &crate::history::source_of(c))?;
-    let mut drive = crate::history::recorder(&mut history, &model, &layout)?;
-    let mut frame = tscx_monitor::SlotFrame::default();
-    let mut events = Vec::new();
-    let mut all = Vec::new();
-    // Ego's map-frame path, when a map turns the positions into road coordinates.
-    let mut path: Vec<(f64, (f64, f64))> = Vec::new();
-    while let Some(stepped) =
-        crate::monitor::next_into(&mut src, &mut *monitor, &mut frame, &mut events)?
-    {
-        if let (true, Some(p)) = (stepped, predictor.as_mut()) {
-            p.step(monitor.reporting(), &frame, &mut events);
-        }
-        if let Some(d) = drive.as_mut() {
-            d.step(stepped.then_some(&frame), &mut events)?;
-        }
-        if stepped {
-            rec.record(&frame);
-            if let Some(road) = src.road() {
-                path.push((frame.t, road.ego_map()));
-            }
-        }
-        all.extend(events.iter().cloned());
-    }
-    events.clear();
-    monitor.finish_stream(&mut events);
-    if let Some(d) = drive.as_mut() {
-        d.step(None, &mut events)?;
-    }
-    all.extend(events);
-    if let Some(d) = drive.take() {
-        d.finish()?;
-    }
-    drop(drive);
+    let drive = crate::history::recorder(&mut history, &model, &layout)?;
+    let mut pipeline = tscx_pipeline::Pipeline::new(monitor)
+        .predictor(predictor)
+        .history(drive)
+        .sink(&mut seen);
+    pipeline.run(&mut src)?;
+    pipeline.finish(&mut src)?;
+    let stats = pipeline.monitor().statistics().clone();
+    let predictions =
+        (pipeline.look_ahead()).map(|p| tscx_render::report::predictions_section(&p.scores));
+    drop(pipeline);
+    let Seen {
+        rec,
+        all,
+        path: ego_path,
+    } = seen;
+    let rec = rec.ok_or_else(|| "the report's recorder is gone".to_string())?;
     let title = format!("{} on {}", spec_path(c)?, c.input.as_deref().unwrap_or("?"));
-    let plan = src.road().and_then(|r| plan_svg(r.network(), &path, &all));
-    let mut html = rec.html(&model, title, &all, monitor.statistics(), plan);
-    if let Some(p) = &predictor {
-        let section = tscx_render::report::predictions_section(&p.scores);
+    let plan = src
+        .road()
+        .and_then(|r| plan_svg(r.network(), &ego_path, &all));
+    let mut html = rec.html(&model, title, &all, &stats, plan);
+    if let Some(section) = predictions {
         html = tscx_render::report::with_section(&html, &section);
     }
     if let Some(h) = history {
@@ -244,11 +262,7 @@ pub fn report(c: &Common) -> Result<u8, Error> {
         html = tscx_render::report::with_section(&html, &section);
     }
     write(out_path, &html)?;
-    println!(
-        "{out_path}: {} frames, {} events",
-        monitor.statistics().frames,
-        all.len()
-    );
+    println!("{out_path}: {} frames, {} events", stats.frames, all.len());
     Ok(EXIT_OK)
 }
 

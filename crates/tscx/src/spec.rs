@@ -1,32 +1,21 @@
-//! Loading a spec for a command: read the file, check it, print its diagnostics, apply
-//! `--param` overrides.
+//! Loading what a command runs: a spec (`.tsc`, `builtin:NAME`), checked, its
+//! diagnostics printed and `--param` overrides applied, or a plan (`.tscp`) that
+//! `tscx compile` wrote. The solver's facts of a spec are decided here, with z3; a
+//! plan brings its own, and no solver is asked.
 
 use std::io::IsTerminal;
 
 use tscx_model::{Diagnostic, Model, SourceFile};
+use tscx_plan::{Facts, PlanError, Runnable};
 
 pub enum Loaded {
-    Model(Box<Model>, SourceFile, Vec<Diagnostic>),
+    Run(Box<Runnable>),
     /// The spec has errors; they were printed. Exit code 1.
     SpecErrors,
 }
 
 pub fn read(path: &str) -> Result<SourceFile, String> {
-    // The library's models need no file: `builtin:overtaking`, `builtin:cut-in`, …
-    if let Some(name) = path.strip_prefix("builtin:") {
-        return match tscx_library::model(name) {
-            Some(m) => Ok(SourceFile::new(m.path, m.spec)),
-            None => {
-                let names: Vec<&str> = tscx_library::MODELS.iter().map(|m| m.name).collect();
-                let help = tscx_reporting::suggestion("model", name, names.iter().copied());
-                Err(format!(
-                    "no built-in spec `{name}`: {help} (`tscx library` lists them)"
-                ))
-            }
-        };
-    }
-    let bytes = std::fs::read(path).map_err(|e| format!("cannot read `{path}`: {e}"))?;
-    SourceFile::from_bytes(path, bytes).map_err(|e| e.to_string())
+    tscx_plan::read_spec(path).map_err(|e| e.to_string())
 }
 
 /// Print diagnostics to stderr, in colour when stderr is a terminal.
@@ -37,32 +26,48 @@ pub fn print_diagnostics(file: &SourceFile, diags: &[Diagnostic]) {
     }
 }
 
-/// Load and check a spec; `Err` is a usage or I/O error (exit 2).
+/// How much of a spec a command needs.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum Need {
+    /// The checked model only (pictures, words, the analysis itself).
+    Model,
+    /// The model and the solver's facts, to run it (monitor, demo, report, batch).
+    Run,
+}
+
+/// Load and check a spec or a plan; `Err` is a usage or I/O error (exit 2).
 pub fn load(
     path: &str,
     params: &[(String, String)],
     quiet_warnings: bool,
+    need: Need,
 ) -> Result<Loaded, String> {
-    let file = match read(path) {
-        Ok(f) => f,
-        Err(e) if e.contains("error[not-utf8]") => {
-            eprintln!("{e}");
-            return Ok(Loaded::SpecErrors);
+    let solver =
+        (need == Need::Run).then_some(&tscx_analysis::PlanSolver as &dyn tscx_plan::Solver);
+    match tscx_plan::open(path, params, solver) {
+        Ok(r) => {
+            if !quiet_warnings {
+                print_diagnostics(&r.file, &r.warnings);
+            }
+            Ok(Loaded::Run(Box::new(r)))
         }
-        Err(e) => return Err(e),
-    };
-    let checked = tscx_model::load(&file);
-    let Some(mut model) = checked.model else {
-        print_diagnostics(&file, &checked.diagnostics);
-        let n = checked.diagnostics.iter().filter(|d| d.is_error()).count();
-        eprintln!("{}: {n} error(s)", file.name());
-        return Ok(Loaded::SpecErrors);
-    };
-    if !quiet_warnings {
-        print_diagnostics(&file, &checked.diagnostics);
+        Err(PlanError::NotUtf8(e)) => {
+            eprintln!("{e}");
+            Ok(Loaded::SpecErrors)
+        }
+        Err(e @ PlanError::Spec { .. }) => {
+            if let PlanError::Spec { file, diagnostics } = &e {
+                print_diagnostics(file, diagnostics);
+            }
+            eprintln!("{e}");
+            Ok(Loaded::SpecErrors)
+        }
+        Err(e) => Err(e.to_string()),
     }
-    for (k, v) in params {
-        model.set_param(k, v).map_err(|e| e.to_string())?;
-    }
-    Ok(Loaded::Model(Box::new(model), file, checked.diagnostics))
+}
+
+/// A loaded spec's model, source and facts, as the commands hold them.
+pub fn parts(r: Box<Runnable>) -> (Box<Model>, SourceFile, Facts) {
+    let r = *r;
+    (Box::new(r.model), r.file, r.facts)
 }
