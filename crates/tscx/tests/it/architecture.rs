@@ -94,3 +94,41 @@ fn no_crate_depends_against_its_stated_direction() {
         }
     }
 }
+
+/// The run time (plans and the pipeline, and everything they build on) never needs the
+/// solver: no z3 and no analysis in its normal dependencies for this machine, so a plan
+/// runs where libz3 is not installed.
+#[test]
+fn the_run_time_crates_build_without_the_solver() {
+    for run_time in ["tscx-plan", "tscx-pipeline"] {
+        let out = std::process::Command::new(env!("CARGO"))
+            .args([
+                "tree",
+                "-p",
+                run_time,
+                "-e",
+                "normal",
+                "--prefix",
+                "none",
+                "--offline",
+            ])
+            .current_dir(root())
+            .output()
+            .expect("cargo tree runs");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = String::from_utf8_lossy(&out.stdout);
+        let names: BTreeSet<&str> = text.lines().filter_map(|l| l.split(' ').next()).collect();
+        assert!(names.contains("tscx-model"), "{run_time}: {names:?}");
+        assert!(run_time == "tscx-plan" || names.contains("tscx-monitor"));
+        for solver in ["z3", "z3-sys", "tscx-analysis"] {
+            assert!(
+                !names.contains(solver),
+                "{run_time} needs {solver} to run: {names:?}"
+            );
+        }
+    }
+}

@@ -10,6 +10,7 @@ mod demo;
 mod history;
 mod live;
 mod monitor;
+mod plan;
 mod predict;
 mod ros2;
 mod uncertainty;
