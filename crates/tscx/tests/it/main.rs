@@ -7,6 +7,7 @@ mod architecture;
 mod batch;
 mod cli;
 mod demo;
+mod events;
 mod history;
 mod live;
 mod monitor;
