@@ -132,3 +132,124 @@ fn the_run_time_crates_build_without_the_solver() {
         }
     }
 }
+
+/// Every file ARCHITECTURE.md names exists, and every type (and `Type::item`) it names
+/// is declared somewhere in the workspace's code: the map stays true as code moves.
+#[test]
+fn every_path_and_type_the_architecture_names_exists() {
+    let text = std::fs::read_to_string(root().join("ARCHITECTURE.md")).expect("ARCHITECTURE.md");
+    // Every name the code declares: after a keyword, or first on a line (an enum's
+    // variant, a struct's field).
+    let mut declared = BTreeSet::new();
+    let mut stack = vec![
+        root().join("crates"),
+        root().join("python/src"),
+        root().join("fuzz"),
+    ];
+    let ident = |s: &str| -> String {
+        s.chars()
+            .take_while(|c| c.is_alphanumeric() || *c == '_')
+            .collect()
+    };
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).into_iter().flatten().flatten() {
+            let p = e.path();
+            if p.is_dir() && !p.ends_with("target") {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                let src = std::fs::read_to_string(&p).unwrap_or_default();
+                for line in src.lines() {
+                    let line = line
+                        .trim_start()
+                        .trim_start_matches("pub(crate) ")
+                        .trim_start_matches("pub ");
+                    declared.insert(ident(line));
+                    let words: Vec<&str> = line.split_whitespace().collect();
+                    for w in words.windows(2) {
+                        if [
+                            "struct",
+                            "enum",
+                            "trait",
+                            "type",
+                            "fn",
+                            "mod",
+                            "const",
+                            "static",
+                            "macro_rules!",
+                        ]
+                        .contains(&w[0])
+                        {
+                            declared.insert(ident(w[1]));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // Names of other projects' code that the text explains tscx by.
+    let foreign = [
+        "LinearReader",
+        "DeserializeSeed",
+        "Host",
+        "Real",
+        "from_rational",
+        "MSG",
+    ];
+    let crates: Vec<std::path::PathBuf> = (std::fs::read_dir(root().join("crates"))
+        .into_iter()
+        .flatten()
+        .flatten())
+    .map(|e| e.path())
+    .collect();
+    let mut wrong = Vec::new();
+    for token in text.split('`').skip(1).step_by(2) {
+        let token = token.trim();
+        let path_like = token.contains('/')
+            && !token.contains(' ')
+            && [
+                "crates/",
+                "tests/",
+                "docs/",
+                "examples/",
+                "fuzz/",
+                "python/",
+                ".ci/",
+            ]
+            .iter()
+            .any(|p| token.starts_with(p));
+        if path_like {
+            let p = token.trim_end_matches('/');
+            // A path inside every crate (`tests/it/main.rs`) is said of crates in general.
+            let somewhere = root().join(p).exists() || crates.iter().any(|c| c.join(p).exists());
+            if !somewhere {
+                wrong.push(format!("no file `{token}`"));
+            }
+            continue;
+        }
+        // `Type`, `Type::item`, `module::Type::item`, `crate_name::item`.
+        let code_like = !token.contains(' ')
+            && token
+                .chars()
+                .all(|c| c.is_alphanumeric() || c == '_' || c == ':')
+            && (token.contains("::") || token.chars().next().is_some_and(char::is_uppercase));
+        if !code_like || token.chars().all(|c| c.is_uppercase() || c == '_') {
+            continue;
+        }
+        for part in (token.split("::").map(|p| p.trim_matches(':'))).filter(|p| !p.is_empty()) {
+            if part.starts_with("tscx_")
+                || ["std", "serde", "z3", "crate", "self"].contains(&part)
+                || foreign.contains(&part)
+            {
+                continue;
+            }
+            if !declared.contains(part) {
+                wrong.push(format!("`{part}` of `{token}` is declared nowhere"));
+            }
+        }
+    }
+    assert!(
+        wrong.is_empty(),
+        "ARCHITECTURE.md names what is not there:\n{}",
+        wrong.join("\n")
+    );
+}
