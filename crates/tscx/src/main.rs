@@ -12,7 +12,9 @@ mod output {
 
     static FAILED: Mutex<Option<std::io::ErrorKind>> = Mutex::new(None);
 
-    pub fn out(args: std::fmt::Arguments) {
+    /// `args` on standard output, then `end` (a newline for `println!`, nothing for
+    /// `print!`).
+    pub fn out(args: std::fmt::Arguments, end: &str) {
         let Ok(mut failed) = FAILED.lock() else {
             return;
         };
@@ -20,14 +22,14 @@ mod output {
             return;
         }
         let mut o = std::io::stdout().lock();
-        if let Err(e) = o.write_fmt(args).and_then(|()| o.write_all(b"\n")) {
+        if let Err(e) = o.write_fmt(args).and_then(|()| o.write_all(end.as_bytes())) {
             *failed = Some(e.kind());
         }
     }
 
-    pub fn err(args: std::fmt::Arguments) {
+    pub fn err(args: std::fmt::Arguments, end: &str) {
         let mut e = std::io::stderr().lock();
-        let _ = e.write_fmt(args).and_then(|()| e.write_all(b"\n"));
+        let _ = e.write_fmt(args).and_then(|()| e.write_all(end.as_bytes()));
     }
 
     /// Why standard output could not be written, if it could not; flushing it first.
@@ -38,11 +40,19 @@ mod output {
 }
 
 macro_rules! println {
-    ($($t:tt)*) => { $crate::output::out(format_args!($($t)*)) };
+    ($($t:tt)*) => { $crate::output::out(format_args!($($t)*), "\n") };
+}
+
+macro_rules! print {
+    ($($t:tt)*) => { $crate::output::out(format_args!($($t)*), "") };
 }
 
 macro_rules! eprintln {
-    ($($t:tt)*) => { $crate::output::err(format_args!($($t)*)) };
+    ($($t:tt)*) => { $crate::output::err(format_args!($($t)*), "\n") };
+}
+
+macro_rules! eprint {
+    ($($t:tt)*) => { $crate::output::err(format_args!($($t)*), "") };
 }
 
 mod analysis;

@@ -345,18 +345,67 @@ fn output_that_cannot_be_written_is_an_error_or_a_quiet_end_never_a_panic() {
             .open("/dev/full")
             .expect("/dev/full")
     };
-    let cases: [&[&str]; 4] = [
-        &["check", "builtin:overtaking"],
-        &["formulas", "builtin:overtaking"],
-        &[
-            "monitor",
-            "examples/overtaking.tsc",
+    let temp = |name: &str| crate::common::temp(name).to_string_lossy().into_owned();
+    let (history, render, report, batch) = (
+        temp("full-history.sqlite"),
+        temp("full-render"),
+        temp("full-report.html"),
+        temp("full-batch.parquet"),
+    );
+    let nominal = "tests/fixtures/overtaking-nominal.jsonl";
+    let (code, _, err) = tscx(&[
+        "monitor",
+        "builtin:overtaking",
+        "--input",
+        nominal,
+        "--history",
+        &history,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    // Every command, with arguments that make it write to standard output.
+    let cases: Vec<Vec<&str>> = vec![
+        vec!["check", "builtin:overtaking"],
+        vec!["formulas", "builtin:overtaking"],
+        vec!["monitor", "examples/overtaking.tsc", "--input", nominal],
+        vec!["frames", "examples/overtaking.tsc", "--input", nominal],
+        vec!["simulate", "--scenario", "overtaking", "--out", "-"],
+        vec!["demo", "--headless"],
+        vec!["render", "builtin:overtaking", "--out", &render],
+        vec!["explain", "builtin:overtaking", "approaching"],
+        vec![
+            "report",
+            "builtin:overtaking",
             "--input",
-            "tests/fixtures/overtaking-nominal.jsonl",
+            nominal,
+            "--out",
+            &report,
         ],
-        &["simulate", "--scenario", "overtaking", "--out", "-"],
+        vec!["batch", "builtin:overtaking", nominal, "--out", &batch],
+        vec!["history", &history, "summary"],
+        vec!["history", &history, "drives", "--format", "csv"],
+        vec!["library"],
+        vec!["help"],
+        vec!["help", "monitor"],
+        vec!["monitor", "--help"],
+        vec!["completions", "bash"],
+        vec!["man"],
     ];
-    for args in cases {
+    // `tscx compile` writes a file and says so on standard error only.
+    let plan = temp("full.tscp");
+    let out = crate::common::command()
+        .args(["compile", "builtin:overtaking", "--out", &plan])
+        .stdout(full())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let (_, usage, _) = tscx(&["help"]);
+    let commands: std::collections::BTreeSet<&str> = (usage.lines())
+        .filter_map(|l| l.strip_prefix("  tscx ")?.split_whitespace().next())
+        .collect();
+    let tried: std::collections::BTreeSet<&str> =
+        cases.iter().map(|c| c[0]).chain(["compile"]).collect();
+    assert_eq!(tried, commands, "every command is tried");
+    for args in &cases {
         // A full disk: exit 2, and the error says what could not be written.
         let out = crate::common::command()
             .args(args)
