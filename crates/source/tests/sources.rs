@@ -20,12 +20,18 @@ fn path(p: &str) -> String {
 
 /// Every read of a source until its end: (time of each frame, the bad reads).
 fn drain(src: &mut Source, layout: &Layout) -> (Vec<f64>, Vec<Read>) {
-    let (mut times, mut bad) = (Vec::new(), Vec::new());
+    let (frames, bad) = frames(src, layout);
+    (frames.iter().map(|f| f.t).collect(), bad)
+}
+
+/// Every read of a source until its end: (each frame, the bad reads).
+fn frames(src: &mut Source, layout: &Layout) -> (Vec<SlotFrame>, Vec<Read>) {
+    let (mut frames, mut bad) = (Vec::new(), Vec::new());
     let mut frame = SlotFrame::default();
     loop {
         match src.next(layout, &mut frame).expect("reads") {
-            Read::End => return (times, bad),
-            Read::Frame { .. } => times.push(frame.t),
+            Read::End => return (frames, bad),
+            Read::Frame { .. } => frames.push(frame.clone()),
             other => bad.push(other),
         }
     }
@@ -33,6 +39,7 @@ fn drain(src: &mut Source, layout: &Layout) -> (Vec<f64>, Vec<Read>) {
 
 #[test]
 fn a_csv_and_a_bag_of_the_same_drive_give_the_same_frames() {
+    // Frame by frame, object by object, slot by slot.
     let m = model();
     let layout = Layout::new(&m);
     let csv = Options {
@@ -48,15 +55,44 @@ fn a_csv_and_a_bag_of_the_same_drive_give_the_same_frames() {
     let mut a = Source::open(&csv, &m, &layout).expect("the CSV opens");
     let mut b = Source::open(&bag, &m, &layout).expect("the bag opens");
     assert!(a.reads_lines() && !b.reads_lines());
-    let (ta, bad_a) = drain(&mut a, &layout);
-    let (tb, bad_b) = drain(&mut b, &layout);
-    assert!(ta.len() > 100, "{} frames", ta.len());
+    let (fa, bad_a) = frames(&mut a, &layout);
+    let (fb, bad_b) = frames(&mut b, &layout);
+    assert!(fa.len() > 100, "{} frames", fa.len());
     assert!(bad_a.is_empty() && bad_b.is_empty(), "{bad_a:?} {bad_b:?}");
-    assert_eq!(ta.len(), tb.len());
-    for (x, y) in ta.iter().zip(&tb) {
-        assert!((x - y).abs() < 1e-6, "{x} vs {y}");
+    assert_eq!(fa.len(), fb.len());
+    let mut compared = 0;
+    for (x, y) in fa.iter().zip(&fb) {
+        assert!((x.t - y.t).abs() < 1e-6, "{} vs {}", x.t, y.t);
+        assert_eq!(x.objects.len(), y.objects.len(), "t = {}", x.t);
+        assert_eq!(x.id(x.ego.expect("ego")), y.id(y.ego.expect("ego")));
+        // Every slot of every object, found by its id: the same value, or missing in both.
+        for (i, row) in x.objects.iter().enumerate() {
+            let id = x.id(i);
+            let j = y
+                .find(id)
+                .unwrap_or_else(|| panic!("t = {}: no `{id}` in the bag", x.t));
+            assert_eq!(row.class, y.objects[j].class);
+            for slot in 0..layout.classes[row.class.0].width {
+                let (u, v) = (x.slot(i, slot), y.slot(j, slot));
+                let name = layout.classes[row.class.0].slot_name(slot);
+                // The CARLA bridge's object array carries no light state: the other
+                // cars' indicators are missing in the bag, and only they.
+                if id != "ego" && name.starts_with("indicators_") {
+                    assert!(v.is_nan() && !u.is_nan(), "t = {}: {id}.{name}", x.t);
+                    continue;
+                }
+                let same = (u.is_nan() && v.is_nan()) || (u - v).abs() <= 1e-9 * u.abs().max(1.0);
+                assert!(
+                    same,
+                    "t = {}: {id}.{name}: {u} in the CSV, {v} in the bag",
+                    x.t
+                );
+                compared += usize::from(!u.is_nan());
+            }
+        }
     }
-    assert_eq!(b.count(), tb.len() as u64);
+    assert!(compared > 10 * fa.len(), "{compared} values compared");
+    assert_eq!(b.count(), fb.len() as u64);
     assert!(b.last_frame().is_some());
 }
 
