@@ -114,6 +114,14 @@ fn closing_the_gap_is_predicted_with_a_countdown_before_it_holds() {
             .expect("a prediction before then");
         let err = (t + tau - entry).abs();
         assert!(err < 0.5, "{motion:?}: predicted {} for {entry}", t + tau);
+        // The countdown counts down: each later prediction comes later and says less
+        // time is left, and none is made once the context holds.
+        assert!(predictions.len() >= 2, "{motion:?}: {predictions:?}");
+        for w in predictions.windows(2) {
+            let ((t0, in0), (t1, in1)) = (w[0], w[1]);
+            assert!(t1 > t0 && in1 < in0, "{motion:?}: {predictions:?}");
+        }
+        assert!(predictions.iter().all(|(t, _)| *t < entry));
         // Every prediction names the binding and the motion model.
         for e in events.iter().filter(|e| e.kind == Kind::Predict) {
             assert!(!e.binding.is_empty() && e.motion.is_some());
@@ -196,7 +204,7 @@ fn every_context_entered_after_the_start_is_predicted_before_it_holds() {
         {
             let predicted = events
                 .iter()
-                .any(|p| p.kind == Kind::Predict && p.explanation == e.explanation && p.t <= e.t);
+                .any(|p| p.kind == Kind::Predict && p.explanation == e.explanation && p.t < e.t);
             assert!(
                 predicted,
                 "{scenario}: {:?} entered at {:?} unannounced",
