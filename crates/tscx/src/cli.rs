@@ -976,15 +976,50 @@ mod tests {
     }
 
     #[test]
-    fn completions_name_every_command_and_its_options() {
-        for shell in ["bash", "zsh", "fish"] {
-            let s = completions(shell).unwrap_or_default();
-            for c in COMMANDS {
-                assert!(s.contains(c.name), "{shell}: {}", c.name);
-                for o in c.options {
-                    assert!(s.contains(*o), "{shell}: {} --{o}", c.name);
-                }
-            }
+    fn completions_offer_each_command_exactly_its_options() {
+        use std::collections::BTreeSet;
+        let bash = completions("bash").unwrap_or_default();
+        let zsh = completions("zsh").unwrap_or_default();
+        let fish = completions("fish").unwrap_or_default();
+        for c in COMMANDS {
+            let want: BTreeSet<String> = c.options.iter().map(|o| format!("--{o}")).collect();
+            // bash: the words of the command's own case.
+            let head = format!("    {}) COMPREPLY=($(compgen -W \"", c.name);
+            let line = (bash.lines())
+                .find(|l| l.starts_with(&head))
+                .expect("a case per command");
+            let words: BTreeSet<String> = line[head.len()..]
+                .split('"')
+                .next()
+                .unwrap_or("")
+                .split_whitespace()
+                .map(str::to_string)
+                .collect();
+            let expected: BTreeSet<String> = match c.name {
+                "help" => COMMANDS.iter().map(|c| c.name.to_string()).collect(),
+                "completions" => ["bash", "zsh", "fish"].map(String::from).into(),
+                _ => want.iter().cloned().chain(["--help".to_string()]).collect(),
+            };
+            assert_eq!(words, expected, "bash: {}", c.name);
+            // zsh: the `_arguments` of the command's case, up to its `;;`.
+            let start = zsh
+                .find(&format!("\n    {})\n", c.name))
+                .expect("a zsh case");
+            let case = &zsh[start..];
+            let case = &case[..case.find(";;").unwrap_or(case.len())];
+            let got: BTreeSet<String> = (case.split("'--").skip(1))
+                .filter_map(|w| w.split('[').next())
+                .map(|o| format!("--{o}"))
+                .collect();
+            assert_eq!(got, want, "zsh: {}", c.name);
+            // fish: the options offered once the command is given.
+            let seen = format!("-n '__fish_seen_subcommand_from {}' -l ", c.name);
+            let got: BTreeSet<String> = (fish.lines())
+                .filter_map(|l| l.split_once(&seen))
+                .filter_map(|(_, rest)| rest.split_whitespace().next())
+                .map(|o| format!("--{o}"))
+                .collect();
+            assert_eq!(got, want, "fish: {}", c.name);
         }
         assert!(completions("tcsh").is_err());
     }

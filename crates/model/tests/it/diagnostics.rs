@@ -646,3 +646,24 @@ fn phrases_name_a_role_manoeuvre_or_situation_and_give_words() {
     let (_, ds) = diags("phrase other \"the van\" de \"der Transporter\"\nphrase go \"move over\" de \"rüberfahren\"\n");
     assert!(ds.iter().all(|d| d.0 == "unused"), "{ds:#?}");
 }
+
+#[test]
+fn a_manoeuvre_no_explanation_lists_is_an_unused_warning() {
+    // A third manoeuvre beside BASE's `go` and `stay`, which the explanation lists.
+    let spec = format!(
+        "manoeuvre wait = node {{ ego in lane right }}\n{}",
+        situation("ego in lane right")
+    );
+    let (src, ds) = diags(&spec);
+    assert_eq!(ds.len(), 1, "{ds:#?}");
+    let (code, message, span, help) = &ds[0];
+    assert_eq!(code, "unused");
+    assert_eq!(message, "manoeuvre `wait` belongs to no explanation");
+    assert_eq!(span, "wait");
+    assert!(help.contains("`expectable` or `unexpectable`"), "{help}");
+    // A warning: the model is still made.
+    assert!(load(&SourceFile::new("t.tsc", src)).model.is_some());
+    // Listed in an explanation, it is used.
+    let (_, ds) = diags(&situation("ego in lane right"));
+    assert!(ds.is_empty(), "{ds:#?}");
+}
