@@ -205,31 +205,50 @@ fn every_sentence_has_a_verb_and_no_formula() {
 }
 
 #[test]
-fn the_spoken_form_is_an_action_without_formulas() {
+fn the_spoken_form_is_the_first_expectable_manoeuvre_without_formulas() {
+    use tscx_model::PhraseFor;
     for (name, model) in models() {
         for lang in [Lang::En, Lang::De] {
             let w = Words::new(&model, lang, Audience::Passenger);
-            for i in 0..model.explanations.len() {
-                let s = w.explanation(i).spoken;
-                assert!(s.ends_with('.'), "{name}: {s:?}");
-                let first = s.split_whitespace().next().unwrap_or("").to_lowercase();
-                // An instruction (English imperative, German infinitive) or a sentence.
-                let ends_in_infinitive = lang == Lang::De
-                    && s.trim_end_matches('.')
-                        .split_whitespace()
-                        .last()
-                        .is_some_and(|v| {
-                            v.ends_with("en")
-                                || v.ends_with("ln")
-                                || v.ends_with("rn")
-                                || v == "sein"
-                        });
-                assert!(
-                    ACTIONS.contains(&first.as_str()) && (lang == Lang::En || ends_in_infinitive)
-                        || has_verb(&s, lang),
-                    "{name} {lang:?}: no action in {s:?}"
-                );
-                if let Err(e) = formula_free(&s) {
+            for (i, e) in model.explanations.iter().enumerate() {
+                let x = w.explanation(i);
+                // Exactly what the car will do first, as one sentence: the page shows
+                // the alternatives and what it will not do.
+                let first = x.will.first().expect("an expectable manoeuvre");
+                assert_eq!(x.spoken, format!("{first}."), "{name} {lang:?}");
+                // The manoeuvre's own words: the spec's phrase where it has one, else
+                // an action generated from its chart.
+                let m = e.expectable[0];
+                let phrase = (model.phrases.iter())
+                    .find(|p| p.target == PhraseFor::Manoeuvre(m))
+                    .and_then(|p| {
+                        if lang == Lang::En {
+                            Some(p.en.clone())
+                        } else {
+                            p.de.clone()
+                        }
+                    });
+                match phrase {
+                    Some(p) => {
+                        assert_eq!(first.to_lowercase(), p.to_lowercase(), "{name} {lang:?}")
+                    }
+                    None => {
+                        let verb = first.split_whitespace().next().unwrap_or("").to_lowercase();
+                        let ends_in_infinitive =
+                            (first.split_whitespace().last()).is_some_and(|v| {
+                                v.ends_with("en")
+                                    || v.ends_with("ln")
+                                    || v.ends_with("rn")
+                                    || v == "sein"
+                            });
+                        assert!(
+                            ACTIONS.contains(&verb.as_str())
+                                && (lang == Lang::En || ends_in_infinitive),
+                            "{name} {lang:?}: {first:?} is no action"
+                        );
+                    }
+                }
+                if let Err(e) = formula_free(&x.spoken) {
                     panic!("{name} {lang:?}: {e}");
                 }
             }
