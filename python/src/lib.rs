@@ -85,7 +85,7 @@ impl Monitor {
         // A mapping that reads as a ROS 2 mapping serves bags; any other, CSV files.
         let mut maps = Maps::default();
         if let Some(path) = map {
-            maps.add(&path, &model).map_err(fail)?;
+            maps.add(&path).map_err(|e| fail(e.to_string()))?;
         }
         Ok(Monitor {
             model,

@@ -16,4 +16,4 @@ pub mod run;
 pub mod table;
 
 pub use inputs::{discover, Input, InputKind};
-pub use run::{Batch, Drive, Maps};
+pub use run::{Batch, Drive, Maps, MapsError};

@@ -21,25 +21,72 @@ pub struct Maps {
 }
 
 impl Maps {
-    /// Add a mapping file where it belongs: one that reads as a ROS 2 mapping (it has
-    /// `[topics]`) serves bags, any other CSV files. A second mapping of a kind is
-    /// refused with the first one's name.
-    pub fn add(&mut self, path: &str, model: &Model) -> Result<(), String> {
-        let text =
-            std::fs::read_to_string(path).map_err(|e| format!("cannot read `{path}`: {e}"))?;
-        let ros2 =
-            text.contains("[topics") && tscx_ros2::RosMapping::parse(path, &text, model).is_ok();
-        let slot = if ros2 { &mut self.ros2 } else { &mut self.csv };
-        if let Some(other) = slot {
-            return Err(format!(
-                "--map {path}: a {} mapping is given already (`{other}`); give one for CSV files and one for bags",
-                if ros2 { "ROS 2" } else { "CSV" }
-            ));
+    /// Add a mapping file where it belongs, by the kind its tables declare
+    /// ([`tscx_io::mapping::Kind::of`]): one that reads ROS 2 topics serves bags, any
+    /// other CSV files. A second mapping of a kind is refused with the first one's name.
+    pub fn add(&mut self, path: &str) -> Result<(), MapsError> {
+        let text = std::fs::read_to_string(path).map_err(|e| MapsError::Read {
+            path: path.to_string(),
+            message: e.to_string(),
+        })?;
+        let kind = tscx_io::mapping::Kind::of(path, &text).map_err(MapsError::Mapping)?;
+        let slot = match kind {
+            tscx_io::mapping::Kind::Ros2 => &mut self.ros2,
+            tscx_io::mapping::Kind::Csv => &mut self.csv,
+        };
+        if let Some(first) = slot {
+            return Err(MapsError::Twice {
+                path: path.to_string(),
+                first: first.clone(),
+                kind,
+            });
         }
         *slot = Some(path.to_string());
         Ok(())
     }
 }
+
+/// Why a batch's mapping is refused.
+#[derive(Debug)]
+pub enum MapsError {
+    /// It cannot be read.
+    Read {
+        /// The file.
+        path: String,
+        /// Why.
+        message: String,
+    },
+    /// It is no mapping (not TOML).
+    Mapping(tscx_io::mapping::MappingError),
+    /// A mapping of its kind is given already.
+    Twice {
+        /// The file.
+        path: String,
+        /// The mapping of the same kind given before.
+        first: String,
+        /// Their kind.
+        kind: tscx_io::mapping::Kind,
+    },
+}
+
+impl std::fmt::Display for MapsError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            MapsError::Read { path, message } => write!(f, "cannot read `{path}`: {message}"),
+            MapsError::Mapping(e) => write!(f, "{e}"),
+            MapsError::Twice { path, first, kind } => write!(
+                f,
+                "--map {path}: a {} mapping is given already (`{first}`); give one for CSV files and one for bags",
+                match kind {
+                    tscx_io::mapping::Kind::Ros2 => "ROS 2",
+                    tscx_io::mapping::Kind::Csv => "CSV",
+                }
+            ),
+        }
+    }
+}
+
+impl std::error::Error for MapsError {}
 
 /// One drive's result.
 #[derive(Clone, Debug)]

@@ -119,6 +119,41 @@ impl fmt::Display for MappingError {
 
 impl std::error::Error for MappingError {}
 
+/// What a mapping file reads: columns of a CSV file, or topics of ROS 2 data.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// Columns of a wide CSV file (`column = "…"`, or a column's name).
+    Csv,
+    /// Topics of a bag or of live ROS 2 (`topic = "…"`, `[arrays]`, `[topics]`, `trigger`).
+    Ros2,
+}
+
+impl Kind {
+    /// The kind of a mapping, recognised from its tables: one that names a topic for
+    /// any source, or has `[arrays]`, `[topics]` or a `trigger`, reads ROS 2 data;
+    /// any other, CSV columns. Refused when the text is no TOML.
+    pub fn of(file: &str, text: &str) -> Result<Kind, MappingError> {
+        let doc: toml::Table = text.parse().map_err(|e: toml::de::Error| MappingError {
+            file: file.to_string(),
+            at: e.span().map(|s| position(text, s.start)),
+            message: e.message().to_string(),
+        })?;
+        let names_topic = |v: &toml::Value| v.as_table().is_some_and(|t| t.contains_key("topic"));
+        let in_objects = (doc
+            .get("objects")
+            .and_then(toml::Value::as_table)
+            .into_iter())
+        .flat_map(|objects| objects.values())
+        .filter_map(|o| o.get("attributes").and_then(toml::Value::as_table))
+        .any(|attrs| attrs.values().any(names_topic));
+        let ros2 = in_objects
+            || ["arrays", "topics", "trigger"]
+                .iter()
+                .any(|k| doc.contains_key(*k));
+        Ok(if ros2 { Kind::Ros2 } else { Kind::Csv })
+    }
+}
+
 /// One object attribute component fed by a column.
 #[derive(Clone, Debug)]
 struct Feed {

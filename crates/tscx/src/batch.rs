@@ -68,10 +68,10 @@ impl Totals {
 }
 
 /// Sort `--map` files into the CSV mapping and the ROS 2 mapping.
-fn maps(c: &Common, model: &tscx_model::Model) -> Result<Maps, Error> {
+fn maps(c: &Common) -> Result<Maps, Error> {
     let mut m = Maps::default();
     for path in c.map.iter().chain(&c.more_maps) {
-        m.add(path, model)?;
+        m.add(path).map_err(|e| e.to_string())?;
     }
     Ok(m)
 }
@@ -109,7 +109,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
     let batch = Batch {
         model: &model,
         options: crate::monitor::options_for(&facts, c),
-        maps: maps(c, &model)?,
+        maps: maps(c)?,
         rate: c.rate,
         keep_frames: history.is_some(),
         progress: Default::default(),

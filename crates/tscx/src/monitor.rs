@@ -103,9 +103,9 @@ pub fn error_model(c: &Common, model: &tscx_model::Model) -> Result<ErrorModel, 
     let mut em = ErrorModel::default();
     if let Some(map) = &c.map {
         let text = std::fs::read_to_string(map).map_err(|e| format!("{map}: {e}"))?;
-        // A ROS 2 mapping for bags and live topics, a CSV one otherwise; a mapping that
-        // does not parse is refused with its place when the source opens it.
-        let ros2 = c.ros2 || c.input.as_deref().is_some_and(tscx_ros2::is_bag);
+        // A ROS 2 mapping or a CSV one, as its tables say; a mapping that does not parse
+        // is refused with its place when the source opens it.
+        let ros2 = tscx_io::mapping::Kind::of(map, &text) == Ok(tscx_io::mapping::Kind::Ros2);
         let entries = if ros2 {
             tscx_ros2::mapping::error_entries(map, &text)
         } else {

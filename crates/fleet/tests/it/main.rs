@@ -307,3 +307,46 @@ fn inputs_come_from_files_directories_and_patterns_in_a_stable_order() {
     assert!(unused[0].why.contains("no such file"));
     assert!(unused[1].why.contains("matches no recording"));
 }
+
+#[test]
+fn a_mapping_goes_where_its_tables_say_whatever_its_text_mentions() {
+    let path = |p: &str| root().join(p).to_string_lossy().into_owned();
+    let mut m = Maps::default();
+    m.add(&path("examples/highway-env.toml"))
+        .expect("a CSV mapping");
+    m.add(&path("tests/fixtures/ros2/highway-env.toml"))
+        .expect("a ROS 2 mapping");
+    assert_eq!(m.csv, Some(path("examples/highway-env.toml")));
+    assert_eq!(m.ros2, Some(path("tests/fixtures/ros2/highway-env.toml")));
+    // A second one of a kind names the first.
+    let e = m
+        .add(&path("examples/simulated.toml"))
+        .expect_err("two CSV mappings");
+    assert!(e.to_string().contains("highway-env.toml"), "{e}");
+    let e = m
+        .add(&path("examples/carla.toml"))
+        .expect_err("two ROS 2 mappings");
+    assert!(
+        e.to_string().contains("a ROS 2 mapping is given already"),
+        "{e}"
+    );
+    // Words in a comment or a column's name decide nothing.
+    let d = dir("mapping-kinds");
+    let csv = d.join("commented.toml");
+    let text = std::fs::read_to_string(root().join("examples/highway-env.toml")).expect("mapping");
+    std::fs::write(
+        &csv,
+        format!("# unlike a ROS 2 mapping, no [topics] and no topic = \"/x\"\n{text}"),
+    )
+    .expect("written");
+    let mut m = Maps::default();
+    m.add(&csv.to_string_lossy()).expect("still a CSV mapping");
+    assert!(m.csv.is_some() && m.ros2.is_none());
+    // Text that is no TOML is refused with its place.
+    let bad = d.join("bad.toml");
+    std::fs::write(&bad, "time = \"t\"\n[objects.ego\n").expect("written");
+    let e = Maps::default()
+        .add(&bad.to_string_lossy())
+        .expect_err("no TOML");
+    assert!(e.to_string().contains("bad.toml:2:"), "{e}");
+}
