@@ -155,6 +155,7 @@ impl Network {
         chains(&mut roads, &map.junctions);
         let mut grid = Grid::default();
         let mut length = 0.0;
+        // One road at a time, so that a cell's chords lie road by road (`locate`).
         for (ri, rd) in roads.iter().enumerate() {
             length += rd.road.length;
             let reach = max_width(&rd.road) + 1.0;
@@ -338,73 +339,83 @@ impl Network {
     /// when it is on no lane of any road.
     pub fn locate(&self, x: f64, y: f64) -> Option<RoadPos> {
         let cands = self.grid.get(&cell(x, y))?;
-        // The nearest chord of each candidate road (a cell's chords come road by road;
-        // a few roads per cell: no allocation).
-        const ROADS: usize = 8;
-        let mut best = [(u32::MAX, 0u32, f64::INFINITY); ROADS];
-        let mut n = 0;
+        // A cell's chords come road by road (`Network::new` fills the grid one road at a
+        // time): the nearest chord of each run is its road's candidate, tried as soon as
+        // the run ends, so that every road of the cell is tried, with no list to allocate.
+        let mut found: Option<(RoadPos, bool, f64)> = None;
+        let mut run: Option<(u32, u32, f64)> = None;
         for c in cands {
             let u = (((x - c.ax) * c.cx + (y - c.ay) * c.cy) * c.inv_len2).clamp(0.0, 1.0);
             let (dx, dy) = (c.ax + u * c.cx - x, c.ay + u * c.cy - y);
             let d2 = dx * dx + dy * dy;
-            if n > 0 && best[n - 1].0 == c.road {
-                if d2 < best[n - 1].2 {
-                    best[n - 1] = (c.road, c.seg, d2);
+            match &mut run {
+                Some(r) if r.0 == c.road => {
+                    if d2 < r.2 {
+                        *r = (c.road, c.seg, d2);
+                    }
                 }
-                continue;
-            }
-            match best[..n].iter_mut().find(|e| e.0 == c.road) {
-                Some(e) if d2 < e.2 => *e = (c.road, c.seg, d2),
-                Some(_) => {}
-                None if n < ROADS => {
-                    best[n] = (c.road, c.seg, d2);
-                    n += 1;
+                _ => {
+                    if let Some((ri, i, _)) = run {
+                        self.try_road(ri as usize, i as usize, x, y, &mut found);
+                    }
+                    run = Some((c.road, c.seg, d2));
                 }
-                None => {}
             }
         }
-        let mut found: Option<(RoadPos, bool, f64)> = None;
-        for &(ri, i, _) in &best[..n] {
-            let (ri, i) = (ri as usize, i as usize);
-            let rd = &self.roads[ri];
-            // The foot on the curve through the nearest chord, or a neighbour's.
-            let Some((s0, t0, h0)) = [Some(i), i.checked_sub(1), Some(i + 1)]
-                .into_iter()
-                .flatten()
-                .filter(|&j| j + 1 < rd.samples.len())
-                .find_map(|j| foot(rd.samples[j], rd.samples[j + 1], x, y))
-            else {
-                continue;
-            };
-            // The Hermite curve through samples a metre apart is within micrometres of
-            // the line for any road's curvature: no exact refinement is needed.
-            let (s, t, hdg) = (s0, t0, h0);
-            let Some(lane) = self.lane_at(ri, s, t) else {
-                continue;
-            };
-            let in_junction = rd.road.junction.is_some();
-            let better = match &found {
-                None => true,
-                Some((_, j, at)) => (*j && !in_junction) || (*j == in_junction && t.abs() < *at),
-            };
-            if !better {
-                continue;
-            }
-            let ch = rd.chain;
-            let along = if ch.dir > 0.0 { s } else { rd.road.length - s };
-            let pos = RoadPos {
-                road: ri,
-                s,
-                t,
-                lane,
-                hdg,
-                chain_s: ch.offset + along,
-                chain_t: ch.dir * t,
-                chain: ch.id,
-            };
-            found = Some((pos, in_junction, t.abs()));
+        if let Some((ri, i, _)) = run {
+            self.try_road(ri as usize, i as usize, x, y, &mut found);
         }
         found.map(|f| f.0)
+    }
+
+    /// Road `ri`, whose chord `i` is its nearest to (x, y), as a place of the point:
+    /// kept in `found` when its lanes contain the point and it beats what `found` holds
+    /// (a road outside a junction before a connecting road, then the nearer line).
+    fn try_road(
+        &self,
+        ri: usize,
+        i: usize,
+        x: f64,
+        y: f64,
+        found: &mut Option<(RoadPos, bool, f64)>,
+    ) {
+        let rd = &self.roads[ri];
+        // The foot on the curve through the nearest chord, or a neighbour's.
+        let Some((s0, t0, h0)) = [Some(i), i.checked_sub(1), Some(i + 1)]
+            .into_iter()
+            .flatten()
+            .filter(|&j| j + 1 < rd.samples.len())
+            .find_map(|j| foot(rd.samples[j], rd.samples[j + 1], x, y))
+        else {
+            return;
+        };
+        // The Hermite curve through samples a metre apart is within micrometres of the
+        // line for any road's curvature: no exact refinement is needed.
+        let (s, t, hdg) = (s0, t0, h0);
+        let Some(lane) = self.lane_at(ri, s, t) else {
+            return;
+        };
+        let in_junction = rd.road.junction.is_some();
+        let better = match found {
+            None => true,
+            Some((_, j, at)) => (*j && !in_junction) || (*j == in_junction && t.abs() < *at),
+        };
+        if !better {
+            return;
+        }
+        let ch = rd.chain;
+        let along = if ch.dir > 0.0 { s } else { rd.road.length - s };
+        let pos = RoadPos {
+            road: ri,
+            s,
+            t,
+            lane,
+            hdg,
+            chain_s: ch.offset + along,
+            chain_t: ch.dir * t,
+            chain: ch.id,
+        };
+        *found = Some((pos, in_junction, t.abs()));
     }
 
     /// The lane that contains lateral position `t` at `s` of road `ri`, if any.

@@ -308,3 +308,57 @@ fn netconverts_param_poly3s_end_where_it_says() {
         .collect();
     assert_eq!(driving, [-2, -1]);
 }
+
+/// A straight road with two left lanes and, listed before it, `narrow` narrow roads 8 m to
+/// its left, so that every cell the road's lanes cross also holds them.
+fn crowded(narrow: usize) -> String {
+    let lane = |w: f64| {
+        format!(
+            r#"<lanes><laneSection s="0"><left><lane id="1" type="driving"><width sOffset="0" a="{w}"/></lane><lane id="2" type="driving"><width sOffset="0" a="{w}"/></lane></left></laneSection></lanes>"#
+        )
+    };
+    let mut roads = String::new();
+    for k in 0..narrow {
+        let y = 8.0 + 0.05 * k as f64;
+        roads += &format!(
+            "<road id=\"n{k}\" length=\"200\" junction=\"-1\"><planView><geometry s=\"0\" x=\"0\" y=\"{y}\" hdg=\"0\" length=\"200\"><line/></geometry></planView>{}</road>\n",
+            lane(0.02)
+        );
+    }
+    roads += &format!(
+        "<road id=\"main\" length=\"200\" junction=\"-1\"><planView><geometry s=\"0\" x=\"0\" y=\"0\" hdg=\"0\" length=\"200\"><line/></geometry></planView>{}</road>\n",
+        lane(3.5)
+    );
+    format!("<OpenDRIVE><header revMajor=\"1\" revMinor=\"6\"/>{roads}</OpenDRIVE>")
+}
+
+#[test]
+fn a_road_is_found_however_many_roads_share_its_cells() {
+    for narrow in [8, 40] {
+        let net = network(&crowded(narrow));
+        let main = net.road_index("main").expect("the road");
+        let mut missing = 0;
+        let mut frames = 0;
+        for i in 0..681 {
+            let x = 0.5 + 199.0 * i as f64 / 680.0;
+            for y in [1.0, 3.0, 5.0] {
+                frames += 1;
+                match net.locate(x, y) {
+                    Some(p) if p.road == main => {
+                        assert!((p.s - x).abs() < 1e-6 && (p.t - y).abs() < 1e-6, "{p:?}")
+                    }
+                    _ => missing += 1,
+                }
+            }
+        }
+        assert_eq!(
+            missing, 0,
+            "{narrow} narrow roads: {missing} of {frames} points lost"
+        );
+        // The narrow roads are found too.
+        let p = net
+            .locate(100.0, 8.0 + 0.01)
+            .expect("on the first narrow road");
+        assert_eq!(net.road(p.road).id, "n0");
+    }
+}
