@@ -74,6 +74,7 @@ fn network() -> Network {
     let text =
         format!("<OpenDRIVE><header revMajor=\"1\" revMinor=\"6\"/>{roads}{junctions}</OpenDRIVE>");
     Network::new(parse("bench.xodr", &text).expect("the generated map parses"))
+        .expect("the generated map indexes")
 }
 
 fn projection(c: &mut Criterion) {

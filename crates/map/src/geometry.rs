@@ -152,6 +152,37 @@ impl Kind {
 }
 
 impl Geometry {
+    /// The poses at `ds` = length·k/n for k = 0, …, n, in order, in time linear in the
+    /// piece's length: a spiral goes on from the last pose over one step instead of
+    /// integrating from its start for every pose, as [`Geometry::pose`] does.
+    pub fn poses(&self, n: usize) -> Vec<Pose> {
+        let n = n.max(1);
+        let at = |k: usize| self.length * k as f64 / n as f64;
+        let Kind::Spiral { start, end } = self.kind else {
+            return (0..=n).map(|k| self.pose(at(k))).collect();
+        };
+        let k = if self.length > 0.0 {
+            (end - start) / self.length
+        } else {
+            0.0
+        };
+        let mut out = Vec::with_capacity(n + 1);
+        let mut last = self.pose(0.0);
+        out.push(last);
+        for i in 1..=n {
+            let (from, ds) = (at(i - 1), at(i));
+            let (u, v) = clothoid(last.hdg, start + k * from, k, ds - from);
+            last = Pose {
+                x: last.x + u,
+                y: last.y + v,
+                // The heading in closed form, so that it does not drift.
+                hdg: self.hdg + start * ds + 0.5 * k * ds * ds,
+            };
+            out.push(last);
+        }
+        out
+    }
+
     /// The pose at `ds` ∈ [0, length] from the piece's start.
     pub fn pose(&self, ds: f64) -> Pose {
         let (c, s) = (self.hdg.cos(), self.hdg.sin());
@@ -246,5 +277,31 @@ mod tests {
         };
         let (a, b) = (sp.pose(77.0), g.pose(77.0));
         assert!((a.x - b.x).abs() < 1e-9 && (a.y - b.y).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_spiral_sampled_step_by_step_is_where_its_integral_says() {
+        let g = Geometry {
+            s: 0.0,
+            x: 3.0,
+            y: -4.0,
+            hdg: 1.1,
+            length: 2000.0,
+            kind: Kind::Spiral {
+                start: 0.01,
+                end: -0.02,
+            },
+        };
+        let poses = g.poses(2000);
+        assert_eq!(poses.len(), 2001);
+        for (i, p) in poses.iter().enumerate().step_by(97) {
+            let q = g.pose(i as f64);
+            assert!(
+                (p.x - q.x).abs() < 1e-7
+                    && (p.y - q.y).abs() < 1e-7
+                    && (p.hdg - q.hdg).abs() < 1e-12,
+                "{i}: {p:?} {q:?}"
+            );
+        }
     }
 }

@@ -12,8 +12,8 @@ pub mod geometry;
 pub mod network;
 pub mod xodr;
 
-pub use network::{Chain, Network, RoadPos};
-pub use xodr::{parse, Map, MapError};
+pub use network::{Chain, Network, RoadPos, MAX_GRID_ENTRIES};
+pub use xodr::{parse, Map, MapError, MAX_COORDINATE, MAX_LENGTH, MAX_SPIRAL_CURVATURE};
 
 /// Read and index a map file.
 pub fn load(path: &std::path::Path) -> Result<Network, MapError> {
@@ -25,5 +25,5 @@ pub fn load(path: &std::path::Path) -> Result<Network, MapError> {
         element: "the file".into(),
         message: format!("cannot read it: {e}"),
     })?;
-    Ok(Network::new(parse(&file, &text)?))
+    Network::new(parse(&file, &text)?)
 }

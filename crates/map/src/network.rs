@@ -40,13 +40,18 @@ struct Chord {
 type Grid = HashMap<(i32, i32), Vec<Chord>, BuildHasherDefault<CellHasher>>;
 
 use crate::geometry::{Kind, Pose};
-use crate::xodr::{piece, Contact, LaneSection, Link, Map, Road};
+use crate::xodr::{piece, Contact, LaneSection, Link, Map, MapError, Road, MAX_COORDINATE};
 
 /// Sample spacing along reference lines, metres: between samples a cubic Hermite curve
 /// through their poses stays within nanometres of the true line.
 const STEP: f64 = 1.0;
 /// Grid cell size, metres.
 const CELL: f64 = 10.0;
+/// At most this many chords in all the grid's cells together (a chord is in every cell
+/// its lanes' reach touches; 48 bytes each, so about 800 MB). A road network within the
+/// limits of [`crate::xodr`] stays well below it unless a reference line jumps (a piece
+/// starting far from where the last one ends) or lanes are hundreds of metres wide.
+pub const MAX_GRID_ENTRIES: u64 = 1 << 24;
 
 #[derive(Clone, Copy, Debug)]
 struct Sample {
@@ -123,6 +128,14 @@ fn cell(x: f64, y: f64) -> (i32, i32) {
     ((x / CELL).floor() as i32, (y / CELL).floor() as i32)
 }
 
+/// The first and the last cell of the box around the chord from `a` to `b`, widened by
+/// `reach` on every side.
+fn chord_cells(a: Pose, b: Pose, reach: f64) -> ((i32, i32), (i32, i32)) {
+    let (x0, x1) = (a.x.min(b.x) - reach, a.x.max(b.x) + reach);
+    let (y0, y1) = (a.y.min(b.y) - reach, a.y.max(b.y) + reach);
+    (cell(x0, y0), cell(x1, y1))
+}
+
 fn wrap(a: f64) -> f64 {
     let t = std::f64::consts::TAU;
     let r = a.rem_euclid(t);
@@ -134,24 +147,64 @@ fn wrap(a: f64) -> f64 {
 }
 
 impl Network {
-    /// Sample, chain and index a map's roads.
-    pub fn new(map: Map) -> Network {
-        let mut roads: Vec<RoadData> = map
-            .roads
-            .into_iter()
-            .map(|road| {
-                let samples = sample(&road);
-                RoadData {
-                    road,
-                    samples,
-                    chain: Chain {
-                        id: u32::MAX,
-                        offset: 0.0,
-                        dir: 1.0,
-                    },
-                }
-            })
-            .collect();
+    /// Sample, chain and index a map's roads. A road whose reference line leaves the
+    /// map's bounds ([`MAX_COORDINATE`]), or whose chords would take the grid past
+    /// [`MAX_GRID_ENTRIES`], is refused, naming it and its line.
+    pub fn new(map: Map) -> Result<Network, MapError> {
+        let refuse = |road: &Road, message: String| MapError {
+            file: map.file.clone(),
+            line: road.line,
+            column: road.column,
+            element: format!("<road> `{}`", road.id),
+            message,
+        };
+        let mut roads: Vec<RoadData> = Vec::with_capacity(map.roads.len());
+        let mut entries: u64 = 0;
+        for road in map.roads {
+            let samples = sample(&road);
+            if let Some(p) = samples.iter().find(|p| {
+                !(p.pose.x.abs() <= MAX_COORDINATE
+                    && p.pose.y.abs() <= MAX_COORDINATE
+                    && p.pose.hdg.is_finite())
+            }) {
+                return Err(refuse(
+                    &road,
+                    format!(
+                        "its reference line reaches ({}, {}) at s = {}, farther from the origin than the limit of {MAX_COORDINATE:e} m",
+                        p.pose.x, p.pose.y, p.s
+                    ),
+                ));
+            }
+            // What the road's chords take in the grid, before any of it is allocated.
+            let reach = max_width(&road) + 1.0;
+            let mut longest: f64 = 0.0;
+            for w in samples.windows(2) {
+                let (a, b) = (w[0].pose, w[1].pose);
+                longest = longest.max((b.x - a.x).hypot(b.y - a.y));
+                let (c0, c1) = chord_cells(a, b, reach);
+                let cells = (i64::from(c1.0) - i64::from(c0.0) + 1)
+                    .unsigned_abs()
+                    .saturating_mul((i64::from(c1.1) - i64::from(c0.1) + 1).unsigned_abs());
+                entries = entries.saturating_add(cells);
+            }
+            if entries > MAX_GRID_ENTRIES {
+                return Err(refuse(
+                    &road,
+                    format!(
+                        "with this road the map's {CELL} m grid would hold more than {MAX_GRID_ENTRIES} chords, its limit (the road's longest chord between samples {STEP} m apart is {longest:.0} m, its lanes reach {reach:.0} m from its reference line)"
+                    ),
+                ));
+            }
+            roads.push(RoadData {
+                road,
+                samples,
+                chain: Chain {
+                    id: u32::MAX,
+                    offset: 0.0,
+                    dir: 1.0,
+                },
+            });
+        }
         chains(&mut roads, &map.junctions);
         let mut grid = Grid::default();
         let mut length = 0.0;
@@ -161,9 +214,7 @@ impl Network {
             let reach = max_width(&rd.road) + 1.0;
             for (i, w) in rd.samples.windows(2).enumerate() {
                 let (a, b) = (w[0].pose, w[1].pose);
-                let (x0, x1) = (a.x.min(b.x) - reach, a.x.max(b.x) + reach);
-                let (y0, y1) = (a.y.min(b.y) - reach, a.y.max(b.y) + reach);
-                let (c0, c1) = (cell(x0, y0), cell(x1, y1));
+                let (c0, c1) = chord_cells(a, b, reach);
                 for cx in c0.0..=c1.0 {
                     for cy in c0.1..=c1.1 {
                         let (dx, dy) = (b.x - a.x, b.y - a.y);
@@ -181,12 +232,12 @@ impl Network {
                 }
             }
         }
-        Network {
+        Ok(Network {
             roads,
             grid,
             file: map.file,
             length,
-        }
+        })
     }
 
     /// How many roads the network has.
@@ -532,12 +583,12 @@ fn sample(road: &Road) -> Vec<Sample> {
     };
     for (gi, g) in road.geometries.iter().enumerate() {
         let n = ((g.length / STEP).ceil() as usize).max(1);
-        for k in 0..n {
-            let ds = g.length * k as f64 / n as f64;
-            out.push(at(g.s + ds, g.pose(ds), gi));
-        }
-        if gi + 1 == road.geometries.len() {
-            out.push(at(g.s + g.length, g.pose(g.length), gi));
+        let poses = g.poses(n);
+        let last = gi + 1 == road.geometries.len();
+        for (k, pose) in poses.into_iter().enumerate() {
+            if k < n || last {
+                out.push(at(g.s + g.length * k as f64 / n as f64, pose, gi));
+            }
         }
     }
     out

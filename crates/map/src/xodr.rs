@@ -7,6 +7,21 @@ use std::fmt;
 
 use crate::geometry::{Geometry, Kind};
 
+/// The farthest a reference line may reach from the map's origin in x or in y, metres
+/// (100,000 km: any projected coordinate system's values, UTM northings included; a
+/// millimetre is still nine significant digits). Beyond it a map is refused.
+pub const MAX_COORDINATE: f64 = 1e8;
+
+/// The most reference line a map may have, metres, all roads together (1,000 km, a
+/// large city's streets): every line is sampled every metre and each sample indexed,
+/// which takes memory and time in proportion. A road's declared length is bounded alike.
+pub const MAX_LENGTH: f64 = 1e6;
+
+/// The largest curvature a `<spiral>` may have at either end, 1/m (a radius of 1 m):
+/// a clothoid is integrated numerically, in pieces that turn at most 0.1 rad, so its
+/// cost grows with its curvature. Arcs, evaluated in closed form, have no such limit.
+pub const MAX_SPIRAL_CURVATURE: f64 = 1.0;
+
 /// Why a map cannot be read: the file, the line and column, the element, and why.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MapError {
@@ -132,8 +147,10 @@ pub struct Road {
     pub lane_offsets: Vec<Poly>,
     /// Its lane sections, in order of s.
     pub sections: Vec<LaneSection>,
-    /// Where the road is written, for messages.
+    /// Where the road is written, for messages: its line, from 1.
     pub line: u32,
+    /// And its column, from 1.
+    pub column: u32,
 }
 
 /// How an incoming road continues into a connecting road of a junction.
@@ -280,8 +297,9 @@ pub fn parse(file: &str, text: &str) -> Result<Map, MapError> {
         None => (1, 4),
     };
     let mut roads = Vec::new();
+    let mut total = 0.0;
     for r in children(root, "road") {
-        roads.push(road(&cx, r)?);
+        roads.push(road(&cx, r, &mut total)?);
     }
     let mut junctions = Vec::new();
     for j in children(root, "junction") {
@@ -313,10 +331,22 @@ pub fn parse(file: &str, text: &str) -> Result<Map, MapError> {
     })
 }
 
-fn road(cx: &Cx, r: roxmltree::Node) -> Result<Road, MapError> {
+/// Road `r`; `total` is the length of the reference lines before it, and grows by its
+/// own (bounded by [`MAX_LENGTH`]).
+fn road(cx: &Cx, r: roxmltree::Node, total: &mut f64) -> Result<Road, MapError> {
     let id = r.attribute("id").unwrap_or("").to_string();
     let what = format!("<road> `{id}`");
     let length = cx.num(r, "length", &what)?;
+    if length < 0.0 {
+        return Err(cx.err(r, what, format!("negative length {length}")));
+    }
+    if length > MAX_LENGTH {
+        return Err(cx.err(
+            r,
+            what,
+            format!("length {length} m is more than a map may have, {MAX_LENGTH:e} m"),
+        ));
+    }
     let junction = r
         .attribute("junction")
         .filter(|j| *j != "-1" && !j.is_empty())
@@ -351,6 +381,23 @@ fn road(cx: &Cx, r: roxmltree::Node) -> Result<Road, MapError> {
             if length < 0.0 {
                 return Err(cx.err(g, gw, format!("negative length {length}")));
             }
+            *total += length;
+            if *total > MAX_LENGTH {
+                return Err(cx.err(
+                    g,
+                    gw,
+                    format!("with its length {length} m the map's reference lines would be longer than {MAX_LENGTH:e} m, the most tscx samples"),
+                ));
+            }
+            for (name, v) in [("x", x), ("y", y)] {
+                if v.abs() > MAX_COORDINATE {
+                    return Err(cx.err(
+                        g,
+                        gw,
+                        format!("{name} = {v} is farther from the origin than {MAX_COORDINATE:e} m, the most a map may reach"),
+                    ));
+                }
+            }
             let Some(shape) = g.children().find(|c| c.is_element()) else {
                 return Err(cx.err(
                     g,
@@ -364,10 +411,20 @@ fn road(cx: &Cx, r: roxmltree::Node) -> Result<Road, MapError> {
                 "arc" => Kind::Arc {
                     curvature: cx.num(shape, "curvature", &sw)?,
                 },
-                "spiral" => Kind::Spiral {
-                    start: cx.num(shape, "curvStart", &sw)?,
-                    end: cx.num(shape, "curvEnd", &sw)?,
-                },
+                "spiral" => {
+                    let (start, end) = (
+                        cx.num(shape, "curvStart", &sw)?,
+                        cx.num(shape, "curvEnd", &sw)?,
+                    );
+                    if start.abs().max(end.abs()) > MAX_SPIRAL_CURVATURE {
+                        return Err(cx.err(
+                            shape,
+                            sw,
+                            format!("curvature from {start} to {end} /m: a spiral's is at most {MAX_SPIRAL_CURVATURE} /m (a radius of 1 m)"),
+                        ));
+                    }
+                    Kind::Spiral { start, end }
+                }
                 "poly3" => Kind::poly3(
                     cx.num(shape, "a", &sw)?,
                     cx.num(shape, "b", &sw)?,
@@ -475,6 +532,7 @@ fn road(cx: &Cx, r: roxmltree::Node) -> Result<Road, MapError> {
     }
     lane_offsets.sort_by(|a, b| a.s.total_cmp(&b.s));
     sections.sort_by(|a, b| a.s.total_cmp(&b.s));
+    let pos = cx.doc.text_pos_at(r.range().start);
     Ok(Road {
         id,
         name: r.attribute("name").unwrap_or("").to_string(),
@@ -485,6 +543,7 @@ fn road(cx: &Cx, r: roxmltree::Node) -> Result<Road, MapError> {
         geometries,
         lane_offsets,
         sections,
-        line: cx.doc.text_pos_at(r.range().start).row,
+        line: pos.row,
+        column: pos.col,
     })
 }

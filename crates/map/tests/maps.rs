@@ -84,7 +84,7 @@ fn every_geometry() -> String {
 }
 
 fn network(text: &str) -> Network {
-    Network::new(parse("test.xodr", text).expect("parses"))
+    Network::new(parse("test.xodr", text).expect("parses")).expect("indexes")
 }
 
 /// The network of [`every_geometry`], built once for all cases.
@@ -360,5 +360,127 @@ fn a_road_is_found_however_many_roads_share_its_cells() {
             .locate(100.0, 8.0 + 0.01)
             .expect("on the first narrow road");
         assert_eq!(net.road(p.road).id, "n0");
+    }
+}
+
+/// A map of one road whose plan view is `geoms` (one `<geometry>` a line, from line 3),
+/// with a 3.5 m lane either side.
+fn one_road(length: &str, geoms: &[String]) -> String {
+    format!(
+        "<OpenDRIVE><header revMajor=\"1\" revMinor=\"6\"/>\n<road id=\"7\" length=\"{length}\" junction=\"-1\"><planView>\n{}\n</planView><lanes><laneSection s=\"0\"><left><lane id=\"1\" type=\"driving\"><width sOffset=\"0\" a=\"3.5\"/></lane></left><right><lane id=\"-1\" type=\"driving\"><width sOffset=\"0\" a=\"3.5\"/></lane></right></laneSection></lanes></road>\n</OpenDRIVE>",
+        geoms.join("\n")
+    )
+}
+
+fn geometry(s: f64, x: &str, length: &str, shape: &str) -> String {
+    format!(
+        "<geometry s=\"{s}\" x=\"{x}\" y=\"0\" hdg=\"0\" length=\"{length}\">{shape}</geometry>"
+    )
+}
+
+#[test]
+fn maps_beyond_the_limits_are_refused_naming_the_element_and_its_line() {
+    let line = |len: &str| geometry(0.0, "0", len, "<line/>");
+    let cases = [
+        // Too long to sample: a geometry, and the map's lines together.
+        (
+            one_road("10", &[line("1e7")]),
+            "test.xodr:3:1: <geometry> of road `7`: with its length 10000000 m",
+        ),
+        (
+            one_road("10", &[line("1e9")]),
+            "test.xodr:3:1: <geometry> of road `7`",
+        ),
+        (one_road("10", &[line("1e300")]), "than 1e6 m"),
+        (
+            one_road("10", &[line("6e5"), geometry(6e5, "6e5", "6e5", "<line/>")]),
+            "test.xodr:4:1: <geometry> of road `7`: with its length 600000 m",
+        ),
+        // Too far from the origin.
+        (
+            one_road("20", &[line("10"), geometry(10.0, "1e9", "10", "<line/>")]),
+            "test.xodr:4:1: <geometry> of road `7`: x = 1000000000 is farther from the origin",
+        ),
+        // Declared lengths.
+        (
+            one_road("-5", &[line("10")]),
+            "test.xodr:2:1: <road> `7`: negative length -5",
+        ),
+        (
+            one_road("1e300", &[line("10")]),
+            "test.xodr:2:1: <road> `7`: length",
+        ),
+        // A spiral too tight to integrate.
+        (
+            one_road(
+                "10",
+                &[geometry(
+                    0.0,
+                    "0",
+                    "10",
+                    "<spiral curvStart=\"0\" curvEnd=\"1e300\"/>",
+                )],
+            ),
+            "test.xodr:3:",
+        ),
+    ];
+    for (text, want) in &cases {
+        let e = parse("test.xodr", text).expect_err(want).to_string();
+        assert!(e.contains(want), "{e}\nwanted {want}");
+    }
+    // Within every limit of the reader, but a jump of 90,000 km between two pieces would
+    // put 27 million chords into the grid.
+    let jump = one_road("20", &[line("10"), geometry(10.0, "9e7", "10", "<line/>")]);
+    let map = parse("test.xodr", &jump).expect("within the reader's limits");
+    let e = Network::new(map).expect_err("too much grid").to_string();
+    assert!(e.starts_with("test.xodr:2:1: <road> `7`: "), "{e}");
+    assert!(e.contains("longest chord") && e.contains("limit"), "{e}");
+    // Lanes a kilometre wide on a 10 km road do too.
+    let lanes: String = (1..=40)
+        .map(|i| {
+            format!("<lane id=\"{i}\" type=\"driving\"><width sOffset=\"0\" a=\"50\"/></lane>")
+        })
+        .collect();
+    let wide = one_road("10000", &[line("10000")]).replace(
+        "<lane id=\"1\" type=\"driving\"><width sOffset=\"0\" a=\"3.5\"/></lane>",
+        &lanes,
+    );
+    let e = Network::new(parse("test.xodr", &wide).expect("parses")).expect_err("too wide");
+    assert_eq!((e.line, e.element.as_str()), (2, "<road> `7`"), "{e}");
+    // At the limits, a map loads.
+    let edge = one_road("1e6", &[geometry(0.0, "-1e8", "1e3", "<line/>")]);
+    Network::new(parse("test.xodr", &edge).expect("parses")).expect("indexes");
+}
+
+#[test]
+fn a_long_spiral_is_sampled_in_time_linear_in_its_length() {
+    let len = 200_000.0;
+    let text = one_road(
+        &len.to_string(),
+        &[geometry(
+            0.0,
+            "0",
+            &len.to_string(),
+            "<spiral curvStart=\"0\" curvEnd=\"0.001\"/>",
+        )],
+    );
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let net = network(&text);
+        let _ = tx.send(net);
+    });
+    let net = rx
+        .recv_timeout(std::time::Duration::from_secs(60))
+        .expect("a 200 km spiral indexes within a minute");
+    let g = &net.road(0).geometries[0];
+    for s in [1000.5, 150_000.25, len] {
+        let (want, got) = (g.pose(s), net.pose(0, s));
+        assert!(
+            (want.x - got.x).hypot(want.y - got.y) < 1e-6,
+            "s {s}: {want:?} sampled as {got:?}"
+        );
+        let (x, y) = net.to_map(0, s.min(len - 1.0), -1.0);
+        let p = net.locate(x, y).expect("on the spiral");
+        assert!((p.t + 1.0).abs() < 1e-3, "{p:?}");
     }
 }
