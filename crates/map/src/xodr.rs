@@ -186,18 +186,61 @@ pub struct Map {
     pub junctions: Vec<Junction>,
 }
 
+/// Line and column of a byte position, from a table of where each line starts: a
+/// binary search per position, where roxmltree's `text_pos_at` counts the lines from
+/// the start of the text each time (a map of n roads took time in n²).
+struct Lines<'input> {
+    text: &'input str,
+    /// The byte offset of each line's start, the first line's (0) included.
+    starts: Vec<usize>,
+}
+
+impl<'input> Lines<'input> {
+    fn new(text: &'input str) -> Lines<'input> {
+        let mut starts = vec![0];
+        starts.extend(
+            text.bytes()
+                .enumerate()
+                .filter(|&(_, b)| b == b'\n')
+                .map(|(i, _)| i + 1),
+        );
+        Lines { text, starts }
+    }
+
+    /// The line and column, both from 1, of byte `pos` (the column in characters, as
+    /// roxmltree counts them).
+    fn at(&self, pos: usize) -> (u32, u32) {
+        let pos = pos.min(self.text.len());
+        let line = self.starts.partition_point(|&s| s <= pos);
+        let start = self.starts[line.saturating_sub(1)];
+        let col = self
+            .text
+            .get(start..pos)
+            .map_or(pos - start, |t| t.chars().count());
+        (
+            u32::try_from(line).unwrap_or(u32::MAX),
+            u32::try_from(col + 1).unwrap_or(u32::MAX),
+        )
+    }
+}
+
 struct Cx<'a, 'input> {
     file: &'a str,
-    doc: &'a roxmltree::Document<'input>,
+    lines: Lines<'input>,
 }
 
 impl Cx<'_, '_> {
+    /// Line and column of `node`'s start.
+    fn pos(&self, node: roxmltree::Node) -> (u32, u32) {
+        self.lines.at(node.range().start)
+    }
+
     fn err(&self, node: roxmltree::Node, element: String, message: String) -> MapError {
-        let pos = self.doc.text_pos_at(node.range().start);
+        let (line, column) = self.pos(node);
         MapError {
             file: self.file.to_string(),
-            line: pos.row,
-            column: pos.col,
+            line,
+            column,
             element,
             message,
         }
@@ -271,7 +314,10 @@ pub fn parse(file: &str, text: &str) -> Result<Map, MapError> {
             message: e.to_string(),
         }
     })?;
-    let cx = Cx { file, doc: &doc };
+    let cx = Cx {
+        file,
+        lines: Lines::new(text),
+    };
     let root = doc.root_element();
     if !root.has_tag_name("OpenDRIVE") {
         return Err(cx.err(
@@ -532,7 +578,7 @@ fn road(cx: &Cx, r: roxmltree::Node, total: &mut f64) -> Result<Road, MapError> 
     }
     lane_offsets.sort_by(|a, b| a.s.total_cmp(&b.s));
     sections.sort_by(|a, b| a.s.total_cmp(&b.s));
-    let pos = cx.doc.text_pos_at(r.range().start);
+    let (line, column) = cx.pos(r);
     Ok(Road {
         id,
         name: r.attribute("name").unwrap_or("").to_string(),
@@ -543,7 +589,30 @@ fn road(cx: &Cx, r: roxmltree::Node, total: &mut f64) -> Result<Road, MapError> 
         geometries,
         lane_offsets,
         sections,
-        line: pos.row,
-        column: pos.col,
+        line,
+        column,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Lines;
+
+    #[test]
+    fn lines_and_columns_are_roxmltrees() {
+        let text = "<a>\n  <b é=\"ü\"/>\r\n\n\t<c>ö€<d/></c>\n<e/></a>";
+        let doc = roxmltree::Document::parse(text).expect("parses");
+        let lines = Lines::new(text);
+        let mut checked = 0;
+        for node in doc.descendants() {
+            for pos in [node.range().start, node.range().end] {
+                let want = doc.text_pos_at(pos);
+                assert_eq!(lines.at(pos), (want.row, want.col), "at byte {pos}");
+                checked += 1;
+            }
+        }
+        assert!(checked > 10);
+        let end = doc.text_pos_at(text.len() + 5);
+        assert_eq!(lines.at(text.len() + 5), (end.row, end.col));
+    }
 }

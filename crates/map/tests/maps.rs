@@ -484,3 +484,28 @@ fn a_long_spiral_is_sampled_in_time_linear_in_its_length() {
         assert!((p.t + 1.0).abs() < 1e-3, "{p:?}");
     }
 }
+
+#[test]
+fn a_map_of_many_roads_loads_in_time_linear_in_its_size() {
+    // 20,000 roads of 20 m on lines of their own, each naming its place for messages.
+    let lanes = r#"<lanes><laneSection s="0"><right><lane id="-1" type="driving"><width sOffset="0" a="3.5"/></lane></right></laneSection></lanes>"#;
+    let mut text = String::from("<OpenDRIVE>\n<header revMajor=\"1\" revMinor=\"6\"/>\n");
+    for i in 0..20_000 {
+        let (x, y) = (f64::from(i % 50) * 20.0, f64::from(i / 50) * 30.0);
+        text += &format!(
+            "<road id=\"{i}\" length=\"20\" junction=\"-1\">\n<planView>\n<geometry s=\"0\" x=\"{x}\" y=\"{y}\" hdg=\"0\" length=\"20\"><line/></geometry>\n</planView>\n{lanes}\n</road>\n"
+        );
+    }
+    text += "</OpenDRIVE>\n";
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(network(&text));
+    });
+    // Counting lines from the start of the file for each road took minutes here.
+    let net = rx
+        .recv_timeout(std::time::Duration::from_secs(30))
+        .expect("20,000 roads load within 30 s");
+    assert_eq!(net.road_count(), 20_000);
+    let last = net.road(19_999);
+    assert_eq!((last.line, last.column), (3 + 6 * 19_999, 1));
+}
