@@ -307,3 +307,111 @@ fn inputs_come_from_files_directories_and_patterns_in_a_stable_order() {
     assert!(unused[0].why.contains("no such file"));
     assert!(unused[1].why.contains("matches no recording"));
 }
+
+/// `d` with `a.jsonl`, `sub/b.csv` and two links back to `d` itself.
+fn linked_tree(name: &str) -> PathBuf {
+    let d = dir(name);
+    std::fs::create_dir_all(d.join("sub")).expect("dirs");
+    std::fs::write(d.join("a.jsonl"), "").expect("written");
+    std::fs::write(d.join("sub/b.csv"), "").expect("written");
+    std::os::unix::fs::symlink(".", d.join("self")).expect("a link");
+    std::os::unix::fs::symlink("..", d.join("sub/up")).expect("a link");
+    d
+}
+
+fn relative(d: &Path, inputs: &[tscx_fleet::Input]) -> Vec<String> {
+    inputs
+        .iter()
+        .map(|i| {
+            i.path
+                .strip_prefix(d)
+                .expect("inside")
+                .display()
+                .to_string()
+        })
+        .collect()
+}
+
+#[test]
+fn links_back_up_the_tree_are_walked_once() {
+    let d = linked_tree("links");
+    let s = |p: &str| d.join(p).display().to_string();
+    let (inputs, unused) = discover(&[s("")]);
+    assert_eq!(relative(&d, &inputs), ["a.jsonl", "sub/b.csv"]);
+    assert_eq!(unused.len(), 2, "{unused:?}");
+    assert!(
+        unused.iter().all(|u| u.why.contains("walked once")),
+        "{unused:?}"
+    );
+    // Patterns through the links, recursive or not, find each drive once.
+    for pattern in ["**/*.jsonl", "*/*.jsonl", "**/sub/*.csv", "self/**/b.csv"] {
+        let (inputs, unused) = discover(&[s(pattern)]);
+        let names: Vec<String> = inputs
+            .iter()
+            .map(|i| {
+                std::fs::canonicalize(&i.path)
+                    .expect("exists")
+                    .display()
+                    .to_string()
+            })
+            .collect();
+        assert_eq!(names.len(), 1, "{pattern}: {names:?}");
+        assert!(unused.is_empty(), "{pattern}: {unused:?}");
+    }
+    let (inputs, _) = discover(&[s("**")]);
+    assert_eq!(relative(&d, &inputs), ["a.jsonl", "sub/b.csv"]);
+}
+
+#[test]
+fn a_drive_spelt_four_ways_is_one_drive() {
+    let d = linked_tree("spellings");
+    let s = |p: &str| d.join(p).display().to_string();
+    let (inputs, unused) = discover(&[
+        s("a.jsonl"),
+        format!("{}//a.jsonl", d.display()),
+        s("./a.jsonl"),
+        s("sub/../a.jsonl"),
+        s("self/self/a.jsonl"),
+        s(""),
+        s("self"),
+    ]);
+    assert_eq!(
+        relative(&d, &inputs),
+        ["a.jsonl", "sub/b.csv"],
+        "{inputs:?}"
+    );
+    // The directory named again is walked once, quietly; the links inside it are noted.
+    assert!(
+        unused.iter().all(|u| u.why.contains("walked once")),
+        "{unused:?}"
+    );
+}
+
+#[test]
+fn what_is_not_a_regular_file_in_a_directory_is_passed_over_with_a_note() {
+    let d = dir("fifo");
+    std::fs::write(d.join("a.jsonl"), "").expect("written");
+    let made = std::process::Command::new("mkfifo")
+        .arg(d.join("pipe.jsonl"))
+        .status()
+        .expect("mkfifo runs");
+    assert!(made.success());
+    std::os::unix::fs::symlink(d.join("gone.csv"), d.join("dangling.csv")).expect("a link");
+    for named in [d.display().to_string(), d.join("*.*").display().to_string()] {
+        let (inputs, unused) = discover(std::slice::from_ref(&named));
+        assert_eq!(relative(&d, &inputs), ["a.jsonl"], "{named}");
+        let notes: Vec<String> = unused
+            .iter()
+            .map(|u| format!("{}: {}", u.named, u.why))
+            .collect();
+        assert_eq!(notes.len(), 2, "{notes:?}");
+        assert!(
+            notes[0].contains("dangling.csv: cannot read it"),
+            "{notes:?}"
+        );
+        assert!(
+            notes[1].contains("pipe.jsonl: a FIFO, not a recording"),
+            "{notes:?}"
+        );
+    }
+}
