@@ -2,6 +2,8 @@
 //! event) and the drives table (a row per drive). `docs/fleet.md` documents the columns.
 
 use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::Arc;
 
 use arrow_array::builder::{
@@ -14,6 +16,7 @@ use parquet::basic::{Compression, ZstdLevel};
 use parquet::file::properties::WriterProperties;
 use tscx_monitor::Event;
 
+use crate::inputs::Input;
 use crate::run::Drive;
 
 /// Rows buffered before a record batch (and a row group) of events is written.
@@ -246,12 +249,35 @@ struct DriveRow {
     error: Option<String>,
 }
 
-/// The two tables being written.
+/// A table file being written: a temporary file in its destination's directory, renamed
+/// onto the destination once complete, and removed if it never is (an error, a panic).
+struct Staged {
+    /// Where it goes, for messages, as named.
+    path: String,
+    /// Where it goes, links resolved: the file the rename replaces.
+    dest: PathBuf,
+    temp: PathBuf,
+    renamed: bool,
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if !self.renamed {
+            let _ = std::fs::remove_file(&self.temp);
+        }
+    }
+}
+
+/// The two tables being written. Until [`Tables::close`] they are temporary files
+/// beside their destinations (`.NAME.PID.N.tmp`), which keep what they held: a batch
+/// killed or failing (a full disk) leaves the previous tables whole.
 pub struct Tables {
     events_path: String,
     drives_path: String,
     events: ArrowWriter<File>,
     drives: ArrowWriter<File>,
+    // After the writers, so that a file is closed before its temporary path is removed.
+    staged: [Staged; 2],
     event_schema: SchemaRef,
     drive_schema: SchemaRef,
     columns: EventColumns,
@@ -266,12 +292,112 @@ pub fn drives_path(events: &str) -> String {
     }
 }
 
-fn writer(path: &str, schema: &SchemaRef) -> Result<ArrowWriter<File>, TableError> {
+/// What a file that is not a regular file is, in words.
+fn what(t: std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_char_device() || t.is_block_device() {
+            return "a device";
+        } else if t.is_fifo() {
+            return "a FIFO";
+        } else if t.is_socket() {
+            return "a socket";
+        }
+    }
+    if t.is_dir() {
+        "a directory"
+    } else {
+        "not a regular file"
+    }
+}
+
+/// Whether two files' metadata are of one file (the same inode, whatever the paths).
+fn same_file(a: &std::fs::Metadata, b: &std::fs::Metadata) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        a.dev() == b.dev() && a.ino() == b.ino()
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = (a, b);
+        false
+    }
+}
+
+/// A temporary file for the table at `path`, beside where it goes. An existing
+/// destination must be a regular file that is none of `inputs`.
+fn stage(path: &str, inputs: &[Input]) -> Result<(Staged, File), TableError> {
     let err = |m: String| TableError {
         path: path.to_string(),
         message: m,
     };
-    let file = File::create(path).map_err(|e| err(format!("cannot write: {e}")))?;
+    let named = Path::new(path);
+    let mut dest = named.to_path_buf();
+    let mut mode = None;
+    if let Ok(meta) = std::fs::metadata(named) {
+        if !meta.is_file() {
+            return Err(err(format!(
+                "is {}, not a file tscx batch may write a table to",
+                what(meta.file_type())
+            )));
+        }
+        if let Some(i) = inputs
+            .iter()
+            .find(|i| std::fs::metadata(&i.path).is_ok_and(|m| same_file(&m, &meta)))
+        {
+            return Err(err(format!(
+                "is the input {}: tscx batch does not write its tables over a recording",
+                i.path.display()
+            )));
+        }
+        // Through a link, the file it names is replaced, not the link.
+        if named.is_symlink() {
+            dest = std::fs::canonicalize(named).map_err(|e| err(format!("cannot resolve: {e}")))?;
+        }
+        mode = Some(meta.permissions());
+    }
+    let dir = match dest.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let name = dest
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .ok_or_else(|| err("names no file".into()))?;
+    static NEXT: AtomicU32 = AtomicU32::new(0);
+    loop {
+        let n = NEXT.fetch_add(1, Ordering::Relaxed);
+        let temp = dir.join(format!(".{name}.{}.{n}.tmp", std::process::id()));
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&temp)
+        {
+            Ok(file) => {
+                let staged = Staged {
+                    path: path.to_string(),
+                    dest,
+                    temp,
+                    renamed: false,
+                };
+                if let Some(m) = mode {
+                    let _ = file.set_permissions(m);
+                }
+                return Ok((staged, file));
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && n < 1_000_000 => {}
+            Err(e) => return Err(err(format!("cannot write in {}: {e}", dir.display()))),
+        }
+    }
+}
+
+fn writer(path: &str, file: File, schema: &SchemaRef) -> Result<ArrowWriter<File>, TableError> {
+    let err = |m: String| TableError {
+        path: path.to_string(),
+        message: m,
+    };
     let props = WriterProperties::builder()
         .set_compression(Compression::ZSTD(ZstdLevel::default()))
         // Row groups of a batch each, so that memory does not grow with the drives.
@@ -282,14 +408,20 @@ fn writer(path: &str, schema: &SchemaRef) -> Result<ArrowWriter<File>, TableErro
 }
 
 impl Tables {
-    /// Create the events table at `path` and the drives table beside it.
-    pub fn create(path: &str) -> Result<Tables, TableError> {
+    /// Start the events table for `path` and the drives table beside it, as temporary
+    /// files that [`Tables::close`] renames onto them. Refused, before anything is
+    /// written, when either path is something other than a regular file (a directory,
+    /// `/dev/full`) or one of `inputs`, the batch's drives.
+    pub fn create(path: &str, inputs: &[Input]) -> Result<Tables, TableError> {
         let event_schema = event_schema();
         let drive_schema = drive_schema();
         let drives_path = drives_path(path);
+        let (events_staged, events_file) = stage(path, inputs)?;
+        let (drives_staged, drives_file) = stage(&drives_path, inputs)?;
         Ok(Tables {
-            events: writer(path, &event_schema)?,
-            drives: writer(&drives_path, &drive_schema)?,
+            events: writer(path, events_file, &event_schema)?,
+            drives: writer(&drives_path, drives_file, &drive_schema)?,
+            staged: [events_staged, drives_staged],
             events_path: path.to_string(),
             drives_path,
             event_schema,
@@ -397,7 +529,9 @@ impl Tables {
             .map_err(|e| self.err(&self.drives_path, e))
     }
 
-    /// Write what is buffered and close both files.
+    /// Write what is buffered, complete both files on disk, and rename them onto their
+    /// destinations: the drives table first, then the events table. On an error
+    /// neither destination has changed, unless the error is the events table's rename.
     pub fn close(mut self) -> Result<(), TableError> {
         if self.columns.rows > 0 {
             self.write_events()?;
@@ -405,15 +539,31 @@ impl Tables {
         if !self.drive_rows.is_empty() {
             self.write_drives()?;
         }
-        let (ep, dp) = (self.events_path.clone(), self.drives_path.clone());
-        self.events.close().map_err(|e| TableError {
-            path: ep,
-            message: e.to_string(),
-        })?;
-        self.drives.close().map_err(|e| TableError {
-            path: dp,
-            message: e.to_string(),
-        })?;
+        for (w, path) in [
+            (&mut self.events, &self.events_path),
+            (&mut self.drives, &self.drives_path),
+        ] {
+            let err = |m: String| TableError {
+                path: path.clone(),
+                message: m,
+            };
+            w.finish().map_err(|e| err(e.to_string()))?;
+            w.inner_mut()
+                .sync_all()
+                .map_err(|e| err(format!("cannot write: {e}")))?;
+        }
+        for s in self.staged.iter_mut().rev() {
+            std::fs::rename(&s.temp, &s.dest).map_err(|e| TableError {
+                path: s.path.clone(),
+                message: format!("cannot put the table in place: {e}"),
+            })?;
+            s.renamed = true;
+            // The rename itself on disk; a file system that cannot sync a directory
+            // still has the table.
+            if let Some(dir) = s.dest.parent().filter(|d| !d.as_os_str().is_empty()) {
+                let _ = File::open(dir).and_then(|d| d.sync_all());
+            }
+        }
         Ok(())
     }
 }

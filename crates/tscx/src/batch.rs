@@ -115,7 +115,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         progress: Default::default(),
     };
     let layout = tscx_monitor::Layout::new(&model);
-    let mut tables = Tables::create(out).map_err(|e| e.to_string())?;
+    let mut tables = Tables::create(out, &inputs).map_err(|e| e.to_string())?;
     let mut totals = Totals::default();
     let total = inputs.len() as u64;
     let started = Instant::now();

@@ -84,7 +84,7 @@ fn run_to(model: &Model, d: &Path, jobs: usize, out: &Path) -> Vec<tscx_fleet::D
     let (inputs, unused) = discover(&[d.display().to_string()]);
     assert!(unused.is_empty(), "{unused:?}");
     let b = batch(model);
-    let mut tables = Tables::create(&out.display().to_string()).expect("tables");
+    let mut tables = Tables::create(&out.display().to_string(), &inputs).expect("tables");
     let mut drives = Vec::new();
     b.run(&inputs, jobs, 4, |dr| -> Result<(), String> {
         tables.push(&dr).map_err(|e| e.to_string())?;
@@ -414,4 +414,123 @@ fn what_is_not_a_regular_file_in_a_directory_is_passed_over_with_a_note() {
             "{notes:?}"
         );
     }
+}
+
+/// The files in `d` whose names start with a dot: the tables' temporary files.
+fn hidden(d: &Path) -> Vec<String> {
+    std::fs::read_dir(d)
+        .expect("a directory")
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect()
+}
+
+#[test]
+fn the_previous_tables_stay_whole_until_the_new_ones_are_complete() {
+    let model = model();
+    let d = dir("atomic");
+    let drives = d.join("drives");
+    std::fs::create_dir_all(&drives).expect("dirs");
+    fleet(&drives, 2);
+    let out = d.join("events.parquet");
+    let first = run_to(&model, &drives, 1, &out);
+    let before = (
+        std::fs::read(&out).expect("events"),
+        std::fs::read(drives_path(&out.display().to_string())).expect("drives"),
+    );
+    assert!(!before.0.is_empty() && !before.1.is_empty());
+    let now = || {
+        (
+            std::fs::read(&out).expect("events"),
+            std::fs::read(drives_path(&out.display().to_string())).expect("drives"),
+        )
+    };
+    // A batch that writes and then fails (or is killed) leaves the tables as they were.
+    let (inputs, _) = discover(&[drives.display().to_string()]);
+    let mut tables = Tables::create(&out.display().to_string(), &inputs).expect("tables");
+    for dr in &first {
+        tables.push(dr).expect("pushed");
+    }
+    assert!(
+        now() == before,
+        "the tables changed before the batch was complete"
+    );
+    assert_eq!(hidden(&d).len(), 2, "a temporary file for each table");
+    drop(tables);
+    assert!(
+        now() == before,
+        "a batch that never completed changed the tables"
+    );
+    assert_eq!(
+        hidden(&d),
+        Vec::<String>::new(),
+        "its temporary files are gone"
+    );
+    // A complete one replaces them, through a link onto the file it names.
+    let link = d.join("link.parquet");
+    std::os::unix::fs::symlink(&out, &link).expect("a link");
+    let again = run_to(&model, &drives, 2, &link);
+    assert_eq!(again.len(), first.len());
+    assert!(link.is_symlink(), "the link is kept");
+    let rows = |p: &Path| read(p).iter().map(|b| b.num_rows()).sum::<usize>();
+    let events: usize = again.iter().map(|x| x.events.len()).sum();
+    assert!(events > 0);
+    assert_eq!(rows(&out), events);
+    assert_eq!(
+        rows(Path::new(&drives_path(&link.display().to_string()))),
+        again.len()
+    );
+    assert_eq!(hidden(&d), Vec::<String>::new());
+}
+
+#[test]
+fn tables_over_an_input_or_onto_what_is_no_file_are_refused() {
+    let d = dir("refused");
+    fleet(&d, 1);
+    let (inputs, _) = discover(&[d.display().to_string()]);
+    let input = d.join("drive-00.jsonl");
+    assert!(inputs.iter().any(|i| i.path == input), "{inputs:?}");
+    let bytes = std::fs::read(&input).expect("a drive");
+    // The input itself, spelt otherwise, and through a hard link.
+    let hard = d.join("hard.parquet");
+    std::fs::hard_link(&input, &hard).expect("a hard link");
+    let spelt = format!(
+        "{}/./{}",
+        d.display(),
+        input.file_name().expect("a name").to_string_lossy()
+    );
+    for out in [
+        input.display().to_string(),
+        spelt,
+        hard.display().to_string(),
+    ] {
+        let e = Tables::create(&out, &inputs).err().expect("refused");
+        assert_eq!(e.path, out);
+        assert!(e.message.contains("is the input"), "{e}");
+    }
+    assert_eq!(
+        std::fs::read(&input).expect("a drive"),
+        bytes,
+        "the recording is untouched"
+    );
+    // A device and a directory.
+    let e = Tables::create("/dev/full", &inputs).err().expect("refused");
+    assert!(e.to_string().starts_with("/dev/full: is a device"), "{e}");
+    assert!(!Path::new("/dev/full.drives.parquet").exists());
+    let e = Tables::create(&d.display().to_string(), &inputs)
+        .err()
+        .expect("refused");
+    assert!(e.message.contains("a directory"), "{e}");
+    // A drives table that would land on an input.
+    let events = d.join("x.parquet").display().to_string();
+    std::fs::write(drives_path(&events), b"{}").expect("written");
+    let named = tscx_fleet::Input {
+        path: drives_path(&events).into(),
+        kind: InputKind::Jsonl,
+    };
+    let e = Tables::create(&events, &[named]).err().expect("refused");
+    assert_eq!(e.path, drives_path(&events));
+    assert!(!Path::new(&events).exists(), "nothing written");
+    assert_eq!(hidden(&d), Vec::<String>::new());
 }

@@ -190,3 +190,87 @@ fn a_history_of_a_batch_is_recorded_in_input_order_whatever_the_jobs() {
         "{events}"
     );
 }
+
+#[test]
+fn tables_are_replaced_whole_or_not_at_all() {
+    let d = fleet("batch-atomic");
+    let out = format!("{d}/events.parquet");
+    let drives = format!("{d}/events.drives.parquet");
+    let args = |out: &str| -> Vec<String> {
+        [
+            "batch",
+            "examples/overtaking.tsc",
+            &d,
+            "--map",
+            "examples/simulated.toml",
+            "--map",
+            "examples/carla.toml",
+            "--out",
+            out,
+            "--jobs",
+            "1",
+        ]
+        .map(String::from)
+        .to_vec()
+    };
+    let run = |a: &[String]| {
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        tscx(&a)
+    };
+    let (code, stdout, stderr) = run(&args(&out));
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let before = (
+        std::fs::read(&out).expect("events"),
+        std::fs::read(&drives).expect("drives"),
+    );
+    let hidden = || -> Vec<String> {
+        std::fs::read_dir(&d)
+            .expect("the directory")
+            .filter_map(|e| e.ok())
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|n| n.starts_with('.'))
+            .collect()
+    };
+    // A disk that fills: a file size limit of 1 KB, its signal ignored, so that a write
+    // fails as on a full disk.
+    let o = std::process::Command::new("sh")
+        .current_dir(crate::common::root())
+        .arg("-c")
+        .arg("trap '' XFSZ; ulimit -f 2; exec \"$@\"")
+        .arg("sh")
+        .arg(env!("CARGO_BIN_EXE_tscx"))
+        .args(args(&out))
+        .output()
+        .expect("sh runs");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("events.parquet") || stderr.contains("events.drives.parquet"),
+        "{stderr}"
+    );
+    assert!(
+        (
+            std::fs::read(&out).expect("events"),
+            std::fs::read(&drives).expect("drives")
+        ) == before,
+        "a batch that failed changed the tables"
+    );
+    assert_eq!(
+        hidden(),
+        Vec::<String>::new(),
+        "its temporary files are gone"
+    );
+    // An output that is an input, or a device.
+    let input = format!("{d}/a.jsonl");
+    let recording = std::fs::read(&input).expect("a drive");
+    for (out, says) in [
+        (input.as_str(), "is the input"),
+        ("/dev/full", "is a device"),
+    ] {
+        let (code, stdout, stderr) = run(&args(out));
+        assert_eq!(code, 2, "{stdout}{stderr}");
+        assert!(stderr.contains(says), "{stderr}");
+    }
+    assert_eq!(std::fs::read(&input).expect("a drive"), recording);
+    assert!(!std::path::Path::new("/dev/full.drives.parquet").exists());
+}
