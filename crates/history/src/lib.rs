@@ -59,6 +59,11 @@ pub enum Error {
         /// The file.
         path: String,
     },
+    /// A query was asked of an empty file, which is no history yet.
+    Empty {
+        /// The file.
+        path: String,
+    },
     /// A query named something the history does not hold.
     Unknown {
         /// What was asked for, and what there is.
@@ -106,6 +111,10 @@ impl std::fmt::Display for Error {
                 "{path}: written by a newer tscx (schema version {found}; this one reads versions up to {supported}): update tscx to read it"
             ),
             Error::Missing { path } => write!(f, "{path}: no such history file"),
+            Error::Empty { path } => write!(
+                f,
+                "{path}: an empty file, not an explanation history (recording into it with --history makes it one)"
+            ),
             Error::Unknown { message } => f.write_str(message),
         }
     }

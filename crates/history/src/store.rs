@@ -206,22 +206,133 @@ fn configure(conn: &Connection, path: &str) -> Result<(), Error> {
         .map_err(|e| Error::sqlite(path, e))
 }
 
-impl Store {
-    /// Open `path` for recording, creating it when it does not exist and migrating an
-    /// older schema.
-    pub fn open(path: &str) -> Result<Store, Error> {
-        Store::open_with(path, true)
+/// `path` as an SQLite URI (`file:…`, with what a URI reserves percent-encoded) with
+/// `query` after it.
+fn uri(path: &str, query: &str) -> String {
+    let mut out = String::from("file:");
+    for b in path.bytes() {
+        if b.is_ascii_alphanumeric() || b"/-_.~".contains(&b) {
+            out.push(char::from(b));
+        } else {
+            out.push_str(&format!("%{b:02X}"));
+        }
     }
+    out.push('?');
+    out.push_str(query);
+    out
+}
 
-    /// Open an existing history for queries (an older schema is migrated, since a
-    /// query reads the current one).
-    pub fn open_existing(path: &str) -> Result<Store, Error> {
-        if !std::path::Path::new(path).exists() {
-            return Err(Error::Missing {
+/// What a file holds, read without changing it: its `application_id`, `user_version`
+/// and number of schema objects.
+struct Inspected {
+    conn: Connection,
+    application_id: i32,
+    version: i32,
+    tables: i64,
+}
+
+/// Open `path` read-only and read what it is. Where SQLite cannot keep a WAL file's
+/// shared memory beside it (a read-only mount), the file is read as immutable: then
+/// nobody can be writing it.
+fn inspect(path: &str) -> Result<Inspected, Error> {
+    let flags = OpenFlags::SQLITE_OPEN_READ_ONLY
+        | OpenFlags::SQLITE_OPEN_URI
+        | OpenFlags::SQLITE_OPEN_NO_MUTEX;
+    let read = |conn: Connection| -> Result<Inspected, rusqlite::Error> {
+        conn.busy_timeout(BUSY)?;
+        let application_id = conn.query_row("PRAGMA application_id", [], |r| r.get(0))?;
+        let version = conn.query_row("PRAGMA user_version", [], |r| r.get(0))?;
+        let tables = conn.query_row("SELECT count(*) FROM sqlite_schema", [], |r| r.get(0))?;
+        Ok(Inspected {
+            conn,
+            application_id,
+            version,
+            tables,
+        })
+    };
+    let open = |query: &str| Connection::open_with_flags(uri(path, query), flags).and_then(read);
+    match open("mode=ro") {
+        Err(e) if e.sqlite_error_code() == Some(rusqlite::ErrorCode::CannotOpen) => {
+            open("mode=ro&immutable=1").map_err(|e| Error::sqlite(path, e))
+        }
+        other => other.map_err(|e| Error::sqlite(path, e)),
+    }
+}
+
+impl Inspected {
+    /// Refuse what is not a history tscx can read: a database of another program (an
+    /// empty database may become a history only if `empty_ok`), or a newer schema.
+    fn check(&self, path: &str, empty_ok: bool) -> Result<(), Error> {
+        let empty = self.application_id == 0 && self.tables == 0;
+        if self.application_id != schema::APPLICATION_ID && !(empty_ok && empty) {
+            return Err(Error::NotHistory {
                 path: path.to_string(),
             });
         }
-        Store::open_with(path, false)
+        if self.version > schema::VERSION {
+            return Err(Error::Newer {
+                path: path.to_string(),
+                found: self.version,
+                supported: schema::VERSION,
+            });
+        }
+        Ok(())
+    }
+}
+
+impl Store {
+    /// Open `path` for recording, creating it when it does not exist and migrating an
+    /// older schema. An existing file is inspected read-only first: one that is not a
+    /// history (or an empty database) is refused unchanged.
+    pub fn open(path: &str) -> Result<Store, Error> {
+        if std::fs::metadata(path).is_ok_and(|m| m.len() > 0) {
+            inspect(path)?.check(path, true)?;
+        }
+        Store::open_with(path, true)
+    }
+
+    /// Open an existing history for queries, read-only: nothing in the file changes,
+    /// and a history on a read-only file system can be asked. A file that is empty, or
+    /// not a history, is refused unchanged. Only a history of an older schema is opened
+    /// for writing, to be migrated, since a query reads the current one.
+    pub fn open_existing(path: &str) -> Result<Store, Error> {
+        match std::fs::metadata(path) {
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                return Err(Error::Missing {
+                    path: path.to_string(),
+                })
+            }
+            Ok(m) if m.len() == 0 => {
+                return Err(Error::Empty {
+                    path: path.to_string(),
+                })
+            }
+            _ => {}
+        }
+        let found = inspect(path)?;
+        found.check(path, false)?;
+        if found.version < schema::VERSION {
+            drop(found);
+            return Store::open_with(path, false);
+        }
+        Ok(Store::with(found.conn, path, None))
+    }
+
+    fn with(conn: Connection, path: &str, writer: Option<Writer>) -> Store {
+        Store {
+            conn,
+            path: path.to_string(),
+            pending: Vec::new(),
+            writer,
+            next_local: 0,
+            occurrences: HashMap::new(),
+            key: String::new(),
+            catalogued: Default::default(),
+            clock_end: f64::NEG_INFINITY,
+            ids: (0, 0),
+            block: 1,
+            spec_hash: None,
+        }
     }
 
     fn open_with(path: &str, create: bool) -> Result<Store, Error> {
@@ -233,20 +344,8 @@ impl Store {
             Connection::open_with_flags(path, flags).map_err(|e| Error::sqlite(path, e))?;
         configure(&conn, path)?;
         schema::migrate(&mut conn, path)?;
-        Ok(Store {
-            conn,
-            path: path.to_string(),
-            pending: Vec::new(),
-            writer: Some(Writer::start(path)?),
-            next_local: 0,
-            occurrences: HashMap::new(),
-            key: String::new(),
-            catalogued: Default::default(),
-            clock_end: f64::NEG_INFINITY,
-            ids: (0, 0),
-            block: 1,
-            spec_hash: None,
-        })
+        let writer = Writer::start(path)?;
+        Ok(Store::with(conn, path, Some(writer)))
     }
 
     /// The file's path.

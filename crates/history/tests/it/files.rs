@@ -203,3 +203,77 @@ fn a_new_file_opened_by_many_writers_at_once_is_created_once() {
         }
     }
 }
+
+/// The file's bytes and which of its `-wal` and `-shm` companions exist.
+fn state(path: &str) -> (Vec<u8>, bool, bool) {
+    (
+        std::fs::read(path).expect("the file"),
+        std::path::Path::new(&format!("{path}-wal")).exists(),
+        std::path::Path::new(&format!("{path}-shm")).exists(),
+    )
+}
+
+#[test]
+fn a_file_that_is_no_history_is_refused_unchanged() {
+    // Another program's database, in its own journal mode (header bytes 18 and 19 are
+    // 1 for a rollback journal, 2 for WAL).
+    let path = temp("foreign-unchanged");
+    Connection::open(&path)
+        .and_then(|c| {
+            c.execute_batch("CREATE TABLE notes (x TEXT); INSERT INTO notes VALUES ('mine');")
+        })
+        .expect("a foreign database");
+    let before = state(&path);
+    assert_eq!(&before.0[18..20], &[1, 1]);
+    let e = Store::open(&path).err().expect("refused");
+    assert!(matches!(e, Error::NotHistory { .. }), "{e}");
+    let e = Store::open_existing(&path).err().expect("refused");
+    assert!(matches!(e, Error::NotHistory { .. }), "{e}");
+    assert!(state(&path) == before, "the foreign database changed");
+    // An empty file is no history to ask, and stays empty.
+    let empty = temp("empty");
+    std::fs::write(&empty, b"").expect("written");
+    let e = Store::open_existing(&empty).err().expect("refused");
+    assert!(matches!(e, Error::Empty { .. }), "{e}");
+    assert!(e.to_string().contains("an empty file"), "{e}");
+    assert_eq!(state(&empty), (Vec::new(), false, false));
+    // An empty SQLite database is no history to ask either.
+    let blank = temp("blank");
+    Connection::open(&blank)
+        .and_then(|c| c.execute_batch("PRAGMA user_version = 0; VACUUM;"))
+        .expect("a database");
+    if std::fs::metadata(&blank).is_ok_and(|m| m.len() > 0) {
+        let before = state(&blank);
+        let e = Store::open_existing(&blank).err().expect("refused");
+        assert!(matches!(e, Error::NotHistory { .. }), "{e}");
+        assert!(state(&blank) == before);
+    }
+}
+
+#[test]
+fn a_query_changes_nothing_in_the_history() {
+    let path = temp("read-only");
+    {
+        let mut store = Store::open(&path).expect("a new history");
+        drive(
+            &mut store,
+            "overtaking",
+            "overtaking",
+            None,
+            Policy::default(),
+        );
+        store.close().expect("closed");
+    }
+    let before = state(&path);
+    assert!(
+        !before.1 && !before.2,
+        "a closed history has no -wal or -shm"
+    );
+    {
+        let mut store = Store::open_existing(&path).expect("opens");
+        assert_eq!(query::drives(&mut store).expect("drives").rows.len(), 1);
+        assert!(!query::summary(&mut store).expect("a summary").is_empty());
+        store.close().expect("closed");
+    }
+    assert!(state(&path).0 == before.0, "asking the history changed it");
+}

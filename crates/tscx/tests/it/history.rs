@@ -351,3 +351,46 @@ fn the_report_shows_the_history_with_its_lead_time_plots() {
     assert_eq!(html.matches("class=\"lead-times\"").count(), 4);
     assert!(html.contains("In 2 of 2 occurrences"), "no sentence");
 }
+
+#[test]
+fn a_history_on_a_read_only_file_system_can_be_asked() {
+    let dir = temp("read-only-mount");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("a directory");
+    let h = dir.join("h.sqlite").to_string_lossy().into_owned();
+    let input = simulate("overtaking");
+    let (code, _, err) = tscx(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        &input,
+        "--history",
+        &h,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (code, want, err) = tscx(&["history", &h, "drives", "--format", "csv"]);
+    assert_eq!(code, 0, "{err}");
+    // The directory mounted read-only over itself, in a mount namespace of its own.
+    let d = dir.to_string_lossy();
+    let script = format!(
+        "mount --bind '{d}' '{d}' && mount -o remount,bind,ro '{d}' || exit 99; touch '{d}/x' 2>/dev/null && exit 98; exec \"$@\""
+    );
+    let o = std::process::Command::new("unshare")
+        .current_dir(crate::common::root())
+        .args(["-m", "sh", "-c", &script, "sh", env!("CARGO_BIN_EXE_tscx")])
+        .args(["history", &h, "drives", "--format", "csv"])
+        .output();
+    let o = match o {
+        Ok(o) if !matches!(o.status.code(), Some(98 | 99)) => o,
+        _ => {
+            eprintln!("skipped: no mount namespace here (unshare -m needs CAP_SYS_ADMIN)");
+            return;
+        }
+    };
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr),
+    );
+    assert_eq!(o.status.code(), Some(0), "{stderr}");
+    assert_eq!(stdout, want);
+}
