@@ -17,3 +17,35 @@ pub mod table;
 
 pub use inputs::{discover, Input, InputKind};
 pub use run::{Batch, Drive, Maps};
+
+/// The most threads a batch takes per core of the machine. Drives are CPU-bound, so
+/// more threads than cores only add their cost: each holds a monitor, its buffers and
+/// its share of a chunk (eight drives per thread), and 5,000 of them made one drive take
+/// 30 s.
+pub const JOBS_PER_CORE: usize = 4;
+
+/// The threads of a batch asked for `requested` threads (`None`: one per core) on a
+/// machine of `cores` cores: at most [`JOBS_PER_CORE`] per core, and at least one.
+/// Second, what was asked for, when it was lowered.
+pub fn jobs(requested: Option<usize>, cores: usize) -> (usize, Option<usize>) {
+    let cores = cores.max(1);
+    let most = JOBS_PER_CORE.saturating_mul(cores);
+    match requested {
+        None => (cores, None),
+        Some(n) if n > most => (most, Some(n)),
+        Some(n) => (n.max(1), None),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn jobs_are_bounded_by_the_cores() {
+        assert_eq!(super::jobs(None, 2), (2, None));
+        assert_eq!(super::jobs(Some(3), 2), (3, None));
+        assert_eq!(super::jobs(Some(8), 2), (8, None));
+        assert_eq!(super::jobs(Some(5000), 2), (8, Some(5000)));
+        assert_eq!(super::jobs(Some(usize::MAX), 0), (4, Some(usize::MAX)));
+        assert_eq!(super::jobs(Some(0), 16), (1, None));
+    }
+}

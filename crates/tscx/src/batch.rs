@@ -102,9 +102,14 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         )
         .into());
     }
-    let jobs = c
-        .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let (jobs, lowered) = tscx_fleet::jobs(c.jobs, cores);
+    if let Some(asked) = lowered {
+        eprintln!(
+            "warning: --jobs {asked}: at most {} threads per core help; this machine has {cores}, so {jobs} threads",
+            tscx_fleet::JOBS_PER_CORE
+        );
+    }
     let mut history = crate::history::open(c, &model, &file, path, "batch")?;
     let batch = Batch {
         model: &model,

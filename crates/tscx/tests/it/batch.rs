@@ -274,3 +274,32 @@ fn tables_are_replaced_whole_or_not_at_all() {
     assert_eq!(std::fs::read(&input).expect("a drive"), recording);
     assert!(!std::path::Path::new("/dev/full.drives.parquet").exists());
 }
+
+#[test]
+fn jobs_beyond_what_the_cores_can_use_are_lowered_with_a_warning() {
+    let d = fleet("batch-jobs");
+    let out = format!("{d}/events.parquet");
+    let started = std::time::Instant::now();
+    let (code, stdout, stderr) = tscx(&[
+        "batch",
+        "examples/overtaking.tsc",
+        &format!("{d}/a.jsonl"),
+        "--out",
+        &out,
+        "--jobs",
+        "5000",
+    ]);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    assert!(stdout.starts_with("1 drives (0 failed)"), "{stdout}");
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let want = format!(
+        "warning: --jobs 5000: at most 4 threads per core help; this machine has {cores}, so {} threads",
+        4 * cores
+    );
+    assert!(stderr.contains(&want), "{stderr}");
+    assert!(
+        started.elapsed() < std::time::Duration::from_secs(20),
+        "{:?}",
+        started.elapsed()
+    );
+}
