@@ -752,7 +752,7 @@ mod tests {
             "{EGO}[objects.ego.attributes]\nv = {{ column = \"v\", unit = \"kmh\" }}\n"
         ));
         assert!(
-            e.contains("m.toml:5:28: object `ego`, `v`: unknown unit `kmh` (did you mean `km`?)"),
+            e.contains("m.toml:5:28: object `ego`, `v`: unknown unit `kmh` (did you mean `km/h`?)"),
             "{e}"
         );
         // The right dimension in another unit is converted.

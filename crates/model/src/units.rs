@@ -91,6 +91,50 @@ impl UnknownUnit {
     pub fn help(&self) -> String {
         tscx_reporting::suggestion("unit", &self.0, unit_names())
     }
+
+    /// The nearest unit to `written` (the whole unit this is part of, `kmh` or `km/hr`)
+    /// among those that measure `dim`, the attribute's dimension, or the list of them:
+    /// `kmh` for a speed is `km/h`, not `km`.
+    pub fn help_for(&self, written: &str, dim: Dim) -> String {
+        let (usual, all) = units_of(dim);
+        // The usual units of the dimension, or where it has none, every one.
+        let pool = if usual.is_empty() { &all } else { &usual };
+        match tscx_reporting::did_you_mean(written, pool.iter().map(String::as_str)) {
+            Some(u) => format!("did you mean `{u}`?"),
+            None if pool.is_empty() => self.help(),
+            None => {
+                let list: Vec<String> = pool.iter().take(6).map(|u| format!("`{u}`")).collect();
+                format!("{} is given in {}", dim.describe(), list.join(", "))
+            }
+        }
+    }
+}
+
+/// The units, as written, that measure `dim`: the usual ones (`m/s`, `km/h`, `kn` for a
+/// speed), and every unit or quotient of two units.
+pub fn units_of(dim: Dim) -> (Vec<String>, Vec<String>) {
+    const USUAL: &[&str] = &[
+        "m", "km", "cm", "mm", "nmi", "s", "ms", "min", "h", "rad", "deg", "m/s", "km/h", "kn",
+        "rad/s", "deg/s",
+    ];
+    let usual: Vec<String> = USUAL
+        .iter()
+        .filter(|u| parse_written(u).is_ok_and(|x| x.1 == dim))
+        .map(|u| u.to_string())
+        .collect();
+    let mut out = Vec::new();
+    for (n, _, a) in UNITS {
+        if *a == dim && !out.iter().any(|u| u == n) {
+            out.push(n.to_string());
+        }
+        for (d, _, b) in UNITS {
+            let q = format!("{n}/{d}");
+            if a.per(*b) == dim && !out.contains(&q) {
+                out.push(q);
+            }
+        }
+    }
+    (usual, out)
 }
 
 impl std::fmt::Display for UnknownUnit {
@@ -124,14 +168,19 @@ pub fn parse_written(unit: &str) -> Result<(f64, Dim), UnknownUnit> {
 /// when the unit is unknown, when the attribute is a boolean, or when the unit does not
 /// measure what the attribute does (`m` for a speed, `deg` for a position).
 pub fn data_factor(unit: &str, ty: crate::Type, declared: Option<&str>) -> Result<f64, String> {
-    let (factor, dim) = parse_written(unit).map_err(|e| e.to_string())?;
-    if ty == crate::Type::Bool {
-        return Err(format!("a boolean takes no unit, not `{unit}`"));
-    }
     let want = match declared {
         Some(d) => parse_written(d).map(|x| x.1).unwrap_or(Dim::NONE),
         None => Dim::NONE,
     };
+    let (factor, dim) = parse_written(unit).map_err(|e| {
+        if ty == crate::Type::Bool {
+            return e.to_string();
+        }
+        format!("unknown unit `{}` ({})", e.0, e.help_for(unit, want))
+    })?;
+    if ty == crate::Type::Bool {
+        return Err(format!("a boolean takes no unit, not `{unit}`"));
+    }
     if dim != want {
         let declared = declared.map_or("without a unit".to_string(), |d| format!("in {d}"));
         return Err(format!(
@@ -180,5 +229,46 @@ mod tests {
         assert_eq!(d, Dim::NONE.per(Dim::TIME));
         assert!(is_si("rad", Some("s")));
         assert!(is_si("m", Some("s")) && !is_si("km", Some("h")));
+    }
+
+    #[test]
+    fn a_misspelt_unit_is_suggested_among_units_of_the_attributes_dimension() {
+        let real = crate::Type::Real;
+        let speed = |u: &str| data_factor(u, real, Some("m/s")).expect_err(u);
+        assert!(
+            speed("kmh").contains("did you mean `km/h`?"),
+            "{}",
+            speed("kmh")
+        );
+        assert!(
+            speed("km/hr").contains("did you mean `km/h`?"),
+            "{}",
+            speed("km/hr")
+        );
+        let mph = speed("mph");
+        assert_eq!(mph, "unknown unit `mph` (did you mean `m/s`?)");
+        assert_eq!(
+            speed("knots"),
+            "unknown unit `knots` (a speed is given in `m/s`, `km/h`, `kn`)"
+        );
+        // The same misspelling for a length is a length.
+        let length = data_factor("kmh", real, Some("m")).expect_err("kmh");
+        assert!(length.contains("did you mean `km`?"), "{length}");
+        // Nothing near: the usual units of the dimension.
+        let far = data_factor("furlongs", real, Some("m/s")).expect_err("furlongs");
+        assert!(
+            far.contains("a speed is given in `m/s`, `km/h`, `kn`"),
+            "{far}"
+        );
+        // Every suggestion measures the dimension.
+        let (usual, all) = units_of(Dim::LENGTH.per(Dim::TIME));
+        assert_eq!(usual, ["m/s", "km/h", "kn"]);
+        for u in usual.iter().chain(&all) {
+            assert_eq!(
+                parse_written(u).map(|x| x.1),
+                Ok(Dim::LENGTH.per(Dim::TIME)),
+                "{u}"
+            );
+        }
     }
 }
