@@ -102,9 +102,14 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         )
         .into());
     }
-    let jobs = c
-        .jobs
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let (jobs, lowered) = tscx_fleet::jobs(c.jobs, cores);
+    if let Some(asked) = lowered {
+        eprintln!(
+            "warning: --jobs {asked}: at most {} threads per core help; this machine has {cores}, so {jobs} threads",
+            tscx_fleet::JOBS_PER_CORE
+        );
+    }
     let mut history = crate::history::open(c, &model, &file, path, "batch")?;
     let batch = Batch {
         model: &model,
@@ -115,7 +120,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         progress: Default::default(),
     };
     let layout = tscx_monitor::Layout::new(&model);
-    let mut tables = Tables::create(out).map_err(|e| e.to_string())?;
+    let mut tables = Tables::create(out, &inputs).map_err(|e| e.to_string())?;
     let mut totals = Totals::default();
     let total = inputs.len() as u64;
     let started = Instant::now();
