@@ -315,6 +315,7 @@ impl Event {
             }
             Kind::Rebind => {
                 m.insert("old_binding".into(), map(&self.old_binding).into());
+                m.insert("others".into(), self.others.into());
             }
             Kind::InvalidFrame => {
                 m.insert("object".into(), self.object.clone().into());

@@ -130,6 +130,10 @@ pub struct Monitor {
     /// The time of the last frame refused for jumping ahead (`Options::max_gap`).
     jumped: Option<f64>,
     coverage: Option<Coverage>,
+    /// Under an error model, the possible reading's verdicts of this frame, which the
+    /// certain reading's coverage takes beside its own (`UncertainMonitor`); empty
+    /// otherwise.
+    possible_cover: Vec<Truth>,
     /// Where each invariant is written, `file:line:col`, once a source is named.
     invariant_places: Vec<Option<String>>,
     /// Per explanation, per compiled node: whether the context implies it.
@@ -177,6 +181,7 @@ impl Monitor {
             last_t: None,
             jumped: None,
             coverage: None,
+            possible_cover: Vec::new(),
             stats: Stats::default(),
             compiled,
         })
@@ -316,9 +321,10 @@ impl Monitor {
     /// what holds, whatever debounce and hysteresis show.
     fn cover(&mut self, f: &SlotFrame, out: &mut Vec<Event>) {
         let (mut any_true, mut any_unknown) = (false, false);
-        for v in &self.verdicts {
-            any_true |= v.truth == Truth::True;
-            any_unknown |= v.truth == Truth::Unknown;
+        for (i, v) in self.verdicts.iter().enumerate() {
+            let truth = self.covering(i, v.truth);
+            any_true |= truth == Truth::True;
+            any_unknown |= truth == Truth::Unknown;
         }
         let now = if any_true {
             Coverage::Covered
@@ -340,13 +346,23 @@ impl Monitor {
             let mut e = self.event(kind, Some(f.t), None);
             if now == Coverage::Unknown {
                 e.missing = (self.verdicts.iter().enumerate())
-                    .filter(|(_, v)| v.truth == Truth::Unknown)
+                    .filter(|(i, v)| self.covering(*i, v.truth) == Truth::Unknown)
                     .map(|(i, _)| self.explanation_names[i].clone())
                     .collect();
             }
             out.push(e);
         }
         self.coverage = Some(now);
+    }
+
+    /// An explanation's verdict for coverage: its own, or under an error model, with the
+    /// possible reading's beside it, "possibly true" counting as unknown, not false: ⊥
+    /// is only where no context even possibly holds.
+    fn covering(&self, i: usize, truth: Truth) -> Truth {
+        match self.possible_cover.get(i) {
+            Some(&p) if truth != Truth::True && p != Truth::False => Truth::Unknown,
+            _ => truth,
+        }
     }
 
     /// Check every class invariant on every object of its class; report each broken one.
@@ -583,6 +599,19 @@ impl Monitor {
                             note(o as usize, ca.y);
                         }
                     }
+                }
+            }
+        }
+        // A role with no object of its class in the frame (the road object left out by
+        // a mapping): named with its class, as a missing ego is.
+        if out.is_empty() {
+            for r in 1..c.role_class.len() {
+                let class = c.role_class[r];
+                if node.roles & (1 << r) != 0 && f.by_class[class.0].is_empty() {
+                    out.push(format!(
+                        "{} (no object of class {} in the frame)",
+                        self.role_names[r], c.layout.classes[class.0].name
+                    ));
                 }
             }
         }

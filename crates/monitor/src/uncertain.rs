@@ -718,6 +718,15 @@ impl UncertainMonitor {
         } else {
             (&mut self.possible, &mut self.certain)
         };
+        // The other reading first: entering on certain verdicts, coverage takes the
+        // possible ones beside them (a frame where a context possibly holds is not ⊥).
+        self.other.clear();
+        other.step(f, &mut self.other);
+        if definite {
+            let cover = &mut main.possible_cover;
+            cover.clear();
+            cover.extend(other.verdicts().iter().map(|v| v.truth));
+        }
         let start = out.len();
         main.step(f, out);
         for e in &mut out[start..] {
@@ -725,17 +734,33 @@ impl UncertainMonitor {
                 e.certain = Some(definite);
             }
         }
-        self.other.clear();
-        other.step(f, &mut self.other);
         if definite {
             let names = self.certain.explanation_names();
+            let index = |e: &Event| names.iter().position(|n| Some(n) == e.explanation.as_ref());
+            let before = out.len();
+            // Possibly entered, not certainly.
             for e in self.other.iter().filter(|e| e.kind == Kind::Enter) {
-                let i = names.iter().position(|n| Some(n) == e.explanation.as_ref());
-                if i.is_some_and(|i| !self.certain.active().any(|a| a == i)) {
+                if index(e).is_some_and(|i| !self.certain.active().any(|a| a == i)) {
                     let mut p = e.clone();
                     p.kind = Kind::Possible;
                     out.push(p);
                 }
+            }
+            // Certain no more, still possible.
+            let end = out.len();
+            for k in start..end {
+                let e = &out[k];
+                if e.kind == Kind::Leave
+                    && index(e).is_some_and(|i| self.possible.active().any(|a| a == i))
+                {
+                    let mut p = e.clone();
+                    p.kind = Kind::Possible;
+                    out.push(p);
+                }
+            }
+            // The statistics count what was reported.
+            for _ in before..out.len() {
+                self.certain.stats.count(Kind::Possible);
             }
         }
     }

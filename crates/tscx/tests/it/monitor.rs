@@ -801,6 +801,8 @@ fn an_entered_context_that_holds_for_another_car_rebinds() {
     assert_eq!(rebind[0]["t"], 0.05);
     assert_eq!(rebind[0]["binding"]["other"], "truck");
     assert_eq!(rebind[0]["old_binding"]["other"], "van");
+    // The truck alone fits now: no other binding, and the event says so.
+    assert_eq!(rebind[0]["others"], 0, "{:?}", rebind[0]);
     // The outcome stays with the binding it was tracked for.
     let o = outcome(&events, "approaching");
     assert_eq!(o["binding"]["other"], "van");

@@ -652,3 +652,145 @@ fn a_ros2_mapping_bounds_the_attributes_a_topic_feeds() {
         "{err}"
     );
 }
+
+/// The coverage each frame's events leave, against its verdicts (`--every-frame`):
+/// ⊥ (`uncovered`) only where every verdict is false; a frame where a context possibly
+/// holds is `uncovered_unknown`, naming the possible ones.
+#[test]
+fn under_an_error_model_bottom_is_only_where_no_context_even_possibly_holds() {
+    use crate::common::tscx;
+    let mut possible_frames = 0;
+    let mut unknown_coverage = 0;
+    for (input, bound) in [
+        ("tests/fixtures/overtaking-nominal.jsonl", "pos=0.3"),
+        ("tests/fixtures/overtaking-noisy.jsonl", "pos=0.3"),
+        ("tests/fixtures/overtaking-abort.jsonl", "pos=0.5"),
+    ] {
+        let (code, out, err) = tscx(&[
+            "monitor",
+            "examples/overtaking.tsc",
+            "--input",
+            input,
+            "--error",
+            bound,
+            "--every-frame",
+            "--format",
+            "jsonl",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let lines: Vec<serde_json::Value> = out
+            .lines()
+            .map(|l| serde_json::from_str(l).expect("JSON"))
+            .collect();
+        let mut state = "";
+        let mut verdicts: Vec<String> = Vec::new();
+        let check = |state: &str, verdicts: &[String], t: &serde_json::Value| {
+            if state == "uncovered" {
+                assert!(
+                    verdicts.iter().all(|v| v == "false"),
+                    "{input}: ⊥ at t = {t} with verdicts {verdicts:?}"
+                );
+            }
+        };
+        let mut t = serde_json::Value::Null;
+        for l in &lines {
+            match l["event"].as_str() {
+                Some("frame") => {
+                    check(state, &verdicts, &t);
+                    t = l["t"].clone();
+                    verdicts = (l["verdicts"].as_object().into_iter().flatten())
+                        .map(|(_, v)| v["verdict"].as_str().unwrap_or("").to_string())
+                        .collect();
+                    possible_frames += usize::from(verdicts.iter().any(|v| v == "possible"));
+                }
+                Some("uncovered") => state = "uncovered",
+                Some("covered") => state = "covered",
+                Some("uncovered_unknown") => {
+                    state = "unknown";
+                    let named = l["unknown"].as_array().map_or(0, Vec::len);
+                    assert!(named > 0, "{l}");
+                    unknown_coverage += 1;
+                }
+                _ => {}
+            }
+        }
+        check(state, &verdicts, &t);
+    }
+    assert!(
+        possible_frames > 10 && unknown_coverage > 0,
+        "{possible_frames} {unknown_coverage}"
+    );
+}
+
+/// A context that stops certainly holding while it still possibly holds says so: a
+/// `possible` event after its `leave`; and `--stats` counts the `possible` events.
+#[test]
+fn a_context_that_drops_from_certain_to_possible_is_reported_and_counted() {
+    use crate::common::tscx;
+    let (code, out, err) = tscx(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        "tests/fixtures/overtaking-noisy.jsonl",
+        "--error",
+        "pos=0.3",
+        "--stats",
+        "--format",
+        "jsonl",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let lines: Vec<serde_json::Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("JSON"))
+        .collect();
+    let mut dropped = 0;
+    for (k, l) in lines.iter().enumerate() {
+        if l["event"] == "leave" {
+            let next = lines[k + 1..].iter().take_while(|n| n["t"] == l["t"]);
+            dropped += next
+                .filter(|n| n["event"] == "possible" && n["explanation"] == l["explanation"])
+                .count();
+        }
+    }
+    assert!(dropped > 0, "no leave was followed by its possible event");
+    let reported = lines.iter().filter(|l| l["event"] == "possible").count();
+    let stats = lines.iter().find(|l| l["event"] == "stats").expect("stats");
+    assert_eq!(stats["events"]["possible"], reported, "{stats}");
+}
+
+/// A frame without the road object its contexts quantify names it in `unknown` events.
+#[test]
+fn a_missing_road_object_is_named_in_unknown_events() {
+    use crate::common::{root, temp, tscx};
+    let nominal = std::fs::read_to_string(root().join("tests/fixtures/overtaking-nominal.jsonl"))
+        .expect("fixture");
+    let mut text = String::new();
+    for l in nominal.lines().take(3) {
+        let mut v: serde_json::Value = serde_json::from_str(l).expect("a frame");
+        if let Some(objects) = v["objects"].as_array_mut() {
+            objects.retain(|o| o["class"] != "DoubleLane");
+        }
+        text.push_str(&format!("{v}\n"));
+    }
+    let path = temp("no-road.jsonl");
+    std::fs::write(&path, text).expect("written");
+    let (code, out, err) = tscx(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        &path.to_string_lossy(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let unknown: Vec<serde_json::Value> = (out.lines())
+        .map(|l| serde_json::from_str(l).expect("JSON"))
+        .filter(|e: &serde_json::Value| e["event"] == "unknown")
+        .collect();
+    assert_eq!(unknown.len(), 4, "{out}");
+    for e in unknown {
+        assert_eq!(
+            e["missing"],
+            serde_json::json!(["lane (no object of class DoubleLane in the frame)"]),
+            "{e}"
+        );
+    }
+}
