@@ -84,7 +84,7 @@ pub const OPTIONS: &[Opt] = &[
     opt("seed", Some("N"), "7", "seed of the simulator's noise"),
     short(opt("out", Some("FILE|DIR"), "out", "where to write"), 'o'),
     opt("speed", Some("X"), "2", "times real time"),
-    opt("spec", Some("FILE"), "builtin:overtaking", "the spec to explain with (default: the case study)"),
+    opt("spec", Some("FILE"), "builtin:overtaking", "the spec (or plan) to explain with (default: the library model of --scenario, else the case study)"),
     opt("port", Some("PORT"), "8080", "the dashboard's port (default 8080)"),
     opt("bind", Some("ADDR"), "127.0.0.1", "the dashboard's address (default 127.0.0.1)"),
     opt("headless", None, "", "no server: run as fast as possible and print the summary"),

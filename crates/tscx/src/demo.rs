@@ -706,7 +706,18 @@ fn print_event(out: &mut impl Write, e: &Event, color: bool) -> std::io::Result<
 }
 
 pub fn run(c: &Common) -> Result<u8, Error> {
-    let spec_path = c.spec.as_deref().unwrap_or("builtin:overtaking");
+    // Without --spec, the model a library scenario belongs to (`tscx library`), so that
+    // a rescue lane is explained by the rescue-lane model; the case study otherwise.
+    let scenario_model = c.scenario.as_deref().and_then(|name| {
+        (tscx_library::MODELS.iter())
+            .find(|m| m.cases.iter().any(|case| case.scenario == name))
+            .map(|m| format!("builtin:{}", m.name))
+    });
+    let spec_path = match (&c.spec, &scenario_model) {
+        (Some(s), _) => s.as_str(),
+        (None, Some(m)) => m.as_str(),
+        (None, None) => "builtin:overtaking",
+    };
     let (model, file, facts) = match spec::load(spec_path, &c.params, true, Need::Run)? {
         Loaded::SpecErrors => return Ok(EXIT_SPEC),
         Loaded::Run(r) => spec::parts(r),

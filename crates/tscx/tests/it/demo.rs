@@ -169,6 +169,50 @@ fn a_slow_client_never_stalls_the_drive() {
 }
 
 #[test]
+fn a_library_scenario_is_explained_by_its_own_model() {
+    for (scenario, explanation) in [
+        ("rescue-lane", "rescue_lane_middle"),
+        ("cut-in", "cut_in"),
+        ("merge-let-in", "merging"),
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_tscx"))
+            .args(["demo", "--headless", "--scenario", scenario])
+            .current_dir(root())
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = String::from_utf8_lossy(&out.stdout);
+        // The case study's explanations are not the ones summarised.
+        assert!(
+            !text.contains("approaching    entered"),
+            "{scenario}: {text}"
+        );
+        let line = (text.lines())
+            .find(|l| l.trim_start().starts_with(explanation))
+            .unwrap_or_else(|| panic!("{scenario}: no {explanation} in {text}"));
+        assert!(line.contains("entered at"), "{scenario}: {line}");
+    }
+    // --spec still chooses.
+    let out = Command::new(env!("CARGO_BIN_EXE_tscx"))
+        .args([
+            "demo",
+            "--headless",
+            "--scenario",
+            "abort",
+            "--spec",
+            "builtin:overtaking",
+        ])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&out.stdout).contains("lane_change"));
+}
+
+#[test]
 fn headless_runs_the_drive_and_summarises_it() {
     let out = Command::new(env!("CARGO_BIN_EXE_tscx"))
         .args(["demo", "--headless"])
