@@ -341,6 +341,11 @@ impl Mapping {
         &self.file
     }
 
+    /// The object that is the ego vehicle (`ego = "…"`).
+    pub fn ego(&self) -> &str {
+        &self.ego
+    }
+
     /// Parse a mapping file and resolve it against the model's layout.
     pub fn parse(file: &str, text: &str, layout: &Layout) -> Result<Mapping, MappingError> {
         let err = |at: Option<(usize, usize)>, message: String| MappingError {

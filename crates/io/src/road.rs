@@ -128,6 +128,11 @@ impl RoadStage {
             }
         }
         if let Some(lanes) = &spec.lanes {
+            // A lane listed twice would make two of the road object's lanes one.
+            let twice = (lanes.iter().enumerate()).find(|(k, id)| lanes[..*k].contains(id));
+            if let Some((_, id)) = twice {
+                return Err(err("lanes", format!("lane {id} is listed twice")));
+            }
             for &id in lanes {
                 let exists = (0..net.road_count()).any(|r| {
                     net.road(r)

@@ -231,6 +231,20 @@ impl Source {
                 let text = read_file(map_path)?;
                 let mapping =
                     Mapping::parse(map_path, &text, layout).map_err(SourceError::Mapping)?;
+                // The ego vehicle is an object of the ego role's class: `ego = "road"`
+                // would leave every verdict unknown.
+                let want = model.roles[0].class;
+                let ego = mapping.objects().find(|(id, _)| *id == mapping.ego());
+                if let Some((id, class)) = ego.filter(|(_, c)| *c != want) {
+                    return Err(SourceError::Mapping(tscx_io::mapping::MappingError {
+                        file: map_path.to_string(),
+                        at: tscx_io::mapping::locate_key(&text, "ego"),
+                        message: format!(
+                            "`ego = \"{id}\"` is a {}, but the spec's ego is a {}",
+                            model.classes[class.0].name, model.classes[want.0].name
+                        ),
+                    }));
+                }
                 let road = match &mapping.map {
                     Some(spec) => {
                         let roads: Vec<String> = mapping

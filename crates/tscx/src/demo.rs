@@ -459,12 +459,24 @@ fn serve_page(c: &Common, spec: serde_json::Value) -> Result<(Hub, String), Erro
             .collect(),
     };
     std::thread::spawn(move || tscx_dashboard::serve(listener, server, hosts));
-    let host = if local.ip().is_unspecified() {
-        "127.0.0.1".to_string()
-    } else {
-        local.ip().to_string()
+    if !local.ip().is_loopback() {
+        eprintln!(
+            "tscx demo: warning: the page is served on {} as well as on this machine's own addresses: anyone who can reach this machine can open it (the default, 127.0.0.1, serves this machine alone)",
+            if local.ip().is_unspecified() { "every network interface".to_string() } else { local.ip().to_string() }
+        );
+    }
+    Ok((hub, page_url(local)))
+}
+
+/// The address a browser opens for a server listening on `local`: a loopback address
+/// for one listening on every interface, an IPv6 address in brackets.
+fn page_url(local: std::net::SocketAddr) -> String {
+    let ip = match local.ip() {
+        std::net::IpAddr::V4(ip) if ip.is_unspecified() => std::net::Ipv4Addr::LOCALHOST.into(),
+        std::net::IpAddr::V6(ip) if ip.is_unspecified() => std::net::Ipv6Addr::LOCALHOST.into(),
+        ip => ip,
     };
-    Ok((hub, format!("http://{host}:{}/", local.port())))
+    format!("http://{}/", std::net::SocketAddr::new(ip, local.port()))
 }
 
 /// A recording's frames, read whole: as read (the map's frame, for the picture) and as the
@@ -1031,4 +1043,17 @@ fn headless(
         writeln!(out, "  report: {path}")?;
     }
     Ok(EXIT_OK)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_page_url_is_one_a_browser_opens() {
+        let url = |a: &str| super::page_url(a.parse().expect("an address"));
+        assert_eq!(url("127.0.0.1:8080"), "http://127.0.0.1:8080/");
+        assert_eq!(url("0.0.0.0:8080"), "http://127.0.0.1:8080/");
+        assert_eq!(url("[::1]:8080"), "http://[::1]:8080/");
+        assert_eq!(url("[::]:8080"), "http://[::1]:8080/");
+        assert_eq!(url("192.0.2.7:9000"), "http://192.0.2.7:9000/");
+    }
 }

@@ -187,7 +187,8 @@ pub fn predictor(
         )
         .into());
     }
-    let Some(s) = c.look_ahead else {
+    // `--look-ahead 0` predicts nothing, as its help says.
+    let Some(s) = c.look_ahead.filter(|s| *s > 0.0) else {
         return Ok(None);
     };
     let p = tscx_monitor::predict::Predictor::new(

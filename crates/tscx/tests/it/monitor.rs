@@ -1074,6 +1074,47 @@ fn bad_maps_and_mappings_name_their_place() {
         err.contains("lane.toml:8:") && err.contains("lane -7 is on no road"),
         "{err}"
     );
+    // A lane listed twice.
+    let m = with(
+        "twice.toml",
+        base.replace("[map]\n", "[map]\nlanes = [-2, -2]\n"),
+    );
+    let (code, _, err) = tscx_raw(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        SUMO_CSV,
+        "--map",
+        &m,
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("twice.toml:8:") && err.contains("lane -2 is listed twice"),
+        "{err}"
+    );
+    // The road as the ego vehicle.
+    let road_id = ["[objects.road]", "[objects.lane]"]
+        .iter()
+        .find(|h| base.contains(**h))
+        .map(|h| h.trim_start_matches("[objects.").trim_end_matches(']'))
+        .expect("the mapping declares its road object");
+    let m = with(
+        "ego-road.toml",
+        base.replacen("ego = \"ego\"", &format!("ego = \"{road_id}\""), 1),
+    );
+    let (code, _, err) = tscx_raw(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        SUMO_CSV,
+        "--map",
+        &m,
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("ego-road.toml:") && err.contains("but the spec's ego is a Car"),
+        "{err}"
+    );
     // A map that does not parse, and one with a geometry tscx does not know.
     let broken = with(
         "broken.xodr",

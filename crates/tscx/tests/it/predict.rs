@@ -363,3 +363,21 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_look_ahead_of_zero_predicts_nothing() {
+    let (code, out, err) = crate::common::tscx(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        "tests/fixtures/overtaking-nominal.jsonl",
+        "--look-ahead",
+        "0",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("\"outcome\""));
+    assert!(
+        !out.contains("\"predict\"") && !out.contains("\"withdraw\""),
+        "{out}"
+    );
+}
