@@ -729,7 +729,20 @@ impl CsvSource {
                 let v = if f.bool_slot {
                     v
                 } else {
-                    v * f.scale + f.offset
+                    let si = v * f.scale + f.offset;
+                    // A finite value the mapping's scale takes beyond what a number
+                    // holds is a bad frame, not an infinite signal.
+                    if si.is_infinite() && v.is_finite() {
+                        return Err(DecodeError {
+                            field: f.column.clone(),
+                            message: format!(
+                                "{v} × {} + {} (the mapping's scale and offset for {}) is beyond what a number holds",
+                                f.scale, f.offset, f.name
+                            ),
+                            t: Some(t),
+                        });
+                    }
+                    si
                 };
                 self.held[k] = (v, t);
             }

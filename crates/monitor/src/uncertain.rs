@@ -127,6 +127,9 @@ impl ErrorModel {
                         abs += x;
                     }
                 }
+                if !(abs.is_finite() && rel.is_finite()) {
+                    return Err(bad(&format!("`{rhs}` adds up to more than a number holds")));
+                }
                 Bound::Within { abs, rel }
             }
         };

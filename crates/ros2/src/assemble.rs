@@ -389,7 +389,10 @@ impl Assembler {
         }
     }
 
+    /// A message's value in SI units; one that the mapping's scale takes beyond what a
+    /// number holds is missing (its verdicts unknown, the signal named), never infinite.
     fn read(&self, s: &Source, at: Slots, cells: &[Cell]) -> Option<FrameValue> {
+        let within = |x: f64| (!x.is_infinite()).then_some(x);
         let v = cells.get(at.first)?;
         let y = || cells.get(at.y?)?.number();
         Some(if s.transform {
@@ -401,7 +404,7 @@ impl Assembler {
         } else if s.norm {
             let x = v.number()?;
             let y = y()?;
-            FrameValue::Num(x.hypot(y) * s.scale + s.offset)
+            FrameValue::Num(within(x.hypot(y) * s.scale + s.offset)?)
         } else if s.ty == tscx_model::Type::Bool {
             let b = match (v, s.mask) {
                 (Cell::Bool(b), _) => *b,
@@ -410,7 +413,7 @@ impl Assembler {
             };
             FrameValue::Bool(b)
         } else {
-            FrameValue::Num(v.number()? * s.scale + s.offset)
+            FrameValue::Num(within(v.number()? * s.scale + s.offset)?)
         })
     }
 

@@ -1612,3 +1612,38 @@ fn one_wild_time_stamp_is_one_bad_frame_and_a_real_pause_resumes() {
     assert_eq!(code, 2);
     assert!(err.contains("--max-gap takes a positive number"), "{err}");
 }
+
+#[test]
+fn a_scale_that_takes_a_value_beyond_a_number_gives_bad_frames_not_infinity() {
+    let mapping = std::fs::read_to_string(root().join("examples/highway-env.toml")).unwrap();
+    let huge = mapping.replacen(
+        r#"v = { column = "ego_v", unit = "m/s" }"#,
+        r#"v = { column = "ego_v", unit = "m/s", scale = 1e308 }"#,
+        1,
+    );
+    assert_ne!(huge, mapping);
+    let dir = root().join("target/map-tests");
+    std::fs::create_dir_all(&dir).unwrap();
+    let m = dir.join("huge-scale.toml");
+    std::fs::write(&m, huge).unwrap();
+    let (code, out, err) = tscx_raw(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        "tests/fixtures/highway_overtake_20hz.csv",
+        "--map",
+        &m.to_string_lossy(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let bad: Vec<serde_json::Value> = (out.lines())
+        .map(|l| serde_json::from_str(l).unwrap())
+        .filter(|e: &serde_json::Value| e["event"] == "bad_frame")
+        .collect();
+    assert!(!bad.is_empty(), "{out}");
+    assert_eq!(bad[0]["field"], "ego_v");
+    assert!(bad[0]["message"]
+        .as_str()
+        .unwrap()
+        .contains("beyond what a number holds"));
+    assert!(!out.contains("inf"), "no infinite value reaches an event");
+}

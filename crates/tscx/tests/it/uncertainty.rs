@@ -307,6 +307,10 @@ fn the_command_line_takes_error_models_and_refuses_bad_ones_naming_them() {
         (vec!["--error", "v.x=0.3"], "`v` is not a vec2"),
         (vec!["--error", "pos"], "write ATTRIBUTE=BOUND"),
         (vec!["--error", "pos=fast"], "`fast` is not a bound"),
+        (
+            vec!["--error", "v=1e308+1e308"],
+            "`1e308+1e308` adds up to more than a number holds",
+        ),
         (vec!["--enter-on", "possible"], "give one with --error"),
         (
             vec!["--error", "pos=0.3", "--enter-on", "maybe"],
