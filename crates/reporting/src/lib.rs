@@ -292,8 +292,8 @@ impl Diagnostic {
             .with_code(self.code)
             .with_message(format!(
                 "{} ({}:{}:{})",
-                self.message,
-                file.name(),
+                printable(&self.message),
+                printable(file.name()),
                 lc.line,
                 lc.col
             ))
@@ -304,25 +304,63 @@ impl Diagnostic {
             )
             .with_label(
                 ALabel::new((name.clone(), clamp(self.span)))
-                    .with_message(self.label.clone().unwrap_or_else(|| self.message.clone())),
+                    .with_message(printable(self.label.as_deref().unwrap_or(&self.message))),
             );
         for l in &self.secondary {
-            report = report
-                .with_label(ALabel::new((name.clone(), clamp(l.span))).with_message(&l.message));
+            report = report.with_label(
+                ALabel::new((name.clone(), clamp(l.span))).with_message(printable(&l.message)),
+            );
         }
         if let Some(help) = &self.help {
-            report = report.with_help(help);
+            report = report.with_help(printable(help));
         }
         let mut out = Vec::new();
         let written = report
             .finish()
-            .write((name, Source::from(file.text())), &mut out);
+            .write((name, Source::from(echoable(file.text()))), &mut out);
         match written {
             Ok(()) => String::from_utf8_lossy(&out).into_owned(),
             // Rendering into memory cannot fail on I/O; fall back to the headline anyway.
             Err(_) => self.headline(file),
         }
     }
+}
+
+/// Text from outside (a file's line, a column's name, a path, an id) made safe to
+/// print: every control character but a newline and a tab is written as `\u{…}`, so
+/// that it cannot recolour a terminal, move its cursor or forge another line.
+pub fn printable(s: &str) -> std::borrow::Cow<'_, str> {
+    if !s.chars().any(|c| c.is_control() && c != '\n' && c != '\t') {
+        return std::borrow::Cow::Borrowed(s);
+    }
+    let mut out = String::with_capacity(s.len() + 8);
+    for c in s.chars() {
+        if c.is_control() && c != '\n' && c != '\t' {
+            out.push_str(&format!("\\u{{{:x}}}", c as u32));
+        } else {
+            out.push(c);
+        }
+    }
+    std::borrow::Cow::Owned(out)
+}
+
+/// A source's text with each control character (but newlines, tabs and carriage
+/// returns) replaced by as many `?` as it has bytes: what a report may echo of it, at
+/// the same byte offsets.
+fn echoable(text: &str) -> std::borrow::Cow<'_, str> {
+    let odd = |c: char| c.is_control() && !matches!(c, '\n' | '\t' | '\r');
+    if !text.chars().any(odd) {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        if odd(c) {
+            out.extend(std::iter::repeat_n('?', c.len_utf8()));
+        } else {
+            out.push(c);
+        }
+    }
+    std::borrow::Cow::Owned(out)
 }
 
 /// The closest candidate to `name` by edit distance, if it is close enough to be a typo.

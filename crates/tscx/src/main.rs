@@ -13,7 +13,7 @@ mod output {
     static FAILED: Mutex<Option<std::io::ErrorKind>> = Mutex::new(None);
 
     /// `args` on standard output, then `end` (a newline for `println!`, nothing for
-    /// `print!`).
+    /// `print!`); control characters from the data escaped, as on standard error.
     pub fn out(args: std::fmt::Arguments, end: &str) {
         let Ok(mut failed) = FAILED.lock() else {
             return;
@@ -21,15 +21,30 @@ mod output {
         if failed.is_some() {
             return;
         }
+        let text = std::fmt::format(args);
         let mut o = std::io::stdout().lock();
-        if let Err(e) = o.write_fmt(args).and_then(|()| o.write_all(end.as_bytes())) {
+        let text = tscx_reporting::printable(&text);
+        if let Err(e) = o
+            .write_all(text.as_bytes())
+            .and_then(|()| o.write_all(end.as_bytes()))
+        {
             *failed = Some(e.kind());
         }
     }
 
+    /// `args` on standard error, then `end`; control characters from the data (a
+    /// path, a column's name, a line of the input) escaped.
     pub fn err(args: std::fmt::Arguments, end: &str) {
+        raw_err(&tscx_reporting::printable(&std::fmt::format(args)), end);
+    }
+
+    /// Text on standard error as it is: a report rendered with its own colours, whose
+    /// echo of the source is made printable where it is rendered.
+    pub fn raw_err(text: &str, end: &str) {
         let mut e = std::io::stderr().lock();
-        let _ = e.write_fmt(args).and_then(|()| e.write_all(end.as_bytes()));
+        let _ = e
+            .write_all(text.as_bytes())
+            .and_then(|()| e.write_all(end.as_bytes()));
     }
 
     /// Why standard output could not be written, if it could not; flushing it first.
@@ -51,6 +66,9 @@ macro_rules! eprintln {
     ($($t:tt)*) => { $crate::output::err(format_args!($($t)*), "\n") };
 }
 
+// Defined so that `eprint!` in this crate never means the standard library's, which
+// panics on a closed standard error; reports go through `output::raw_err`.
+#[allow(unused_macros)]
 macro_rules! eprint {
     ($($t:tt)*) => { $crate::output::err(format_args!($($t)*), "") };
 }

@@ -22,7 +22,7 @@ pub fn read(path: &str) -> Result<SourceFile, String> {
 pub fn print_diagnostics(file: &SourceFile, diags: &[Diagnostic]) {
     let color = std::io::stderr().is_terminal();
     for d in diags {
-        eprint!("{}", d.render(file, color));
+        crate::output::raw_err(&d.render(file, color), "");
     }
 }
 

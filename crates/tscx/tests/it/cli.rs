@@ -641,3 +641,76 @@ fn a_mapping_s_label_names_the_object_for_a_passenger() {
     assert!(!html.contains("pass the van"), "{html}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Control characters that come with the data (a spec's line, a frame's field, a file's
+/// name, a column of a CSV header) never reach a terminal raw: they cannot recolour it
+/// or forge a line.
+#[test]
+fn control_characters_from_the_data_are_escaped_in_every_report() {
+    let esc = "\u{1b}[31m";
+    let temp = |name: &str| crate::common::temp(name).to_string_lossy().into_owned();
+    let raw = |args: &[&str]| {
+        let out = crate::common::command().args(args).output().unwrap();
+        (
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    // check: a spec whose line holds an escape.
+    let spec = temp("escape.tsc");
+    std::fs::write(
+        &spec,
+        format!("class Car {{ pos: vec2 }}\nego: Car\nrole {esc}x: Car\n"),
+    )
+    .unwrap();
+    let (_, err) = raw(&["check", &spec]);
+    assert!(err.contains("error"), "{err}");
+    assert!(!err.contains('\u{1b}'), "{err:?}");
+    // frames: a bad line whose field name holds one.
+    let drive = temp("escape.jsonl");
+    // JSON's own escape: the class's name, once read, holds the escape character.
+    std::fs::write(&drive, "{\"t\": 0.0, \"ego\": \"ego\", \"objects\": [{\"id\": \"ego\", \"class\": \"\\u001b[31mCar\"}]}\n").unwrap();
+    let (_, err) = raw(&["frames", "examples/overtaking.tsc", "--input", &drive]);
+    assert!(err.contains("line 1"), "{err}");
+    assert!(
+        !err.contains('\u{1b}') && err.contains("\\u{1b}"),
+        "{err:?}"
+    );
+    // A CSV whose header holds one, read through a mapping that needs another column.
+    let csv = temp("escape.csv");
+    std::fs::write(&csv, format!("t,{esc}\n0,1\n")).unwrap();
+    let (_, err) = raw(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        &csv,
+        "--map",
+        "examples/highway-env.toml",
+    ]);
+    assert!(!err.contains('\u{1b}'), "{err:?}");
+    // The history names a drive by its input's path, which may hold one.
+    let named = temp(&format!("drive{esc}.jsonl"));
+    std::fs::copy(
+        crate::common::root().join("tests/fixtures/overtaking-nominal.jsonl"),
+        &named,
+    )
+    .unwrap();
+    let history = temp("escape.sqlite");
+    let (_, err) = raw(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        &named,
+        "--history",
+        &history,
+    ]);
+    assert!(!err.contains('\u{1b}'), "{err:?}");
+    for format in ["text", "csv"] {
+        let (out, err) = raw(&["history", &history, "drives", "--format", format]);
+        assert!(
+            out.contains("drive\\u{1b}[31m.jsonl"),
+            "{format}: {out}{err}"
+        );
+        assert!(!out.contains('\u{1b}'), "{format}: {out:?}");
+    }
+}
