@@ -393,8 +393,9 @@ impl Assembler {
         let v = cells.get(at.first)?;
         let y = || cells.get(at.y?)?.number();
         Some(if s.transform {
-            let x = v.number()?;
-            let y = y()?;
+            // Into metres in the map frame first: the transform's origin is in metres.
+            let x = v.number()? * s.scale;
+            let y = y()? * s.scale;
             let (x0, y0, c, sn) = self.map.transform;
             let (dx, dy) = (x - x0, y - y0);
             FrameValue::Vec2(c * dx + sn * dy, -sn * dx + c * dy)

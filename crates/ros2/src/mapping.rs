@@ -179,7 +179,8 @@ pub struct Source {
     pub ty: Type,
     /// The field path in the message (`pose.pose.position`).
     pub field: String,
-    /// Factor after the unit conversion.
+    /// Factor after the unit conversion, the unit's factor included: of the number, or
+    /// of both coordinates of a point before the transform (whose origin is in metres).
     pub scale: f64,
     /// Added last, SI units.
     pub offset: f64,
@@ -281,11 +282,32 @@ pub struct RosMapping {
     pub map: Option<tscx_io::road::MapSpec>,
 }
 
-/// Where `needle` first appears after the table header `section`, for messages.
+/// Where `needle` first appears after the table header `section`, for messages: the
+/// line that sets it as a key (`needle = …`) if there is one, else its first appearance
+/// outside a comment, else its first appearance at all, else the header.
 fn locate(text: &str, section: &str, needle: &str) -> Option<(usize, usize)> {
     let from = text.find(section).unwrap_or(0);
-    text[from..]
-        .find(needle)
+    let rest = &text[from..];
+    let mut key = None;
+    let mut uncommented = None;
+    let mut start = 0;
+    for line in rest.split_inclusive('\n') {
+        let code = line.split('#').next().unwrap_or("");
+        let indent = line.len() - line.trim_start().len();
+        let sets = (line[indent..].strip_prefix(needle))
+            .or_else(|| line[indent..].strip_prefix(&format!("\"{needle}\"")))
+            .is_some_and(|after| after.trim_start().starts_with('='));
+        if sets {
+            key = Some(start + indent);
+            break;
+        }
+        if uncommented.is_none() {
+            uncommented = code.find(needle).map(|i| start + i);
+        }
+        start += line.len();
+    }
+    key.or(uncommented)
+        .or_else(|| rest.find(needle))
         .map(|i| position(text, from + i))
         .or_else(|| text.find(section).map(|i| position(text, i)))
 }
@@ -401,6 +423,12 @@ impl RosMapping {
                 return Err(err(
                     at,
                     format!("`offset` applies to a scalar; `{key}` is a vec2, whose points the transform moves (a vehicle-frame offset such as front bumper → centre is not supported: publish the centre, or map a point that is)"),
+                ));
+            }
+            if attr.ty == Type::Vec2 && s.norm {
+                return Err(err(
+                    at,
+                    format!("`norm` gives a number, the length of a vector's x and y (a speed from a velocity); `{key}` is a vec2, a point the transform takes whole (the length of a position would be its distance from the map's origin, which no attribute means)"),
                 ));
             }
             if attr.ty != Type::Vec2 && s.transform {

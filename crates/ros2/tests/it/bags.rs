@@ -635,9 +635,129 @@ fn an_offset_on_a_transformed_point_is_refused() {
     assert_ne!(text, base);
     let e = RosMapping::parse("carla.toml", &text, &model()).expect_err("offset on a point");
     let s = e.to_string();
-    assert!(s.starts_with("carla.toml:"), "{s}");
+    // The place is the line that maps `pos`, not the comment above it that says "pose".
+    let line = 1 + text
+        .lines()
+        .position(|l| l.starts_with("pos = ") && l.contains("offset"))
+        .expect("the edited line");
+    assert!(s.starts_with(&format!("carla.toml:{line}:1: ")), "{s}");
     assert!(
         s.contains("`offset` applies to a scalar") && s.contains("`pos` is a vec2"),
         "{s}"
     );
+}
+
+/// The ego position a ROS 2 mapping makes of one odometry message whose position is
+/// `(x, y)` in the map frame.
+fn ego_pos_through(text: &str, (x, y): (f64, f64)) -> (f64, f64) {
+    let map = RosMapping::parse("carla.toml", text, &model()).expect("mapping");
+    let s = carla::schema("nav_msgs/msg/Odometry");
+    let mut odo = s.zero();
+    set(&mut odo, "pose.pose.position.x", Value::F64(x));
+    set(&mut odo, "pose.pose.position.y", Value::F64(y));
+    let mut asm = Assembler::new(map);
+    let mut out = Vec::new();
+    asm.message(carla::ODOMETRY, 1_000, odo, &mut out);
+    asm.finish(&mut out);
+    pos(&out[0], "ego").expect("ego position")
+}
+
+/// `examples/carla.toml` with its road frame's origin at (100, 50) m in the map, turned
+/// by 30°, and `extra` added to the ego's transformed position; with the map point, in
+/// metres, of the road point (40, 1.75).
+fn rotated_with(extra: &str) -> (String, (f64, f64)) {
+    let base = std::fs::read_to_string(root().join("examples/carla.toml")).expect("carla.toml");
+    let text = base
+        .replace("x = 0.0 ", "x = 100.0 ")
+        .replace("y = 0.0\n", "y = 50.0\n")
+        .replace("yaw = 0.0 ", "yaw = 30.0 ")
+        .replace(
+            "field = \"pose.pose.position\", transform = true }",
+            &format!("field = \"pose.pose.position\", transform = true{extra} }}"),
+        );
+    assert!(extra.is_empty() || text.contains(extra), "{extra}");
+    let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+    (
+        text,
+        (100.0 + c * 40.0 - s * 1.75, 50.0 + s * 40.0 + c * 1.75),
+    )
+}
+
+fn near(p: (f64, f64), q: (f64, f64)) -> bool {
+    (p.0 - q.0).abs() < 1e-9 && (p.1 - q.1).abs() < 1e-9
+}
+
+#[test]
+fn a_scale_on_a_transformed_point_scales_its_map_coordinates_before_the_transform() {
+    // The point is published in centimetres: scaled to metres, then moved by the
+    // transform, whose origin is in metres.
+    let (text, (mx, my)) = rotated_with(", scale = 0.01");
+    let got = ego_pos_through(&text, (mx * 100.0, my * 100.0));
+    assert!(near(got, (40.0, 1.75)), "{got:?}");
+    // Not the position the mapping without the scale makes of the same message.
+    let (plain, _) = rotated_with("");
+    let unscaled = ego_pos_through(&plain, (mx * 100.0, my * 100.0));
+    assert!(!near(unscaled, got), "{unscaled:?}");
+    // The scale multiplies both coordinates: half the data, twice the scale.
+    let (text, _) = rotated_with(", scale = 0.02");
+    let got = ego_pos_through(&text, (mx * 50.0, my * 50.0));
+    assert!(near(got, (40.0, 1.75)), "{got:?}");
+}
+
+#[test]
+fn a_unit_on_a_transformed_point_converts_its_map_coordinates_and_must_be_a_length() {
+    for (unit, per_metre) in [("cm", 100.0), ("mm", 1000.0), ("km", 0.001)] {
+        let (text, (mx, my)) = rotated_with(&format!(", unit = \"{unit}\""));
+        let got = ego_pos_through(&text, (mx * per_metre, my * per_metre));
+        assert!(near(got, (40.0, 1.75)), "{unit}: {got:?}");
+    }
+    // With a scale too, the scale comes after the unit's conversion.
+    let (text, (mx, my)) = rotated_with(", unit = \"cm\", scale = 2.0");
+    let got = ego_pos_through(&text, (mx * 50.0, my * 50.0));
+    assert!(near(got, (40.0, 1.75)), "{got:?}");
+    // A unit that is no length is refused where it is written.
+    for (unit, why) in [
+        ("km/h", "`km/h` measures a speed"),
+        ("s", "`s` measures a time"),
+        ("deg", "`deg` measures a plain number or an angle"),
+    ] {
+        let (text, _) = rotated_with(&format!(", unit = \"{unit}\""));
+        let line = 1 + text
+            .lines()
+            .position(|l| l.starts_with("pos = ") && l.contains(unit))
+            .expect("the edited line");
+        let e = RosMapping::parse("carla.toml", &text, &model()).expect_err(unit);
+        let s = e.to_string();
+        assert!(s.starts_with(&format!("carla.toml:{line}:1: ")), "{s}");
+        assert!(s.contains(why) && s.contains("declared in m"), "{s}");
+    }
+}
+
+#[test]
+fn a_norm_on_a_transformed_point_is_refused() {
+    let base = std::fs::read_to_string(root().join("examples/carla.toml")).expect("carla.toml");
+    for (from, to) in [
+        (
+            "field = \"pose.pose.position\", transform = true }",
+            "field = \"pose.pose.position\", transform = true, norm = true }",
+        ),
+        (
+            "field = \"pose.position\", transform = true }",
+            "field = \"pose.position\", transform = true, norm = true }",
+        ),
+    ] {
+        let text = base.replace(from, to);
+        assert_ne!(text, base);
+        let line = 1 + text
+            .lines()
+            .position(|l| l.contains(to))
+            .expect("the edited line");
+        let e = RosMapping::parse("carla.toml", &text, &model()).expect_err("norm on a point");
+        let s = e.to_string();
+        assert!(s.starts_with(&format!("carla.toml:{line}:1: ")), "{s}");
+        assert!(
+            s.contains("`norm` gives a number") && s.contains("`pos` is a vec2"),
+            "{s}"
+        );
+    }
 }
