@@ -6,8 +6,6 @@ Run by `.ci/run` as `TSCX=target/release/tscx python3 -m pytest tests/python`.
 from __future__ import annotations
 
 import json
-import os
-import subprocess
 from pathlib import Path
 from typing import Any
 
@@ -15,19 +13,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
-SPEC = str(ROOT / "examples" / "overtaking.tsc")
-
-
-def tscx() -> str:
-    binary = os.environ.get("TSCX", str(ROOT / "target" / "release" / "tscx"))
-    if not Path(binary).is_file():
-        pytest.skip(f"no tscx binary at {binary}: set TSCX")
-    return binary
-
-
-def run(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([tscx(), *args], capture_output=True, text=True, cwd=ROOT)
+from binary import SPEC, run
 
 
 @pytest.fixture(scope="module")

@@ -9,7 +9,6 @@ Run by `.ci/run` as `TSCX=target/release/tscx python3 -m pytest tests/python`.
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 from pathlib import Path
 from typing import Any
@@ -17,15 +16,7 @@ from typing import Any
 import jsonschema
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
-SPEC = str(ROOT / "examples" / "overtaking.tsc")
-
-
-def tscx() -> str:
-    binary = os.environ.get("TSCX", str(ROOT / "target" / "release" / "tscx"))
-    if not Path(binary).is_file():
-        pytest.skip(f"no tscx binary at {binary}: set TSCX")
-    return binary
+from binary import ROOT, SPEC, tscx
 
 
 def events(*args: str) -> list[dict[str, Any]]:
