@@ -117,6 +117,10 @@ pub struct Drive {
     pub steps: Vec<(Option<SlotFrame>, usize)>,
 }
 
+/// The most `bad_frame` events a drive keeps in the events table; the drives table
+/// counts every bad frame. A file of garbage lines then costs no memory per line.
+pub const BAD_FRAMES_KEPT: usize = 1000;
+
 /// Advances the frame counter of a batch's progress every 4,096 steps, not per frame.
 struct Counted<'p> {
     progress: &'p Progress,
@@ -237,6 +241,7 @@ impl Batch<'_> {
         };
         let mut collect = Collect {
             frames: self.keep_frames,
+            bad_frames: Some(BAD_FRAMES_KEPT),
             ..Collect::default()
         };
         let mut counted = Counted {
@@ -259,6 +264,12 @@ impl Batch<'_> {
         d.events = collect.events;
         d.steps = collect.steps;
         d.warnings = collect.warnings;
+        if collect.dropped > 0 {
+            d.warnings.push(format!(
+                "{} more lines that were no frame are counted but not kept as events (the first {BAD_FRAMES_KEPT} are)",
+                collect.dropped
+            ));
+        }
         let stats = monitor.statistics();
         d.frames = stats.frames;
         d.bad_frames = stats.bad_frames;

@@ -396,11 +396,19 @@ impl<'h> Pipeline<'h> {
 }
 
 /// A sink that keeps every event, and with `frames`, the frame of each step that had
-/// events (an explanation history recorded later needs the frame at each entry).
+/// events (an explanation history recorded later needs the frame at each entry). With
+/// `bad_frames`, it keeps at most that many `bad_frame` events and counts the rest in
+/// `dropped`, so that a file of garbage lines costs no memory per line.
 #[derive(Debug, Default)]
 pub struct Collect {
-    /// Every event, in order.
+    /// Every event, in order (bad frames up to `bad_frames`).
     pub events: Vec<Event>,
+    /// The most `bad_frame` events kept; `None` keeps every one.
+    pub bad_frames: Option<usize>,
+    /// `bad_frame` events not kept.
+    pub dropped: u64,
+    /// `bad_frame` events kept so far.
+    pub kept_bad: usize,
     /// Keep the frames of steps with events.
     pub frames: bool,
     /// For each step that had events: its frame (`None` for a line that was no frame
@@ -412,13 +420,25 @@ pub struct Collect {
 
 impl Sink for Collect {
     fn step(&mut self, step: &Step<'_>) -> std::io::Result<()> {
-        if step.events.is_empty() {
+        let mut events = step.events;
+        // A step that is a bad frame has that one event; past the cap it is counted.
+        if let ([e], Some(most)) = (events, self.bad_frames) {
+            if e.kind == Kind::BadFrame {
+                if self.kept_bad >= most {
+                    self.dropped += 1;
+                    events = &[];
+                } else {
+                    self.kept_bad += 1;
+                }
+            }
+        }
+        if events.is_empty() {
             return Ok(());
         }
         if self.frames {
-            self.steps.push((step.frame.cloned(), step.events.len()));
+            self.steps.push((step.frame.cloned(), events.len()));
         }
-        self.events.extend_from_slice(step.events);
+        self.events.extend_from_slice(events);
         Ok(())
     }
 

@@ -577,3 +577,32 @@ fn a_mapping_goes_where_its_tables_say_whatever_its_text_mentions() {
         .expect_err("no TOML");
     assert!(e.to_string().contains("bad.toml:2:"), "{e}");
 }
+
+#[test]
+fn a_drive_of_garbage_lines_keeps_a_bounded_number_of_bad_frame_events() {
+    let model = model();
+    let d = dir("garbage");
+    let path = d.join("garbage.jsonl");
+    let lines = tscx_fleet::run::BAD_FRAMES_KEPT * 3;
+    std::fs::write(&path, "{\"t\": oops}\n".repeat(lines)).expect("written");
+    let b = batch(&model);
+    let drive = b.monitor(
+        0,
+        &tscx_fleet::Input {
+            path,
+            kind: InputKind::Jsonl,
+        },
+    );
+    assert_eq!(drive.bad_frames, lines as u64, "every bad line is counted");
+    let kept = drive
+        .events
+        .iter()
+        .filter(|e| e.kind == tscx_monitor::Kind::BadFrame)
+        .count();
+    assert_eq!(kept, tscx_fleet::run::BAD_FRAMES_KEPT);
+    assert!(
+        drive.warnings.iter().any(|w| w.contains("2000 more lines")),
+        "{:?}",
+        drive.warnings
+    );
+}
