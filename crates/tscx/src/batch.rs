@@ -39,6 +39,14 @@ impl Totals {
         if let Some(e) = &d.error {
             self.failed.push((path.clone(), e.clone()));
         }
+        for w in &d.warnings {
+            eprintln!("warning: {path}: {w}");
+        }
+        // Every bad frame counts, kept as an event or not.
+        let kept = d.events.iter().filter(|e| e.kind == Kind::BadFrame).count() as u64;
+        if let Some(i) = Kind::ALL.iter().position(|k| *k == Kind::BadFrame) {
+            self.events[i] += d.bad_frames.saturating_sub(kept);
+        }
         for e in &d.events {
             if let Some(i) = Kind::ALL.iter().position(|k| *k == e.kind) {
                 self.events[i] += 1;

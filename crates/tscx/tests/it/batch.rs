@@ -303,3 +303,26 @@ fn jobs_beyond_what_the_cores_can_use_are_lowered_with_a_warning() {
         started.elapsed()
     );
 }
+
+#[test]
+fn a_drive_of_garbage_lines_is_counted_whole_and_kept_in_part() {
+    let dir = crate::common::temp("garbage-batch");
+    std::fs::create_dir_all(&dir).unwrap();
+    let input = dir.join("garbage.jsonl");
+    std::fs::write(&input, "{\"t\": oops}\n".repeat(3000)).unwrap();
+    let out = dir.join("g.parquet");
+    let (code, stdout, stderr) = crate::common::tscx(&[
+        "batch",
+        "examples/overtaking.tsc",
+        &input.to_string_lossy(),
+        "--out",
+        &out.to_string_lossy(),
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("bad_frame 3000"), "{stdout}");
+    assert!(
+        stderr
+            .contains("garbage.jsonl: 2000 more lines that were no frame are counted but not kept"),
+        "{stderr}"
+    );
+}
