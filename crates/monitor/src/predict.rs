@@ -370,13 +370,16 @@ impl Predictor {
         let n = self.next.len();
         for j in 0..n {
             if let Some(from) = self.expected[j] {
-                // Another active explanation that leads into it carries the prediction on.
-                let carrier = (0..n).find(|&i| is_active[i] && self.next[i].contains(&j));
+                // Another explanation that leads into it carries the prediction on: an
+                // active one, or one whose context holds while it waits out its
+                // debounce (else the prediction would be withdrawn and made again).
+                let carrier = (0..n)
+                    .find(|&i| (is_active[i] || now[i]) && i != from && self.next[i].contains(&j));
                 if is_active[j] || now[j] {
                     self.expected[j] = None; // it came
-                } else if !is_active[from] && carrier.is_some() {
+                } else if !is_active[from] && !now[from] && carrier.is_some() {
                     self.expected[j] = carrier;
-                } else if !is_active[from] {
+                } else if !is_active[from] && !now[from] {
                     let mut e = Event::new(Kind::Withdraw, Some(f.t), 0);
                     e.explanation = Some(names[j].clone());
                     e.context = monitor.context_name(j).map(str::to_string);

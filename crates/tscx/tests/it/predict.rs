@@ -381,3 +381,47 @@ fn a_look_ahead_of_zero_predicts_nothing() {
         "{out}"
     );
 }
+
+/// With a debounce, a model prediction is carried while the next context waits out its
+/// debounce: never withdrawn and made again before the context it predicts is entered.
+#[test]
+fn model_predictions_do_not_flicker_under_a_debounce() {
+    for debounce in ["0.3", "0.5"] {
+        let (code, out, err) = crate::common::tscx(&[
+            "monitor",
+            "examples/overtaking.tsc",
+            "--input",
+            "tests/fixtures/overtaking-noisy.jsonl",
+            "--debounce",
+            debounce,
+            "--look-ahead",
+            "4",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let events: Vec<serde_json::Value> = out
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        let mut withdrawn: Vec<String> = Vec::new();
+        let mut predicted = 0;
+        for e in &events {
+            let x = e["explanation"].as_str().unwrap_or("").to_string();
+            match (e["event"].as_str(), e["kind"].as_str()) {
+                (Some("withdraw"), Some("model")) => withdrawn.push(x),
+                (Some("predict"), Some("model")) => {
+                    predicted += 1;
+                    assert!(
+                        !withdrawn.contains(&x),
+                        "--debounce {debounce}: {x} predicted again after its withdrawal: {e}"
+                    );
+                }
+                (Some("enter"), _) => withdrawn.retain(|w| *w != x),
+                _ => {}
+            }
+        }
+        assert!(
+            predicted >= 2,
+            "--debounce {debounce}: {predicted} model predictions"
+        );
+    }
+}
