@@ -109,7 +109,10 @@ impl<I: Iterator<Item = Frame>> Input for Frames<I> {
 }
 
 /// Frames already laid out (a recording read once and replayed).
-pub struct Slots<'a>(pub std::slice::Iter<'a, SlotFrame>);
+pub struct Slots<'a>(
+    /// The frames, in order.
+    pub std::slice::Iter<'a, SlotFrame>,
+);
 
 impl Input for Slots<'_> {
     fn next(&mut self, _: &Layout, frame: &mut SlotFrame) -> Result<Read, SourceError> {

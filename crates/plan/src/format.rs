@@ -5,7 +5,8 @@
 //! magic        8 bytes  "TSCXPLAN"
 //! format       u32      1
 //! tscx         string   the version of tscx that wrote it
-//! spec name    string   as given to `tscx compile` (a path or builtin:NAME)
+//! spec name    string   the spec's name in its diagnostics and events
+//! origin       string   builtin:NAME, or the spec file's absolute path
 //! spec hash    u64      FNV-1a of the spec's text
 //! model hash   u64      FNV-1a of the checked model
 //! layout hash  u64      FNV-1a of the slot layout
@@ -44,6 +45,7 @@ pub fn encode(plan: &Plan) -> Vec<u8> {
     w.extend_from_slice(&FORMAT.to_le_bytes());
     string(&mut w, &plan.tscx_version);
     string(&mut w, &plan.spec_name);
+    string(&mut w, &plan.origin);
     for h in [plan.spec_hash, plan.model_hash, plan.layout_hash] {
         w.extend_from_slice(&h.to_le_bytes());
     }
@@ -88,14 +90,7 @@ pub fn decode(bytes: &[u8]) -> Result<Plan, FormatError> {
             "it does not begin as a plan does (tscx compile writes plans)".into(),
         ));
     }
-    let mut r = Reader { bytes, at: 8 };
-    let format = r.u32()?;
-    if format != FORMAT {
-        return Err(FormatError::Version(format!(
-            "a plan of format {format}; this tscx reads format {FORMAT}: compile the spec again"
-        )));
-    }
-    // The checksum before anything else is believed.
+    // The checksum before any field is believed, the format number included.
     if bytes.len() < 8 + 4 + 8 {
         return Err(FormatError::Damaged("it is truncated".into()));
     }
@@ -107,10 +102,13 @@ pub fn decode(bytes: &[u8]) -> Result<Plan, FormatError> {
             "its checksum does not match: the file is truncated or damaged".into(),
         ));
     }
-    let mut r = Reader {
-        bytes: body,
-        at: r.at,
-    };
+    let mut r = Reader { bytes: body, at: 8 };
+    let format = r.u32()?;
+    if format != FORMAT {
+        return Err(FormatError::Version(format!(
+            "a plan of format {format}; this tscx reads format {FORMAT}: compile the spec again"
+        )));
+    }
     let tscx_version = r.string()?;
     if tscx_version != crate::TSCX_VERSION {
         return Err(FormatError::Version(format!(
@@ -119,6 +117,7 @@ pub fn decode(bytes: &[u8]) -> Result<Plan, FormatError> {
         )));
     }
     let spec_name = r.string()?;
+    let origin = r.string()?;
     let spec_hash = r.u64()?;
     let model_hash = r.u64()?;
     let layout_hash = r.u64()?;
@@ -149,6 +148,7 @@ pub fn decode(bytes: &[u8]) -> Result<Plan, FormatError> {
     Ok(Plan {
         tscx_version,
         spec_name,
+        origin,
         spec_text,
         params,
         spec_hash,

@@ -51,8 +51,11 @@ pub trait Solver {
 pub struct Plan {
     /// The version of tscx that wrote it.
     pub tscx_version: String,
-    /// The spec's name as it was given (a path, or `builtin:NAME`).
+    /// The spec's name in its diagnostics and in the places events cite (`file:line:col`).
     pub spec_name: String,
+    /// What it was compiled from: `builtin:NAME`, or the spec file's absolute path; the
+    /// spec a run compares the plan with.
+    pub origin: String,
     /// The spec's text.
     pub spec_text: String,
     /// `--param` values set when it was compiled, in order.
@@ -252,12 +255,21 @@ pub fn open(
 }
 
 impl Plan {
-    /// The plan of a checked spec: `run` as [`check`] or [`open`] gave it, with the facts
-    /// of a solver.
-    pub fn new(run: &Runnable, params: &[(String, String)]) -> Plan {
+    /// The plan of a checked spec: `run` as [`open`] gave it for `given` (the spec as
+    /// the user named it: a path or `builtin:NAME`), with the facts of a solver.
+    pub fn new(run: &Runnable, given: &str, params: &[(String, String)]) -> Plan {
+        // A file is remembered by its absolute path, so that a run from another
+        // directory compares the plan with the same file, not with one of the same name.
+        let origin = if given.starts_with("builtin:") {
+            given.to_string()
+        } else {
+            std::fs::canonicalize(given)
+                .map_or(given.to_string(), |p| p.to_string_lossy().into_owned())
+        };
         Plan {
             tscx_version: TSCX_VERSION.to_string(),
             spec_name: run.file.name().to_string(),
+            origin,
             spec_text: run.file.text().to_string(),
             params: params.to_vec(),
             spec_hash: text_hash(run.file.text()),
@@ -300,11 +312,11 @@ impl Plan {
             });
         }
         // The spec it was compiled from, where it is still at hand, must be the same.
-        if let Some(current) = current_text(&self.spec_name) {
+        if let Some(current) = current_text(&self.origin) {
             if text_hash(&current) != self.spec_hash {
                 return Err(stale(format!(
                     "compiled from `{}`, which has changed since: compile it again (tscx compile {} --out {path})",
-                    self.spec_name, self.spec_name
+                    self.origin, self.origin
                 )));
             }
         }
@@ -341,17 +353,17 @@ impl Plan {
     }
 }
 
-/// The text of the spec a plan names, where it can still be read: the library's model,
-/// or the file (`None` when it is gone, as on a vehicle that carries only the plan).
-fn current_text(name: &str) -> Option<String> {
-    if name.starts_with("builtin:") {
-        return read_spec(name).ok().map(|f| f.text().to_string());
+/// The text of the spec a plan was compiled from, where it can still be read: the
+/// library's model for `builtin:NAME`, or that very file while it is a regular file
+/// (`None` when it is gone, as on a vehicle that carries only the plan).
+fn current_text(origin: &str) -> Option<String> {
+    if origin.starts_with("builtin:") {
+        return read_spec(origin).ok().map(|f| f.text().to_string());
     }
-    std::fs::read_to_string(name).ok().or_else(|| {
-        (tscx_library::MODELS.iter())
-            .find(|m| m.path == name)
-            .map(|m| m.spec.to_string())
-    })
+    let regular = std::fs::metadata(origin).is_ok_and(|m| m.is_file());
+    regular
+        .then(|| std::fs::read_to_string(origin).ok())
+        .flatten()
 }
 
 /// FNV-1a, 64 bits: a fingerprint against accidents, not against an adversary.

@@ -29,6 +29,8 @@ struct Totals {
     unexpectable: Vec<(String, Option<f64>, String, String)>,
     unexpectable_count: usize,
     entered: std::collections::BTreeSet<String>,
+    /// Each drive's warnings, with its path.
+    warnings: Vec<String>,
 }
 
 impl Totals {
@@ -39,8 +41,9 @@ impl Totals {
         if let Some(e) = &d.error {
             self.failed.push((path.clone(), e.clone()));
         }
+        // Printed once the progress display is done with the terminal.
         for w in &d.warnings {
-            eprintln!("warning: {path}: {w}");
+            self.warnings.push(format!("{path}: {w}"));
         }
         // Every bad frame counts, kept as an event or not.
         let kept = d.events.iter().filter(|e| e.kind == Kind::BadFrame).count() as u64;
@@ -160,6 +163,9 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         h.close()?;
     }
     let wall = started.elapsed().as_secs_f64();
+    for w in &totals.warnings {
+        eprintln!("warning: {w}");
+    }
     print_summary(&model, &totals, wall, out, &drives_path);
     Ok(if totals.failed.is_empty() {
         EXIT_OK

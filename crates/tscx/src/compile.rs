@@ -19,7 +19,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
         Loaded::SpecErrors => return Ok(EXIT_SPEC),
         Loaded::Run(r) => r,
     };
-    let plan = tscx_plan::Plan::new(&run, &c.params);
+    let plan = tscx_plan::Plan::new(&run, path, &c.params);
     let bytes = plan.to_bytes();
     // Written beside its place and renamed, so that a reader never meets half a plan.
     let tmp = format!("{out}.part");

@@ -844,7 +844,7 @@ pub fn run(c: &Common) -> Result<u8, Error> {
     }
 }
 
-/// The demo's events on standard output: coloured text on a terminal, JSON otherwise;
+/// The demo's events on standard output as text lines, coloured on a terminal;
 /// nothing while `quiet` (a replay catching up to the time asked for).
 struct Printer {
     out: std::io::Stdout,

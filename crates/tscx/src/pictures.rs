@@ -175,7 +175,9 @@ pub fn write(path: &str, content: &str) -> Result<(), Error> {
 pub struct Seen {
     /// The figure's recorder, when a report is made.
     pub rec: Option<tscx_render::report::Recorder>,
+    /// Every event of the drive, in order.
     pub all: Vec<tscx_monitor::Event>,
+    /// Ego's map-frame position at each frame, with its time, when a map places it.
     pub path: Vec<(f64, (f64, f64))>,
 }
 

@@ -39,7 +39,7 @@ fn plan_of(spec: &str, params: &[(String, String)]) -> Plan {
     let solver = Counting(Cell::new(0));
     let run = open(spec, params, Some(&solver)).expect("the spec runs");
     assert_eq!(solver.0.get(), 1, "a spec's facts are decided once");
-    Plan::new(&run, params)
+    Plan::new(&run, spec, params)
 }
 
 fn write(plan: &Plan, name: &str) -> String {
@@ -80,8 +80,9 @@ fn every_truncation_and_every_flipped_byte_is_refused() {
             other => panic!("{n} bytes of {}: {other:?}", bytes.len()),
         }
     }
-    // Every byte after the format number is covered by the checksum, the checksum too.
-    for i in 12..bytes.len() {
+    // Every byte after the magic is covered by the checksum, the format number and the
+    // checksum itself too.
+    for i in 8..bytes.len() {
         let mut b = bytes.clone();
         b[i] ^= 0x20;
         assert!(
@@ -104,6 +105,10 @@ fn a_plan_of_another_format_or_tscx_version_is_refused_with_both_versions() {
     let plan = plan_of("builtin:overtaking", &[]);
     let mut b = plan.to_bytes();
     b[8..12].copy_from_slice(&7u32.to_le_bytes());
+    // A plan of format 7 as its writer would close it: the checksum over its bytes.
+    let n = b.len() - 8;
+    let sum = tscx_plan::fnv1a(&b[..n]);
+    b[n..].copy_from_slice(&sum.to_le_bytes());
     let e = Plan::from_bytes("old.tscp", &b).expect_err("format 7");
     assert!(matches!(e, PlanError::Version { .. }), "{e:?}");
     assert!(
@@ -186,4 +191,27 @@ fn parameters_are_fixed_in_the_plan() {
     );
     let e = open(&path, &params, None).expect_err("params on a plan");
     assert!(e.to_string().contains("fixed when it was compiled"), "{e}");
+}
+
+#[test]
+fn a_plan_remembers_the_spec_it_came_from_and_compares_only_that() {
+    // A built-in is compared with the library's model, never with a file of its path.
+    let plan = plan_of("builtin:overtaking", &[]);
+    assert_eq!(plan.origin, "builtin:overtaking");
+    assert_eq!(
+        plan.spec_name, "examples/overtaking.tsc",
+        "places name the library's file"
+    );
+    // A file by its absolute path.
+    let spec = temp("origin.tsc");
+    let text = tscx_library::model("overtaking").expect("case study").spec;
+    std::fs::write(&spec, text).expect("written");
+    let plan = plan_of(&spec.to_string_lossy(), &[]);
+    let canonical = std::fs::canonicalize(&spec).expect("canonical");
+    assert_eq!(plan.origin, canonical.to_string_lossy());
+    let path = write(&plan, "origin.tscp");
+    // What stands at that path now and is no regular file is not read.
+    std::fs::remove_file(&spec).expect("removed");
+    std::fs::create_dir_all(&spec).expect("a directory in its place");
+    assert!(open(&path, &[], Some(&Never)).is_ok());
 }
