@@ -99,3 +99,22 @@ def test_errors_carry_the_command_lines_messages(tmp_path: Path) -> None:
         tscx.Monitor(SPEC, horizn=3)
     with pytest.raises(tscx.TscxError, match="give --map"):
         tscx.Monitor(SPEC).run(CSV)
+
+
+def test_a_plan_gives_the_events_of_its_spec_and_fixes_its_parameters(tmp_path: Path) -> None:
+    binary = os.environ.get("TSCX")
+    if not binary:
+        pytest.skip("set TSCX to a tscx binary to compile a plan")
+    plan = tmp_path / "overtaking.tscp"
+    subprocess.run([binary, "compile", str(SPEC), "--out", str(plan)], capture_output=True, check=True)
+    from_spec = tscx.Monitor(SPEC).run(NOMINAL).to_pylist()
+    from_plan = tscx.Monitor(str(plan)).run(NOMINAL).to_pylist()
+    assert from_plan == from_spec
+    with pytest.raises(tscx.TscxError, match="fixed when it was compiled"):
+        tscx.Monitor(str(plan), params={"safe_dist": 30})
+    damaged = tmp_path / "damaged.tscp"
+    data = bytearray(plan.read_bytes())
+    data[len(data) // 2] ^= 1
+    damaged.write_bytes(bytes(data))
+    with pytest.raises(tscx.TscxError, match="checksum"):
+        tscx.Monitor(str(damaged))
