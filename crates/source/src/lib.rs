@@ -245,6 +245,22 @@ impl Source {
                         ),
                     }));
                 }
+                // Every role of the spec can be bound only to an object the mapping
+                // declares: one without any would leave its contexts unknown or false
+                // on every line.
+                for role in model.roles.iter().skip(1) {
+                    if !mapping.objects().any(|(_, c)| c == role.class) {
+                        let class = &model.classes[role.class.0].name;
+                        return Err(SourceError::Mapping(tscx_io::mapping::MappingError {
+                            file: map_path.to_string(),
+                            at: None,
+                            message: format!(
+                                "the spec's role `{}` is a {class}, and the mapping declares no {class}: add [objects.NAME] with class = \"{class}\"",
+                                role.name
+                            ),
+                        }));
+                    }
+                }
                 let road = match &mapping.map {
                     Some(spec) => {
                         let roads: Vec<String> = mapping

@@ -1647,3 +1647,29 @@ fn a_scale_that_takes_a_value_beyond_a_number_gives_bad_frames_not_infinity() {
         .contains("beyond what a number holds"));
     assert!(!out.contains("inf"), "no infinite value reaches an event");
 }
+
+#[test]
+fn a_mapping_without_an_object_for_a_role_is_refused_at_start() {
+    let mapping = std::fs::read_to_string(root().join("examples/highway-env.toml")).unwrap();
+    let start = mapping.find("[objects.road]").expect("the road object");
+    let without = &mapping[..start];
+    let dir = root().join("target/map-tests");
+    std::fs::create_dir_all(&dir).unwrap();
+    let m = dir.join("no-road.toml");
+    std::fs::write(&m, without).unwrap();
+    let (code, out, err) = tscx_raw(&[
+        "monitor",
+        "examples/overtaking.tsc",
+        "--input",
+        "tests/fixtures/highway_overtake_20hz.csv",
+        "--map",
+        &m.to_string_lossy(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(out.is_empty(), "{out}");
+    assert!(
+        err.contains("no-road.toml")
+            && err.contains("role `lane` is a DoubleLane, and the mapping declares no DoubleLane"),
+        "{err}"
+    );
+}
