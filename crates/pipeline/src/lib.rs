@@ -89,17 +89,9 @@ impl<I: Iterator<Item = Frame>> Frames<I> {
 impl<I: Iterator<Item = Frame>> Input for Frames<I> {
     fn next(&mut self, layout: &Layout, frame: &mut SlotFrame) -> Result<Read, SourceError> {
         self.last = self.frames.next();
-        let Some(f) = &self.last else {
-            return Ok(Read::End);
-        };
-        Ok(match frame.fill(layout, f) {
-            Ok(()) => Read::Frame { line: None },
-            Err(e) => Read::Bad {
-                number: None,
-                t: Some(f.t),
-                field: String::new(),
-                message: e.to_string(),
-            },
+        Ok(match &self.last {
+            Some(f) => Read::laid_out(layout, frame, f),
+            None => Read::End,
         })
     }
 

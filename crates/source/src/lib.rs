@@ -147,6 +147,22 @@ pub enum Read {
     End,
 }
 
+impl Read {
+    /// A frame in the frame contract laid out into `frame`: `Frame`, or `Bad` at its
+    /// time when it does not fit the model (an object of an unknown class).
+    pub fn laid_out(layout: &Layout, frame: &mut SlotFrame, f: &Frame) -> Read {
+        match frame.fill(layout, f) {
+            Ok(()) => Read::Frame { line: None },
+            Err(e) => Read::Bad {
+                number: None,
+                t: Some(f.t),
+                field: String::new(),
+                message: e.to_string(),
+            },
+        }
+    }
+}
+
 /// Where frames come from.
 enum Kind {
     Lines(Box<Input<Box<dyn BufRead>>>),
@@ -377,15 +393,7 @@ impl Source {
             tscx_ros2::Item::Warning(w) => Read::Warning(w),
             tscx_ros2::Item::Frame(f) => {
                 *count += 1;
-                let read = match frame.fill(layout, &f) {
-                    Ok(()) => Read::Frame { line: None },
-                    Err(e) => Read::Bad {
-                        number: None,
-                        t: Some(f.t),
-                        field: String::new(),
-                        message: e.to_string(),
-                    },
-                };
+                let read = Read::laid_out(layout, frame, &f);
                 // The frame before is written over by the bag's next one.
                 if let (Some(old), Some(bag)) = (last.replace(f), bag) {
                     bag.recycle(old);
