@@ -251,11 +251,36 @@ fn inspect(path: &str) -> Result<Inspected, Error> {
         })
     };
     let open = |query: &str| Connection::open_with_flags(uri(path, query), flags).and_then(read);
-    match open("mode=ro") {
-        Err(e) if e.sqlite_error_code() == Some(rusqlite::ErrorCode::CannotOpen) => {
-            open("mode=ro&immutable=1").map_err(|e| Error::sqlite(path, e))
+    let cannot_open = |r: &Result<Inspected, rusqlite::Error>| matches!(r, Err(e) if e.sqlite_error_code() == Some(rusqlite::ErrorCode::CannotOpen));
+    let mut found = open("mode=ro");
+    if cannot_open(&found) {
+        if unwritable(path) {
+            // Nobody can write it: read it as it is, without the WAL's shared memory.
+            found = open("mode=ro&immutable=1");
+        } else {
+            // A writer that is creating the file (switching it to WAL) has not made its
+            // shared memory yet: wait for it, as for a lock. Reading it as immutable now
+            // would read pages half written.
+            let started = std::time::Instant::now();
+            while cannot_open(&found) && started.elapsed() < BUSY {
+                std::thread::sleep(Duration::from_millis(2));
+                found = open("mode=ro");
+            }
         }
-        other => other.map_err(|e| Error::sqlite(path, e)),
+    }
+    found.map_err(|e| Error::sqlite(path, e))
+}
+
+/// Whether this process cannot write `path` at all (a read-only file system, or no
+/// permission): then no WAL shared memory can be made beside it by us. Opening it for
+/// writing changes nothing in it.
+fn unwritable(path: &str) -> bool {
+    match std::fs::OpenOptions::new().write(true).open(path) {
+        Ok(_) => false,
+        Err(e) => matches!(
+            e.kind(),
+            std::io::ErrorKind::ReadOnlyFilesystem | std::io::ErrorKind::PermissionDenied
+        ),
     }
 }
 
